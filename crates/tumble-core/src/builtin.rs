@@ -1,0 +1,1 @@
+//! Built-in figures, tasks and terrains, embedded in the library.

@@ -1,0 +1,1 @@
+//! The task expression language (lexer, parser, checker, evaluator).
