@@ -1,1 +1,12 @@
-//! Dynamics.
+//! Dynamics: kinematics, equations of motion, servos, integration, and the Simulator that
+//! steps a figure on terrain.
+
+pub mod equations;
+pub mod kinematics;
+pub mod servo;
+mod simulator;
+mod state;
+
+pub use kinematics::Kinematics;
+pub use simulator::{Integrator, Params, Rollout, Simulator, GRAVITY};
+pub use state::{Fault, State};

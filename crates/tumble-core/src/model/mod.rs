@@ -1,1 +1,156 @@
-//! Model.
+//! The figure model: a tree of rigid links joined by hinges, what never changes during a plan.
+//!
+//! Conventions (DESIGN.md section 2): SI units, x right, y up, angles counter-clockwise.
+//! Every link has a local frame with its origin at the proximal end and its x axis along the
+//! link. The root link's origin is the root point. Generalized coordinates are
+//! `q = [x, y, theta, phi_1 .. phi_k]` for a free root, `q = [theta, phi_1 ..]` for a pinned one,
+//! where theta is the root link's absolute angle and phi_j the angle of joint j (child relative
+//! to parent).
+
+mod file;
+
+pub use file::parse_figure;
+
+/// A 2-vector in the plane.
+pub type V2 = [f64; 2];
+
+/// One rigid link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    /// length from the proximal end along the local x axis, m (used for drawing and defaults)
+    pub length: f64,
+    /// mass, kg
+    pub mass: f64,
+    /// centre of mass in the link frame, m
+    pub com_local: V2,
+    /// moment of inertia about the centre of mass, kg m^2
+    pub inertia: f64,
+    /// the joint that attaches this link to its parent (None for the root link)
+    pub parent_joint: Option<usize>,
+}
+
+/// A PD servo on a joint: `tau = kp (target - phi) - kd phidot`, clamped to `torque_limit`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Servo {
+    /// proportional gain, N m/rad
+    pub kp: f64,
+    /// derivative gain, N m s/rad
+    pub kd: f64,
+    /// magnitude limit of the servo torque, N m
+    pub torque_limit: Option<f64>,
+}
+
+/// A hinge between a parent link and a child link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    /// parent link index
+    pub parent: usize,
+    /// child link index
+    pub child: usize,
+    /// hinge position in the parent's frame, m
+    pub at_parent: V2,
+    pub servo: Servo,
+    /// joint angle limits (low, high), rad; enforced by a stiff one-sided spring-damper
+    pub limits: Option<(f64, f64)>,
+    /// index of this joint's angle in q
+    pub coord: usize,
+}
+
+/// A named point on a link, optionally a contact point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    pub name: String,
+    pub link: usize,
+    /// position in the link frame, m
+    pub at_local: V2,
+    pub contact: bool,
+}
+
+/// How the root link is held.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Root {
+    /// free-floating: q starts with x, y, theta
+    Free,
+    /// the root point is held by a frictionless hinge at a world point: q starts with theta
+    Pinned { at: V2 },
+}
+
+/// Joint-limit spring, N m/rad, and damper, N m s/rad.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimitSpring {
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+/// A whole figure. Links are ordered so that every parent comes before its children;
+/// `links[0]` is the root link; `joints[j].child == j + 1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    pub name: String,
+    pub description: String,
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    pub points: Vec<Point>,
+    pub root: Root,
+    pub limit_spring: LimitSpring,
+    /// the TOML source the figure was read from (carried into motion files)
+    pub source: String,
+}
+
+impl Figure {
+    /// Number of generalized coordinates.
+    pub fn nq(&self) -> usize {
+        self.base_dofs() + self.joints.len()
+    }
+
+    /// Number of root coordinates before the joint angles: 3 (x, y, theta) or 1 (theta).
+    pub fn base_dofs(&self) -> usize {
+        match self.root {
+            Root::Free => 3,
+            Root::Pinned { .. } => 1,
+        }
+    }
+
+    /// Index of theta in q.
+    pub fn theta_index(&self) -> usize {
+        self.base_dofs() - 1
+    }
+
+    /// Names of the generalized coordinates, in q order.
+    pub fn coord_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = match self.root {
+            Root::Free => vec!["x".into(), "y".into(), "theta".into()],
+            Root::Pinned { .. } => vec!["theta".into()],
+        };
+        names.extend(self.joints.iter().map(|j| j.name.clone()));
+        names
+    }
+
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    pub fn point_index(&self, name: &str) -> Option<usize> {
+        self.points.iter().position(|p| p.name == name)
+    }
+
+    /// Indices (into `points`) of the contact points, in order.
+    pub fn contact_points(&self) -> Vec<usize> {
+        (0..self.points.len()).filter(|&i| self.points[i].contact).collect()
+    }
+
+    pub fn total_mass(&self) -> f64 {
+        self.links.iter().map(|l| l.mass).sum()
+    }
+
+    /// The servo targets that hold the figure's current joint angles (phi of q).
+    pub fn joint_angles<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[self.base_dofs()..]
+    }
+}

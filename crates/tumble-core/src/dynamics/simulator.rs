@@ -1,0 +1,371 @@
+//! The Simulator: one step is servo torques, contact forces, dynamics, integration.
+
+use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
+use super::kinematics::Kinematics;
+use super::servo::{limit_torque, servo_torque};
+use super::state::{Fault, State};
+use crate::contact::{contact_force, Anchor, Terrain};
+use crate::error::TumbleError;
+use crate::model::{Figure, Servo, V2};
+
+/// Standard gravity, m/s^2 (acting along -y).
+pub const GRAVITY: f64 = 9.81;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// semi-implicit (symplectic) Euler: qdot += dt qddot, then q += dt qdot
+    Euler,
+    /// classic fourth-order Runge-Kutta
+    Rk4,
+}
+
+impl Integrator {
+    pub fn parse(s: &str) -> Result<Integrator, TumbleError> {
+        match s {
+            "euler" => Ok(Integrator::Euler),
+            "rk4" => Ok(Integrator::Rk4),
+            _ => Err(TumbleError::input(format!("integrator must be \"euler\" or \"rk4\", got \"{s}\""))),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::Rk4 => "rk4",
+        }
+    }
+}
+
+/// Simulation settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// time step, s
+    pub dt: f64,
+    pub integrator: Integrator,
+    /// gravity magnitude, m/s^2
+    pub gravity: f64,
+    /// a velocity component above this, in m/s or rad/s, is a runaway and rejects the step
+    pub max_speed: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { dt: 0.001, integrator: Integrator::Euler, gravity: GRAVITY, max_speed: 1e3 }
+    }
+}
+
+/// States recorded by `Simulator::rollout`: rows 0..=steps (row 0 is the start), row-major.
+#[derive(Debug, Clone, Default)]
+pub struct Rollout {
+    pub t: Vec<f64>,
+    /// rows x nq
+    pub q: Vec<f64>,
+    /// rows x nq
+    pub qd: Vec<f64>,
+    /// rows x contact points: 1 where the point is below the ground surface
+    pub contact: Vec<u8>,
+    /// the step at which the rollout stopped, and why, if a step was rejected
+    pub fault: Option<(usize, Fault)>,
+}
+
+/// Scratch space reused by every step, so stepping never allocates.
+#[derive(Debug, Clone)]
+struct Workspace {
+    kin: Kinematics,
+    m: Vec<f64>,
+    gen: Vec<f64>,
+    qdd: [Vec<f64>; 4],
+    qd_k: [Vec<f64>; 3],
+    q_tmp: Vec<f64>,
+    qd_tmp: Vec<f64>,
+}
+
+/// The model side of a simulation (what never changes while it runs).
+#[derive(Debug, Clone)]
+struct Model {
+    figure: Figure,
+    terrain: Terrain,
+    params: Params,
+    topo: Topology,
+    servos: Vec<Servo>,
+    /// (link, local position) of each contact point
+    contacts: Vec<(usize, V2)>,
+}
+
+/// Steps a figure on a terrain. Deterministic: the same inputs give bit-identical states.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    model: Model,
+    ws: Workspace,
+    /// kinematics for measurements, separate from the stepping scratch
+    meas: Kinematics,
+}
+
+impl Simulator {
+    pub fn new(figure: Figure, terrain: Terrain, params: Params) -> Result<Simulator, TumbleError> {
+        if !(params.dt.is_finite() && params.dt > 0.0) {
+            return Err(TumbleError::input(format!("dt must be a positive number of seconds, got {}", params.dt)));
+        }
+        if !(params.max_speed > 0.0) {
+            return Err(TumbleError::input("max_speed must be positive"));
+        }
+        let topo = Topology::new(&figure);
+        if topo.rot_dofs.iter().any(|d| d.len() + topo.translational > 16) {
+            return Err(TumbleError::input("figure chains deeper than 14 joints are not supported"));
+        }
+        let n = figure.nq();
+        let contacts = figure
+            .points
+            .iter()
+            .filter(|p| p.contact)
+            .map(|p| (p.link, p.at_local))
+            .collect();
+        let servos = figure.joints.iter().map(|j| j.servo).collect();
+        let ws = Workspace {
+            kin: Kinematics::new(&figure),
+            m: vec![0.0; n * n],
+            gen: vec![0.0; n],
+            qdd: std::array::from_fn(|_| vec![0.0; n]),
+            qd_k: std::array::from_fn(|_| vec![0.0; n]),
+            q_tmp: vec![0.0; n],
+            qd_tmp: vec![0.0; n],
+        };
+        let meas = Kinematics::new(&figure);
+        Ok(Simulator { model: Model { figure, terrain, params, topo, servos, contacts }, ws, meas })
+    }
+
+    /// Override every servo's gains (None leaves that gain as the figure file has it).
+    pub fn set_gains(&mut self, kp: Option<f64>, kd: Option<f64>) {
+        for s in &mut self.model.servos {
+            if let Some(kp) = kp {
+                s.kp = kp;
+            }
+            if let Some(kd) = kd {
+                s.kd = kd;
+            }
+        }
+    }
+
+    pub fn servos(&self) -> &[Servo] {
+        &self.model.servos
+    }
+
+    pub fn figure(&self) -> &Figure {
+        &self.model.figure
+    }
+
+    pub fn terrain(&self) -> &Terrain {
+        &self.model.terrain
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.model.params
+    }
+
+    pub fn nq(&self) -> usize {
+        self.model.figure.nq()
+    }
+
+    /// Number of servo targets per step (one per joint).
+    pub fn n_targets(&self) -> usize {
+        self.model.figure.joints.len()
+    }
+
+    pub fn n_contacts(&self) -> usize {
+        self.model.contacts.len()
+    }
+
+    /// A state at time 0 with no contact anchors; refuses wrong lengths and non-finite values.
+    pub fn state(&self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
+        let n = self.nq();
+        let names = self.model.figure.coord_names().join(", ");
+        if q.len() != n || qd.len() != n {
+            return Err(TumbleError::input(format!(
+                "q and qd must have {n} entries ({names}), got {} and {}",
+                q.len(),
+                qd.len()
+            )));
+        }
+        if q.iter().chain(qd).any(|x| !x.is_finite()) {
+            return Err(TumbleError::input("q and qd must be finite"));
+        }
+        Ok(State { t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()] })
+    }
+
+    /// Advance `s` by one time step holding the servo targets (one per joint). On a fault the
+    /// state is left part-way and must be discarded.
+    #[inline]
+    pub fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
+        let Simulator { model, ws, .. } = self;
+        let dt = model.params.dt;
+        let n = s.q.len();
+        match model.params.integrator {
+            Integrator::Euler => {
+                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, 0) {
+                    return Err(Fault::NonFinite);
+                }
+                let qdd = &ws.qdd[0];
+                for i in 0..n {
+                    s.qd[i] += dt * qdd[i];
+                    s.q[i] += dt * s.qd[i];
+                }
+            }
+            Integrator::Rk4 => {
+                let h = 0.5 * dt;
+                // k1 at the start; it alone updates the anchors, which k2..k4 then read
+                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, 0) {
+                    return Err(Fault::NonFinite);
+                }
+                for k in 1..4 {
+                    let w = if k == 3 { dt } else { h };
+                    for i in 0..n {
+                        let qd_prev = if k == 1 { s.qd[i] } else { ws.qd_k[k - 2][i] };
+                        ws.q_tmp[i] = s.q[i] + w * qd_prev;
+                        ws.qd_tmp[i] = s.qd[i] + w * ws.qdd[k - 1][i];
+                        ws.qd_k[k - 1][i] = ws.qd_tmp[i];
+                    }
+                    let (q_tmp, qd_tmp) = (std::mem::take(&mut ws.q_tmp), std::mem::take(&mut ws.qd_tmp));
+                    let ok = accelerations(model, ws, &q_tmp, &qd_tmp, targets, &mut s.anchors, false, None, k);
+                    ws.q_tmp = q_tmp;
+                    ws.qd_tmp = qd_tmp;
+                    if !ok {
+                        return Err(Fault::NonFinite);
+                    }
+                }
+                let c = dt / 6.0;
+                for i in 0..n {
+                    let v = s.qd[i] + 2.0 * ws.qd_k[0][i] + 2.0 * ws.qd_k[1][i] + ws.qd_k[2][i];
+                    let a = ws.qdd[0][i] + 2.0 * ws.qdd[1][i] + 2.0 * ws.qdd[2][i] + ws.qdd[3][i];
+                    s.q[i] += c * v;
+                    s.qd[i] += c * a;
+                }
+            }
+        }
+        s.t += dt;
+        check(&s.q, &s.qd, model.params.max_speed)
+    }
+
+    /// Run one step per row of `targets` (rows x n_targets, row-major) from `s`, recording every
+    /// state. Stops early at a fault, which it reports; the rows recorded are all valid.
+    pub fn rollout(&mut self, s: &mut State, targets: &[f64]) -> Rollout {
+        let n = self.nq();
+        let nt = self.n_targets().max(1);
+        let nc = self.n_contacts();
+        let steps = if self.n_targets() == 0 { targets.len() } else { targets.len() / nt };
+        let mut r = Rollout {
+            t: Vec::with_capacity(steps + 1),
+            q: Vec::with_capacity((steps + 1) * n),
+            qd: Vec::with_capacity((steps + 1) * n),
+            contact: Vec::with_capacity((steps + 1) * nc),
+            fault: None,
+        };
+        let empty: [f64; 0] = [];
+        for k in 0..steps {
+            r.t.push(s.t);
+            r.q.extend_from_slice(&s.q);
+            r.qd.extend_from_slice(&s.qd);
+            let row = if self.n_targets() == 0 { &empty[..] } else { &targets[k * nt..(k + 1) * nt] };
+            let res = self.step(s, row);
+            // the step's first force evaluation saw the recorded state: its anchors say which
+            // points were in the ground there
+            r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
+            if let Err(f) = res {
+                r.fault = Some((k, f));
+                return r;
+            }
+        }
+        r.t.push(s.t);
+        r.q.extend_from_slice(&s.q);
+        r.qd.extend_from_slice(&s.qd);
+        let flags = self.in_contact(s);
+        r.contact.extend(flags.iter().map(|&b| b as u8));
+        r
+    }
+
+    /// Kinematics of a state, for measurements (points, centre of mass, momentum, energy).
+    pub fn measure(&mut self, q: &[f64], qd: &[f64]) -> &Kinematics {
+        self.meas.update(&self.model.figure, q, qd);
+        &self.meas
+    }
+
+    /// Which contact points of a state are below the ground surface.
+    pub fn in_contact(&mut self, s: &State) -> Vec<bool> {
+        self.meas.update(&self.model.figure, &s.q, &s.qd);
+        let Simulator { model, meas, .. } = self;
+        model
+            .contacts
+            .iter()
+            .map(|&(link, local)| model.terrain.penetration(meas.point(link, local)).is_some())
+            .collect()
+    }
+
+    /// Generalized accelerations of a state under the servo targets, plus optional extra joint
+    /// torques (one per joint, N m). Contact is included; the state's anchors are not changed.
+    pub fn accelerations(&mut self, s: &State, targets: &[f64], extra_torque: Option<&[f64]>) -> Result<Vec<f64>, Fault> {
+        let Simulator { model, ws, .. } = self;
+        let mut anchors = s.anchors.clone();
+        if !accelerations(model, ws, &s.q, &s.qd, targets, &mut anchors, false, extra_torque, 0) {
+            return Err(Fault::NonFinite);
+        }
+        Ok(ws.qdd[0].clone())
+    }
+}
+
+fn check(q: &[f64], qd: &[f64], max_speed: f64) -> Result<(), Fault> {
+    if q.iter().chain(qd).any(|x| !x.is_finite()) {
+        return Err(Fault::NonFinite);
+    }
+    if qd.iter().any(|x| x.abs() > max_speed) {
+        return Err(Fault::Runaway);
+    }
+    Ok(())
+}
+
+/// qddot into `ws.qdd[slot]` for (q, qd): servo torques, contact forces, dynamics.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn accelerations(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    targets: &[f64],
+    anchors: &mut [Anchor],
+    update_anchors: bool,
+    extra_torque: Option<&[f64]>,
+    slot: usize,
+) -> bool {
+    let fig = &model.figure;
+    ws.kin.update(fig, q, qd);
+    ws.gen.iter_mut().for_each(|g| *g = 0.0);
+
+    // servo torques and joint limits, on the joints' own coordinates
+    for (j, joint) in fig.joints.iter().enumerate() {
+        let (phi, phid) = (q[joint.coord], qd[joint.coord]);
+        let mut tau = servo_torque(&model.servos[j], targets[j], phi, phid) + limit_torque(joint, &fig.limit_spring, phi, phid);
+        if let Some(extra) = extra_torque {
+            tau += extra[j];
+        }
+        ws.gen[joint.coord] += tau;
+    }
+
+    // contact forces, mapped through the points' Jacobians
+    for (c, &(link, local)) in model.contacts.iter().enumerate() {
+        let p = ws.kin.point(link, local);
+        let pen = model.terrain.penetration(p);
+        if pen.is_none() && !anchors[c].active {
+            continue;
+        }
+        let v = ws.kin.point_vel(link, local);
+        let f = contact_force(&model.terrain.ground, pen, p, v, &mut anchors[c], update_anchors);
+        if f != [0.0, 0.0] {
+            model.topo.add_point_force(&ws.kin, link, p, f, &mut ws.gen);
+        }
+    }
+
+    // M qddot = Q - h
+    mass_matrix_and_bias(fig, &model.topo, &ws.kin, model.params.gravity, &mut ws.m, &mut ws.gen);
+    let ok = cholesky_solve(&mut ws.m, &mut ws.gen);
+    ws.qdd[slot].copy_from_slice(&ws.gen);
+    ok
+}

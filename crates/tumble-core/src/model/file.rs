@@ -1,0 +1,370 @@
+//! Reading a figure from its TOML file, with every refusal naming the file, the line and the fault.
+
+use std::collections::HashMap;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::{Figure, Joint, LimitSpring, Link, Point, Root, Servo, V2};
+use crate::error::{ErrorKind, Location, TumbleError};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FigureFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    root: Option<Spanned<RootFile>>,
+    #[serde(default)]
+    limit_spring: Option<LimitSpringFile>,
+    #[serde(rename = "link", default)]
+    links: Vec<Spanned<LinkFile>>,
+    #[serde(rename = "joint", default)]
+    joints: Vec<Spanned<JointFile>>,
+    #[serde(rename = "point", default)]
+    points: Vec<Spanned<PointFile>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RootFile {
+    link: Option<Spanned<String>>,
+    #[serde(default = "free")]
+    kind: Spanned<String>,
+    pin: Option<[f64; 2]>,
+}
+
+fn free() -> Spanned<String> {
+    Spanned::new(0..0, "free".to_string())
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitSpringFile {
+    stiffness: f64,
+    damping: f64,
+}
+
+/// A position on a link: a distance along its axis, or an (x, y) pair in its frame.
+#[derive(Deserialize, Clone, Copy)]
+#[serde(untagged)]
+enum Pos {
+    Along(f64),
+    Xy([f64; 2]),
+}
+
+impl Pos {
+    fn v2(self) -> V2 {
+        match self {
+            Pos::Along(s) => [s, 0.0],
+            Pos::Xy(v) => v,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinkFile {
+    name: Spanned<String>,
+    length: Spanned<f64>,
+    mass: Spanned<f64>,
+    /// centre of mass: along the axis or (x, y); default the midpoint
+    com: Option<Spanned<Pos>>,
+    /// inertia about the centre of mass; default that of a thin rod, m l^2 / 12
+    inertia: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointFile {
+    name: Spanned<String>,
+    parent: Spanned<String>,
+    child: Spanned<String>,
+    /// hinge position on the parent; default the parent's distal end
+    at: Option<Spanned<Pos>>,
+    #[serde(default)]
+    kp: Option<Spanned<f64>>,
+    #[serde(default)]
+    kd: Option<Spanned<f64>>,
+    torque_limit: Option<Spanned<f64>>,
+    limits: Option<Spanned<[f64; 2]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointFile {
+    name: Spanned<String>,
+    link: Spanned<String>,
+    at: Spanned<Pos>,
+    #[serde(default)]
+    contact: bool,
+}
+
+/// Names the task language uses for its own variables and constants.
+const RESERVED: &[&str] = &["x", "y", "theta", "t", "depth", "L", "com", "pi", "and", "or", "not"];
+
+struct Ctx<'a> {
+    file: &'a str,
+    src: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: std::ops::Range<usize>, msg: impl Into<String>) -> TumbleError {
+        TumbleError::new(ErrorKind::Figure, msg)
+            .at(Some(self.file), Some(Location::of_offset(self.src, span.start)))
+    }
+
+    fn positive(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
+        let x = *v.get_ref();
+        if !(x.is_finite() && x > 0.0) {
+            return Err(self.err(v.span(), format!("{owner}: {what} must be positive, got {x}")));
+        }
+        Ok(x)
+    }
+
+    fn non_negative(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
+        let x = *v.get_ref();
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(self.err(v.span(), format!("{owner}: {what} must be zero or more, got {x}")));
+        }
+        Ok(x)
+    }
+
+    fn finite_pos(&self, v: &Spanned<Pos>, what: &str, owner: &str) -> Result<V2, TumbleError> {
+        let p = v.get_ref().v2();
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(self.err(v.span(), format!("{owner}: {what} must be finite")));
+        }
+        Ok(p)
+    }
+}
+
+/// Parse and check a figure file. `file` names it in error messages.
+pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
+    let ctx = Ctx { file, src };
+    let f: FigureFile =
+        toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Figure, file, src, &e))?;
+    if f.links.is_empty() {
+        return Err(TumbleError::new(ErrorKind::Figure, "a figure needs at least one [[link]]")
+            .at(Some(file), None));
+    }
+
+    // Links, in file order first; reordered parents-first below.
+    let mut names: HashMap<String, std::ops::Range<usize>> = HashMap::new();
+    let mut check_unique = |name: &Spanned<String>, what: &str| -> Result<(), TumbleError> {
+        let n = name.get_ref();
+        if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            || n.chars().next().is_some_and(|c| c.is_ascii_digit())
+        {
+            return Err(ctx.err(
+                name.span(),
+                format!("{what} name '{n}' must be letters, digits and '_', not starting with a digit"),
+            ));
+        }
+        if RESERVED.contains(&n.as_str()) {
+            return Err(ctx.err(name.span(), format!("{what} name '{n}' is reserved for a task variable")));
+        }
+        if let Some(prev) = names.insert(n.clone(), name.span()) {
+            let l = Location::of_offset(src, prev.start).line;
+            return Err(ctx.err(name.span(), format!("duplicate name '{n}' (first used on line {l})")));
+        }
+        Ok(())
+    };
+    let mut file_links = Vec::new();
+    for sl in &f.links {
+        let l = sl.get_ref();
+        check_unique(&l.name, "link")?;
+        let owner = format!("link '{}'", l.name.get_ref());
+        let length = ctx.positive(&l.length, "length", &owner)?;
+        let mass = ctx.positive(&l.mass, "mass", &owner)?;
+        let com_local = match &l.com {
+            Some(c) => ctx.finite_pos(c, "com", &owner)?,
+            None => [length / 2.0, 0.0],
+        };
+        let inertia = match &l.inertia {
+            Some(i) => ctx.positive(i, "inertia", &owner)?,
+            None => mass * length * length / 12.0,
+        };
+        file_links.push(Link {
+            name: l.name.get_ref().clone(),
+            length,
+            mass,
+            com_local,
+            inertia,
+            parent_joint: None,
+        });
+    }
+    let link_of = |name: &Spanned<String>, what: &str| -> Result<usize, TumbleError> {
+        file_links.iter().position(|l| &l.name == name.get_ref()).ok_or_else(|| {
+            ctx.err(name.span(), format!("{what} '{}' is not a link of this figure", name.get_ref()))
+        })
+    };
+
+    // Root.
+    let (root_link, root) = match &f.root {
+        None => (0, Root::Free),
+        Some(r) => {
+            let rf = r.get_ref();
+            let link = match &rf.link {
+                Some(n) => link_of(n, "root link")?,
+                None => 0,
+            };
+            let root = match rf.kind.get_ref().as_str() {
+                "free" => {
+                    if rf.pin.is_some() {
+                        return Err(ctx.err(r.span(), "root: 'pin' is only for kind = \"pinned\""));
+                    }
+                    Root::Free
+                }
+                "pinned" => Root::Pinned { at: rf.pin.unwrap_or([0.0, 0.0]) },
+                other => {
+                    return Err(ctx.err(
+                        rf.kind.span(),
+                        format!("root: kind must be \"free\" or \"pinned\", got \"{other}\""),
+                    ))
+                }
+            };
+            (link, root)
+        }
+    };
+
+    // Joints: each non-root link has exactly one parent joint; the links form a tree.
+    struct J {
+        name: String,
+        parent: usize,
+        child: usize,
+        at: V2,
+        servo: Servo,
+        limits: Option<(f64, f64)>,
+    }
+    let mut js: Vec<J> = Vec::new();
+    let mut parent_of: Vec<Option<usize>> = vec![None; file_links.len()];
+    for sj in &f.joints {
+        let j = sj.get_ref();
+        check_unique(&j.name, "joint")?;
+        let owner = format!("joint '{}'", j.name.get_ref());
+        let parent = link_of(&j.parent, "parent")?;
+        let child = link_of(&j.child, "child")?;
+        if parent == child {
+            return Err(ctx.err(j.child.span(), format!("{owner}: a link cannot be its own parent")));
+        }
+        if child == root_link {
+            return Err(ctx.err(
+                j.child.span(),
+                format!("{owner}: the root link '{}' cannot be a child", file_links[child].name),
+            ));
+        }
+        if parent_of[child].is_some() {
+            return Err(ctx.err(
+                j.child.span(),
+                format!("{owner}: link '{}' already has a parent joint", file_links[child].name),
+            ));
+        }
+        parent_of[child] = Some(js.len());
+        let at = match &j.at {
+            Some(p) => ctx.finite_pos(p, "at", &owner)?,
+            None => [file_links[parent].length, 0.0],
+        };
+        let kp = match &j.kp {
+            Some(v) => ctx.non_negative(v, "kp", &owner)?,
+            None => 0.0,
+        };
+        let kd = match &j.kd {
+            Some(v) => ctx.non_negative(v, "kd", &owner)?,
+            None => 0.0,
+        };
+        let torque_limit = match &j.torque_limit {
+            Some(v) => Some(ctx.positive(v, "torque_limit", &owner)?),
+            None => None,
+        };
+        let limits = match &j.limits {
+            Some(v) => {
+                let [lo, hi] = *v.get_ref();
+                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    return Err(ctx.err(v.span(), format!("{owner}: limits must be [low, high] with low < high")));
+                }
+                Some((lo, hi))
+            }
+            None => None,
+        };
+        js.push(J { name: j.name.get_ref().clone(), parent, child, at, servo: Servo { kp, kd, torque_limit }, limits });
+    }
+    for (i, p) in parent_of.iter().enumerate() {
+        if i != root_link && p.is_none() {
+            return Err(ctx.err(
+                f.links[i].span(),
+                format!("link '{}' is not attached: no joint has it as child", file_links[i].name),
+            ));
+        }
+    }
+
+    // Order links parents-first (breadth first from the root); a cycle leaves links unreached.
+    let mut order = vec![root_link];
+    let mut k = 0;
+    while k < order.len() {
+        let p = order[k];
+        for j in &js {
+            if j.parent == p {
+                order.push(j.child);
+            }
+        }
+        k += 1;
+    }
+    if order.len() != file_links.len() {
+        let lost = (0..file_links.len()).find(|i| !order.contains(i)).unwrap();
+        return Err(ctx.err(
+            f.links[lost].span(),
+            format!("link '{}' is not connected to the root (the joints form a cycle)", file_links[lost].name),
+        ));
+    }
+    let mut new_index = vec![0; file_links.len()];
+    for (n, &old) in order.iter().enumerate() {
+        new_index[old] = n;
+    }
+    let base = match root {
+        Root::Free => 3,
+        Root::Pinned { .. } => 1,
+    };
+    let mut links: Vec<Link> = order.iter().map(|&o| file_links[o].clone()).collect();
+    let mut joints = Vec::new();
+    for (n, &old) in order.iter().enumerate().skip(1) {
+        let j = &js[parent_of[old].unwrap()];
+        let ji = n - 1;
+        links[n].parent_joint = Some(ji);
+        joints.push(Joint {
+            name: j.name.clone(),
+            parent: new_index[j.parent],
+            child: n,
+            at_parent: j.at,
+            servo: j.servo,
+            limits: j.limits,
+            coord: base + ji,
+        });
+    }
+
+    let mut points = Vec::new();
+    for sp in &f.points {
+        let p = sp.get_ref();
+        check_unique(&p.name, "point")?;
+        let owner = format!("point '{}'", p.name.get_ref());
+        let link = new_index[link_of(&p.link, "link")?];
+        let at_local = ctx.finite_pos(&p.at, "at", &owner)?;
+        points.push(Point { name: p.name.get_ref().clone(), link, at_local, contact: p.contact });
+    }
+
+    let limit_spring = match f.limit_spring {
+        Some(l) => LimitSpring { stiffness: l.stiffness, damping: l.damping },
+        None => LimitSpring { stiffness: 2000.0, damping: 50.0 },
+    };
+    Ok(Figure {
+        name: f.name,
+        description: f.description,
+        links,
+        joints,
+        points,
+        root,
+        limit_spring,
+        source: src.to_string(),
+    })
+}
