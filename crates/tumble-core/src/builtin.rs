@@ -9,6 +9,18 @@ pub const FIGURES: &[(&str, &str)] = &[
 /// (name, TOML source) of every built-in terrain.
 pub const TERRAINS: &[(&str, &str)] = &[("flat", include_str!("../../../terrains/flat.toml"))];
 
+/// (name, TOML source) of every built-in task.
+pub const TASKS: &[(&str, &str)] = &[
+    ("cartwheel", include_str!("../../../tasks/cartwheel.toml")),
+    ("flip", include_str!("../../../tasks/flip.toml")),
+    ("forward-flip", include_str!("../../../tasks/forward-flip.toml")),
+    ("hop", include_str!("../../../tasks/hop.toml")),
+];
+
+pub fn task(name: &str) -> Option<&'static str> {
+    TASKS.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+}
+
 pub fn figure(name: &str) -> Option<&'static str> {
     FIGURES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
@@ -28,6 +40,10 @@ mod tests {
         for (name, src) in FIGURES {
             let f = parse_figure(src, name).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(&f.name, name);
+        }
+        for (name, src) in TASKS {
+            let t = crate::task::parse_task(src, name, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(&t.name, name);
         }
         for (name, src) in TERRAINS {
             let t = Terrain::parse(src, name).unwrap_or_else(|e| panic!("{e}"));

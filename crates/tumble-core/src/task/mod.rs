@@ -1,3 +1,114 @@
-//! Tasks: what motion is wanted (figure, terrain, gains, control space, score, prune clauses).
+//! Tasks: what motion is wanted. A task names a figure and a terrain, servo gains, the control
+//! space, the search settings, a start state, a score expression and named prune clauses.
+//! Parsed and type-checked once (`file.rs`), then searched (`problem.rs`).
 
 pub mod expr;
+mod file;
+mod problem;
+mod vars;
+
+pub use file::{parse_task, Resolver};
+pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
+pub use vars::{Needs, Vars};
+
+use crate::contact::Terrain;
+use crate::dynamics::Params;
+use crate::model::Figure;
+use crate::search::ControlSpace;
+use expr::Expr;
+
+/// One phase of a motion primitive: servo targets for every joint, held for `steps` steps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phase {
+    pub targets: Vec<f64>,
+    /// duration, s
+    pub duration: f64,
+    pub steps: usize,
+}
+
+/// A named motion primitive (a discrete control input): a sequence of phases.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Primitive {
+    pub name: String,
+    pub phases: Vec<Phase>,
+}
+
+/// The control space of a task and how an input becomes servo targets.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Control {
+    /// Targets drawn uniformly for `joints` (indices into the figure's joints), held for one
+    /// stage of `steps` steps; the other joints hold their start angles.
+    Continuous { joints: Vec<usize>, lo: Vec<f64>, hi: Vec<f64>, steps: usize },
+    /// Named primitives.
+    Discrete { primitives: Vec<Primitive> },
+}
+
+/// A named prune clause.
+#[derive(Debug, Clone)]
+pub struct Clause {
+    pub name: String,
+    pub expr: Expr,
+}
+
+/// A loaded, checked task.
+#[derive(Debug, Clone)]
+pub struct Task {
+    pub name: String,
+    pub description: String,
+    /// where it was read from (a path or `<builtin task NAME>`)
+    pub file: String,
+    pub source: String,
+    pub figure: Figure,
+    pub terrain: Terrain,
+    pub params: Params,
+    /// servo gain overrides for every joint (kp, kd)
+    pub kp: Option<f64>,
+    pub kd: Option<f64>,
+    pub q0: Vec<f64>,
+    pub qd0: Vec<f64>,
+    /// stage duration, s (continuous control) or the longest primitive's (discrete)
+    pub stage: f64,
+    pub depth_max: u32,
+    pub v_retry: f64,
+    /// the motion length planned by default, s
+    pub duration: f64,
+    pub control: Control,
+    pub space: ControlSpace,
+    pub score: Expr,
+    pub prune: Vec<Clause>,
+    /// the `let` definitions, in order (name, source)
+    pub lets: Vec<(String, String)>,
+    pub vars: Vars,
+}
+
+impl Task {
+    /// The servo targets that hold the start state's joint angles.
+    pub fn hold_targets(&self) -> Vec<f64> {
+        self.figure.joint_angles(&self.q0).to_vec()
+    }
+
+    pub fn clause_names(&self) -> Vec<String> {
+        self.prune.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// Number of stages that cover `seconds` of motion.
+    pub fn stages_for(&self, seconds: f64) -> u32 {
+        (seconds / self.stage - 1e-9).ceil().max(0.0) as u32
+    }
+
+    /// The primitives' names (discrete control), else empty.
+    pub fn primitive_names(&self) -> Vec<String> {
+        match &self.control {
+            Control::Discrete { primitives } => primitives.iter().map(|p| p.name.clone()).collect(),
+            Control::Continuous { .. } => Vec::new(),
+        }
+    }
+
+    /// Names of the joints the inputs drive (continuous control), else every joint.
+    pub fn input_joints(&self) -> Vec<String> {
+        match &self.control {
+            Control::Continuous { joints, .. } => joints.iter().map(|&j| self.figure.joints[j].name.clone()).collect(),
+            Control::Discrete { .. } => self.figure.joints.iter().map(|j| j.name.clone()).collect(),
+        }
+    }
+}

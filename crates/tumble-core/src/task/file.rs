@@ -1,0 +1,367 @@
+//! Reading a task from its TOML file: every expression parsed and type-checked here, once, and
+//! every refusal naming the file, the line, the column and what was expected.
+
+use std::path::PathBuf;
+
+use indexmap::IndexMap;
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::expr::{Compiler, ExprError, Ty};
+use super::{Clause, Control, Phase, Primitive, Task, Vars};
+use crate::builtin;
+use crate::contact::Terrain;
+use crate::dynamics::{Integrator, Params};
+use crate::error::{ErrorKind, Location, TumbleError};
+use crate::model::parse_figure;
+use crate::search::ControlSpace;
+
+/// Where a task's figure and terrain come from: built-in names, files beside the task, or
+/// sources given outright (a motion file carries them, so it never depends on files that may
+/// change).
+#[derive(Debug, Clone, Default)]
+pub struct Resolver {
+    /// the folder relative paths are read from
+    pub base_dir: Option<PathBuf>,
+    /// (label, TOML source) used instead of resolving the task's `figure`
+    pub figure: Option<(String, String)>,
+    /// (label, TOML source) used instead of resolving the task's `terrain`
+    pub terrain: Option<(String, String)>,
+}
+
+impl Resolver {
+    fn source(&self, kind: &str, name: &str, given: &Option<(String, String)>) -> Result<(String, String), String> {
+        if let Some(g) = given {
+            return Ok(g.clone());
+        }
+        let builtin = match kind {
+            "figure" => builtin::figure(name),
+            _ => builtin::terrain(name),
+        };
+        if let Some(src) = builtin {
+            if !name.ends_with(".toml") {
+                return Ok((format!("<builtin {kind} {name}>"), src.to_string()));
+            }
+        }
+        let path = match &self.base_dir {
+            Some(d) => d.join(name),
+            None => PathBuf::from(name),
+        };
+        std::fs::read_to_string(&path)
+            .map(|s| (path.display().to_string(), s))
+            .map_err(|e| format!("no built-in {kind} '{name}' and cannot read {}: {e}", path.display()))
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TaskFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    figure: Spanned<String>,
+    terrain: Option<Spanned<String>>,
+    duration: Option<Spanned<f64>>,
+    score: Spanned<String>,
+    #[serde(default)]
+    sim: SimFile,
+    servo: Option<ServoFile>,
+    start: Spanned<StartFile>,
+    #[serde(default)]
+    search: SearchFile,
+    inputs: Option<Spanned<IndexMap<String, Spanned<[f64; 2]>>>>,
+    #[serde(rename = "primitive", default)]
+    primitives: Vec<Spanned<PrimitiveFile>>,
+    #[serde(rename = "let", default)]
+    lets: IndexMap<String, Spanned<String>>,
+    #[serde(default)]
+    prune: IndexMap<String, Spanned<String>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct SimFile {
+    dt: Option<Spanned<f64>>,
+    integrator: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ServoFile {
+    kp: Option<Spanned<f64>>,
+    kd: Option<Spanned<f64>>,
+}
+
+/// A number, or a string holding a constant expression such as "pi / 2".
+#[derive(Deserialize, Clone)]
+#[serde(untagged)]
+enum Num {
+    Value(f64),
+    Expr(String),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartFile {
+    q: Spanned<Vec<Num>>,
+    qd: Option<Spanned<Vec<Num>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct SearchFile {
+    stage: Option<Spanned<f64>>,
+    depth_max: Option<Spanned<u32>>,
+    v_retry: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PrimitiveFile {
+    name: Spanned<String>,
+    phases: Vec<Spanned<PhaseFile>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PhaseFile {
+    duration: Spanned<f64>,
+    targets: IndexMap<String, Spanned<Num>>,
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+    src: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: std::ops::Range<usize>, msg: impl Into<String>) -> TumbleError {
+        TumbleError::new(ErrorKind::Task, msg).at(Some(self.file), Some(Location::of_offset(self.src, span.start)))
+    }
+
+    /// Map an error inside the expression string at `span` to the file's line and column.
+    fn expr_err(&self, span: std::ops::Range<usize>, what: &str, e: &ExprError) -> TumbleError {
+        let raw = &self.src[span.start..span.end.min(self.src.len())];
+        let mut open = if raw.starts_with("\"\"\"") || raw.starts_with("'''") { 3 } else { 1 };
+        if open == 3 && raw[3..].starts_with('\n') {
+            open += 1;
+        }
+        let at = (span.start + open + e.offset).min(self.src.len());
+        TumbleError::new(ErrorKind::Task, format!("{what}: {}", e.message))
+            .at(Some(self.file), Some(Location::of_offset(self.src, at)))
+    }
+
+    fn num(&self, n: &Num, span: std::ops::Range<usize>, what: &str) -> Result<f64, TumbleError> {
+        match n {
+            Num::Value(v) if v.is_finite() => Ok(*v),
+            Num::Value(v) => Err(self.err(span, format!("{what} must be finite, got {v}"))),
+            Num::Expr(s) => {
+                let c = Compiler::new(&Default::default());
+                let e = c.compile(s, Ty::Num).map_err(|e| self.err(span.clone(), format!("{what}: {}", e.message)))?;
+                e.constant()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| self.err(span, format!("{what}: expected a constant number such as \"pi / 2\"")))
+            }
+        }
+    }
+
+    fn positive(&self, v: &Spanned<f64>, what: &str) -> Result<f64, TumbleError> {
+        let x = *v.get_ref();
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), format!("{what} must be positive, got {x}")))
+        }
+    }
+
+    /// Whole number of steps of `dt` in `seconds`.
+    fn steps(&self, v: &Spanned<f64>, dt: f64, what: &str) -> Result<usize, TumbleError> {
+        let s = self.positive(v, what)?;
+        let n = (s / dt).round();
+        if (n * dt - s).abs() > 1e-9 * s.max(1.0) || n < 1.0 {
+            return Err(self.err(v.span(), format!("{what} {s} s is not a whole number of {dt} s steps")));
+        }
+        Ok(n as usize)
+    }
+}
+
+/// Parse and check a task. `file` names it in errors; `resolver` finds its figure and terrain.
+pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, TumbleError> {
+    let ctx = Ctx { file, src };
+    let f: TaskFile = toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Task, file, src, &e))?;
+
+    let (flabel, fsrc) = resolver
+        .source("figure", f.figure.get_ref(), &resolver.figure)
+        .map_err(|m| ctx.err(f.figure.span(), m))?;
+    let figure = parse_figure(&fsrc, &flabel)?;
+    let terrain = match &f.terrain {
+        None if resolver.terrain.is_none() => Terrain::flat(0.0),
+        _ => {
+            let name = f.terrain.as_ref().map(|t| t.get_ref().as_str()).unwrap_or("flat");
+            let span = f.terrain.as_ref().map(|t| t.span()).unwrap_or(0..0);
+            let (tlabel, tsrc) = resolver.source("terrain", name, &resolver.terrain).map_err(|m| ctx.err(span, m))?;
+            Terrain::parse(&tsrc, &tlabel)?
+        }
+    };
+
+    // simulation
+    let mut params = Params::default();
+    if let Some(dt) = &f.sim.dt {
+        params.dt = ctx.positive(dt, "sim.dt")?;
+    }
+    if let Some(i) = &f.sim.integrator {
+        params.integrator = Integrator::parse(i.get_ref()).map_err(|e| ctx.err(i.span(), format!("sim.integrator: {}", e.message)))?;
+    }
+    let dt = params.dt;
+    let (mut kp, mut kd) = (None, None);
+    if let Some(s) = &f.servo {
+        if let Some(v) = &s.kp {
+            kp = Some(ctx.positive(v, "servo.kp")?);
+        }
+        if let Some(v) = &s.kd {
+            kd = Some(ctx.positive(v, "servo.kd")?);
+        }
+    }
+
+    // start state
+    let nq = figure.nq();
+    let names = figure.coord_names();
+    let read_vec = |v: &Spanned<Vec<Num>>, what: &str| -> Result<Vec<f64>, TumbleError> {
+        if v.get_ref().len() != nq {
+            return Err(ctx.err(
+                v.span(),
+                format!("{what} must have {nq} entries ({}), got {}", names.join(", "), v.get_ref().len()),
+            ));
+        }
+        v.get_ref().iter().enumerate().map(|(i, n)| ctx.num(n, v.span(), &format!("{what}[{i}] ({})", names[i]))).collect()
+    };
+    let start = f.start.get_ref();
+    let q0 = read_vec(&start.q, "start.q")?;
+    let qd0 = match &start.qd {
+        Some(v) => read_vec(v, "start.qd")?,
+        None => vec![0.0; nq],
+    };
+    let hold: Vec<f64> = figure.joint_angles(&q0).to_vec();
+
+    // search settings
+    let depth_max = f.search.depth_max.as_ref().map(|v| *v.get_ref()).unwrap_or(20);
+    let v_retry = match &f.search.v_retry {
+        Some(v) if v.get_ref().is_finite() => *v.get_ref(),
+        Some(v) => return Err(ctx.err(v.span(), "search.v_retry must be finite")),
+        None => -4.0,
+    };
+
+    // control space
+    let joint_of = |name: &str, span: std::ops::Range<usize>| -> Result<usize, TumbleError> {
+        figure.joint_index(name).ok_or_else(|| {
+            let known: Vec<&str> = figure.joints.iter().map(|j| j.name.as_str()).collect();
+            ctx.err(span, format!("'{name}' is not a joint of figure '{}' (joints: {})", figure.name, known.join(", ")))
+        })
+    };
+    let (control, space, stage) = match (&f.inputs, f.primitives.is_empty()) {
+        (Some(_), false) => {
+            return Err(ctx.err(f.primitives[0].span(), "a task has either [inputs] (continuous) or [[primitive]] (discrete), not both"))
+        }
+        (None, true) => return Err(ctx.err(0..0, "a task needs [inputs] (continuous) or [[primitive]] (discrete)")),
+        (Some(inputs), true) => {
+            let stage_v = f.search.stage.clone().unwrap_or_else(|| Spanned::new(0..0, 0.2));
+            let steps = ctx.steps(&stage_v, dt, "search.stage")?;
+            let (mut joints, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
+            for (name, range) in inputs.get_ref() {
+                let j = joint_of(name, range.span())?;
+                let [a, b] = *range.get_ref();
+                if !(a.is_finite() && b.is_finite() && a <= b) {
+                    return Err(ctx.err(range.span(), format!("inputs.{name} must be [low, high] with low <= high")));
+                }
+                joints.push(j);
+                lo.push(a);
+                hi.push(b);
+            }
+            if joints.is_empty() {
+                return Err(ctx.err(inputs.span(), "[inputs] must give a range for at least one joint"));
+            }
+            let space = ControlSpace::Continuous { lo: lo.clone(), hi: hi.clone() };
+            (Control::Continuous { joints, lo, hi, steps }, space, steps as f64 * dt)
+        }
+        (None, false) => {
+            if let Some(s) = &f.search.stage {
+                return Err(ctx.err(s.span(), "search.stage is for continuous inputs; a primitive's phases set its duration"));
+            }
+            let mut prims = Vec::new();
+            for sp in &f.primitives {
+                let p = sp.get_ref();
+                if prims.iter().any(|q: &Primitive| &q.name == p.name.get_ref()) {
+                    return Err(ctx.err(p.name.span(), format!("duplicate primitive name '{}'", p.name.get_ref())));
+                }
+                if p.phases.is_empty() {
+                    return Err(ctx.err(sp.span(), format!("primitive '{}' has no phases", p.name.get_ref())));
+                }
+                let mut phases = Vec::new();
+                for ph in &p.phases {
+                    let ph_ref = ph.get_ref();
+                    let steps = ctx.steps(&ph_ref.duration, dt, "phase duration")?;
+                    let mut targets = hold.clone();
+                    for (name, v) in &ph_ref.targets {
+                        let j = joint_of(name, v.span())?;
+                        targets[j] = ctx.num(v.get_ref(), v.span(), &format!("target of '{name}'"))?;
+                    }
+                    phases.push(Phase { targets, duration: steps as f64 * dt, steps });
+                }
+                prims.push(Primitive { name: p.name.get_ref().clone(), phases });
+            }
+            let stage = prims.iter().map(|p| p.phases.iter().map(|ph| ph.duration).sum::<f64>()).fold(0.0, f64::max);
+            let space = ControlSpace::Discrete { count: prims.len() };
+            (Control::Discrete { primitives: prims }, space, stage)
+        }
+    };
+
+    let duration = match &f.duration {
+        Some(d) => ctx.positive(d, "duration")?,
+        None => 10.0,
+    };
+
+    // expressions
+    let vars = Vars::new(&figure);
+    let mut compiler = Compiler::new(&vars.schema);
+    let mut lets = Vec::new();
+    for (name, src_e) in &f.lets {
+        compiler.define_let(name, src_e.get_ref()).map_err(|e| {
+            if e.offset == 0 && e.message.contains(name.as_str()) {
+                ctx.err(src_e.span(), format!("let '{name}': {}", e.message))
+            } else {
+                ctx.expr_err(src_e.span(), &format!("let '{name}'"), &e)
+            }
+        })?;
+        lets.push((name.clone(), src_e.get_ref().clone()));
+    }
+    let score = compiler.compile(f.score.get_ref(), Ty::Num).map_err(|e| ctx.expr_err(f.score.span(), "score", &e))?;
+    let mut prune = Vec::new();
+    for (name, src_e) in &f.prune {
+        let expr = compiler.compile(src_e.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(src_e.span(), &format!("prune.{name}"), &e))?;
+        prune.push(Clause { name: name.clone(), expr });
+    }
+
+    Ok(Task {
+        name: f.name,
+        description: f.description,
+        file: file.to_string(),
+        source: src.to_string(),
+        figure,
+        terrain,
+        params,
+        kp,
+        kd,
+        q0,
+        qd0,
+        stage,
+        depth_max,
+        v_retry,
+        duration,
+        control,
+        space,
+        score,
+        prune,
+        lets,
+        vars,
+    })
+}

@@ -1,0 +1,286 @@
+//! A task as a search problem: one stage is the figure simulated under one input, pruned if any
+//! clause holds at any step, scored at its end. Also the replay of a plan's inputs.
+
+use super::vars::Needs;
+use super::{Control, Task};
+use crate::dynamics::{Kinematics, Params, Simulator, State};
+use crate::error::TumbleError;
+use crate::search::{BestFirstPlanner, Budget, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Planner, Problem, Settings};
+
+/// Scores states and checks prune clauses, reading variables from a value slice (indexed by
+/// the task's variable ids). The task's own expressions are one evaluator; the Python binding
+/// supplies another that calls Python functions.
+pub trait Evaluator {
+    /// Variables the score reads.
+    fn score_needs(&self) -> &Needs;
+    /// Variables the prune clauses read.
+    fn prune_needs(&self) -> &Needs;
+    /// f(x) + g(depth): the evaluation without the retry term.
+    fn score(&mut self, vals: &[f64]) -> f64;
+    /// The first prune clause that holds, if any.
+    fn prune(&mut self, vals: &[f64]) -> Option<usize>;
+}
+
+/// The task file's expressions.
+#[derive(Debug, Clone)]
+pub struct ExprEvaluator {
+    score: super::expr::Expr,
+    prune: Vec<super::expr::Expr>,
+    score_needs: Needs,
+    prune_needs: Needs,
+}
+
+impl ExprEvaluator {
+    pub fn new(task: &Task) -> Self {
+        let score_needs = task.vars.needs(task.score.used_vars().iter().copied());
+        let prune_needs = task.vars.needs(task.prune.iter().flat_map(|c| c.expr.used_vars().iter().copied()));
+        ExprEvaluator {
+            score: task.score.clone(),
+            prune: task.prune.iter().map(|c| c.expr.clone()).collect(),
+            score_needs,
+            prune_needs,
+        }
+    }
+}
+
+impl Evaluator for ExprEvaluator {
+    fn score_needs(&self) -> &Needs {
+        &self.score_needs
+    }
+
+    fn prune_needs(&self) -> &Needs {
+        &self.prune_needs
+    }
+
+    #[inline]
+    fn score(&mut self, vals: &[f64]) -> f64 {
+        self.score.eval_num(vals)
+    }
+
+    #[inline]
+    fn prune(&mut self, vals: &[f64]) -> Option<usize> {
+        self.prune.iter().position(|e| e.eval_bool(vals))
+    }
+}
+
+/// A simulator built for a task: its figure, terrain, integration settings and gains.
+pub fn simulator(task: &Task) -> Result<Simulator, TumbleError> {
+    let mut sim = Simulator::new(task.figure.clone(), task.terrain.clone(), Params { ..task.params })?;
+    sim.set_gains(task.kp, task.kd);
+    Ok(sim)
+}
+
+/// The stages of one input: (servo targets for every joint, steps) per phase.
+fn phases<'a>(task: &'a Task, hold: &[f64], input: &Input, buf: &'a mut Vec<f64>) -> Result<Vec<(&'a [f64], usize)>, String> {
+    match (&task.control, input) {
+        (Control::Continuous { joints, steps, .. }, Input::Targets(v)) => {
+            if v.len() != joints.len() {
+                return Err(format!("an input needs {} targets, got {}", joints.len(), v.len()));
+            }
+            buf.clear();
+            buf.extend_from_slice(hold);
+            for (k, &j) in joints.iter().enumerate() {
+                buf[j] = v[k];
+            }
+            Ok(vec![(&buf[..], *steps)])
+        }
+        (Control::Discrete { primitives }, Input::Primitive(k)) => {
+            let p = primitives.get(*k).ok_or_else(|| format!("primitive {k} does not exist ({} primitives)", primitives.len()))?;
+            Ok(p.phases.iter().map(|ph| (&ph.targets[..], ph.steps)).collect())
+        }
+        (Control::Continuous { .. }, Input::Primitive(_)) => Err("this task takes target inputs, not primitives".into()),
+        (Control::Discrete { .. }, Input::Targets(_)) => Err("this task takes primitive inputs, not targets".into()),
+    }
+}
+
+/// The search problem of a task.
+pub struct TaskProblem<'t, E: Evaluator> {
+    task: &'t Task,
+    sim: Simulator,
+    eval: E,
+    kin: Kinematics,
+    vals: Vec<f64>,
+    hold: Vec<f64>,
+    buf: Vec<f64>,
+}
+
+impl<'t, E: Evaluator> TaskProblem<'t, E> {
+    pub fn new(task: &'t Task, eval: E) -> Result<Self, TumbleError> {
+        let sim = simulator(task)?;
+        Ok(TaskProblem {
+            kin: Kinematics::new(&task.figure),
+            vals: vec![0.0; task.vars.len()],
+            hold: task.hold_targets(),
+            buf: Vec::new(),
+            task,
+            sim,
+            eval,
+        })
+    }
+
+    fn check(&mut self, s: &State, targets: &[f64], depth: u32) -> Option<usize> {
+        let fig = &self.task.figure;
+        self.task.vars.fill(self.eval.prune_needs(), fig, self.sim.params().gravity, &mut self.kin, s, targets, depth, &mut self.vals);
+        self.eval.prune(&self.vals)
+    }
+
+    fn score(&mut self, s: &State, targets: &[f64], depth: u32) -> f64 {
+        let fig = &self.task.figure;
+        self.task.vars.fill(self.eval.score_needs(), fig, self.sim.params().gravity, &mut self.kin, s, targets, depth, &mut self.vals);
+        self.eval.score(&self.vals)
+    }
+}
+
+impl<E: Evaluator> Problem for TaskProblem<'_, E> {
+    type State = State;
+
+    fn control_space(&self) -> &ControlSpace {
+        &self.task.space
+    }
+
+    fn clause_names(&self) -> Vec<String> {
+        self.task.clause_names()
+    }
+
+    fn start(&mut self) -> Expansion<State> {
+        let s = match self.sim.state(&self.task.q0, &self.task.qd0) {
+            Ok(s) => s,
+            Err(_) => return Expansion::Failed { steps: 0 },
+        };
+        let hold = self.hold.clone();
+        if let Some(clause) = self.check(&s, &hold, 0) {
+            return Expansion::Pruned { clause, steps: 0 };
+        }
+        let score = self.score(&s, &hold, 0);
+        Expansion::Survived { state: s, score, steps: 0 }
+    }
+
+    fn expand(&mut self, parent: &State, input: &Input, depth: u32) -> Expansion<State> {
+        let mut buf = std::mem::take(&mut self.buf);
+        let task = self.task;
+        let stages = match phases(task, &self.hold, input, &mut buf) {
+            Ok(p) => p.into_iter().map(|(t, n)| (t.to_vec(), n)).collect::<Vec<_>>(),
+            Err(_) => {
+                self.buf = buf;
+                return Expansion::Failed { steps: 0 };
+            }
+        };
+        self.buf = buf;
+        let mut s = parent.clone();
+        let mut steps = 0u64;
+        for (targets, n) in &stages {
+            for _ in 0..*n {
+                steps += 1;
+                if self.sim.step(&mut s, targets).is_err() {
+                    return Expansion::Failed { steps };
+                }
+                if let Some(clause) = self.check(&s, targets, depth) {
+                    return Expansion::Pruned { clause, steps };
+                }
+            }
+        }
+        let last = &stages.last().expect("an input has at least one phase").0;
+        let score = self.score(&s, last, depth);
+        Expansion::Survived { state: s, score, steps }
+    }
+}
+
+/// How to plan a task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanOptions {
+    /// motion length to plan, s
+    pub seconds: f64,
+    pub seed: u64,
+    /// trial budget
+    pub trials: Option<u64>,
+    /// wall-clock budget, s
+    pub time_limit: Option<f64>,
+    /// record every trial for viewers
+    pub trace: bool,
+}
+
+/// Plan a task with the paper's best-first search.
+pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mut RunControl<'_>) -> Result<PlanResult, TumbleError> {
+    if !(opts.seconds.is_finite() && opts.seconds > 0.0) {
+        return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
+    }
+    let settings = Settings {
+        v_retry: task.v_retry,
+        depth_max: task.depth_max,
+        target_depth: task.stages_for(opts.seconds),
+        seed: opts.seed,
+        budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit },
+        trace: opts.trace,
+    };
+    let problem = TaskProblem::new(task, eval)?;
+    BestFirstPlanner::new(settings).plan(problem, control).map_err(|e| TumbleError::input(e.to_string()))
+}
+
+/// Every step of a plan's inputs re-simulated from the start: rows 0..=steps.
+#[derive(Debug, Clone, Default)]
+pub struct Replay {
+    pub t: Vec<f64>,
+    /// rows x nq
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    /// rows x joints: the commanded servo targets in force from each row to the next
+    pub targets: Vec<f64>,
+    /// rows x contact points
+    pub contact: Vec<u8>,
+    /// the row each input's stage starts at
+    pub stage_starts: Vec<usize>,
+    /// the first row where a prune clause held, and the clause
+    pub violation: Option<(usize, usize)>,
+    /// the row where a step was rejected, and why
+    pub fault: Option<(usize, String)>,
+}
+
+/// Re-simulate `inputs` from the task's start, checking the prune clauses at every step as the
+/// search does, and record every state.
+pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Replay, TumbleError> {
+    let mut p = TaskProblem::new(task, eval)?;
+    let mut s = p.sim.state(&task.q0, &task.qd0)?;
+    let mut r = Replay::default();
+    let hold = p.hold.clone();
+    let nj = task.figure.joints.len();
+    if let Some(c) = p.check(&s, &hold, 0) {
+        r.violation = Some((0, c));
+    }
+    let mut buf = Vec::new();
+    for (i, input) in inputs.iter().enumerate() {
+        let depth = i as u32 + 1;
+        let stages: Vec<(Vec<f64>, usize)> = phases(task, &hold, input, &mut buf)
+            .map_err(|m| TumbleError::input(format!("input {i}: {m}")))?
+            .into_iter()
+            .map(|(t, n)| (t.to_vec(), n))
+            .collect();
+        r.stage_starts.push(r.t.len());
+        for (targets, n) in &stages {
+            for _ in 0..*n {
+                r.t.push(s.t);
+                r.q.extend_from_slice(&s.q);
+                r.qd.extend_from_slice(&s.qd);
+                r.targets.extend_from_slice(&targets[..nj]);
+                let res = p.sim.step(&mut s, targets);
+                r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
+                if let Err(f) = res {
+                    r.fault = Some((r.t.len(), f.to_string()));
+                    return Ok(r);
+                }
+                if r.violation.is_none() {
+                    if let Some(c) = p.check(&s, targets, depth) {
+                        r.violation = Some((r.t.len(), c));
+                    }
+                }
+            }
+        }
+    }
+    r.t.push(s.t);
+    r.q.extend_from_slice(&s.q);
+    r.qd.extend_from_slice(&s.qd);
+    let last = r.targets.len().checked_sub(nj).map(|k| r.targets[k..].to_vec()).unwrap_or(hold);
+    r.targets.extend_from_slice(&last);
+    let flags = p.sim.in_contact(&s);
+    r.contact.extend(flags.iter().map(|&b| b as u8));
+    Ok(r)
+}
