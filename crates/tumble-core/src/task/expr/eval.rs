@@ -1,0 +1,520 @@
+//! The compiled form: a flat postfix bytecode for a stack machine whose top of stack lives in a
+//! register. Operands that are variables or constants are fused into the instruction that uses
+//! them (`foot.y < 0.2` is one instruction). Evaluation allocates nothing: the value stack is a
+//! fixed-size array on the native stack, sized from the depth computed at compile time.
+
+use super::check::TNode;
+
+/// A one-argument operation. `Not` works on 0.0 / 1.0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum UnOp {
+    Neg,
+    Abs,
+    Sqrt,
+    Sin,
+    Cos,
+    Tan,
+    Exp,
+    Log,
+    Sign,
+    Floor,
+    /// `x ^ 2`
+    Square,
+    Not,
+}
+
+/// A two-argument operation. Comparisons give 0.0 / 1.0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+    Min,
+    Max,
+    Atan2,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+}
+
+#[inline(always)]
+fn b2f(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// `sign(x)`: -1, 0 or 1; `sign(-0) = -0`, `sign(NaN) = NaN`.
+#[inline]
+pub(crate) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x
+    }
+}
+
+/// `a ^ b`: `a * a` when `b` is exactly 2 (fast and correctly rounded; it agrees with `powf` on
+/// every special value), else `a.powf(b)`.
+#[inline]
+pub(crate) fn pow(a: f64, b: f64) -> f64 {
+    if b == 2.0 {
+        a * a
+    } else {
+        a.powf(b)
+    }
+}
+
+/// `clamp(x, lo, hi)`: `lo` if `x < lo`, else `hi` if `x > hi`, else `x` (so NaN stays NaN; never
+/// panics, unlike `f64::clamp`).
+#[inline]
+pub(crate) fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
+impl UnOp {
+    #[inline(always)]
+    pub(crate) fn apply(self, a: f64) -> f64 {
+        match self {
+            UnOp::Neg => -a,
+            UnOp::Abs => a.abs(),
+            UnOp::Sqrt => a.sqrt(),
+            UnOp::Sin => a.sin(),
+            UnOp::Cos => a.cos(),
+            UnOp::Tan => a.tan(),
+            UnOp::Exp => a.exp(),
+            UnOp::Log => a.ln(),
+            UnOp::Sign => sign(a),
+            UnOp::Floor => a.floor(),
+            UnOp::Square => a * a,
+            UnOp::Not => b2f(a == 0.0),
+        }
+    }
+}
+
+impl BinOp {
+    #[inline(always)]
+    pub(crate) fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            BinOp::Add => a + b,
+            BinOp::Sub => a - b,
+            BinOp::Mul => a * b,
+            BinOp::Div => a / b,
+            BinOp::Pow => pow(a, b),
+            BinOp::Min => a.min(b),
+            BinOp::Max => a.max(b),
+            BinOp::Atan2 => a.atan2(b),
+            BinOp::Lt => b2f(a < b),
+            BinOp::Le => b2f(a <= b),
+            BinOp::Gt => b2f(a > b),
+            BinOp::Ge => b2f(a >= b),
+            BinOp::Eq => b2f(a == b),
+            BinOp::Ne => b2f(a != b),
+        }
+    }
+
+    pub(crate) fn is_comparison(self) -> bool {
+        matches!(
+            self,
+            BinOp::Lt | BinOp::Le | BinOp::Gt | BinOp::Ge | BinOp::Eq | BinOp::Ne
+        )
+    }
+}
+
+/// One instruction. `acc` is the top of the stack; "push v" stores `acc` in the array and sets
+/// `acc = v`; "pop" moves the array's last value back into `acc`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Instr {
+    /// push c
+    Const(f64),
+    /// push vars[i]
+    Var(u32),
+    /// push truthiness of vars[i] as 0.0 / 1.0
+    BoolVar(u32),
+    /// push vars[i] op c
+    VarConst(BinOp, u32, f64),
+    /// push vars[i] op vars[j]
+    VarVar(BinOp, u32, u32),
+    /// acc = op(acc)
+    Un(UnOp),
+    /// b = acc; pop; acc = acc op b
+    Bin(BinOp),
+    /// acc = acc op c
+    BinConst(BinOp, f64),
+    /// acc = c op acc
+    ConstBin(BinOp, f64),
+    /// acc = acc op vars[i]
+    BinVar(BinOp, u32),
+    /// acc = vars[i] op acc
+    VarBin(BinOp, u32),
+    /// hi = acc, lo, x below it: acc = clamp(x, lo, hi), two pops
+    Clamp,
+    /// if acc is false jump (keeping it) else pop
+    AndJump(u32),
+    /// if acc is true jump (keeping it) else pop
+    OrJump(u32),
+    /// c = acc; pop; if c is false jump
+    JumpIfFalse(u32),
+    Jump(u32),
+}
+
+/// Deepest value stack a program may need; deeper programs are refused at compile time.
+pub(crate) const MAX_STACK: usize = 256;
+
+#[derive(Clone, Debug)]
+pub(crate) struct Program {
+    code: Box<[Instr]>,
+    /// Largest number of values live at once (the array size needed).
+    stack: usize,
+}
+
+/// Observes evaluation (for tests); the no-op implementation compiles away.
+pub(crate) trait Tracer {
+    #[inline(always)]
+    fn step(&mut self, _pc: usize) {}
+    #[inline(always)]
+    fn read(&mut self, _var: u32) {}
+}
+
+pub(crate) struct NoTrace;
+impl Tracer for NoTrace {}
+
+#[inline(always)]
+fn load<T: Tracer>(vars: &[f64], i: u32, t: &mut T) -> f64 {
+    t.read(i);
+    match vars.get(i as usize) {
+        Some(&v) => v,
+        None => f64::NAN,
+    }
+}
+
+#[inline(always)]
+fn truthy(v: f64) -> f64 {
+    b2f(v != 0.0 && !v.is_nan())
+}
+
+impl Program {
+    /// Generates code for a checked, folded tree.
+    pub(crate) fn generate(node: &TNode) -> Result<Program, String> {
+        let mut g = Gen {
+            code: Vec::new(),
+            depth: 0,
+            max: 0,
+        };
+        g.gen(node);
+        debug_assert_eq!(g.depth, 1);
+        if g.max > MAX_STACK {
+            return Err(format!(
+                "expression is too complex (it needs {} stack slots, the limit is {MAX_STACK})",
+                g.max
+            ));
+        }
+        Ok(Program {
+            code: g.code.into_boxed_slice(),
+            stack: g.max,
+        })
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.code.len()
+    }
+
+    pub(crate) fn constant(&self) -> Option<f64> {
+        match *self.code {
+            [Instr::Const(c)] => Some(c),
+            _ => None,
+        }
+    }
+
+    #[cfg(test)]
+    pub(crate) fn code(&self) -> &[Instr] {
+        &self.code
+    }
+
+    #[cfg(test)]
+    pub(crate) fn stack(&self) -> usize {
+        self.stack
+    }
+
+    #[inline]
+    pub(crate) fn run(&self, vars: &[f64]) -> f64 {
+        self.run_traced(vars, &mut NoTrace)
+    }
+
+    #[inline]
+    pub(crate) fn run_traced<T: Tracer>(&self, vars: &[f64], t: &mut T) -> f64 {
+        match self.stack {
+            0..=4 => exec::<4, T>(&self.code, vars, t),
+            5..=16 => exec::<16, T>(&self.code, vars, t),
+            17..=64 => exec::<64, T>(&self.code, vars, t),
+            _ => exec::<MAX_STACK, T>(&self.code, vars, t),
+        }
+    }
+}
+
+/// The interpreter. `N >= stack` is guaranteed by `Program::generate`; jumps only go forward
+/// to instruction boundaries, so the loop ends.
+fn exec<const N: usize, T: Tracer>(code: &[Instr], vars: &[f64], t: &mut T) -> f64 {
+    let mut st = [0.0f64; N];
+    let mut sp = 0usize;
+    let mut acc = 0.0f64;
+    let mut pc = 0usize;
+    while let Some(&ins) = code.get(pc) {
+        t.step(pc);
+        pc += 1;
+        match ins {
+            Instr::Const(c) => {
+                st[sp] = acc;
+                sp += 1;
+                acc = c;
+            }
+            Instr::Var(i) => {
+                st[sp] = acc;
+                sp += 1;
+                acc = load(vars, i, t);
+            }
+            Instr::BoolVar(i) => {
+                st[sp] = acc;
+                sp += 1;
+                acc = truthy(load(vars, i, t));
+            }
+            Instr::VarConst(op, i, c) => {
+                st[sp] = acc;
+                sp += 1;
+                acc = op.apply(load(vars, i, t), c);
+            }
+            Instr::VarVar(op, i, j) => {
+                st[sp] = acc;
+                sp += 1;
+                let a = load(vars, i, t);
+                acc = op.apply(a, load(vars, j, t));
+            }
+            Instr::Un(op) => acc = op.apply(acc),
+            Instr::Bin(op) => {
+                sp -= 1;
+                acc = op.apply(st[sp], acc);
+            }
+            Instr::BinConst(op, c) => acc = op.apply(acc, c),
+            Instr::ConstBin(op, c) => acc = op.apply(c, acc),
+            Instr::BinVar(op, i) => acc = op.apply(acc, load(vars, i, t)),
+            Instr::VarBin(op, i) => acc = op.apply(load(vars, i, t), acc),
+            Instr::Clamp => {
+                sp -= 2;
+                acc = clamp(st[sp], st[sp + 1], acc);
+            }
+            Instr::AndJump(to) => {
+                if acc == 0.0 {
+                    pc = to as usize;
+                } else {
+                    sp -= 1;
+                    acc = st[sp];
+                }
+            }
+            Instr::OrJump(to) => {
+                if acc != 0.0 {
+                    pc = to as usize;
+                } else {
+                    sp -= 1;
+                    acc = st[sp];
+                }
+            }
+            Instr::JumpIfFalse(to) => {
+                let c = acc;
+                sp -= 1;
+                acc = st[sp];
+                if c == 0.0 {
+                    pc = to as usize;
+                }
+            }
+            Instr::Jump(to) => pc = to as usize,
+        }
+    }
+    acc
+}
+
+struct Gen {
+    code: Vec<Instr>,
+    /// Values live now / at most.
+    depth: usize,
+    max: usize,
+}
+
+impl Gen {
+    fn push(&mut self, ins: Instr) {
+        self.code.push(ins);
+        self.depth += 1;
+        self.max = self.max.max(self.depth);
+    }
+
+    fn emit(&mut self, ins: Instr) {
+        self.code.push(ins);
+    }
+
+    fn here(&self) -> u32 {
+        self.code.len() as u32
+    }
+
+    fn patch(&mut self, at: usize) {
+        let to = self.here();
+        match &mut self.code[at] {
+            Instr::AndJump(t) | Instr::OrJump(t) | Instr::JumpIfFalse(t) | Instr::Jump(t) => {
+                *t = to
+            }
+            other => unreachable!("patching {other:?}"),
+        }
+    }
+
+    fn gen(&mut self, n: &TNode) {
+        match n {
+            TNode::Num(c) => self.push(Instr::Const(*c)),
+            TNode::Bool(b) => self.push(Instr::Const(b2f(*b))),
+            TNode::Var(i) => self.push(Instr::Var(*i)),
+            TNode::BoolVar(i) => self.push(Instr::BoolVar(*i)),
+            TNode::Un(op, a) => {
+                self.gen(a);
+                self.emit(Instr::Un(*op));
+            }
+            TNode::Bin(op, a, b) => match (&**a, &**b) {
+                (TNode::Var(i), TNode::Num(c)) => self.push(Instr::VarConst(*op, *i, *c)),
+                (TNode::Var(i), TNode::Var(j)) => self.push(Instr::VarVar(*op, *i, *j)),
+                (_, TNode::Num(c)) => {
+                    self.gen(a);
+                    self.emit(Instr::BinConst(*op, *c));
+                }
+                (_, TNode::Var(j)) => {
+                    self.gen(a);
+                    self.emit(Instr::BinVar(*op, *j));
+                }
+                (TNode::Num(c), _) => {
+                    self.gen(b);
+                    self.emit(Instr::ConstBin(*op, *c));
+                }
+                (TNode::Var(i), _) => {
+                    self.gen(b);
+                    self.emit(Instr::VarBin(*op, *i));
+                }
+                _ => {
+                    self.gen(a);
+                    self.gen(b);
+                    self.emit(Instr::Bin(*op));
+                    self.depth -= 1;
+                }
+            },
+            TNode::Clamp(x, lo, hi) => {
+                self.gen(x);
+                self.gen(lo);
+                self.gen(hi);
+                self.emit(Instr::Clamp);
+                self.depth -= 2;
+            }
+            TNode::And(a, b) | TNode::Or(a, b) => {
+                self.gen(a);
+                let j = self.code.len();
+                self.emit(if matches!(n, TNode::And(..)) {
+                    Instr::AndJump(0)
+                } else {
+                    Instr::OrJump(0)
+                });
+                self.depth -= 1;
+                self.gen(b);
+                self.patch(j);
+            }
+            TNode::If(c, a, b) => {
+                self.gen(c);
+                let j_else = self.code.len();
+                self.emit(Instr::JumpIfFalse(0));
+                self.depth -= 1;
+                self.gen(a);
+                let j_end = self.code.len();
+                self.emit(Instr::Jump(0));
+                self.depth -= 1;
+                self.patch(j_else);
+                self.gen(b);
+                self.patch(j_end);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pow_of_two_is_a_square() {
+        for x in [
+            3.0,
+            -3.0,
+            0.1,
+            1e200,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            assert_eq!(pow(x, 2.0).to_bits(), x.powf(2.0).to_bits(), "{x}");
+            assert_eq!(UnOp::Square.apply(x).to_bits(), pow(x, 2.0).to_bits());
+        }
+        assert!(pow(f64::NAN, 2.0).is_nan());
+        assert_eq!(pow(2.0, 0.5), 2f64.sqrt());
+        assert_eq!(
+            pow(-8.0, 1.0 / 3.0).is_nan(),
+            (-8f64).powf(1.0 / 3.0).is_nan()
+        );
+    }
+
+    #[test]
+    fn sign_and_clamp() {
+        assert_eq!(sign(3.0), 1.0);
+        assert_eq!(sign(-0.1), -1.0);
+        assert_eq!(sign(0.0).to_bits(), 0.0f64.to_bits());
+        assert_eq!(sign(-0.0).to_bits(), (-0.0f64).to_bits());
+        assert!(sign(f64::NAN).is_nan());
+        assert_eq!(sign(f64::NEG_INFINITY), -1.0);
+        assert_eq!(clamp(5.0, 0.0, 1.0), 1.0);
+        assert_eq!(clamp(-5.0, 0.0, 1.0), 0.0);
+        assert_eq!(clamp(0.25, 0.0, 1.0), 0.25);
+        assert!(clamp(f64::NAN, 0.0, 1.0).is_nan());
+        // Reversed bounds do not panic.
+        assert_eq!(clamp(0.5, 1.0, 0.0), 1.0);
+    }
+
+    #[test]
+    fn hand_written_program() {
+        // (x + 1) * y with x = vars[0], y = vars[1]
+        let p = Program {
+            code: vec![
+                Instr::VarConst(BinOp::Add, 0, 1.0),
+                Instr::BinVar(BinOp::Mul, 1),
+            ]
+            .into(),
+            stack: 1,
+        };
+        assert_eq!(p.run(&[2.0, 3.0]), 9.0);
+        // Missing variables read as NaN rather than panicking.
+        assert!(p.run(&[]).is_nan());
+    }
+
+    #[test]
+    fn truthiness_of_bool_vars() {
+        assert_eq!(truthy(1.0), 1.0);
+        assert_eq!(truthy(0.0), 0.0);
+        assert_eq!(truthy(-0.0), 0.0);
+        assert_eq!(truthy(2.0), 1.0);
+        assert_eq!(truthy(f64::NAN), 0.0);
+    }
+}
