@@ -13,6 +13,11 @@ from tumble._core import Figure, Terrain, __version__
 from tumble.errors import FigureError, InputError, MotionError, TaskError, TerrainError, TumbleError
 from tumble.resources import builtin_names, load_figure, load_terrain
 from tumble.simulator import Measures, Rollout, Simulator
+from tumble.task import load_task, tasks
+from tumble.motion import Motion
+from tumble.planning import Plan, plan, replay
+from tumble.analysis import summary as analyze
+from tumble._core import Task
 
 __all__ = [
     "__version__",
@@ -21,6 +26,14 @@ __all__ = [
     "Simulator",
     "Rollout",
     "Measures",
+    "Task",
+    "load_task",
+    "tasks",
+    "plan",
+    "Plan",
+    "replay",
+    "Motion",
+    "analyze",
     "load_figure",
     "load_terrain",
     "builtin_names",

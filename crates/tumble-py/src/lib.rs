@@ -12,6 +12,11 @@ use tumble_core::contact::{Ground, Terrain};
 use tumble_core::dynamics::{Integrator, Params, Simulator};
 use tumble_core::error::{ErrorKind, TumbleError};
 use tumble_core::model::{parse_figure, Figure, Root};
+use tumble_core::search::{Control, Input, Progress};
+use tumble_core::task::{self, parse_task, Evaluator, ExprEvaluator, Needs, PlanOptions, Resolver, Task};
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 create_exception!(_core, TumbleErrorPy, PyValueError, "Base class of tumble's errors.");
 create_exception!(_core, FigureError, TumbleErrorPy, "A figure file or figure value is invalid.");
@@ -352,12 +357,324 @@ impl PySimulator {
     }
 }
 
+#[pyclass(name = "Task", module = "tumble._core", frozen)]
+struct PyTask {
+    inner: Task,
+}
+
+#[pymethods]
+impl PyTask {
+    /// Parse a task from TOML source. `base_dir` resolves relative figure and terrain paths;
+    /// `figure` and `terrain`, as (label, source), replace what the task names.
+    #[staticmethod]
+    #[pyo3(signature = (src, file, base_dir=None, figure=None, terrain=None))]
+    fn from_toml(src: &str, file: &str, base_dir: Option<String>, figure: Option<(String, String)>, terrain: Option<(String, String)>) -> PyResult<Self> {
+        let resolver = Resolver { base_dir: base_dir.map(Into::into), figure, terrain };
+        parse_task(src, file, &resolver).map(|inner| PyTask { inner }).map_err(to_py)
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+    #[getter]
+    fn description(&self) -> &str {
+        &self.inner.description
+    }
+    #[getter]
+    fn file(&self) -> &str {
+        &self.inner.file
+    }
+    #[getter]
+    fn source(&self) -> &str {
+        &self.inner.source
+    }
+    #[getter]
+    fn figure(&self) -> PyFigure {
+        PyFigure { inner: self.inner.figure.clone() }
+    }
+    #[getter]
+    fn terrain(&self) -> PyTerrain {
+        PyTerrain { inner: self.inner.terrain.clone() }
+    }
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.params.dt
+    }
+    #[getter]
+    fn integrator(&self) -> &'static str {
+        self.inner.params.integrator.name()
+    }
+    #[getter]
+    fn gains(&self) -> (Option<f64>, Option<f64>) {
+        (self.inner.kp, self.inner.kd)
+    }
+    #[getter]
+    fn q0(&self) -> Vec<f64> {
+        self.inner.q0.clone()
+    }
+    #[getter]
+    fn qd0(&self) -> Vec<f64> {
+        self.inner.qd0.clone()
+    }
+    #[getter]
+    fn stage(&self) -> f64 {
+        self.inner.stage
+    }
+    #[getter]
+    fn depth_max(&self) -> u32 {
+        self.inner.depth_max
+    }
+    #[getter]
+    fn v_retry(&self) -> f64 {
+        self.inner.v_retry
+    }
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+    #[getter]
+    fn score(&self) -> &str {
+        self.inner.score.source()
+    }
+    #[getter]
+    fn prune(&self) -> Vec<(String, String)> {
+        self.inner.prune.iter().map(|c| (c.name.clone(), c.expr.source().to_string())).collect()
+    }
+    #[getter]
+    fn lets(&self) -> Vec<(String, String)> {
+        self.inner.lets.clone()
+    }
+    #[getter]
+    fn variables(&self) -> Vec<String> {
+        self.inner.vars.names()
+    }
+    #[getter]
+    fn input_joints(&self) -> Vec<String> {
+        self.inner.input_joints()
+    }
+    #[getter]
+    fn primitives(&self) -> Vec<String> {
+        self.inner.primitive_names()
+    }
+    /// The control space as JSON: {"continuous": {"lo": [..], "hi": [..]}} or {"discrete": {"count": n}}.
+    #[getter]
+    fn control_space(&self) -> String {
+        serde_json::to_string(&self.inner.space).unwrap_or_default()
+    }
+    fn stages_for(&self, seconds: f64) -> u32 {
+        self.inner.stages_for(seconds)
+    }
+}
+
+/// Scores and prunes with Python callables where given, the task's expressions elsewhere.
+/// Callables receive a dict of every task variable. The first exception stops the plan.
+struct PyEvaluator {
+    base: ExprEvaluator,
+    score: Option<Py<PyAny>>,
+    prune: Option<Vec<Py<PyAny>>>,
+    names: Vec<String>,
+    all: Needs,
+    error: Option<PyErr>,
+    stop: Arc<AtomicBool>,
+}
+
+impl PyEvaluator {
+    fn new(task: &Task, score: Option<Py<PyAny>>, prune: Option<Vec<Py<PyAny>>>, stop: Arc<AtomicBool>) -> Self {
+        PyEvaluator {
+            base: ExprEvaluator::new(task),
+            score,
+            prune,
+            names: task.vars.names(),
+            all: Needs::all(&task.vars),
+            error: None,
+            stop,
+        }
+    }
+
+    fn call(&mut self, f: &Py<PyAny>, vals: &[f64]) -> Option<Py<PyAny>> {
+        if self.error.is_some() {
+            return None;
+        }
+        Python::attach(|py| {
+            let d = PyDict::new(py);
+            for (n, v) in self.names.iter().zip(vals) {
+                d.set_item(n, v).ok()?;
+            }
+            match f.call1(py, (d,)) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    self.error = Some(e);
+                    self.stop.store(true, Ordering::SeqCst);
+                    None
+                }
+            }
+        })
+    }
+
+    fn extract<T: for<'a, 'py> pyo3::FromPyObject<'a, 'py>>(&mut self, r: Py<PyAny>, what: &str) -> Option<T> {
+        Python::attach(|py| match r.bind(py).extract::<T>() {
+            Ok(v) => Some(v),
+            Err(_) => {
+                self.error = Some(TaskErrorType::new_err(format!("the {what} callable must return a {}", std::any::type_name::<T>())));
+                self.stop.store(true, Ordering::SeqCst);
+                None
+            }
+        })
+    }
+}
+
+type TaskErrorType = TaskError;
+
+impl Evaluator for PyEvaluator {
+    fn score_needs(&self) -> &Needs {
+        if self.score.is_some() { &self.all } else { self.base.score_needs() }
+    }
+    fn prune_needs(&self) -> &Needs {
+        if self.prune.is_some() { &self.all } else { self.base.prune_needs() }
+    }
+    fn score(&mut self, vals: &[f64]) -> f64 {
+        let Some(f) = self.score.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) else {
+            return self.base.score(vals);
+        };
+        match self.call(&f, vals) {
+            Some(r) => self.extract::<f64>(r, "score").unwrap_or(f64::NAN),
+            None => f64::NAN,
+        }
+    }
+    fn prune(&mut self, vals: &[f64]) -> Option<usize> {
+        let Some(fs) = self.prune.as_ref().map(|fs| Python::attach(|py| fs.iter().map(|f| f.clone_ref(py)).collect::<Vec<_>>())) else {
+            return self.base.prune(vals);
+        };
+        for (i, f) in fs.iter().enumerate() {
+            let r = self.call(f, vals)?;
+            match self.extract::<bool>(r, "prune") {
+                Some(true) => return Some(i),
+                Some(false) => {}
+                None => return Some(i),
+            }
+        }
+        None
+    }
+}
+
+fn inputs_from_json(s: &str) -> PyResult<Vec<Input>> {
+    serde_json::from_str(s).map_err(|e| MotionError::new_err(format!("inputs: {e}")))
+}
+
+/// Plan a task. Returns a dict: status, infeasible, inputs (JSON), stats (JSON), trace (JSON or
+/// None). Releases the GIL; `progress(dict) -> bool` is called about every 0.1 s (False stops),
+/// and Ctrl-C interrupts.
+#[pyfunction]
+#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None))]
+#[allow(clippy::too_many_arguments)]
+fn plan<'py>(
+    py: Python<'py>,
+    task: &PyTask,
+    seconds: f64,
+    seed: u64,
+    trials: Option<u64>,
+    time_limit: Option<f64>,
+    trace: bool,
+    progress: Option<Py<PyAny>>,
+    score: Option<Py<PyAny>>,
+    prune: Option<Vec<Py<PyAny>>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let t = &task.inner;
+    if let Some(p) = &prune {
+        if p.len() != t.prune.len() {
+            return Err(input_err(format!("prune needs {} callables, one per clause ({}), got {}", t.prune.len(), t.clause_names().join(", "), p.len())));
+        }
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let eval = PyEvaluator::new(t, score, prune, stop.clone());
+    let opts = PlanOptions { seconds, seed, trials, time_limit, trace };
+    let (result, err, signal) = py.detach(move || {
+        let mut signal: Option<PyErr> = None;
+        let mut cb = |p: &Progress| -> bool {
+            Python::attach(|py| {
+                if let Err(e) = py.check_signals() {
+                    signal = Some(e);
+                    return false;
+                }
+                match &progress {
+                    None => true,
+                    Some(f) => {
+                        let d = PyDict::new(py);
+                        let _ = d.set_item("trials", p.trials);
+                        let _ = d.set_item("best_depth", p.best_depth);
+                        let _ = d.set_item("target_depth", p.target_depth);
+                        let _ = d.set_item("committed", p.committed);
+                        let _ = d.set_item("live_nodes", p.live_nodes);
+                        let _ = d.set_item("elapsed", p.elapsed_seconds);
+                        match f.call1(py, (d,)) {
+                            Ok(r) => !matches!(r.bind(py).extract::<bool>(), Ok(false)),
+                            Err(e) => {
+                                signal = Some(e);
+                                false
+                            }
+                        }
+                    }
+                }
+            })
+        };
+        let mut eval = eval;
+        let r = {
+            let mut control = Control::new().with_interrupt(stop).with_progress(&mut cb);
+            task::plan(t, &mut eval, &opts, &mut control)
+        };
+        (r, eval.error.take(), signal)
+    });
+    if let Some(e) = err {
+        return Err(e);
+    }
+    let result = result.map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("status", result.status.as_str())?;
+    d.set_item("infeasible", result.infeasible.as_ref().map(|i| serde_json::to_string(i).unwrap_or_default()))?;
+    d.set_item("inputs", serde_json::to_string(&result.inputs).unwrap_or_default())?;
+    d.set_item("stats", serde_json::to_string(&result.stats).unwrap_or_default())?;
+    d.set_item("trace", result.trace.as_ref().map(|tr| serde_json::to_string(tr).unwrap_or_default()))?;
+    d.set_item("signal", signal.map(|e| e.to_string()))?;
+    Ok(d)
+}
+
+/// Re-simulate a plan's inputs (JSON) from the task's start, every step; returns arrays and
+/// the first prune violation and fault, if any.
+#[pyfunction]
+#[pyo3(signature = (task, inputs, score=None, prune=None))]
+fn replay<'py>(py: Python<'py>, task: &PyTask, inputs: &str, score: Option<Py<PyAny>>, prune: Option<Vec<Py<PyAny>>>) -> PyResult<Bound<'py, PyDict>> {
+    let t = &task.inner;
+    let inputs = inputs_from_json(inputs)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut eval = PyEvaluator::new(t, score, prune, stop);
+    let r = py.detach(|| task::replay(t, &mut eval, &inputs));
+    if let Some(e) = eval.error.take() {
+        return Err(e);
+    }
+    let r = r.map_err(to_py)?;
+    let rows = r.t.len();
+    let (n, nj, nc) = (t.figure.nq(), t.figure.joints.len(), t.figure.contact_points().len());
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_vec(py, r.t))?;
+    d.set_item("q", PyArray1::from_vec(py, r.q).reshape([rows, n])?)?;
+    d.set_item("qd", PyArray1::from_vec(py, r.qd).reshape([rows, n])?)?;
+    d.set_item("targets", PyArray1::from_vec(py, r.targets).reshape([rows, nj])?)?;
+    let contact: Vec<bool> = r.contact.into_iter().map(|c| c != 0).collect();
+    d.set_item("contact", PyArray1::from_vec(py, contact).reshape([rows, nc])?)?;
+    d.set_item("stage_starts", r.stage_starts)?;
+    d.set_item("violation", r.violation.map(|(row, c)| (row, t.prune[c].name.clone())))?;
+    d.set_item("fault", r.fault)?;
+    Ok(d)
+}
+
 /// (name, TOML source) pairs of the built-in figures, terrains and tasks.
 #[pyfunction]
 fn builtins(kind: &str) -> PyResult<Vec<(&'static str, &'static str)>> {
     match kind {
         "figures" => Ok(builtin::FIGURES.to_vec()),
         "terrains" => Ok(builtin::TERRAINS.to_vec()),
+        "tasks" => Ok(builtin::TASKS.to_vec()),
         _ => Err(input_err(format!("unknown kind of built-in '{kind}'"))),
     }
 }
@@ -374,7 +691,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFigure>()?;
     m.add_class::<PyTerrain>()?;
     m.add_class::<PySimulator>()?;
+    m.add_class::<PyTask>()?;
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(replay, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -21,6 +21,21 @@ pub trait Evaluator {
     fn prune(&mut self, vals: &[f64]) -> Option<usize>;
 }
 
+impl<E: Evaluator + ?Sized> Evaluator for &mut E {
+    fn score_needs(&self) -> &Needs {
+        (**self).score_needs()
+    }
+    fn prune_needs(&self) -> &Needs {
+        (**self).prune_needs()
+    }
+    fn score(&mut self, vals: &[f64]) -> f64 {
+        (**self).score(vals)
+    }
+    fn prune(&mut self, vals: &[f64]) -> Option<usize> {
+        (**self).prune(vals)
+    }
+}
+
 /// The task file's expressions.
 #[derive(Debug, Clone)]
 pub struct ExprEvaluator {

@@ -1,0 +1,5 @@
+"""``python -m tumble``: the command line."""
+
+from tumble.cli import main
+
+raise SystemExit(main())

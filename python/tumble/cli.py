@@ -1,0 +1,152 @@
+"""The ``tumble`` command line.
+
+Exit status: 0 success, 1 a check failed (replay), 2 bad input, 3 plan incomplete (the partial
+motion is still written), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_CHECK, EXIT_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit status 2
+        self.print_usage(sys.stderr)
+        print(f"tumble: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_INPUT)
+
+
+def _positive(x: str) -> float:
+    v = float(x)
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {x}")
+    return v
+
+
+def cmd_plan(a: argparse.Namespace) -> int:
+    import tumble
+
+    task = tumble.load_task(a.task)
+    p = tumble.plan(task, seconds=a.seconds, seed=a.seed, trials=a.trials, time_limit=a.time_limit,
+                    trace=a.trace, progress=not a.quiet and sys.stderr.isatty() or a.progress)
+    out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    p.motion.save(out)
+    print(p.summary())
+    print(f"wrote {out}")
+    if p.status == "complete":
+        return EXIT_OK
+    return EXIT_INTERRUPTED if p.status == "interrupted" else EXIT_INCOMPLETE
+
+
+def cmd_replay(a: argparse.Namespace) -> int:
+    import tumble
+
+    m = tumble.Motion.load(a.motion)
+    r = tumble.replay(m)
+    ok = r["identical"] and r["violation"] is None
+    if r["identical"]:
+        print(f"{a.motion}: {r['frames']} frames re-simulated bit for bit from {len(m.inputs)} inputs")
+    elif r["fault"] is not None:
+        print(f"{a.motion}: replay failed at row {r['fault'][0]}: {r['fault'][1]}")
+    else:
+        k, t, what = r["mismatch"]
+        print(f"{a.motion}: replay differs from the stored states at frame {k} (t = {t}) in {what}")
+    if r["violation"] is None:
+        print("no prune clause is violated at any step")
+    else:
+        t, clause = r["violation"]
+        print(f"prune clause '{clause}' holds at t = {t:.3f} s")
+    return EXIT_OK if ok else EXIT_CHECK
+
+
+def cmd_tasks(a: argparse.Namespace) -> int:
+    import tumble
+
+    rows = tumble.tasks()
+    width = max(len(n) for n, _ in rows)
+    for name, desc in rows:
+        print(f"{name:<{width}}  {desc}")
+    return EXIT_OK
+
+
+def cmd_analyze(a: argparse.Namespace) -> int:
+    import tumble
+
+    m = tumble.Motion.load(a.motion)
+    s = tumble.analyze(m)
+    if a.json:
+        print(json.dumps(s, indent=2))
+    else:
+        print(f"{s['name']} ({s['status']}): {s['duration']:.2f} s, {s['stages']} stages")
+        print(f"  distance travelled (centre of mass, x): {s['distance']:+.3f} m")
+        print(f"  total rotation (leg, counter-clockwise): {s['rotation_turns']:+.2f} turns")
+        shares = ", ".join(f"{k} {100 * v:.0f}%" for k, v in s["contact_share"].items())
+        print(f"  time in contact: {shares}")
+    return EXIT_OK
+
+
+def cmd_demo(a: argparse.Namespace) -> int:
+    from tumble.demo import run
+
+    return run(Path(a.output))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="tumble", description="Plan physically simulated dynamic motions (Huang & van de Panne 1996).")
+    from tumble import __version__
+
+    ap.add_argument("--version", action="version", version=f"tumble {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("plan", help="plan a motion for a task and write it")
+    p.add_argument("task", help="a built-in task name (see `tumble tasks`) or a task .toml file")
+    p.add_argument("--seconds", type=_positive, default=None, help="motion length to plan, s (default: the task's)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--trials", type=int, default=None, help="trial budget")
+    p.add_argument("--time-limit", type=_positive, default=None, help="wall-clock budget, s")
+    p.add_argument("--trace", action="store_true", help="record every trial (for the viewer)")
+    p.add_argument("-o", "--output", help="motion file to write (.json or .npz)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--progress", action="store_true", help="a progress bar even when stderr is not a terminal")
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("replay", help="re-simulate a motion and verify it bit for bit")
+    p.add_argument("motion")
+    p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("tasks", help="list the built-in tasks")
+    p.set_defaults(func=cmd_tasks)
+
+    p = sub.add_parser("analyze", help="duration, distance travelled, rotation of a motion")
+    p.add_argument("motion")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("demo", help="the main job: plan a back-flip motion and write it")
+    p.add_argument("-o", "--output", default="out", help="folder to write into (default out/)")
+    p.set_defaults(func=cmd_demo)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from tumble.errors import TumbleError
+
+    try:
+        return args.func(args)
+    except TumbleError as e:
+        print(f"tumble: error: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("tumble: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

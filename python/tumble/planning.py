@@ -1,0 +1,202 @@
+"""Planning: the paper's best-first search over simulated stages, run in Rust."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+from tumble import _core
+from tumble.errors import InputError
+from tumble.motion import DEFAULT_FPS, Motion, build_motion, figure_meta, task_meta
+from tumble.resources import PathLike
+from tumble.task import load_task
+
+#: Keys of the statistics that vary with the machine and are kept out of motion files, so the
+#: same task and seed give a byte-identical file.
+TIMING_KEYS = ("wall_seconds", "expand_seconds")
+
+ScoreFn = Callable[[Mapping[str, float]], float]
+PruneFn = Callable[[Mapping[str, float]], bool]
+
+
+@dataclass
+class Plan:
+    """The outcome of :func:`plan`.
+
+    Attributes:
+        status: ``"complete"``, ``"budget_exhausted"``, ``"interrupted"`` or ``"infeasible"``.
+        stats: trials, survived, pruned (by clause name), failed, trial_depths (the paper's
+            Figure 11), committed, peak_live_nodes, live_nodes, steps, wall_seconds,
+            expand_seconds and sim_share (the share of wall time spent simulating).
+        motion: the planned motion (complete, or the best partial one).
+        inputs: one input per stage.
+        trace: every trial when planned with ``trace=True``, else None.
+    """
+
+    status: str
+    stats: dict
+    motion: Motion
+    inputs: list[dict]
+    trace: dict | None = None
+    infeasible: dict | None = None
+    task: _core.Task | None = field(default=None, repr=False)
+
+    @property
+    def complete(self) -> bool:
+        return self.status == "complete"
+
+    def summary(self) -> str:
+        """One paragraph: what was planned and how the search went."""
+        s = self.stats
+        m = self.motion
+        pruned = ", ".join(f"{k} {v}" for k, v in s["pruned"].items()) or "none"
+        rate = s["trials"] / s["wall_seconds"] if s["wall_seconds"] > 0 else float("inf")
+        return (
+            f"{m.name}: {self.status}, {m.duration:.2f} s planned in {len(self.inputs)} stages "
+            f"from {s['trials']} trials ({rate:,.0f} trials/s, {s['wall_seconds']:.2f} s wall, "
+            f"{100 * s['sim_share']:.0f}% simulating); pruned: {pruned}; failed {s['failed']}; "
+            f"committed {s['committed']} stages; peak live nodes {s['peak_live_nodes']}; "
+            f"{s['steps']:,} simulated steps."
+        )
+
+
+def _stats(raw: str, clause_names: list[str]) -> dict:
+    s = json.loads(raw)
+    by = s.pop("pruned_by_clause")
+    s["pruned"] = {name: (by[i] if i < len(by) else 0) for i, name in enumerate(clause_names)}
+    s["pruned_total"] = sum(by)
+    s["sim_share"] = s["expand_seconds"] / s["wall_seconds"] if s["wall_seconds"] > 0 else 1.0
+    return s
+
+
+def plan(
+    task: _core.Task | PathLike,
+    *,
+    seconds: float | None = None,
+    seed: int = 0,
+    trials: int | None = None,
+    time_limit: float | None = None,
+    trace: bool = False,
+    progress: bool | Callable[[dict], bool | None] = False,
+    score: ScoreFn | None = None,
+    prune: Sequence[PruneFn] | None = None,
+    fps: float = DEFAULT_FPS,
+) -> Plan:
+    """Plan a motion with the best-first search of Huang & van de Panne (1996).
+
+    Args:
+        task: a Task, a built-in task name or a path to a task TOML file.
+        seconds: motion length to plan, s (default: the task's ``duration``).
+        seed: the random seed; a plan is a pure function of (task, seed, trials).
+        trials: a trial budget; ``time_limit``: a wall-clock budget, s. Either ends the plan
+            early with status ``"budget_exhausted"`` and the best partial motion.
+        trace: record every trial (for the viewer's ghost branches).
+        progress: True for a progress bar on stderr, or a callable given a dict (trials,
+            best_depth, target_depth, committed, live_nodes, elapsed) about every 0.1 s;
+            returning False stops the plan (status ``"interrupted"``). Ctrl-C also interrupts.
+        score, prune: Python callables that replace the task's score expression and its prune
+            clauses (one per clause, in order); each is given a dict of every task variable.
+            They run in Python at every simulation step and are much slower than expressions.
+        fps: frame rate of the motion's sampled states.
+
+    >>> p = plan("flip", seconds=2, seed=1)
+    >>> p.status, p.motion.duration
+    ('complete', 2.0)
+    """
+    tk = load_task(task)
+    secs = tk.duration if seconds is None else float(seconds)
+    if not secs > 0:
+        raise InputError(f"seconds must be positive, got {seconds}")
+    if trials is not None and trials < 0:
+        raise InputError("trials must be zero or more")
+    bar = None
+    cb = None
+    if progress is True:
+        from tqdm import tqdm
+
+        target = tk.stages_for(secs)
+        bar = tqdm(total=target, unit="stage", desc=tk.name, leave=False, dynamic_ncols=True)
+
+        def cb(p: dict) -> bool:
+            bar.n = p["best_depth"]
+            rate = p["trials"] / p["elapsed"] if p["elapsed"] > 0 else 0.0
+            bar.set_postfix_str(f"{p['best_depth'] * tk.stage:.1f}/{secs:g} s, {p['trials']} trials, {rate:,.0f}/s")
+            return True
+    elif callable(progress):
+        cb = progress
+    try:
+        r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, list(prune) if prune is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    status = r["status"]
+    if r["signal"] is not None and status != "complete":
+        status = "interrupted"
+    clause_names = [name for name, _ in tk.prune]
+    stats = _stats(r["stats"], clause_names)
+    inputs = json.loads(r["inputs"])
+    saved_stats = {k: v for k, v in stats.items() if k not in TIMING_KEYS + ("sim_share",)}
+    meta = {
+        "format": "tumble-motion",
+        "version": 1,
+        "tumble_version": _core.__version__,
+        "task": task_meta(tk),
+        "figure": figure_meta(tk.figure),
+        "plan": {
+            "planner": "best_first",
+            "seed": seed,
+            "seconds": secs,
+            "trials_budget": trials,
+            "time_limit": time_limit,
+            "status": status,
+            "infeasible": json.loads(r["infeasible"]) if r["infeasible"] else None,
+        },
+        "inputs": inputs,
+        "stats": saved_stats,
+    }
+    tr = json.loads(r["trace"]) if r["trace"] else None
+    if tr is not None:
+        meta["trace"] = tr
+    motion = build_motion(tk, r["inputs"], meta, fps=fps)
+    return Plan(status=status, stats=stats, motion=motion, inputs=inputs, trace=tr,
+                infeasible=meta["plan"]["infeasible"], task=tk)
+
+
+def replay(motion: Motion) -> dict:
+    """Re-simulate a motion from its inputs: whether every stored frame is reproduced bit for
+    bit and no prune clause is ever violated.
+
+    Returns a dict: ``identical`` (bool), ``mismatch`` (first differing frame or None),
+    ``violation`` ((time, clause) or None), ``fault`` (None or (row, reason)), ``frames``.
+    """
+    from tumble.motion import frame_rows
+
+    tk = motion.task
+    r = _core.replay(tk, json.dumps(motion.inputs))
+    every = motion.meta["frames"]["every"]
+    n_steps = len(r["t"]) - 1
+    rows = frame_rows(n_steps, every)
+    import numpy as np
+
+    same_shape = len(rows) == len(motion.t)
+    mismatch = None
+    if same_shape:
+        for name, stored, fresh in (("q", motion.q, r["q"][rows]), ("qd", motion.qd, r["qd"][rows])):
+            eq = np.all(stored == fresh, axis=1)
+            if not eq.all():
+                k = int(np.argmin(eq))
+                mismatch = (k, float(motion.t[k]), name) if mismatch is None or k < mismatch[0] else mismatch
+    else:
+        mismatch = (min(len(rows), len(motion.t)), None, "frame count")
+    violation = None
+    if r["violation"] is not None:
+        row, clause = r["violation"]
+        violation = (float(r["t"][row]), clause)
+    return {
+        "identical": same_shape and mismatch is None and r["fault"] is None,
+        "mismatch": mismatch,
+        "violation": violation,
+        "fault": r["fault"],
+        "frames": len(rows),
+    }

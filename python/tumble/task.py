@@ -1,0 +1,47 @@
+"""Tasks: what motion is wanted, loaded from TOML and checked once in Rust."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from tumble import _core
+from tumble.errors import TaskError
+from tumble.resources import PathLike, builtin_source, builtin_names
+
+
+def load_task(name_or_path: PathLike) -> _core.Task:
+    """Load a task: a built-in name (``"flip"``, ``"cartwheel"``, ``"forward-flip"``, ``"hop"``,
+    ...) or a path to a task TOML file. The figure and terrain it names are resolved as
+    built-ins or relative to the task file's folder.
+
+    >>> task = load_task("flip")
+    >>> task.name, task.stage, task.gains
+    ('flip', 0.2, (200.0, 20.0))
+    """
+    if isinstance(name_or_path, _core.Task):
+        return name_or_path
+    s = os.fspath(name_or_path)
+    if not (s.endswith(".toml") or os.sep in s):
+        src = builtin_source("tasks", s)
+        if src is not None:
+            return _core.Task.from_toml(src, f"<builtin task {s}>")
+    path = Path(s)
+    if not path.is_file():
+        known = ", ".join(builtin_names("tasks"))
+        raise TaskError(f"no built-in task or file named '{s}' (built-ins: {known})")
+    try:
+        src = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise TaskError(f"{path}: cannot read: {e}") from None
+    return _core.Task.from_toml(src, str(path), base_dir=str(path.parent))
+
+
+def task_from_sources(source: str, file: str, figure: tuple[str, str], terrain: tuple[str, str] | None) -> _core.Task:
+    """Rebuild a task from the sources a motion file carries."""
+    return _core.Task.from_toml(source, file, figure=figure, terrain=terrain)
+
+
+def tasks() -> list[tuple[str, str]]:
+    """(name, description) of every built-in task."""
+    return [(name, load_task(name).description) for name in builtin_names("tasks")]
