@@ -7,11 +7,16 @@ motion is still written), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
 
 EXIT_OK, EXIT_CHECK, EXIT_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+#: Modules that add subcommands: each has ``register(subparsers)``; a command's function takes
+#: the parsed arguments and returns an exit status.
+COMMAND_MODULES: list[str] = []
 
 
 class _Parser(argparse.ArgumentParser):
@@ -127,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("motion")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_analyze)
+
+    for module in COMMAND_MODULES:
+        importlib.import_module(module).register(sub)
 
     p = sub.add_parser("demo", help="the main job: plan a back-flip motion and write it")
     p.add_argument("-o", "--output", default="out", help="folder to write into (default out/)")
