@@ -1,0 +1,91 @@
+"""The command line: outputs and exit statuses (0 ok, 1 check failed, 2 bad input,
+3 incomplete, 130 interrupted)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+import tumble
+
+
+def run(*args, cwd=None, timeout=120):
+    return subprocess.run([sys.executable, "-m", "tumble", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout)
+
+
+def test_tasks_lists_one_line_per_builtin():
+    r = run("tasks")
+    assert r.returncode == 0
+    names = [line.split()[0] for line in r.stdout.splitlines()]
+    assert {"cartwheel", "flip", "forward-flip", "hop"} <= set(names)
+
+
+def test_plan_writes_a_motion_and_a_summary(tmp_path):
+    out = tmp_path / "f.json"
+    r = run("plan", "flip", "--seconds", "2", "--seed", "1", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "flip: complete, 2.00 s planned in 10 stages" in r.stdout
+    assert f"wrote {out}" in r.stdout
+    m = tumble.Motion.load(out)
+    assert m.status == "complete" and m.meta["plan"]["seed"] == 1
+    r = run("replay", str(out))
+    assert r.returncode == 0
+    assert "bit for bit" in r.stdout and "no prune clause is violated" in r.stdout
+    r = run("analyze", str(out))
+    assert r.returncode == 0 and "2.00 s" in r.stdout
+    r = run("analyze", str(out), "--json")
+    assert json.loads(r.stdout)["duration"] == pytest.approx(2.0)
+
+
+def test_python_dash_m_and_the_entry_point_agree(tmp_path):
+    r = subprocess.run(["tumble", "tasks"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout == run("tasks").stdout
+
+
+def test_an_incomplete_plan_exits_3_and_still_writes_the_partial_motion(tmp_path):
+    out = tmp_path / "partial.json"
+    r = run("plan", "hop", "--seconds", "30", "--trials", "25", "-o", str(out))
+    assert r.returncode == 3, r.stderr
+    assert "budget_exhausted" in r.stdout
+    m = tumble.Motion.load(out)
+    assert m.status == "budget_exhausted" and 0 < len(m.inputs)
+
+
+def test_bad_input_exits_2_with_one_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\nfigure = "acrobot"\nscore = "depth +"\n[start]\nq = [0, 0, 1.5, 0]\n[inputs]\nwaist = [-1, 1]\n')
+    r = run("plan", str(bad))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"tumble: error: {bad}:3:"), r.stderr
+    for args in (["plan", "nosuchtask"], ["replay", str(tmp_path / "missing.json")], ["plan", "flip", "--seconds", "-1"]):
+        r = run(*args)
+        assert r.returncode == 2, (args, r.stderr)
+        assert "error" in r.stderr
+
+
+def test_a_tampered_motion_fails_replay_with_exit_1(tmp_path):
+    out = tmp_path / "f.json"
+    assert run("plan", "flip", "--seconds", "1", "-o", str(out)).returncode == 0
+    d = json.loads(out.read_text())
+    d["frames"]["qd"][50][1] *= 1.0000001
+    out.write_text(json.dumps(d))
+    r = run("replay", str(out))
+    assert r.returncode == 1 and "differs" in r.stdout
+
+
+def test_ctrl_c_interrupts_with_130_and_writes_the_partial_motion(tmp_path):
+    out = tmp_path / "long.json"
+    p = subprocess.Popen([sys.executable, "-m", "tumble", "plan", "hop", "--seconds", "100000", "-o", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130, stderr
+    assert "interrupted" in stdout
+    assert tumble.Motion.load(out).status == "interrupted"
