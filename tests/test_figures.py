@@ -399,13 +399,11 @@ def test_builtin_label_names_a_builtin_in_errors():
         tumble.Figure.from_toml("name = 1", "<builtin figure x>")
 
 
-@pytest.mark.xfail(reason="BUG model/file.rs:220: [root] pin is not checked for finite values", strict=False)
 def test_non_finite_pin_is_refused(write_toml):
     with pytest.raises(tumble.FigureError, match="pin"):
         tumble.load_figure(write_toml(BASE + '\n[root]\nkind = "pinned"\npin = [nan, 0.0]\n'))
 
 
-@pytest.mark.xfail(reason="BUG model/file.rs:356: [limit_spring] values are not checked", strict=False)
 def test_negative_limit_spring_is_refused(write_toml):
     with pytest.raises(tumble.FigureError, match="stiffness"):
         tumble.load_figure(write_toml(BASE + "\n[limit_spring]\nstiffness = -1.0\ndamping = 50.0\n"))

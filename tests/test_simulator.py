@@ -105,7 +105,6 @@ def test_dt_must_be_positive(dt):
         tumble.Simulator("acrobot", dt=dt)
 
 
-@pytest.mark.xfail(reason="BUG dynamics/simulator.rs:138 set_gains (and tumble-py lib.rs:237): kp/kd overrides are not checked", strict=False)
 @pytest.mark.parametrize("kp", [-5.0, float("nan"), float("inf")])
 def test_bad_gain_override_is_refused(kp):
     with pytest.raises(tumble.InputError, match="kp"):
@@ -265,7 +264,6 @@ def test_a_figure_without_joints(write_toml):
     assert qdd[0] == pytest.approx(-3.0 * G * 1.0 / (3.0 * 4.0 / 3.0), rel=1e-12)
 
 
-@pytest.mark.xfail(reason="BUG python/tumble/simulator.py rollout: 1-D targets of a joint-less figure become one row of many columns", strict=False)
 def test_one_dimensional_targets_for_a_figure_without_joints(write_toml):
     r = tumble.Simulator(write_toml(ROD)).rollout([0.0], [0.0], np.zeros(5))
     assert r.q.shape == (6, 1)

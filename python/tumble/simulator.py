@@ -75,6 +75,9 @@ class Simulator:
         kp: float | None = None,
         kd: float | None = None,
     ) -> None:
+        for name, g in (("kp", kp), ("kd", kd)):
+            if g is not None and not (np.isfinite(g) and g >= 0):
+                raise InputError(f"{name} must be a finite number of zero or more, got {g}")
         self.figure = as_figure(figure)
         self.terrain = as_terrain(terrain)
         self._sim = _core.Simulator(self.figure, self.terrain, dt, integrator, kp, kd)
@@ -110,7 +113,11 @@ class Simulator:
         qd0 = self._vec(qd0, "qd0")
         tg = np.asarray(targets, dtype=np.float64)
         if tg.ndim == 1:
-            tg = tg.reshape(-1, 1) if len(self.figure.joint_names) == 1 else tg.reshape(1, -1)
+            if len(self.figure.joint_names) > 1:
+                raise InputError(
+                    f"targets must be a 2-D array (steps, {len(self.figure.joint_names)}) for a figure with several joints"
+                )
+            tg = tg.reshape(-1, 1)
         if tg.ndim != 2:
             raise InputError(f"targets must be a 2-D array (steps, n_joints), got shape {tg.shape}")
         r = self._sim.rollout(q0, qd0, np.ascontiguousarray(tg))

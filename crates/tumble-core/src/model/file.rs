@@ -17,7 +17,7 @@ struct FigureFile {
     #[serde(default)]
     root: Option<Spanned<RootFile>>,
     #[serde(default)]
-    limit_spring: Option<LimitSpringFile>,
+    limit_spring: Option<Spanned<LimitSpringFile>>,
     #[serde(rename = "link", default)]
     links: Vec<Spanned<LinkFile>>,
     #[serde(rename = "joint", default)]
@@ -217,7 +217,13 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
                     }
                     Root::Free
                 }
-                "pinned" => Root::Pinned { at: rf.pin.unwrap_or([0.0, 0.0]) },
+                "pinned" => {
+                    let at = rf.pin.unwrap_or([0.0, 0.0]);
+                    if !(at[0].is_finite() && at[1].is_finite()) {
+                        return Err(ctx.err(r.span(), "root: pin must be finite"));
+                    }
+                    Root::Pinned { at }
+                }
                 other => {
                     return Err(ctx.err(
                         rf.kind.span(),
@@ -353,8 +359,16 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         points.push(Point { name: p.name.get_ref().clone(), link, at_local, contact: p.contact });
     }
 
-    let limit_spring = match f.limit_spring {
-        Some(l) => LimitSpring { stiffness: l.stiffness, damping: l.damping },
+    let limit_spring = match &f.limit_spring {
+        Some(sl) => {
+            let l = sl.get_ref();
+            for (what, v) in [("stiffness", l.stiffness), ("damping", l.damping)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(ctx.err(sl.span(), format!("limit_spring: {what} must be zero or more, got {v}")));
+                }
+            }
+            LimitSpring { stiffness: l.stiffness, damping: l.damping }
+        }
         None => LimitSpring { stiffness: 2000.0, damping: 50.0 },
     };
     Ok(Figure {
