@@ -48,7 +48,7 @@ mod tests {
         };
         let sp = LimitSpring { stiffness: 100.0, damping: 10.0 };
         assert_eq!(limit_torque(&j, &sp, 0.0, 5.0), 0.0);
-        assert_eq!(limit_torque(&j, &sp, 1.1, 0.0), 100.0 * -0.1 + 0.0);
+        assert!((limit_torque(&j, &sp, 1.1, 0.0) + 10.0).abs() < 1e-12);
         // moving back into range fast: damping would pull outward, so nothing
         assert_eq!(limit_torque(&j, &sp, 1.01, -10.0), 0.0);
         assert!(limit_torque(&j, &sp, -1.2, 0.0) > 0.0);
