@@ -1,0 +1,273 @@
+"""What every drawing shares: a figure's drawable skeleton, its poses from ``q``, the terrain's
+outline over a window, and the palette.
+
+A figure is drawn as its links' axes: link ``i`` from its proximal end ``(0, 0)`` to
+``(length, 0)`` in its own frame (docs/figures.md), plus a stub to any joint or point off the
+axis. The ends of those segments and the named points are the skeleton's *nodes*; nodes that
+always coincide (the leg's far end, the body's near end and the point ``joint`` of the acrobot)
+are merged, so the acrobot has three nodes: foot, joint, head.
+
+Forward kinematics (the same as the core's, docs/figures.md):
+
+    angle[root] = theta,            origin[root] = (x, y)   (or the pin)
+    angle[c]    = angle[p] + phi_j, origin[c]    = origin[p] + R(angle[p]) at_j
+    world(link, a) = origin[link] + R(angle[link]) a
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Colours (RGB hex) shared by the film strips, animations, plots and the player.
+PALETTE = {
+    "background": "#ffffff",
+    "sky": "#f7f9fc",
+    "figure": "#1b2a41",
+    "figure_light": "#a9b4c4",
+    "contact": "#e03a2f",
+    "com": "#1f9e89",
+    "ground_line": "#6b5a48",
+    "ground_fill": "#e8e0d2",
+    "tick": "#b3a58f",
+    "text": "#333333",
+    "explored": "#3d7dd8",
+    "pruned": "#e4572e",
+    "commanded": "#e4572e",
+    "actual": "#1b2a41",
+}
+
+
+def rgb(name_or_hex: str) -> tuple[int, int, int]:
+    """(r, g, b) 0-255 of a palette name or a ``#rrggbb`` colour."""
+    h = PALETTE.get(name_or_hex, name_or_hex).lstrip("#")
+    return int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16)
+
+
+def mix(a: str, b: str, s: float) -> str:
+    """The colour a fraction ``s`` of the way from ``a`` to ``b``, as ``#rrggbb``."""
+    ca, cb = np.array(rgb(a), float), np.array(rgb(b), float)
+    c = np.round(ca + (cb - ca) * float(s)).astype(int)
+    return "#%02x%02x%02x" % tuple(c)
+
+
+@dataclass(frozen=True)
+class Skeleton:
+    """The drawable structure of a figure.
+
+    Attributes:
+        nodes: (link index, local position) of each node.
+        segments: node index pairs to draw as lines (one per link axis, plus off-axis stubs).
+        segment_links: the link each segment belongs to.
+        names: the named point of each node, or None.
+        contact_nodes: the node of each contact point, in the order of ``Motion.contact``'s
+            columns.
+    """
+
+    links: tuple
+    joints: tuple
+    pin: tuple[float, float] | None
+    nodes: tuple[tuple[int, tuple[float, float]], ...]
+    segments: tuple[tuple[int, int], ...]
+    segment_links: tuple[int, ...]
+    names: tuple[str | None, ...]
+    contact_nodes: tuple[int, ...]
+
+    @classmethod
+    def from_figure(cls, figure) -> "Skeleton":
+        d = figure.to_dict() if hasattr(figure, "to_dict") else figure
+        links = tuple(d["links"])
+        joints = tuple(d["joints"])
+        pin = tuple(d["pinned"]) if d.get("pinned") is not None else None
+        raw: list[tuple[int, tuple[float, float]]] = []
+        raw_names: list[str | None] = []
+        raw_segments: list[tuple[int, int, int]] = []  # node, node, link
+
+        def add(link: int, at, name: str | None = None) -> int:
+            raw.append((link, (float(at[0]), float(at[1]))))
+            raw_names.append(name)
+            return len(raw) - 1
+
+        for i, link in enumerate(links):
+            a, b = add(i, (0.0, 0.0)), add(i, (link["length"], 0.0))
+            raw_segments.append((a, b, i))
+        for j in joints:
+            at = j["at"]
+            if abs(at[1]) > 1e-12:
+                s = min(max(at[0], 0.0), links[j["parent"]]["length"])
+                raw_segments.append((add(j["parent"], (s, 0.0)), add(j["parent"], at), j["parent"]))
+        point_raw = []
+        for p in d["points"]:
+            k = add(p["link"], p["at"], p["name"])
+            point_raw.append((p, k))
+            at = p["at"]
+            if abs(at[1]) > 1e-12:
+                s = min(max(at[0], 0.0), links[p["link"]]["length"])
+                raw_segments.append((add(p["link"], (s, 0.0)), k, p["link"]))
+
+        # Merge nodes that coincide in two unrelated poses: they coincide in every pose.
+        proto = cls(links, joints, pin, tuple(raw), (), (), tuple(raw_names), ())
+        rng = np.random.default_rng(7)
+        probe = proto.nodes_at(rng.uniform(-2.0, 2.0, size=(2, len(d["coord_names"]))))
+        keep: list[int] = []  # raw index of each merged node
+        to_node: list[int] = []  # merged node of each raw node
+        names: list[str | None] = []
+        for k in range(len(raw)):
+            same = [n for n, r in enumerate(keep) if np.all(np.abs(probe[:, k] - probe[:, r]) < 1e-9)]
+            if same:
+                n = same[0]
+                names[n] = names[n] or raw_names[k]
+            else:
+                keep.append(k)
+                names.append(raw_names[k])
+                n = len(keep) - 1
+            to_node.append(n)
+        segments: list[tuple[int, int]] = []
+        seg_links: list[int] = []
+        for a, b, link in raw_segments:
+            seg = (to_node[a], to_node[b])
+            if seg[0] != seg[1] and seg not in segments:
+                segments.append(seg)
+                seg_links.append(link)
+        contact = tuple(to_node[k] for p, k in point_raw if p["contact"])
+        return cls(links, joints, pin, tuple(raw[k] for k in keep), tuple(segments), tuple(seg_links),
+                   tuple(names), contact)
+
+    @property
+    def link_names(self) -> list[str]:
+        return [link["name"] for link in self.links]
+
+    def link_frames(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Origins (frames, links, 2) and absolute angles (frames, links) of every link."""
+        q = np.atleast_2d(np.asarray(q, dtype=np.float64))
+        f, n = len(q), len(self.links)
+        origin = np.zeros((f, n, 2))
+        angle = np.zeros((f, n))
+        root = next(i for i, link in enumerate(self.links) if link["parent_joint"] is None)
+        if self.pin is None:
+            origin[:, root] = q[:, 0:2]
+            angle[:, root] = q[:, 2]
+        else:
+            origin[:, root] = self.pin
+            angle[:, root] = q[:, 0]
+        done = {root}
+        while len(done) < n:
+            progressed = False
+            for j in self.joints:
+                p, c = j["parent"], j["child"]
+                if p in done and c not in done:
+                    ca, sa = np.cos(angle[:, p]), np.sin(angle[:, p])
+                    ax, ay = j["at"]
+                    origin[:, c, 0] = origin[:, p, 0] + ca * ax - sa * ay
+                    origin[:, c, 1] = origin[:, p, 1] + sa * ax + ca * ay
+                    angle[:, c] = angle[:, p] + q[:, j["coord"]]
+                    done.add(c)
+                    progressed = True
+            if not progressed:
+                raise ValueError("the figure's links are not a tree hanging from the root")
+        return origin, angle
+
+    def nodes_at(self, q) -> np.ndarray:
+        """World positions (frames, nodes, 2) of the nodes in the poses ``q`` (frames, nq)."""
+        origin, angle = self.link_frames(q)
+        out = np.zeros((len(origin), len(self.nodes), 2))
+        for k, (link, (ax, ay)) in enumerate(self.nodes):
+            ca, sa = np.cos(angle[:, link]), np.sin(angle[:, link])
+            out[:, k, 0] = origin[:, link, 0] + ca * ax - sa * ay
+            out[:, k, 1] = origin[:, link, 1] + sa * ax + ca * ay
+        return out
+
+    def node_of(self, point: str) -> int:
+        """The node of a named point."""
+        return self.names.index(point)
+
+
+#: Length of the cosmetic foot, m.
+FOOT = 0.14
+
+
+def cosmetic_foot(sk: Skeleton, q) -> np.ndarray | None:
+    """A short foot at a free figure's root point when that point touches the ground: drawn
+    square to the root link, pointing forward (+x when the link stands up). Like the paper's
+    Figure 1, it is cosmetic: the simulated foot is a single point. None when there is none."""
+    root = next(i for i, link in enumerate(sk.links) if link["parent_joint"] is None)
+    base = [n for n, (link, at) in enumerate(sk.nodes) if link == root and at == (0.0, 0.0)]
+    if sk.pin is not None or not base or base[0] not in sk.contact_nodes:
+        return None
+    origin, angle = sk.link_frames(q)
+    heel = origin[:, root]
+    a = angle[:, root]
+    toe = heel + FOOT * np.stack([np.sin(a), -np.cos(a)], axis=1)
+    return np.stack([heel, toe], axis=1)
+
+
+def terrain_outline(terrain, x0: float, x1: float) -> np.ndarray:
+    """The terrain's surface over [x0, x1] as a polyline (n, 2): the vertices inside the window
+    and the surface heights at its two ends (walls keep both of their vertices)."""
+    pts = [(float(x), float(y)) for x, y in terrain.points]
+    inner = [p for p in pts if x0 < p[0] < x1]
+    return np.array([(x0, terrain.height(x0)), *inner, (x1, terrain.height(x1))], dtype=np.float64)
+
+
+def sample_times(t: np.ndarray, every: float) -> np.ndarray:
+    """Frame indices nearest to t[0], t[0] + every, ... up to the last frame."""
+    t = np.asarray(t, dtype=np.float64)
+    if len(t) == 0:
+        return np.zeros(0, dtype=np.int64)
+    n = int(np.floor((t[-1] - t[0]) / every + 1e-9)) + 1
+    want = t[0] + every * np.arange(n)
+    idx = np.searchsorted(t, want)
+    idx = np.clip(idx, 0, len(t) - 1)
+    prev = np.clip(idx - 1, 0, len(t) - 1)
+    better = np.abs(t[prev] - want) <= np.abs(t[idx] - want)
+    return np.where(better, prev, idx).astype(np.int64)
+
+
+def ground_below(terrain, nodes: np.ndarray) -> float:
+    """The lowest terrain height under any of the nodes (..., 2)."""
+    xs = np.unique(np.round(nodes[..., 0].ravel(), 3))
+    if len(xs) > 400:
+        xs = np.linspace(xs.min(), xs.max(), 400)
+    return float(min(terrain.height(float(x)) for x in xs))
+
+
+@dataclass
+class Scene:
+    """A motion ready to draw: its skeleton, the nodes and centre of mass of every frame, the
+    contact flags and the terrain."""
+
+    name: str
+    t: np.ndarray
+    skeleton: Skeleton
+    nodes: np.ndarray  # (frames, nodes, 2), m
+    com: np.ndarray  # (frames, 2), m
+    contact: np.ndarray  # (frames, contact points), bool
+    terrain: object
+    foot: np.ndarray | None = None  # (frames, 2, 2): the cosmetic foot's heel and toe, m
+
+    @classmethod
+    def of(cls, motion) -> "Scene":
+        sk = Skeleton.from_figure(motion.figure)
+        contact = np.asarray(motion.contact, dtype=bool).reshape(len(motion.t), -1)
+        return cls(motion.name, np.asarray(motion.t), sk, sk.nodes_at(motion.q), motion.point("com"), contact,
+                   motion.terrain, cosmetic_foot(sk, motion.q))
+
+    @property
+    def grounded(self) -> bool:
+        """Whether the figure can touch the terrain (it has contact points). A figure that
+        cannot is drawn without it: the ground would only mislead."""
+        return len(self.skeleton.contact_nodes) > 0
+
+    @property
+    def pin(self) -> tuple[float, float] | None:
+        return self.skeleton.pin
+
+    def floor(self, nodes: np.ndarray, drop: float = 2.0) -> float:
+        """The bottom of a view of these nodes: the lowest node or the terrain under them,
+        whichever is lower, but never more than ``drop`` metres below the lowest node (a pit
+        is cut off, not drawn whole). Without contact points, the lowest node."""
+        low = float(nodes[..., 1].min())
+        if not self.grounded:
+            return low
+        return min(low, max(ground_below(self.terrain, nodes), low - drop))
