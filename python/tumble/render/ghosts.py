@@ -18,8 +18,10 @@ half pruned and half explored where there are enough; every branch is sampled ev
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -107,7 +109,7 @@ def ghost_branches(motion, *, per_stage: int = 12, sample: float = 0.02, skeleto
     end_t = float(motion.t[-1]) if len(motion.t) else 0.0
     prune = list(task.prune)
     every = max(1, int(round(sample / task.dt)))
-    windows, branches = [], []
+    windows, jobs = [], []
     for depth in sorted(by_depth):
         cands = by_depth[depth]
         chosen_child = on_path[depth + 1] if depth + 1 < len(on_path) else None
@@ -121,17 +123,26 @@ def ghost_branches(motion, *, per_stage: int = 12, sample: float = 0.02, skeleto
         t1 = starts[depth + 1] if depth + 1 < len(starts) else (end_t if t0 is not None else None)
         win = {"depth": depth, "t0": t0, "t1": t1, "trials": len(by_depth[depth]),
                "pruned": sum(c["outcome"]["kind"] == "pruned" for c in by_depth[depth]), "shown": 0}
-        for c in picked:
-            b = _branch(task, sk, c, _path_inputs(c["parent"], parent_of, input_of), every, prune)
-            if b is None:
-                continue
-            b["sibling"] = c["parent"] == here
-            if win["t0"] is None:
-                win["t0"] = b["t0"]
-                win["t1"] = b["t0"] + task.stage
-            branches.append(b)
-            win["shown"] += 1
         windows.append(win)
+        jobs += [(win, c, c["parent"] == here) for c in picked]
+
+    def simulate(job):
+        _, c, _ = job
+        return _branch(task, sk, c, _path_inputs(c["parent"], parent_of, input_of), every, prune)
+
+    # Each replay releases the GIL: run them on every core, keep the order.
+    with ThreadPoolExecutor(max_workers=min(8, os.cpu_count() or 1)) as pool:
+        results = list(pool.map(simulate, jobs))
+    branches = []
+    for (win, _, sibling), b in zip(jobs, results):
+        if b is None:
+            continue
+        b["sibling"] = sibling
+        if win["t0"] is None:
+            win["t0"] = b["t0"]
+            win["t1"] = b["t0"] + task.stage
+        branches.append(b)
+        win["shown"] += 1
     return {"per_stage": per_stage, "sample": every * task.dt, "windows": windows, "branches": branches}
 
 
