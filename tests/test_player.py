@@ -171,6 +171,12 @@ def test_scrubbing_to_the_middle_shows_the_middle_frame(open_page, pages, traced
     assert s["contact"] == dict(zip(traced.contact_names, map(bool, traced.contact[mid])))
     p.wait_until(f"document.getElementById('clock').textContent.includes('{traced.t[mid]:.2f} / ')")
     assert f"{traced.t[mid]:.2f} / {traced.duration:.2f} s" in p.page.locator("#clock").text_content()
+    # and the canvas shows that frame's pose: the middle of the body is inked
+    p.js("player.setGhosts(false)")
+    img = p.screenshot()
+    x, y = 0.5 * (traced.point("joint")[mid] + traced.point("head")[mid])
+    u, v = p.js(f"player.toCanvas({x}, {y})")
+    assert np.abs(img[int(round(v)), int(round(u))].astype(int) - FIGURE_RGB).max() < 40
 
 
 def test_the_screenshot_has_the_figure_where_the_motion_says(open_page, pages, traced):
