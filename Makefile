@@ -8,7 +8,7 @@ PIP ?= $(PYTHON) -m pip
 install:
 	$(PIP) install --quiet '.[test]'
 
-# The main job: plan a motion and write it (and, once rendering lands, look at it).
+# The main job: plan a back-flip motion, verify it, and write it with its player, GIF and film strip.
 demo: install
 	$(PYTHON) -m tumble demo
 
