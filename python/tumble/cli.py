@@ -16,7 +16,7 @@ EXIT_OK, EXIT_CHECK, EXIT_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED = 0, 1, 2, 3,
 
 #: Modules that add subcommands: each has ``register(subparsers)``; a command's function takes
 #: the parsed arguments and returns an exit status.
-COMMAND_MODULES: list[str] = ["tumble.render.commands"]
+COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.commands"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -82,17 +82,14 @@ def cmd_tasks(a: argparse.Namespace) -> int:
 
 def cmd_analyze(a: argparse.Namespace) -> int:
     import tumble
+    from tumble.analysis import analyze, describe
 
     m = tumble.Motion.load(a.motion)
-    s = tumble.analyze(m)
+    s = analyze(m, full_rate=not a.frames)
     if a.json:
         print(json.dumps(s, indent=2))
     else:
-        print(f"{s['name']} ({s['status']}): {s['duration']:.2f} s, {s['stages']} stages")
-        print(f"  distance travelled (centre of mass, x): {s['distance']:+.3f} m")
-        print(f"  total rotation (leg, counter-clockwise): {s['rotation_turns']:+.2f} turns")
-        shares = ", ".join(f"{k} {100 * v:.0f}%" for k, v in s["contact_share"].items())
-        print(f"  time in contact: {shares}")
+        print(describe(s))
     return EXIT_OK
 
 
@@ -128,9 +125,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("tasks", help="list the built-in tasks")
     p.set_defaults(func=cmd_tasks)
 
-    p = sub.add_parser("analyze", help="duration, distance travelled, rotation of a motion")
+    p = sub.add_parser("analyze", help="contacts, flights, somersaults, cartwheels and hops of a motion")
     p.add_argument("motion")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="the whole analysis as JSON")
+    p.add_argument("--frames", action="store_true", help="analyse the stored frames, not the full-rate replay")
     p.set_defaults(func=cmd_analyze)
 
     for module in COMMAND_MODULES:

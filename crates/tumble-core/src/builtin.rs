@@ -13,6 +13,8 @@ pub const TERRAINS: &[(&str, &str)] = &[("flat", include_str!("../../../terrains
 pub const TASKS: &[(&str, &str)] = &[
     ("cartwheel", include_str!("../../../tasks/cartwheel.toml")),
     ("flip", include_str!("../../../tasks/flip.toml")),
+    ("double-flip", include_str!("../../../tasks/double-flip.toml")),
+    ("triple-flip", include_str!("../../../tasks/triple-flip.toml")),
     ("forward-flip", include_str!("../../../tasks/forward-flip.toml")),
     ("hop", include_str!("../../../tasks/hop.toml")),
 ];

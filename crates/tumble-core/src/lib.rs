@@ -1,6 +1,7 @@
 //! tumble-core: planar articulated figures, their dynamics on terrain, the task language and
 //! the best-first planner of Huang & van de Panne (1996). Pure Rust, no Python.
 
+pub mod analysis;
 pub mod builtin;
 pub mod contact;
 pub mod dynamics;

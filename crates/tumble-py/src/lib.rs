@@ -695,6 +695,37 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(replay, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
+}
+
+/// Analyse a sampled motion of a task's figure on its terrain: `t` (rows,), `q` and `qd`
+/// (rows, nq), `contact` (rows, contact points) flags; `settings` is a JSON object of analysis
+/// settings (defaults for what it leaves out). Returns the analysis as JSON. Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (task, t, q, qd, contact, settings=None))]
+fn analyze<'py>(
+    py: Python<'py>,
+    task: &PyTask,
+    t: PyReadonlyArray1<'py, f64>,
+    q: PyReadonlyArray2<'py, f64>,
+    qd: PyReadonlyArray2<'py, f64>,
+    contact: PyReadonlyArray2<'py, bool>,
+    settings: Option<&str>,
+) -> PyResult<String> {
+    use tumble_core::analysis::{self, Samples, Settings};
+    let settings: Settings = match settings {
+        Some(s) => serde_json::from_str(s).map_err(|e| input_err(format!("analysis settings: {e}")))?,
+        None => Settings::default(),
+    };
+    let (t, q, qd) = (vec_of(&t)?, q.as_array().iter().copied().collect::<Vec<f64>>(), qd.as_array().iter().copied().collect::<Vec<f64>>());
+    let contact: Vec<u8> = contact.as_array().iter().map(|&c| c as u8).collect();
+    let tk = &task.inner;
+    let r = py.detach(|| {
+        let samples = Samples { t: &t, q: &q, qd: &qd, contact: &contact };
+        analysis::analyze(&tk.figure, &tk.terrain, &samples, &settings)
+    });
+    let a = r.map_err(to_py)?;
+    serde_json::to_string(&a).map_err(|e| input_err(format!("analysis: {e}")))
 }

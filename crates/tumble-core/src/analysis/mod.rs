@@ -1,0 +1,191 @@
+//! Motion analysis: what a sampled motion did, in the terms of the paper's Section 4 — contact
+//! timelines, flights, somersaults with their direction and turns, cartwheels and hops.
+//!
+//! Definitions (docs/analysis.md gives them with their reasons):
+//! - in contact: a contact point's flag in the samples, as the simulator records it (the point
+//!   penetrates the terrain);
+//! - orientation: the root link's absolute angle theta (counter-clockwise, rad), read from q,
+//!   which the integrator keeps continuous, so it needs no unwrapping;
+//! - a flight: a run of samples with no point in contact lasting at least `min_flight`; shorter
+//!   runs are bounces and belong to the stance around them; a stance is what lies between flights;
+//! - a flight's rotation: theta at its landing sample minus theta at its first airborne sample, in
+//!   turns (counter-clockwise positive); its travel: the centre of mass's x displacement likewise;
+//! - a somersault: a flight that lands on exactly the points it took off from and turns at least
+//!   `somersault_turns`; its turns are the nearest whole number (1 single, 2 double, 3 triple);
+//! - facing: a planar figure cannot turn around, so it faces one way for the whole motion: the
+//!   direction of its net travel (the centre of mass's x displacement, first sample to last), or
+//!   +x when the net travel per second of motion is under `min_speed`. A back flip turns the head backwards: counter-clockwise
+//!   when facing +x, clockwise when facing -x; a forward flip the other way;
+//! - a cartwheel: support alternating between two ends (foot and head), the other contact points
+//!   (the joint) never touching;
+//! - a hop: a flight between two stances on the hop point (the foot) alone.
+
+mod cartwheel;
+mod contact;
+mod hop;
+mod rotation;
+mod series;
+#[cfg(test)]
+mod tests;
+
+use serde::{Deserialize, Serialize};
+
+use crate::contact::Terrain;
+use crate::error::TumbleError;
+use crate::model::Figure;
+
+pub use cartwheel::Cartwheel;
+pub use contact::{Flight, PointContact, Stance};
+pub use hop::{Hop, Hops};
+pub use rotation::{Direction, Somersault, Somersaults};
+
+use series::Series;
+
+/// A sampled motion: `rows` samples of time, coordinates, velocities and contact flags.
+#[derive(Debug, Clone, Copy)]
+pub struct Samples<'a> {
+    /// time of each row, s, non-decreasing
+    pub t: &'a [f64],
+    /// rows x nq, row-major
+    pub q: &'a [f64],
+    /// rows x nq, row-major
+    pub qd: &'a [f64],
+    /// rows x contact points (the figure's contact-point order), non-zero = in contact
+    pub contact: &'a [u8],
+}
+
+impl<'a> Samples<'a> {
+    /// The samples of a replay: every simulation step.
+    pub fn of_replay(r: &'a crate::task::Replay) -> Samples<'a> {
+        Samples { t: &r.t, q: &r.q, qd: &r.qd, contact: &r.contact }
+    }
+}
+
+/// Thresholds and names the analyses use; every field has a default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Settings {
+    /// shortest time with no point in contact that counts as a flight, s
+    pub min_flight: f64,
+    /// least rotation of a flight that counts as a somersault, turns
+    pub somersault_turns: f64,
+    /// least net travel per second of motion that sets the facing, m/s (below it the figure
+    /// faces +x)
+    pub min_speed: f64,
+    /// longest gap between a back flip's landing and the next somersault's take-off for the
+    /// pair to count as "a back flip followed immediately by a forward flip", s
+    pub follow_within: f64,
+    /// the point hops are made on (default: `foot` if the figure has it, else the first contact point)
+    pub hop_point: Option<String>,
+    /// the two ends a cartwheel alternates between (default: `foot` and `head` if the figure has
+    /// them, else the first and last contact points)
+    pub ends: Option<[String; 2]>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings { min_flight: 0.02, somersault_turns: 0.5, min_speed: 0.1, follow_within: 3.0, hop_point: None, ends: None }
+    }
+}
+
+/// The range of one joint's angle over the motion, rad.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JointRange {
+    pub name: String,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// Everything the analysis found. Times in s, distances in m, rotations in turns
+/// (counter-clockwise positive).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Analysis {
+    /// last sample time minus the first
+    pub duration: f64,
+    pub samples: usize,
+    /// the median time between samples
+    pub dt: f64,
+    /// the orientation the rotations measure
+    pub orientation: String,
+    /// net rotation of the orientation, first sample to last
+    pub rotation: f64,
+    /// net x displacement of the centre of mass
+    pub travel: f64,
+    /// +1 (faces +x) or -1 (faces -x)
+    pub facing: i8,
+    /// "travel" when the net travel set the facing, "default" when it was too slow to (`min_speed`)
+    pub facing_from: String,
+    pub contacts: Vec<PointContact>,
+    pub flights: Vec<Flight>,
+    /// runs with no point in contact shorter than `min_flight`
+    pub bounces: usize,
+    pub stances: Vec<Stance>,
+    /// the largest |rotation| of any flight
+    pub max_flight_rotation: f64,
+    pub somersaults: Somersaults,
+    /// None when the figure has fewer than two contact points
+    pub cartwheel: Option<Cartwheel>,
+    /// None when the figure has no contact point
+    pub hops: Option<Hops>,
+    pub joints: Vec<JointRange>,
+    pub settings: Settings,
+}
+
+/// Analyse a sampled motion of `figure` on `terrain`.
+pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settings: &Settings) -> Result<Analysis, TumbleError> {
+    check_settings(settings)?;
+    let s = Series::new(figure, terrain, samples)?;
+    let n = s.rows();
+
+    let contacts = contact::per_point(&s);
+    let (flights, bounces) = contact::flights(&s, settings.min_flight);
+    let stances = contact::stances(&s, &flights);
+    let max_flight_rotation = flights.iter().map(|f| f.rotation.abs()).fold(0.0, f64::max);
+
+    let travel = s.com_x[n - 1] - s.com_x[0];
+    let duration = s.t[n - 1] - s.t[0];
+    let (facing, facing_from) = if duration > 0.0 && travel.abs() >= settings.min_speed * duration { (if travel > 0.0 { 1 } else { -1 }, "travel") } else { (1, "default") };
+    let somersaults = rotation::somersaults(&flights, facing, settings);
+
+    let cartwheel = cartwheel::ends(&s, settings)?.map(|ends| cartwheel::analyze(&s, ends));
+    let hops = hop::point(&s, settings)?.map(|p| hop::analyze(&s, p, &flights, &stances));
+
+    let joints = figure
+        .joints
+        .iter()
+        .map(|j| {
+            let (min, max) = (0..n).map(|i| samples.q[i * s.nq + j.coord]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            JointRange { name: j.name.clone(), min, max }
+        })
+        .collect();
+
+    Ok(Analysis {
+        duration,
+        samples: n,
+        dt: s.median_dt(),
+        orientation: format!("theta: the absolute angle of the root link '{}'", figure.links[0].name),
+        rotation: s.turns(0, n - 1),
+        travel,
+        facing,
+        facing_from: facing_from.to_string(),
+        contacts,
+        flights,
+        bounces,
+        stances,
+        max_flight_rotation,
+        somersaults,
+        cartwheel,
+        hops,
+        joints,
+        settings: settings.clone(),
+    })
+}
+
+fn check_settings(s: &Settings) -> Result<(), TumbleError> {
+    for (name, v) in [("min_flight", s.min_flight), ("somersault_turns", s.somersault_turns), ("min_speed", s.min_speed), ("follow_within", s.follow_within)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(TumbleError::input(format!("analysis setting {name} must be a number >= 0, got {v}")));
+        }
+    }
+    Ok(())
+}

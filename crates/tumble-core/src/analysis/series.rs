@@ -1,0 +1,146 @@
+//! The per-sample quantities every analysis reads, computed once from the samples: the
+//! orientation, the centre of mass, each contact point's position and clearance, contact sets.
+
+use std::f64::consts::TAU;
+
+use super::Samples;
+use crate::contact::Terrain;
+use crate::dynamics::Kinematics;
+use crate::error::TumbleError;
+use crate::model::Figure;
+
+/// A set of contact points, bit k for the figure's k-th contact point.
+pub(super) type Mask = u64;
+
+pub(super) struct Series {
+    pub nq: usize,
+    pub t: Vec<f64>,
+    /// root link angle, rad
+    pub theta: Vec<f64>,
+    /// centre of mass x, m
+    pub com_x: Vec<f64>,
+    /// contact point names, in the figure's contact order
+    pub names: Vec<String>,
+    /// per contact point: world x of every row, m
+    pub px: Vec<Vec<f64>>,
+    /// per contact point: height above the terrain below it of every row, m
+    pub clearance: Vec<Vec<f64>>,
+    /// the contact set of every row
+    pub mask: Vec<Mask>,
+}
+
+impl Series {
+    pub fn new(fig: &Figure, terrain: &Terrain, s: &Samples<'_>) -> Result<Series, TumbleError> {
+        let nq = fig.nq();
+        let cps = fig.contact_points();
+        let nc = cps.len();
+        let n = s.t.len();
+        if n == 0 {
+            return Err(TumbleError::input("a motion to analyse needs at least one sample"));
+        }
+        if nc > Mask::BITS as usize {
+            return Err(TumbleError::input(format!("the analysis handles at most {} contact points, the figure has {nc}", Mask::BITS)));
+        }
+        for (what, len, want) in [("q", s.q.len(), n * nq), ("qd", s.qd.len(), n * nq), ("contact", s.contact.len(), n * nc)] {
+            if len != want {
+                return Err(TumbleError::input(format!("{what} must have {n} rows of {} values ({want} in all), got {len}", want / n)));
+            }
+        }
+        if s.t.iter().chain(s.q).chain(s.qd).any(|v| !v.is_finite()) {
+            return Err(TumbleError::input("t, q and qd must be finite"));
+        }
+        if let Some(i) = (1..n).find(|&i| s.t[i] < s.t[i - 1]) {
+            return Err(TumbleError::input(format!("t must never decrease (row {i}: {} after {})", s.t[i], s.t[i - 1])));
+        }
+
+        let th = fig.theta_index();
+        let mut kin = Kinematics::new(fig);
+        let mut series = Series {
+            nq,
+            t: s.t.to_vec(),
+            theta: Vec::with_capacity(n),
+            com_x: Vec::with_capacity(n),
+            names: cps.iter().map(|&p| fig.points[p].name.clone()).collect(),
+            px: vec![Vec::with_capacity(n); nc],
+            clearance: vec![Vec::with_capacity(n); nc],
+            mask: Vec::with_capacity(n),
+        };
+        for i in 0..n {
+            let (q, qd) = (&s.q[i * nq..(i + 1) * nq], &s.qd[i * nq..(i + 1) * nq]);
+            kin.update(fig, q, qd);
+            series.theta.push(q[th]);
+            series.com_x.push(kin.total_com(fig).0[0]);
+            let mut m: Mask = 0;
+            for (k, &p) in cps.iter().enumerate() {
+                let at = kin.point(fig.points[p].link, fig.points[p].at_local);
+                series.px[k].push(at[0]);
+                series.clearance[k].push(at[1] - terrain.height(at[0]));
+                if s.contact[i * nc + k] != 0 {
+                    m |= 1 << k;
+                }
+            }
+            series.mask.push(m);
+        }
+        Ok(series)
+    }
+
+    pub fn rows(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Time row `i` stands for: from t[i] to t[i + 1] (the last row: none).
+    pub fn weight(&self, i: usize) -> f64 {
+        if i + 1 < self.t.len() {
+            self.t[i + 1] - self.t[i]
+        } else {
+            0.0
+        }
+    }
+
+    /// The time span of rows a..b (b exclusive): t[a] to t[b], or to the last row's time.
+    pub fn span(&self, a: usize, b: usize) -> [f64; 2] {
+        [self.t[a], self.t[b.min(self.rows() - 1)]]
+    }
+
+    /// Rotation from row a to row b, turns (counter-clockwise positive).
+    pub fn turns(&self, a: usize, b: usize) -> f64 {
+        (self.theta[b] - self.theta[a]) / TAU
+    }
+
+    pub fn median_dt(&self) -> f64 {
+        let mut d: Vec<f64> = self.t.windows(2).map(|w| w[1] - w[0]).collect();
+        if d.is_empty() {
+            return 0.0;
+        }
+        d.sort_by(f64::total_cmp);
+        d[d.len() / 2]
+    }
+
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    pub fn names_of(&self, m: Mask) -> Vec<String> {
+        (0..self.names.len()).filter(|k| m & (1 << k) != 0).map(|k| self.names[k].clone()).collect()
+    }
+}
+
+/// Maximal runs a..b (b exclusive) of rows where `pred` holds.
+pub(super) fn runs(n: usize, pred: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for i in 0..n {
+        match (pred(i), start) {
+            (true, None) => start = Some(i),
+            (false, Some(a)) => {
+                out.push((a, i));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(a) = start {
+        out.push((a, n));
+    }
+    out
+}

@@ -1,0 +1,50 @@
+"""`tumble reproduce`: run the paper's experiments over the seeds and write the report."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+#: Seeds of the report, and of --quick.
+FULL_SEEDS = list(range(1, 11))
+QUICK_SEEDS = [1, 2, 3]
+
+
+def _count(x: str) -> int:
+    v = int(x)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {x}")
+    return v
+
+
+def cmd_reproduce(a: argparse.Namespace) -> int:
+    from tumble.experiments import Context, run_all
+    from tumble.experiments.report import VERDICT, claims_of, write
+
+    seeds = list(range(1, a.seeds + 1)) if a.seeds else (QUICK_SEEDS if a.quick else FULL_SEEDS)
+    ctx = Context(seeds=seeds, quick=a.quick, out=Path(a.output))
+    command = "tumble reproduce" + (" --quick" if a.quick else "") + f" -o {a.output}" + (f" --seeds {a.seeds}" if a.seeds else "")
+    command += "".join(f" --only {n}" for n in a.only or [])
+    t0 = time.perf_counter()
+    done = run_all(ctx, a.only)
+    paths = write(ctx, done, command, time.perf_counter() - t0)
+    claims = claims_of(done)
+    for c in claims:
+        print(f"[{VERDICT[c.holds]:>3}] {c.claim}\n       {c.measured}")
+    held = sum(c.holds is True for c in claims)
+    print(f"{held} of {len(claims)} claims hold; wrote {paths['markdown']} and {paths['html']}")
+    return 0 if held == len(claims) else 1
+
+
+def register(sub) -> None:
+    p = sub.add_parser("reproduce", help="run the paper's experiments over 10 seeds and write a report",
+                       description="Plan every experiment of the paper's Section 4 on 10 seeds, analyse the motions and "
+                                   "write report.md and report.html (one row per claim, Figures 9 and 11, the "
+                                   "difficulty table) with the pictures beside them. Exit status 1 when a claim "
+                                   "does not hold.")
+    p.add_argument("--quick", action="store_true", help="3 seeds and shorter motions (about a minute); for tests")
+    p.add_argument("-o", "--output", default="reproduction", help="folder to write into (default reproduction/)")
+    p.add_argument("--seeds", type=_count, default=None, help="use seeds 1..N instead")
+    p.add_argument("--only", action="append", metavar="EXPERIMENT", help="run only this experiment (repeatable)")
+    p.set_defaults(func=cmd_reproduce)

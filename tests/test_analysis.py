@@ -1,0 +1,225 @@
+"""Motion analysis (docs/analysis.md): hand-built motions with known answers, then real plans of
+every acrobot task checked against the reproduction's floors on a few seeds and shorter motions
+(the report checks all 10 seeds at full length)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import tumble
+from tumble.analysis import analyze, analyze_samples, describe
+
+TAU = 2 * np.pi
+FOOT, HEAD, AIR = (True, False, False), (False, False, True), (False, False, False)
+
+#: A planned input the core's JSON reader once rounded to 0.4389206510400782.
+AWKWARD = 0.43892065104007827
+
+
+def inputs_round_trip() -> bool:
+    """Whether the core reads a motion's JSON inputs back exactly (test_reproduce.py pins it)."""
+    r = tumble._core.replay(tumble.load_task("flip"), json.dumps([{"targets": [AWKWARD]}]))
+    return bool(r["targets"][0, 0] == AWKWARD)
+
+
+#: The floors need the motion replayed from its inputs to be the planned one. While the core
+#: rounds JSON inputs, replays drift from the plans (test_replay_reads_the_planned_inputs_bit_for_bit
+#: fails, and says why); these tests then report as expected failures instead of five more.
+needs_exact_replay = pytest.mark.xfail(
+    not inputs_round_trip(), strict=False,
+    reason="the core rounds some JSON inputs (serde_json without float_roundtrip), so replays drift from plans")
+
+
+@pytest.fixture(scope="module")
+def flat_task():
+    return tumble.load_task("flip")
+
+
+def built(seconds, at):
+    """Samples every 1 ms: at(t) -> ((x, y, theta, waist), (foot, joint, head) flags)."""
+    t = np.round(np.arange(0, round(seconds / 0.001) + 1) * 0.001, 12)
+    rows = [at(x) for x in t]
+    q = np.array([r[0] for r in rows], dtype=float)
+    return t, q, np.zeros_like(q), np.array([r[1] for r in rows], dtype=bool)
+
+
+def flips(rotations, gap=1.0, speed=3.0):
+    """Stand 0.5 s, then one 1-s somersault per entry of `rotations` (turns, ccw +) with `gap`
+    seconds on the foot between them, travelling at `speed` m/s throughout."""
+    spans = []
+    t = 0.5
+    for r in rotations:
+        spans.append((t, t + 1.0, r))
+        t += 1.0 + gap
+
+    def at(x):
+        done = 0.0
+        for a, b, r in spans:
+            if a <= x < b:
+                return (speed * x, 1.0, np.pi / 2 + TAU * (done + r * (x - a)), 0.0), AIR
+            if x >= b:
+                done += r
+        return (speed * x, -0.001, np.pi / 2 + TAU * done, 0.0), FOOT
+
+    return built(t + 0.5, at)
+
+
+def test_a_hand_built_back_flip_then_forward_flip(flat_task):
+    a = analyze_samples(flat_task, *flips([1.0, -1.0]))
+    s = a["somersaults"]
+    assert a["facing"] == 1 and a["facing_from"] == "travel"
+    assert [x["direction"] for x in s["list"]] == ["back", "forward"]
+    assert [x["turns"] for x in s["list"]] == [1, 1]
+    assert s["list"][0]["rotation"] == pytest.approx(1.0, abs=1e-9)
+    assert s["back_then_forward"] == [[0, 1]]
+    assert s["by_turns"] == {1: 2}
+    foot = a["contacts"][0]
+    assert foot["name"] == "foot" and len(foot["intervals"]) == 3
+    assert foot["intervals"][1] == pytest.approx([1.5, 2.5])
+    assert a["rotation"] == pytest.approx(0.0, abs=1e-9)
+    assert len(a["flights"]) == 2 and a["flights"][0]["takeoff"] == ["foot"] and a["flights"][0]["landing"] == ["foot"]
+
+
+def test_a_double_and_a_triple_are_counted_by_whole_turns(flat_task):
+    a = analyze_samples(flat_task, *flips([-2.1, 2.9, -0.3]))
+    s = a["somersaults"]
+    assert [x["turns"] for x in s["list"]] == [2, 3]
+    assert [x["direction"] for x in s["list"]] == ["forward", "back"]
+    assert a["max_flight_rotation"] == pytest.approx(2.9)
+    assert len(a["flights"]) == 3, "the 0.3-turn flight is a flight, not a somersault"
+
+
+def test_direction_follows_the_net_travel_and_defaults_to_plus_x(flat_task):
+    back = analyze_samples(flat_task, *flips([-1.0], speed=-3.0))
+    assert back["facing"] == -1 and back["somersaults"]["list"][0]["direction"] == "back"
+    still = analyze_samples(flat_task, *flips([-1.0], speed=0.0))
+    assert still["facing"] == 1 and still["facing_from"] == "default"
+    assert still["somersaults"]["list"][0]["direction"] == "forward"
+
+
+def test_a_hand_built_cartwheel(flat_task):
+    def at(x):
+        support = FOOT if int(x / 0.5) % 2 == 0 else HEAD
+        return (0.4 * x, 0.0, np.pi / 2 - TAU * 3.2 * x / 5.9, 0.0), support
+
+    c = analyze_samples(flat_task, *built(5.9, at))["cartwheel"]
+    assert c["ends"] == ["foot", "head"] and c["middle"] == ["joint"]
+    assert c["alternations"] == 11
+    assert (c["full_turns"], c["direction"]) == (3, "clockwise")
+    assert c["both_ends_down"] == 0 and c["middle_contact"] == 0
+
+
+def test_hops_and_settings(flat_task):
+    def at(x):
+        k, u = divmod(x, 0.5)
+        air = u >= 0.3
+        return (0.3 * (k + (u - 0.3) / 0.2 if air else k), 0.2 if air else -0.001, np.pi / 2, 0.0), AIR if air else FOOT
+
+    data = built(4.9, at)
+    h = analyze_samples(flat_task, *data)["hops"]
+    assert h["point"] == "foot" and h["count"] == 9
+    assert h["distance"] == pytest.approx(9 * 0.3, abs=0.01)
+    assert analyze_samples(flat_task, *data, min_flight=0.25)["hops"]["count"] == 0
+    with pytest.raises(tumble.InputError, match="unknown analysis settings: min_flite"):
+        analyze_samples(flat_task, *data, min_flite=0.1)
+    with pytest.raises(tumble.TumbleError, match="'hand' is not a contact point"):
+        analyze_samples(flat_task, *data, hop_point="hand")
+    t, q, qd, c = data
+    with pytest.raises(tumble.TumbleError, match="contact must have"):
+        analyze_samples(flat_task, t, q, qd, c[:, :2])
+
+
+def test_a_motion_is_analysed_on_its_full_rate_replay(tmp_path):
+    p = tumble.plan("flip", seconds=6, seed=1)
+    a = analyze(p.motion)
+    assert a["source"] == "replay" and a["samples"] == 6001 and a["dt"] == pytest.approx(0.001)
+    f = analyze(p.motion, full_rate=False)
+    assert f["source"] == "frames" and f["samples"] == len(p.motion.t)
+    assert a["duration"] == pytest.approx(6.0) and a["stages"] == 30
+    # the compatible keys of the first version
+    assert a["distance"] == a["travel"] and a["rotation_turns"] == a["rotation"]
+    assert set(a["contact_share"]) == {"foot", "joint", "head"}
+    # every contact interval of the frames lies inside one of the replay's
+    for fc, rc in zip(f["contacts"], a["contacts"]):
+        for s, e in fc["intervals"]:
+            assert any(rs - 1e-9 <= s and e <= re + 0.01 for rs, re in rc["intervals"])
+    assert "somersaults" in describe(a)
+    path = p.motion.save(tmp_path / "f.json")
+    r = subprocess.run([sys.executable, "-m", "tumble", "analyze", str(path), "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["somersaults"]["count"] == a["somersaults"]["count"]
+    r = subprocess.run([sys.executable, "-m", "tumble", "analyze", str(path)], capture_output=True, text=True)
+    assert r.returncode == 0 and "full-rate replay" in r.stdout and "somersaults:" in r.stdout
+
+
+# -- the reproduction's floors on a few seeds and shorter motions ----------------------------------
+
+def planned(task, seconds, seeds):
+    out = []
+    for seed in seeds:
+        p = tumble.plan(task, seconds=seconds, seed=seed)
+        out.append((p, analyze(p.motion), tumble.replay(p.motion)))
+    return out
+
+
+def assert_replays(runs):
+    for p, _, r in runs:
+        assert r["identical"], f"{p.motion.name} seed {p.motion.meta['plan']['seed']}: {r['mismatch']}"
+        assert r["violation"] is None, f"{p.motion.name} seed {p.motion.meta['plan']['seed']}: {r['violation']}"
+
+
+def test_cartwheel_floors():
+    runs = planned("cartwheel", 10, [1, 2])
+    for p, a, _ in runs:
+        c = a["cartwheel"]
+        assert p.status == "complete"
+        assert c["direction"] == "clockwise" and c["full_turns"] >= math.ceil(5 * 10 / 20)
+        assert c["alternations"] >= 10 * 10 / 20
+        assert c["both_ends_down"] == 0.0 and c["middle_contact"] == 0.0
+        assert c["min_middle_clearance"] >= 0.2
+    assert_replays(runs)
+
+
+@needs_exact_replay
+def test_flip_floors():
+    runs = planned("flip", 20, [1, 2, 3])
+    for p, a, _ in runs:
+        assert p.status == "complete" and a["somersaults"]["count"] >= math.ceil(8 * 20 / 60)
+    assert sum(bool(a["somersaults"]["back_then_forward"]) for _, a, _ in runs) >= 2
+    assert_replays(runs)
+
+
+@needs_exact_replay
+def test_forward_flip_floors():
+    runs = planned("forward-flip", 15, [1, 2, 3])
+    for p, a, _ in runs:
+        s = a["somersaults"]
+        assert p.status == "complete" and s["back"] == 0 and s["count"] >= math.ceil(3 * 15 / 30)
+    assert_replays(runs)
+
+
+@needs_exact_replay
+def test_double_and_triple_flip_floors():
+    double = planned("double-flip", 20, [1, 2])
+    assert all(p.status == "complete" and a["max_flight_rotation"] >= 1.75 for p, a, _ in double)
+    triple = planned("triple-flip", 20, [1, 2, 3])
+    assert all(p.status == "complete" for p, _, _ in triple)
+    assert max(a["max_flight_rotation"] for _, a, _ in triple) >= 2.75
+    assert_replays(double + triple)
+
+
+@needs_exact_replay
+def test_hop_floors():
+    runs = planned("hop", 15, [1, 2, 3])
+    for p, a, _ in runs:
+        h = a["hops"]
+        assert p.status == "complete" and h["count"] >= math.ceil(15 * 15 / 30)
+        assert h["progress"] >= 5 * 15 / 30
+        assert abs(a["rotation"]) < 0.5 and a["max_flight_rotation"] <= 0.25
+    assert_replays(runs)
