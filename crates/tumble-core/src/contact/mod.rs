@@ -56,6 +56,32 @@ pub fn contact_force(g: &Ground, pen: Option<Penetration>, p: V2, v: V2, anchor:
     [f_n * n[0] + f_t * t[0], f_n * n[1] + f_t * t[1]]
 }
 
+/// `contact_force` on level ground (normal (0, 1), tangent (1, 0)), given the penetration
+/// depth (None when above the ground): the same equations with the zero terms left out.
+#[inline(always)]
+pub fn contact_force_level(g: &Ground, depth: Option<f64>, p: V2, v: V2, anchor: &mut Anchor, update: bool) -> V2 {
+    let Some(depth) = depth else {
+        if update {
+            anchor.active = false;
+        }
+        return [0.0, 0.0];
+    };
+    let f_n = (g.stiffness * depth - g.damping * v[1]).max(0.0);
+    let a = if anchor.active { anchor.at } else { p };
+    let mut f_t = -g.tangential_stiffness * (p[0] - a[0]) - g.tangential_damping * v[0];
+    let cap = g.friction * f_n;
+    let mut a_new = a;
+    if f_t.abs() > cap {
+        f_t = cap.copysign(f_t);
+        let s = if g.tangential_stiffness > 0.0 { f_t / g.tangential_stiffness } else { 0.0 };
+        a_new = [p[0] + s, p[1]];
+    }
+    if update {
+        *anchor = Anchor { active: true, at: a_new };
+    }
+    [f_t, f_n]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,6 +125,25 @@ mod tests {
         let f = contact_force(&g, pen(0.01), [0.001, -0.01], [0.0, 0.0], &mut b, true);
         assert!((f[0] + g.tangential_stiffness * 0.001).abs() < 1e-9);
         assert_eq!(b.at, [0.0, -0.01]);
+    }
+
+    #[test]
+    fn the_level_ground_force_is_the_general_one() {
+        let g = Ground { friction: 0.6, ..Ground::default() };
+        for (d, p, v, anchor) in [
+            (0.01, [0.3, -0.01], [0.2, -0.5], Anchor { active: true, at: [0.29, -0.01] }),
+            (0.002, [0.3, -0.002], [3.0, 0.1], Anchor { active: true, at: [0.0, -0.002] }),
+            (0.002, [0.3, -0.002], [-3.0, 9.0], Anchor::default()),
+        ] {
+            let (mut a, mut b) = (anchor, anchor);
+            let f = contact_force(&g, pen(d), p, v, &mut a, true);
+            let f_level = contact_force_level(&g, Some(d), p, v, &mut b, true);
+            assert_eq!(f, f_level);
+            assert_eq!(a, b);
+        }
+        let (mut a, mut b) = (Anchor { active: true, at: [1.0, 0.0] }, Anchor { active: true, at: [1.0, 0.0] });
+        assert_eq!(contact_force(&g, None, [1.0, 0.1], [0.0; 2], &mut a, true), contact_force_level(&g, None, [1.0, 0.1], [0.0; 2], &mut b, true));
+        assert_eq!(a, b);
     }
 
     #[test]

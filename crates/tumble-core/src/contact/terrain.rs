@@ -182,15 +182,27 @@ impl Terrain {
         a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
     }
 
+    /// The height of level ground (a profile whose vertices all share one height), else None.
+    #[inline(always)]
+    pub fn level(&self) -> Option<f64> {
+        self.flat
+    }
+
     /// The penetration of point `pt`, if it is below the surface (y < height(x)).
     ///
     /// Depth and normal come from the closest point of the profile, so a point pushed into the
     /// face of a step is pushed back out of the face, not up through the step.
-    #[inline]
+    #[inline(always)]
     pub fn penetration(&self, pt: V2) -> Option<Penetration> {
         if let Some(y0) = self.flat {
             return if pt[1] < y0 { Some(Penetration { depth: y0 - pt[1], normal: [0.0, 1.0] }) } else { None };
         }
+        self.penetration_of_profile(pt)
+    }
+
+    /// `penetration` on a profile that is not level.
+    #[inline(never)]
+    fn penetration_of_profile(&self, pt: V2) -> Option<Penetration> {
         let h = self.height(pt[0]);
         if pt[1] >= h {
             return None;

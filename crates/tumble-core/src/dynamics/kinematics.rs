@@ -88,7 +88,7 @@ impl Kinematics {
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn set_link(&mut self, fig: &Figure, i: usize, a: f64, w: f64, o: V2, v: V2, b: V2) {
-        let (s, c) = a.sin_cos();
+        let (s, c) = super::trig::sin_cos(a);
         let cs = [c, s];
         self.angle[i] = a;
         self.cs[i] = cs;

@@ -2,6 +2,8 @@
 //! steps a figure on terrain.
 
 pub mod equations;
+mod kernel;
+pub mod trig;
 pub mod kinematics;
 pub mod servo;
 mod simulator;

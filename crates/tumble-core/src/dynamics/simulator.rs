@@ -1,6 +1,7 @@
 //! The Simulator: one step is servo torques, contact forces, dynamics, integration.
 
 use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
+use super::kernel::{self, Ctx, Plan};
 use super::kinematics::Kinematics;
 use super::servo::{limit_torque, servo_torque};
 use super::state::{Fault, State};
@@ -90,6 +91,54 @@ struct Model {
     servos: Vec<Servo>,
     /// (link, local position) of each contact point
     contacts: Vec<(usize, V2)>,
+    /// the figure's shape for the fixed-size kernel (None: too large, take the general path)
+    plan: Option<Plan>,
+}
+
+impl Model {
+    fn ctx<'a>(&'a self, plan: &'a Plan) -> Ctx<'a> {
+        Ctx {
+            plan,
+            fig: &self.figure,
+            servos: &self.servos,
+            terrain: &self.terrain,
+            gravity: self.params.gravity,
+        }
+    }
+}
+
+/// Call `kernel::$f::<N, L, C>($args)` for the figure's size (N coordinates, L links) and
+/// shape (C: a serial chain), or evaluate `$general` when the kernel has no such instance.
+macro_rules! sized {
+    ($plan:expr, $f:ident ( $($a:expr),* $(,)? ), $general:expr) => {
+        match ($plan.nq, $plan.nl, $plan.chain()) {
+            (3, 1, _) => kernel::$f::<3, 1, true>($($a),*),
+            (4, 2, _) => kernel::$f::<4, 2, true>($($a),*),
+            (5, 3, true) => kernel::$f::<5, 3, true>($($a),*),
+            (5, 3, false) => kernel::$f::<5, 3, false>($($a),*),
+            (6, 4, true) => kernel::$f::<6, 4, true>($($a),*),
+            (6, 4, false) => kernel::$f::<6, 4, false>($($a),*),
+            (7, 5, true) => kernel::$f::<7, 5, true>($($a),*),
+            (7, 5, false) => kernel::$f::<7, 5, false>($($a),*),
+            (8, 6, true) => kernel::$f::<8, 6, true>($($a),*),
+            (8, 6, false) => kernel::$f::<8, 6, false>($($a),*),
+            (1, 1, _) => kernel::$f::<1, 1, true>($($a),*),
+            (2, 2, _) => kernel::$f::<2, 2, true>($($a),*),
+            (3, 3, true) => kernel::$f::<3, 3, true>($($a),*),
+            (3, 3, false) => kernel::$f::<3, 3, false>($($a),*),
+            (4, 4, true) => kernel::$f::<4, 4, true>($($a),*),
+            (4, 4, false) => kernel::$f::<4, 4, false>($($a),*),
+            (5, 5, true) => kernel::$f::<5, 5, true>($($a),*),
+            (5, 5, false) => kernel::$f::<5, 5, false>($($a),*),
+            (6, 6, true) => kernel::$f::<6, 6, true>($($a),*),
+            (6, 6, false) => kernel::$f::<6, 6, false>($($a),*),
+            (7, 7, true) => kernel::$f::<7, 7, true>($($a),*),
+            (7, 7, false) => kernel::$f::<7, 7, false>($($a),*),
+            (8, 8, true) => kernel::$f::<8, 8, true>($($a),*),
+            (8, 8, false) => kernel::$f::<8, 8, false>($($a),*),
+            _ => $general,
+        }
+    };
 }
 
 /// Steps a figure on a terrain. Deterministic: the same inputs give bit-identical states.
@@ -131,7 +180,8 @@ impl Simulator {
             qd_tmp: vec![0.0; n],
         };
         let meas = Kinematics::new(&figure);
-        Ok(Simulator { model: Model { figure, terrain, params, topo, servos, contacts }, ws, meas })
+        let plan = Plan::new(&figure);
+        Ok(Simulator { model: Model { figure, terrain, params, topo, servos, contacts, plan }, ws, meas })
     }
 
     /// Override every servo's gains (None leaves that gain as the figure file has it).
@@ -196,6 +246,16 @@ impl Simulator {
     /// state is left part-way and must be discarded.
     #[inline]
     pub fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
+        if let Some(plan) = &self.model.plan {
+            let cx = self.model.ctx(plan);
+            let params = &self.model.params;
+            return sized!(plan, step_state(&cx, params, s, targets), self.step_general(s, targets));
+        }
+        self.step_general(s, targets)
+    }
+
+    /// `step` on the general path (any figure size).
+    fn step_general(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
         let Simulator { model, ws, .. } = self;
         let dt = model.params.dt;
         let n = s.q.len();
@@ -259,20 +319,18 @@ impl Simulator {
             contact: Vec::with_capacity((steps + 1) * nc),
             fault: None,
         };
-        let empty: [f64; 0] = [];
-        for k in 0..steps {
-            r.t.push(s.t);
-            r.q.extend_from_slice(&s.q);
-            r.qd.extend_from_slice(&s.qd);
-            let row = if self.n_targets() == 0 { &empty[..] } else { &targets[k * nt..(k + 1) * nt] };
-            let res = self.step(s, row);
-            // the step's first force evaluation saw the recorded state: its anchors say which
-            // points were in the ground there
-            r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
-            if let Err(f) = res {
-                r.fault = Some((k, f));
-                return r;
+        let fault = match &self.model.plan {
+            Some(plan) => {
+                let cx = self.model.ctx(plan);
+                let params = &self.model.params;
+                let nt = self.n_targets();
+                sized!(plan, rollout(&cx, params, s, targets, nt, steps, &mut r), self.rollout_general(s, targets, steps, &mut r))
             }
+            None => self.rollout_general(s, targets, steps, &mut r),
+        };
+        if fault.is_some() {
+            r.fault = fault;
+            return r;
         }
         r.t.push(s.t);
         r.q.extend_from_slice(&s.q);
@@ -280,6 +338,25 @@ impl Simulator {
         let flags = self.in_contact(s);
         r.contact.extend(flags.iter().map(|&b| b as u8));
         r
+    }
+
+    /// The stepping loop of `rollout` on the general path (any figure size).
+    fn rollout_general(&mut self, s: &mut State, targets: &[f64], steps: usize, r: &mut Rollout) -> Option<(usize, Fault)> {
+        let nt = self.n_targets();
+        for k in 0..steps {
+            r.t.push(s.t);
+            r.q.extend_from_slice(&s.q);
+            r.qd.extend_from_slice(&s.qd);
+            let row = &targets[k * nt..(k + 1) * nt];
+            let res = self.step_general(s, row);
+            // the step's first force evaluation saw the recorded state: its anchors say which
+            // points were in the ground there
+            r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
+            if let Err(f) = res {
+                return Some((k, f));
+            }
+        }
+        None
     }
 
     /// Kinematics of a state, for measurements (points, centre of mass, momentum, energy).
@@ -302,8 +379,21 @@ impl Simulator {
     /// Generalized accelerations of a state under the servo targets, plus optional extra joint
     /// torques (one per joint, N m). Contact is included; the state's anchors are not changed.
     pub fn accelerations(&mut self, s: &State, targets: &[f64], extra_torque: Option<&[f64]>) -> Result<Vec<f64>, Fault> {
-        let Simulator { model, ws, .. } = self;
         let mut anchors = s.anchors.clone();
+        if let Some(plan) = &self.model.plan {
+            let cx = self.model.ctx(plan);
+            return sized!(
+                plan,
+                accelerations_state(&cx, s, &mut anchors, targets, extra_torque),
+                self.accelerations_general(s, anchors, targets, extra_torque)
+            );
+        }
+        self.accelerations_general(s, anchors, targets, extra_torque)
+    }
+
+    /// `accelerations` on the general path (any figure size).
+    fn accelerations_general(&mut self, s: &State, mut anchors: Vec<Anchor>, targets: &[f64], extra_torque: Option<&[f64]>) -> Result<Vec<f64>, Fault> {
+        let Simulator { model, ws, .. } = self;
         if !accelerations(model, ws, &s.q, &s.qd, targets, &mut anchors, false, extra_torque, 0) {
             return Err(Fault::NonFinite);
         }
