@@ -73,7 +73,7 @@ def flips(rotations, gap=1.0, speed=3.0):
 def test_a_hand_built_back_flip_then_forward_flip(flat_task):
     a = analyze_samples(flat_task, *flips([1.0, -1.0]))
     s = a["somersaults"]
-    assert a["facing"] == 1 and a["facing_from"] == "travel"
+    assert a["facing"] == 1 and a["facing_from"] == "setting"
     assert [x["direction"] for x in s["list"]] == ["back", "forward"]
     assert [x["turns"] for x in s["list"]] == [1, 1]
     assert s["list"][0]["rotation"] == pytest.approx(1.0, abs=1e-9)
@@ -95,12 +95,22 @@ def test_a_double_and_a_triple_are_counted_by_whole_turns(flat_task):
     assert len(a["flights"]) == 3, "the 0.3-turn flight is a flight, not a somersault"
 
 
-def test_direction_follows_the_net_travel_and_defaults_to_plus_x(flat_task):
-    back = analyze_samples(flat_task, *flips([-1.0], speed=-3.0))
-    assert back["facing"] == -1 and back["somersaults"]["list"][0]["direction"] == "back"
-    still = analyze_samples(flat_task, *flips([-1.0], speed=0.0))
+def test_the_figure_faces_plus_x_unless_told_otherwise(flat_task):
+    data = flips([-1.0], speed=-3.0)
+    a = analyze_samples(flat_task, *data)
+    s = a["somersaults"]["list"][0]
+    assert a["facing"] == 1 and s["direction"] == "forward", "clockwise is forward when facing +x"
+    assert s["by_travel"] == "back", "read by its own travel (-x) it is a back flip"
+    assert analyze_samples(flat_task, *data, facing="-x")["somersaults"]["list"][0]["direction"] == "back"
+    by_travel = analyze_samples(flat_task, *data, facing="travel")
+    assert by_travel["facing"] == -1 and by_travel["facing_from"] == "travel"
+    assert by_travel["somersaults"]["list"][0]["direction"] == "back"
+    still = analyze_samples(flat_task, *flips([-1.0], speed=0.0), facing="travel")
     assert still["facing"] == 1 and still["facing_from"] == "default"
     assert still["somersaults"]["list"][0]["direction"] == "forward"
+    assert still["somersaults"]["list"][0]["by_travel"] is None
+    with pytest.raises(tumble.TumbleError, match="facing"):
+        analyze_samples(flat_task, *data, facing="up")
 
 
 def test_a_hand_built_cartwheel(flat_task):

@@ -27,6 +27,7 @@ from tumble.motion import Motion, frame_rows
 DEFAULTS: dict[str, Any] = {
     "min_flight": 0.02,
     "somersault_turns": 0.5,
+    "facing": "+x",
     "min_speed": 0.1,
     "follow_within": 3.0,
     "hop_point": None,
@@ -65,6 +66,8 @@ def analyze_samples(
     if unknown:
         raise InputError(f"unknown analysis settings: {', '.join(sorted(unknown))} (known: {', '.join(DEFAULTS)})")
     given = {k: v for k, v in settings.items() if v is not None}
+    if given.get("facing", "+x") not in ("+x", "-x", "travel"):
+        raise InputError(f"analysis setting facing must be '+x', '-x' or 'travel', got {given['facing']!r}")
     if "ends" in given:
         given["ends"] = list(given["ends"])
     raw = _core.analyze(
@@ -96,8 +99,9 @@ def analyze(motion: Motion, *, full_rate: bool = True, **settings: Any) -> dict:
     Args:
         motion: the motion.
         full_rate: analyse the full-rate replay (default) rather than the stored frames.
-        settings: ``min_flight`` (s), ``somersault_turns`` (turns), ``min_speed`` (m/s),
-            ``follow_within`` (s), ``hop_point`` (a contact point name), ``ends`` (two names).
+        settings: ``min_flight`` (s), ``somersault_turns`` (turns), ``facing`` ("+x", "-x" or
+            "travel"), ``min_speed`` (m/s), ``follow_within`` (s), ``hop_point`` (a contact
+            point name), ``ends`` (two names).
     """
     data, source = samples(motion, full_rate)
     a = analyze_samples(motion.task, data["t"], data["q"], data["qd"], data["contact"], **settings)
@@ -130,10 +134,10 @@ def describe(a: dict, somersault_lines: int = 12) -> str:
     rate = f"{1 / a['dt']:.0f} Hz" if a["dt"] > 0 else "one sample"
     source = "full-rate replay" if a["source"] == "replay" else "stored frames"
     face = "+x" if a["facing"] > 0 else "-x"
+    why = {"setting": "as set", "travel": "the way it travels", "default": "no travel to go by"}[a["facing_from"]]
     lines = [
         f"{a['name']} ({a['status']}): {a['duration']:.2f} s, {a['stages']} stages, analysed at {rate} ({source})",
-        f"  travel (centre of mass, x): {a['travel']:+.2f} m, facing {face} "
-        f"({'from the travel' if a['facing_from'] == 'travel' else 'no travel: +x by convention'}); "
+        f"  travel (centre of mass, x): {a['travel']:+.2f} m; facing {face} ({why}); "
         f"rotation (root link) {a['rotation']:+.2f} turns",
     ]
     parts = []

@@ -68,6 +68,33 @@ def length_of(ctx: Context, task: str) -> str:
     return f"{ctx.length(*LENGTHS[task]):g} s"
 
 
+#: The readings of back and forward a report row can give (docs/analysis.md): the analysis's
+#: facing (+x), the motion's net travel, each flight's own travel.
+READINGS = ("facing +x", "net travel", "own travel")
+
+
+def directions(run: Run, reading: str) -> list[str | None]:
+    """Each somersault's direction under a reading (None: the flight hardly travels)."""
+    a = run.analysis
+    som = a["somersaults"]["list"]
+    if reading == "facing +x":
+        return [x["direction"] for x in som]
+    if reading == "own travel":
+        return [x["by_travel"] for x in som]
+    fast = abs(a["travel"]) >= a["settings"]["min_speed"] * a["duration"]
+    face = (1 if a["travel"] > 0 else -1) if fast else 1
+    return ["back" if x["rotation"] * face > 0 else "forward" for x in som]
+
+
+def back_then_forward(run: Run, reading: str) -> int:
+    """Somersaults followed at once (within follow_within) by the opposite under a reading."""
+    som = run.analysis["somersaults"]["list"]
+    d = directions(run, reading)
+    window = run.analysis["settings"]["follow_within"]
+    return sum(d[i] == "back" and d[i + 1] == "forward" and som[i + 1]["t0"] - som[i]["t1"] <= window
+               for i in range(len(som) - 1))
+
+
 # -- Section 4.1: the cartwheel ------------------------------------------------------------
 
 def stage_tracking(run: Run) -> tuple[float, float]:
@@ -230,11 +257,14 @@ def flip(ctx: Context) -> Outcome:
         "every such flight lands on the foot and the motion goes on"))
     have = [len(s["back_then_forward"]) > 0 for s in som]
     k_floor = seed_floor(ctx, 8)
+    other = {g: sum(back_then_forward(r, g) > 0 for r in runs) for g in READINGS[1:]}
     out.claims.append(Claim(
         "4.2", "Figure 10: \"a back-flip followed immediately by a forward-flip\"",
-        f"in {sum(have)}/{len(runs)} seeds (pairs per seed {med([len(s['back_then_forward']) for s in som], '{:.0f}')})",
+        f"in {sum(have)}/{len(runs)} seeds (pairs per seed {med([len(s['back_then_forward']) for s in som], '{:.0f}')}); "
+        f"reading back and forward by the net travel: {other['net travel']}/{len(runs)}, by each flight's own "
+        f"travel: {other['own travel']}/{len(runs)}",
         sum(have) >= k_floor,
-        f">= {k_floor} seeds where the somersault after a back flip, within 3 s, is a forward flip"))
+        f">= {k_floor} seeds where the somersault after a back flip, within 3 s, is a forward flip (facing +x)"))
     out.figures.append(orientation_plot(ctx, runs[0], "flip-rotation", "Flips: rotation against time"))
     f10 = figure10(ctx, runs)
     if f10 is not None:
@@ -249,15 +279,21 @@ def forward_flip(ctx: Context) -> Outcome:
     counts = [s["count"] for s in som]
     back = sum(s["back"] for s in som)
     n_floor = count_floor(ctx, "forward-flip", 3)
-    facing = sorted({("+x" if r.analysis["facing"] > 0 else "-x") + (" (default)" if r.analysis["facing_from"] == "default" else "") for r in runs})
+    net = [r for r in runs if "back" in directions(r, "net travel")]
+    own = sum(d == "back" for r in runs for d in directions(r, "own travel"))
+    unclear = sum(d is None for r in runs for d in directions(r, "own travel"))
     out = Outcome()
     out.claims.append(Claim(
         "4.2", "\"A motion with only forward flips\": the flip task plus \"whenever the foot is above 0.5 m, the "
                "angular momentum l must be positive\" (the formula prunes l > 0)",
         f"{completed(runs)} ({length_of(ctx, 'forward-flip')}); somersaults per seed {med(counts, '{:.0f}')}; "
-        f"{back} back flips in all; facing {', '.join(facing)}",
+        f"{back} back flips facing +x; reading back and forward by the net travel, "
+        f"back flips in {len(net)}/{len(runs)} seeds; by each flight's own travel, {own} of {sum(counts)} back "
+        f"({unclear} hardly travel)",
         all(r.complete for r in runs) and back == 0 and min(counts) >= n_floor,
-        f"every seed complete, every somersault forward, >= {n_floor} per seed"))
+        f"every seed complete, every somersault forward (facing +x: clockwise), >= {n_floor} per seed",
+        "" if not net else "Facing the net travel instead, " + ", ".join(
+            f"seed {r.seed} (net travel {r.analysis['travel']:+.1f} m)" for r in net) + " would count back flips."))
     out.figures.append(orientation_plot(ctx, runs[0], "forward-flip-rotation", "Forward flips: rotation against time"))
     return out
 

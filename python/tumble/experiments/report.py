@@ -62,6 +62,10 @@ def markdown(ctx: Context, done, command: str, seconds: float) -> str:
     if differ:
         lines += ["", "### Where we differ from the paper", ""]
         lines += [f"- {c.claim}: {c.measured}." + (f" {c.note}" if c.note else "") for c in differ]
+    noted = [c for c in claims if c.note and c.holds is not False]
+    if noted:
+        lines += ["", "### Notes on the rows", ""]
+        lines += [f"- {c.claim}: {c.note}" for c in noted]
     for e, out, secs in done:
         if not (out.tables or out.figures or out.notes):
             continue
@@ -110,6 +114,11 @@ def html_page(ctx: Context, done, command: str, seconds: float) -> str:
     if differ:
         parts.append("<h3>Where we differ from the paper</h3><ul>")
         parts += [f"<li>{html.escape(c.claim)}: {html.escape(c.measured)}. {html.escape(c.note)}</li>" for c in differ]
+        parts.append("</ul>")
+    noted = [c for c in claims if c.note and c.holds is not False]
+    if noted:
+        parts.append("<h3>Notes on the rows</h3><ul>")
+        parts += [f"<li>{html.escape(c.claim)}: {html.escape(c.note)}</li>" for c in noted]
         parts.append("</ul>")
     for e, out, secs in done:
         if not (out.tables or out.figures or out.notes):

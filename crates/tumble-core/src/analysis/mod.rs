@@ -12,10 +12,13 @@
 //!   turns (counter-clockwise positive); its travel: the centre of mass's x displacement likewise;
 //! - a somersault: a flight that lands on exactly the points it took off from and turns at least
 //!   `somersault_turns`; its turns are the nearest whole number (1 single, 2 double, 3 triple);
-//! - facing: a planar figure cannot turn around, so it faces one way for the whole motion: the
-//!   direction of its net travel (the centre of mass's x displacement, first sample to last), or
-//!   +x when the net travel per second of motion is under `min_speed`. A back flip turns the head backwards: counter-clockwise
-//!   when facing +x, clockwise when facing -x; a forward flip the other way;
+//! - facing: a planar figure cannot turn round (that needs a rotation out of the plane), so it
+//!   faces one way for the whole motion; the acrobot has no front of its own, so the facing is a
+//!   setting: +x (the default), -x, or the direction of the motion's net travel. A back flip
+//!   turns the head backwards: counter-clockwise when facing +x, clockwise when facing -x; a
+//!   forward flip the other way. With the default, the paper's forward-flip task (it prunes
+//!   counter-clockwise momentum high in the air) makes forward flips, as the paper says;
+//!   each somersault also gives its direction read from its own travel (`by_travel`);
 //! - a cartwheel: support alternating between two ends (foot and head), the other contact points
 //!   (the joint) never touching;
 //! - a hop: a flight between two stances on the hop point (the foot) alone.
@@ -69,8 +72,10 @@ pub struct Settings {
     pub min_flight: f64,
     /// least rotation of a flight that counts as a somersault, turns
     pub somersault_turns: f64,
-    /// least net travel per second of motion that sets the facing, m/s (below it the figure
-    /// faces +x)
+    /// which way the figure faces: +x, -x, or the direction of its net travel
+    pub facing: Facing,
+    /// the least travel per second that counts as travel, m/s: for `Facing::Travel` (slower
+    /// net travel faces +x) and for a somersault's `by_travel`
     pub min_speed: f64,
     /// longest gap between a back flip's landing and the next somersault's take-off for the
     /// pair to count as "a back flip followed immediately by a forward flip", s
@@ -84,8 +89,20 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { min_flight: 0.02, somersault_turns: 0.5, min_speed: 0.1, follow_within: 3.0, hop_point: None, ends: None }
+        Settings { min_flight: 0.02, somersault_turns: 0.5, facing: Facing::PlusX, min_speed: 0.1, follow_within: 3.0, hop_point: None, ends: None }
     }
+}
+
+/// Which way a figure faces (its front), for telling back flips from forward flips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Facing {
+    #[serde(rename = "+x")]
+    PlusX,
+    #[serde(rename = "-x")]
+    MinusX,
+    /// the direction of the net travel of the centre of mass (+x when slower than `min_speed`)
+    #[serde(rename = "travel")]
+    Travel,
 }
 
 /// The range of one joint's angle over the motion, rad.
@@ -113,7 +130,8 @@ pub struct Analysis {
     pub travel: f64,
     /// +1 (faces +x) or -1 (faces -x)
     pub facing: i8,
-    /// "travel" when the net travel set the facing, "default" when it was too slow to (`min_speed`)
+    /// "setting" (+x or -x as set), "travel" (the net travel set it) or "default" (facing by
+    /// travel, but the travel was slower than `min_speed`: +x)
     pub facing_from: String,
     pub contacts: Vec<PointContact>,
     pub flights: Vec<Flight>,
@@ -144,7 +162,12 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
 
     let travel = s.com_x[n - 1] - s.com_x[0];
     let duration = s.t[n - 1] - s.t[0];
-    let (facing, facing_from) = if duration > 0.0 && travel.abs() >= settings.min_speed * duration { (if travel > 0.0 { 1 } else { -1 }, "travel") } else { (1, "default") };
+    let (facing, facing_from) = match settings.facing {
+        Facing::PlusX => (1, "setting"),
+        Facing::MinusX => (-1, "setting"),
+        Facing::Travel if duration > 0.0 && travel.abs() >= settings.min_speed * duration => (if travel > 0.0 { 1 } else { -1 }, "travel"),
+        Facing::Travel => (1, "default"),
+    };
     let somersaults = rotation::somersaults(&flights, facing, settings);
 
     let cartwheel = cartwheel::ends(&s, settings)?.map(|ends| cartwheel::analyze(&s, ends));

@@ -42,6 +42,9 @@ pub struct Somersault {
     pub direction: Direction,
     /// the centre of mass's x displacement over the flight, m
     pub travel: f64,
+    /// the direction were the figure to face the way this flight travels (None: it travels
+    /// slower than `min_speed`)
+    pub by_travel: Option<Direction>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -72,6 +75,7 @@ pub(super) fn somersaults(flights: &[Flight], facing: i8, settings: &Settings) -
             turns: f.rotation.abs().round() as u32,
             direction: Direction::of(f.rotation, facing),
             travel: f.travel,
+            by_travel: (f.travel.abs() >= settings.min_speed * f.duration).then(|| Direction::of(f.rotation, if f.travel > 0.0 { 1 } else { -1 })),
         })
         .collect();
     let mut by_turns = BTreeMap::new();

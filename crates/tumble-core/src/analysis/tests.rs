@@ -71,11 +71,10 @@ fn a_counter_clockwise_somersault_travelling_forwards_is_a_back_flip() {
     assert!((f.rotation - 1.0).abs() < 1e-9, "rotation {}", f.rotation);
     assert!((f.travel - 2.0).abs() < 1e-9);
     assert_eq!(f.takeoff.as_deref(), Some(&["foot".to_string()][..]));
-    assert_eq!(a.facing, 1);
-    assert_eq!(a.facing_from, "travel");
+    assert_eq!((a.facing, a.facing_from.as_str()), (1, "setting"));
     assert_eq!(a.somersaults.count, 1);
     let s = &a.somersaults.list[0];
-    assert_eq!((s.turns, s.direction), (1, Direction::Back));
+    assert_eq!((s.turns, s.direction, s.by_travel), (1, Direction::Back, Some(Direction::Back)));
     assert_eq!(a.somersaults.back, 1);
     let foot = &a.contacts[0];
     assert_eq!(foot.name, "foot");
@@ -89,22 +88,32 @@ fn a_counter_clockwise_somersault_travelling_forwards_is_a_back_flip() {
 
 #[test]
 fn facing_minus_x_mirrors_the_direction() {
-    let a = run(&somersault(1.0, -2.0, 0.5, 1.5, 2.0), &Settings::default());
-    assert_eq!(a.facing, -1);
+    let minus = Settings { facing: Facing::MinusX, ..Settings::default() };
+    let a = run(&somersault(1.0, 2.0, 0.5, 1.5, 2.0), &minus);
+    assert_eq!((a.facing, a.somersaults.list[0].direction), (-1, Direction::Forward));
+    // facing the way it travels: -x here
+    let travel = Settings { facing: Facing::Travel, ..Settings::default() };
+    let a = run(&somersault(1.0, -2.0, 0.5, 1.5, 2.0), &travel);
+    assert_eq!((a.facing, a.facing_from.as_str()), (-1, "travel"));
     assert_eq!(a.somersaults.list[0].direction, Direction::Forward);
-    let a = run(&somersault(-1.0, -2.0, 0.5, 1.5, 2.0), &Settings::default());
+    let a = run(&somersault(-1.0, -2.0, 0.5, 1.5, 2.0), &travel);
     assert_eq!(a.somersaults.list[0].direction, Direction::Back);
+    // the default faces +x whatever the travel; by_travel reads the flight's own travel
+    let a = run(&somersault(-1.0, -2.0, 0.5, 1.5, 2.0), &Settings::default());
+    let s = &a.somersaults.list[0];
+    assert_eq!((a.facing, s.direction, s.by_travel), (1, Direction::Forward, Some(Direction::Back)));
 }
 
 #[test]
-fn with_no_travel_the_figure_faces_plus_x() {
-    // 0.1 m in 2 s is under 0.1 m/s
-    let a = run(&somersault(1.0, 0.1, 0.5, 1.5, 2.0), &Settings::default());
+fn facing_by_travel_with_no_travel_faces_plus_x() {
+    let travel = Settings { facing: Facing::Travel, ..Settings::default() };
+    // 0.05 m in 2 s (and in the 1 s flight) is under 0.1 m/s
+    let a = run(&somersault(1.0, 0.05, 0.5, 1.5, 2.0), &travel);
     assert_eq!((a.facing, a.facing_from.as_str()), (1, "default"));
-    assert_eq!(a.somersaults.list[0].direction, Direction::Back);
-    let a = run(&somersault(-1.0, -0.1, 0.5, 1.5, 2.0), &Settings::default());
+    assert_eq!((a.somersaults.list[0].direction, a.somersaults.list[0].by_travel), (Direction::Back, None));
+    let a = run(&somersault(-1.0, -0.1, 0.5, 1.5, 2.0), &travel);
     assert_eq!(a.somersaults.list[0].direction, Direction::Forward);
-    let a = run(&somersault(-1.0, -0.3, 0.5, 1.5, 2.0), &Settings::default());
+    let a = run(&somersault(-1.0, -0.3, 0.5, 1.5, 2.0), &travel);
     assert_eq!((a.facing, a.somersaults.list[0].direction), (-1, Direction::Back));
 }
 
@@ -267,8 +276,9 @@ fn bad_samples_and_settings_are_refused_with_a_reason() {
 
 #[test]
 fn settings_read_from_json_with_defaults() {
-    let s: Settings = serde_json::from_str(r#"{"min_flight": 0.05}"#).unwrap();
-    assert_eq!(s, Settings { min_flight: 0.05, ..Settings::default() });
+    let s: Settings = serde_json::from_str(r#"{"min_flight": 0.05, "facing": "travel"}"#).unwrap();
+    assert_eq!(s, Settings { min_flight: 0.05, facing: Facing::Travel, ..Settings::default() });
+    assert!(serde_json::from_str::<Settings>(r#"{"facing": "up"}"#).is_err());
     assert!(serde_json::from_str::<Settings>(r#"{"min_flite": 0.05}"#).is_err());
 }
 
