@@ -145,7 +145,8 @@ def describe(a: dict, somersault_lines: int = 12) -> str:
         parts.append(f"{c['name']} {100 * c['share']:.0f}% ({len(c['intervals'])} intervals, lowest {c['min_clearance']:+.3f} m)")
     lines.append("  time in contact: " + "; ".join(parts))
     lines.append(
-        f"  flights: {len(a['flights'])} (and {a['bounces']} bounces under {a['settings']['min_flight']:g} s); "
+        f"  flights: {len(a['flights'])} (and {a['bounces']} bounce{'' if a['bounces'] == 1 else 's'} under "
+        f"{a['settings']['min_flight']:g} s); "
         f"largest rotation in a flight {a['max_flight_rotation']:.2f} turns"
     )
     s = a["somersaults"]
