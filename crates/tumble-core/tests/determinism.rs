@@ -1,0 +1,200 @@
+//! Determinism goldens: long acrobot runs hashed bit for bit.
+//!
+//! Each run is 20 s (20 000 steps of 1 ms) of the paper's acrobot (kp 200, kd 20) hopping,
+//! falling and swinging under a servo target that jumps between -1.2 and 1.2 rad on an
+//! irregular schedule, on flat ground and on a terrain of slopes and steps. The digest is the
+//! SHA-256 of the little-endian bytes of every state's q, qdot and contact anchors (active flag
+//! as one byte, then the anchor's x and y), from the start state to the last.
+//!
+//! A CHANGE OF A DIGEST MEANS THAT THE PHYSICS' FLOATING-POINT RESULTS CHANGED. That must be a
+//! deliberate decision (a fix of the equations, a new integrator default, a reordering of
+//! arithmetic for speed that was measured and accepted), recorded in the commit that updates
+//! the digest, never a side effect. The rollout digests (q, qdot and contact flags as
+//! `Simulator::rollout` returns them) are pinned again in `tests/test_determinism.py`, which
+//! checks that Python gets the same bits: update both together.
+//!
+//! The arithmetic is plain IEEE f64 (no fused multiply-add, no fast-math, sine and cosine of
+//! our own in `dynamics/trig.rs` rather than the platform's libm), so the digests should hold
+//! on every platform, not only on this build.
+
+mod common;
+
+use common::figure;
+use sha2::{Digest, Sha256};
+use tumble_core::contact::{Ground, Terrain};
+use tumble_core::dynamics::{Integrator, Params, Simulator, State};
+
+const STEPS: usize = 20_000;
+
+/// Per-state digests of the 20 s Euler runs, and the digest of the rollouts' q, qdot and contact.
+const GOLDEN_FLAT: &str = "68f2acc214c719685ed19fa2d9f65c06ce1575ff80a87248fffbf3178e78be2b";
+const GOLDEN_TERRAIN: &str = "26df450b04f8d5910a80b9c4202669d91cb119794ab227f8a9e01924d0eea37a";
+const GOLDEN_FLAT_ROLLOUT: &str = "4f6b20a48163bde5b68431596146b9c5dde5230c0f66558899951e2ebb3a9d28";
+const GOLDEN_TERRAIN_ROLLOUT: &str = "95ef7fb4bffac0da67bde9c2da3e15ace6faf718759781af4da880aab1dea854";
+/// The same on flat ground with RK4, 5 s.
+const GOLDEN_FLAT_RK4: &str = "7b4f59765c26dd8b8cf6b5477fa452c47c7fe95684338365a8d48dad19b107c0";
+
+/// Slopes and steps: a rise to the left, a level stretch, a step up and back down into a pit
+/// with a wall, a long climb.
+fn rough() -> Terrain {
+    Terrain::from_points(
+        "rough",
+        vec![[-4.0, 0.3], [-2.0, 0.0], [0.8, 0.0], [0.8, 0.12], [1.6, 0.12], [3.0, -0.25], [3.0, -0.5], [6.0, 0.1]],
+        Ground::default(),
+    )
+    .unwrap()
+}
+
+/// The servo target of every step: constant for 150..450 steps at a time, at one of
+/// -1.2, -1.0, .., 1.2 rad, from a 64-bit linear congruential generator (so that Python can
+/// draw the same schedule exactly).
+fn schedule(steps: usize) -> Vec<f64> {
+    let mut h: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut out = Vec::with_capacity(steps);
+    while out.len() < steps {
+        h = h.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let len = 150 + ((h >> 33) % 300) as usize;
+        let level = ((h >> 13) % 13) as i64 - 6;
+        let target = level as f64 * 0.2;
+        out.extend(std::iter::repeat_n(target, len.min(steps - out.len())));
+    }
+    out
+}
+
+fn simulator(terrain: Terrain, integrator: Integrator) -> Simulator {
+    let mut s = Simulator::new(figure("acrobot"), terrain, Params { integrator, ..Params::default() }).unwrap();
+    s.set_gains(Some(200.0), Some(20.0));
+    s
+}
+
+fn start(s: &Simulator) -> State {
+    s.state(&[0.0, 0.0, std::f64::consts::FRAC_PI_2 + 0.05, 0.0], &[0.0; 4]).unwrap()
+}
+
+fn hash_state(h: &mut Sha256, st: &State) {
+    for x in st.q.iter().chain(&st.qd) {
+        h.update(x.to_le_bytes());
+    }
+    for a in &st.anchors {
+        h.update([a.active as u8]);
+        h.update(a.at[0].to_le_bytes());
+        h.update(a.at[1].to_le_bytes());
+    }
+}
+
+fn hex(d: impl AsRef<[u8]>) -> String {
+    d.as_ref().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Step `steps` times through `Simulator::step`, hashing every state.
+fn digest_steps(s: &mut Simulator, steps: usize) -> String {
+    let targets = schedule(steps);
+    let mut st = start(s);
+    let mut h = Sha256::new();
+    hash_state(&mut h, &st);
+    for (k, tg) in targets.iter().enumerate() {
+        s.step(&mut st, std::slice::from_ref(tg)).unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
+        hash_state(&mut h, &st);
+    }
+    hex(h.finalize())
+}
+
+/// One `Simulator::rollout` of `steps` steps: the digest of its q, then qdot, then contact flags.
+fn digest_rollout(s: &mut Simulator, steps: usize) -> String {
+    let mut st = start(s);
+    let r = s.rollout(&mut st, &schedule(steps));
+    assert!(r.fault.is_none(), "{:?}", r.fault);
+    assert_eq!(r.t.len(), steps + 1);
+    let mut h = Sha256::new();
+    for x in r.q.iter().chain(&r.qd) {
+        h.update(x.to_le_bytes());
+    }
+    h.update(&r.contact);
+    hex(h.finalize())
+}
+
+fn check(what: &str, got: String, want: &str) {
+    assert_eq!(
+        got, want,
+        "{what}: the digest changed, so the physics' floating-point results changed; if that is deliberate, \
+         pin the new digest here (and in tests/test_determinism.py for the rollouts) and say why in the commit"
+    );
+}
+
+#[test]
+fn twenty_seconds_on_flat_ground_give_the_pinned_bits() {
+    check("flat", digest_steps(&mut simulator(Terrain::flat(0.0), Integrator::Euler), STEPS), GOLDEN_FLAT);
+    check("flat rollout", digest_rollout(&mut simulator(Terrain::flat(0.0), Integrator::Euler), STEPS), GOLDEN_FLAT_ROLLOUT);
+}
+
+#[test]
+fn twenty_seconds_on_slopes_and_steps_give_the_pinned_bits() {
+    check("rough", digest_steps(&mut simulator(rough(), Integrator::Euler), STEPS), GOLDEN_TERRAIN);
+    check("rough rollout", digest_rollout(&mut simulator(rough(), Integrator::Euler), STEPS), GOLDEN_TERRAIN_ROLLOUT);
+}
+
+#[test]
+fn five_seconds_of_rk4_give_the_pinned_bits() {
+    check("flat rk4", digest_steps(&mut simulator(Terrain::flat(0.0), Integrator::Rk4), 5_000), GOLDEN_FLAT_RK4);
+}
+
+/// The schedule really makes the runs hop and tumble: every contact point both touches and
+/// leaves the ground, and the figure goes through flight phases with no point down.
+#[test]
+fn the_runs_exercise_contact_and_flight() {
+    for terrain in [Terrain::flat(0.0), rough()] {
+        let mut s = simulator(terrain, Integrator::Euler);
+        let mut st = start(&s);
+        let r = s.rollout(&mut st, &schedule(STEPS));
+        let rows = r.t.len();
+        for c in 0..3 {
+            let down = (0..rows).filter(|&k| r.contact[k * 3 + c] == 1).count();
+            assert!(down > 100 && down < rows - 100, "point {c} was down in {down} of {rows} states");
+        }
+        let airborne = (0..rows).filter(|&k| r.contact[k * 3..k * 3 + 3].iter().all(|&b| b == 0)).count();
+        assert!(airborne > 50, "only {airborne} states with no point down");
+    }
+}
+
+/// Two simulators stepped in alternation, a third run alone afterwards, and a clone: all the
+/// same bits. No state is shared between simulators or left behind by a run.
+#[test]
+fn simulators_side_by_side_agree_bit_for_bit() {
+    for terrain in [Terrain::flat(0.0), rough()] {
+        let targets = schedule(STEPS);
+        let mut a = simulator(terrain.clone(), Integrator::Euler);
+        let mut b = simulator(terrain.clone(), Integrator::Euler);
+        let (mut sa, mut sb) = (start(&a), start(&b));
+        for tg in &targets {
+            let row = std::slice::from_ref(tg);
+            let ra = a.step(&mut sa, row);
+            let rb = b.step(&mut sb, row);
+            assert_eq!(ra, rb);
+            assert_eq!(sa, sb);
+        }
+        let mut alone = simulator(terrain.clone(), Integrator::Euler);
+        let mut clone = a.clone();
+        assert_eq!(digest_steps(&mut alone, STEPS), digest_steps(&mut a, STEPS));
+        assert_eq!(digest_steps(&mut clone, STEPS), digest_steps(&mut b, STEPS));
+    }
+}
+
+/// `rollout` records exactly the states `step` goes through, and its contact flags are the
+/// anchors' (the points in the ground at the recorded state).
+#[test]
+fn rollout_records_the_states_that_step_goes_through() {
+    let targets = schedule(5_000);
+    let mut s = simulator(rough(), Integrator::Euler);
+    let mut st = start(&s);
+    let r = s.rollout(&mut st, &targets);
+    let mut st2 = start(&s);
+    for (k, tg) in targets.iter().enumerate() {
+        assert_eq!(&r.q[k * 4..k * 4 + 4], &st2.q[..]);
+        assert_eq!(&r.qd[k * 4..k * 4 + 4], &st2.qd[..]);
+        assert_eq!(r.t[k], st2.t);
+        s.step(&mut st2, std::slice::from_ref(tg)).unwrap();
+        let flags: Vec<u8> = st2.anchors.iter().map(|a| a.active as u8).collect();
+        assert_eq!(&r.contact[k * 3..k * 3 + 3], &flags[..]);
+    }
+    assert_eq!(st, st2);
+}
