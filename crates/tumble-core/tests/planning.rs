@@ -134,3 +134,19 @@ fn a_trial_budget_gives_a_partial_plan() {
     let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
     assert_eq!(rep.violation, None);
 }
+
+/// Regression: serde_json's default float parser is not exact, so planned inputs read back from
+/// JSON could come back one ulp off and replay to a different, pruned motion. With the
+/// `float_roundtrip` feature every f64 survives a JSON round trip bit for bit.
+#[test]
+fn planned_inputs_survive_a_json_round_trip_bit_for_bit() {
+    let inputs = vec![Input::Targets(vec![0.43892065104007827]), Input::Targets(vec![-2.4999999999999996, 1e-300])];
+    let text = serde_json::to_string(&inputs).unwrap();
+    let back: Vec<Input> = serde_json::from_str(&text).unwrap();
+    assert_eq!(back, inputs);
+    let t = task("flip");
+    let r = plan(&t, ExprEvaluator::new(&t), &opts(20.0, 1), &mut Control::new()).unwrap();
+    let back: Vec<Input> = serde_json::from_str(&serde_json::to_string(&r.inputs).unwrap()).unwrap();
+    assert_eq!(back, r.inputs);
+    assert_eq!(replay(&t, ExprEvaluator::new(&t), &back).unwrap().violation, None);
+}
