@@ -141,3 +141,11 @@ def replay(
     score: Callable[[Mapping[str, float]], float] | None = None,
     prune: Sequence[Callable[[Mapping[str, float]], bool]] | None = None,
 ) -> dict[str, Any]: ...
+def analyze(
+    task: Task,
+    t: npt.NDArray[np.float64],
+    q: npt.NDArray[np.float64],
+    qd: npt.NDArray[np.float64],
+    contact: npt.NDArray[np.bool_],
+    settings: str | None = None,
+) -> str: ...
