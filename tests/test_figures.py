@@ -546,7 +546,6 @@ def test_unknown_terrain_lists_the_builtins():
         tumble.load_terrain("moon")
 
 
-@pytest.mark.xfail(reason="BUG contact/terrain.rs:123: ground damping and tangential values are not checked", strict=False)
 def test_negative_ground_damping_is_refused(write_toml):
     with pytest.raises(tumble.TerrainError, match="damping"):
         tumble.load_terrain(write_toml('name = "d"\npoints = [[0.0, 0.0]]\n[ground]\ndamping = -5.0\n'))

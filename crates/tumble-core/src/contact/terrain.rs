@@ -120,7 +120,13 @@ impl Terrain {
             }
         }
         let g = ground;
-        for (what, v) in [("stiffness", g.stiffness), ("friction", g.friction)] {
+        for (what, v) in [
+            ("stiffness", g.stiffness),
+            ("damping", g.damping),
+            ("tangential_stiffness", g.tangential_stiffness),
+            ("tangential_damping", g.tangential_damping),
+            ("friction", g.friction),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(TumbleError::new(ErrorKind::Terrain, format!("ground {what} must be zero or more")));
             }
