@@ -4,10 +4,17 @@
 pub const FIGURES: &[(&str, &str)] = &[
     ("acrobot", include_str!("../../../figures/acrobot.toml")),
     ("acrobot-pinned", include_str!("../../../figures/acrobot-pinned.toml")),
+    ("luxo", include_str!("../../../figures/luxo.toml")),
 ];
 
 /// (name, TOML source) of every built-in terrain.
-pub const TERRAINS: &[(&str, &str)] = &[("flat", include_str!("../../../terrains/flat.toml"))];
+pub const TERRAINS: &[(&str, &str)] = &[
+    ("flat", include_str!("../../../terrains/flat.toml")),
+    ("steps", include_str!("../../../terrains/steps.toml")),
+    ("slopes", include_str!("../../../terrains/slopes.toml")),
+    ("gap", include_str!("../../../terrains/gap.toml")),
+    ("gaps", include_str!("../../../terrains/gaps.toml")),
+];
 
 /// (name, TOML source) of every built-in task.
 pub const TASKS: &[(&str, &str)] = &[
@@ -17,6 +24,11 @@ pub const TASKS: &[(&str, &str)] = &[
     ("triple-flip", include_str!("../../../tasks/triple-flip.toml")),
     ("forward-flip", include_str!("../../../tasks/forward-flip.toml")),
     ("hop", include_str!("../../../tasks/hop.toml")),
+    ("luxo", include_str!("../../../tasks/luxo.toml")),
+    ("luxo-steps", include_str!("../../../tasks/luxo-steps.toml")),
+    ("luxo-slopes", include_str!("../../../tasks/luxo-slopes.toml")),
+    ("luxo-gap", include_str!("../../../tasks/luxo-gap.toml")),
+    ("luxo-gaps", include_str!("../../../tasks/luxo-gaps.toml")),
 ];
 
 pub fn task(name: &str) -> Option<&'static str> {

@@ -24,6 +24,8 @@ pub struct NodeInfo {
     pub n_children: u32,
     /// Every primitive tried (discrete control spaces): the node has left the heap.
     pub exhausted: bool,
+    /// Set aside by branch and bound (out of the heap until revived).
+    pub set_aside: bool,
     /// The input that produced it from its parent; `None` for the root.
     pub input: Option<Input>,
 }
@@ -45,6 +47,9 @@ pub struct BestFirst<P: Problem> {
     stats: Stats,
     trace: Option<Trace>,
     started: Instant,
+    /// Branch and bound's reference: the highest score without the retry term of a live node
+    /// (the paper's "current maximum distance"; see the module documentation for the rule).
+    best_value: f64,
 }
 
 impl<P: Problem> BestFirst<P> {
@@ -72,21 +77,30 @@ impl<P: Problem> BestFirst<P> {
             infeasible: None,
             stats,
             started,
+            best_value: f64::NEG_INFINITY,
         };
         search.stats.steps += start.steps();
         match start {
             Expansion::Survived { state, score, .. } if score.is_finite() => {
+                let goal = search.problem.is_goal(&state, 0);
                 let mut tree = Tree::new(state, score);
                 let root = tree.root();
+                search.best_value = score;
                 if let Some(trace) = search.trace.as_mut() {
                     trace.start_score = Some(score);
                 }
                 search.stats.live_nodes = 1;
                 search.stats.peak_live_nodes = 1;
-                if search.settings.target_depth == 0 {
+                if search.settings.target_depth == 0 || goal {
+                    search.stats.goal_reached = goal;
                     search.end = Some(root);
                     search.tree = Some(tree);
-                    search.finish(Status::Complete);
+                    let capped = search.problem.has_goal() && !goal;
+                    search.finish(if capped {
+                        Status::BudgetExhausted
+                    } else {
+                        Status::Complete
+                    });
                 } else if matches!(search.space, ControlSpace::Discrete { count: 0 }) {
                     tree.node_mut(root).exhausted = true;
                     search.tree = Some(tree);
@@ -127,12 +141,34 @@ impl<P: Problem> BestFirst<P> {
         }
 
         let v_retry = self.settings.v_retry;
+        let bnb = self.settings.branch_and_bound;
         let tree = self.tree.as_mut().expect("a running plan has a tree");
 
-        // 1. best_node = choose_node(tree): the highest score, ties to the newer node.
-        let best = tree
-            .pop_best()
-            .expect("a running plan has an expandable node");
+        // 1. best_node = choose_node(tree): the highest score, ties to the newer node. Branch
+        //    and bound sets aside a chosen node that cannot reach the best score found within
+        //    the window, and revives the set-aside nodes when nothing else is left.
+        let horizon = (tree.node(tree.root()).depth + self.settings.depth_max + 1)
+            .min(self.settings.target_depth);
+        let best = loop {
+            match tree.pop_best() {
+                Some(slot) => {
+                    if bnb && dominated(&mut self.problem, tree, self.best_value, horizon, slot) {
+                        tree.shelve(slot);
+                        self.stats.bound_cuts += 1;
+                    } else {
+                        break slot;
+                    }
+                }
+                None => {
+                    let revived = revive(&mut self.problem, tree, &mut self.best_value, horizon);
+                    assert!(
+                        revived > 0,
+                        "a running plan has an expandable or set-aside node"
+                    );
+                    self.stats.bound_revived += revived;
+                }
+            }
+        };
         // 2. rand_input = generate_input()
         let input = draw_input(&mut self.rng, &self.space, tree.node_mut(best));
         // 3. new_node = simulate(state(best_node), rand_input)
@@ -180,11 +216,21 @@ impl<P: Problem> BestFirst<P> {
         node.n_children += 1;
         if !node.exhausted {
             tree.push(best);
+        } else if bnb && child.is_none() && tree.settle_dead(best) >= self.best_value {
+            // The best score was in a branch that just died: it no longer bounds anything.
+            self.best_value = tree.best_open_value();
+            self.stats.bound_revived += recheck(&mut self.problem, tree, self.best_value, horizon);
         }
 
         let mut ending = None;
         if let Some(child) = child {
-            tree.push(child);
+            self.best_value = self.best_value.max(tree.node(child).value);
+            if bnb && dominated(&mut self.problem, tree, self.best_value, horizon, child) {
+                tree.shelve(child);
+                self.stats.bound_cuts += 1;
+            } else {
+                tree.push(child);
+            }
             self.stats.survived += 1;
             self.stats.max_depth = self.stats.max_depth.max(depth);
             self.stats.peak_live_nodes = self.stats.peak_live_nodes.max(tree.live() as u64);
@@ -193,6 +239,14 @@ impl<P: Problem> BestFirst<P> {
             //    Only a new node can deepen the tree, so checking it is checking the tree.
             if depth - tree.node(tree.root()).depth > self.settings.depth_max {
                 self.committed.push(tree.commit_towards(child));
+                if bnb {
+                    // the best node may have been in a discarded subtree; the horizon moved on
+                    self.best_value = tree.best_open_value();
+                    let horizon = (tree.node(tree.root()).depth + self.settings.depth_max + 1)
+                        .min(self.settings.target_depth);
+                    self.stats.bound_revived +=
+                        recheck(&mut self.problem, tree, self.best_value, horizon);
+                }
                 self.stats.committed += 1;
                 if let Some(trace) = self.trace.as_mut() {
                     let root = tree.node(tree.root());
@@ -203,13 +257,21 @@ impl<P: Problem> BestFirst<P> {
                     });
                 }
             }
-            // The plan is complete once a feasible path reaches the requested number of stages.
-            if depth >= self.settings.target_depth {
+            // The plan is complete once a feasible path reaches the requested number of stages
+            // or a goal.
+            let goal = self.problem.is_goal(&tree.node(child).state, depth);
+            if goal || depth >= self.settings.target_depth {
+                self.stats.goal_reached = goal;
                 self.end = Some(child);
-                ending = Some(Status::Complete);
+                let capped = self.problem.has_goal() && !goal;
+                ending = Some(if capped {
+                    Status::BudgetExhausted
+                } else {
+                    Status::Complete
+                });
             }
         }
-        if ending.is_none() && tree.heap_len() == 0 {
+        if ending.is_none() && tree.heap_len() == 0 && tree.shelf_len() == 0 {
             self.infeasible = Some(Infeasibility::Exhausted);
             ending = Some(Status::Infeasible);
         }
@@ -373,6 +435,7 @@ impl<P: Problem> BestFirst<P> {
                 score: n.score,
                 n_children: n.n_children,
                 exhausted: n.exhausted,
+                set_aside: n.shelved,
                 input: n.input.clone(),
             })
             .collect();
@@ -418,6 +481,68 @@ impl<P: Problem> BestFirst<P> {
         };
         (self.problem, result)
     }
+}
+
+/// Branch and bound: whether the node at `slot` cannot reach `best` by the window's horizon,
+/// i.e. its bound for `horizon - depth` more stages is below `best`. A node whose own score is
+/// `best` is never dominated; neither is a node without a bound or with a NaN bound.
+fn dominated<P: Problem>(
+    problem: &mut P,
+    tree: &Tree<P::State>,
+    best: f64,
+    horizon: u32,
+    slot: Slot,
+) -> bool {
+    let node = tree.node(slot);
+    if node.value >= best {
+        return false;
+    }
+    let remaining = horizon.saturating_sub(node.depth);
+    matches!(problem.bound(&node.state, node.depth, remaining), Some(b) if b < best)
+}
+
+/// Branch and bound, after the best score fell: return to the heap the set-aside nodes it no
+/// longer dominates. Returns how many came back.
+fn recheck<P: Problem>(problem: &mut P, tree: &mut Tree<P::State>, best: f64, horizon: u32) -> u64 {
+    let mut revived = 0;
+    for slot in tree.take_shelf() {
+        if dominated(problem, tree, best, horizon, slot) {
+            tree.shelve(slot);
+        } else {
+            tree.push(slot);
+            revived += 1;
+        }
+    }
+    revived
+}
+
+/// Branch and bound, when the heap is empty: recompute the best score over the set-aside nodes
+/// alone and return to the heap the node that holds it and every node it does not dominate.
+/// Returns how many came back (at least one when any were set aside).
+fn revive<P: Problem>(
+    problem: &mut P,
+    tree: &mut Tree<P::State>,
+    best: &mut f64,
+    horizon: u32,
+) -> u64 {
+    let shelf = tree.take_shelf();
+    if shelf.is_empty() {
+        return 0;
+    }
+    *best = shelf
+        .iter()
+        .map(|&s| tree.node(s).value)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut revived = 0;
+    for slot in shelf {
+        if dominated(problem, tree, *best, horizon, slot) {
+            tree.shelve(slot);
+        } else {
+            tree.push(slot);
+            revived += 1;
+        }
+    }
+    revived
 }
 
 /// Draws an input uniformly from the control space for an expansion of `node`.

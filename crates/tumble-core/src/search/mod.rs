@@ -14,8 +14,28 @@
 //!   node whose primitives are all tried leaves the heap (it stays in the tree);
 //! - a survived stage whose score is not finite counts as a numerical failure;
 //! - the best partial path ends at the deepest live node (ties: higher score, then newer id).
+//!
+//! Two additions the paper suggests or implies, both off unless the problem asks for them:
+//! - a goal: a problem may report a surviving node as a goal reached ([`Problem::is_goal`]);
+//!   the plan then ends `Complete` with the path to that node. For a problem with a goal the
+//!   target depth is a cap: reaching it without the goal ends the plan `BudgetExhausted`;
+//! - branch and bound (Section 5: "branches which could not possibly obtain the current maximum
+//!   distance, even with future maximum-size jumps, can then be pruned"): a problem may give an
+//!   upper bound on the score a node's descendants can reach a number of stages further down
+//!   ([`Problem::bound`]). The rule, exactly: let H be the deepest depth of any live node and V
+//!   the best score without the retry term (the problem's f(x) + g(depth)) of a live node at H.
+//!   A node at depth d whose bound for `remaining = H - d` stages is below V cannot reach, by
+//!   depth H, the score already found there; it is set aside (taken out of the heap, kept in the
+//!   tree) when it is created and whenever its turn to be expanded comes. A node at H whose own
+//!   score is V is never set aside. Set-aside nodes are not lost: when no other node is left to
+//!   expand, H and V are recomputed over the set-aside nodes alone, and the node that defines
+//!   them and every node no longer below the bound return to the heap. So branch and bound
+//!   changes the order of the search, never which nodes of the window it can reach, and never
+//!   makes a plan infeasible; commitment discards set-aside nodes with their subtrees.
 
 mod best_first;
+#[cfg(test)]
+mod bound_tests;
 #[cfg(test)]
 mod tests;
 mod tree;
@@ -91,6 +111,26 @@ pub trait Problem {
     /// (stages from the start).
     fn expand(&mut self, parent: &Self::State, input: &Input, depth: u32)
         -> Expansion<Self::State>;
+
+    /// Whether the problem has a goal. With one, the target depth is a cap: a path that
+    /// reaches it without reaching the goal ends the plan `BudgetExhausted`. Default: no goal.
+    fn has_goal(&self) -> bool {
+        false
+    }
+
+    /// Whether a surviving state (the start, or a child that entered the tree) is a goal: the
+    /// plan then ends `Complete` with the path to it. Default: never.
+    fn is_goal(&mut self, _state: &Self::State, _depth: u32) -> bool {
+        false
+    }
+
+    /// An upper bound on the score (f(x) + g(depth), no retry term) that any node `remaining`
+    /// stages below `state` (at `depth`) can have, for branch and bound; `None` when there is
+    /// none. It must be conservative for branch and bound to cut only hopeless branches.
+    /// Default: none, and the search never sets a node aside.
+    fn bound(&mut self, _state: &Self::State, _depth: u32, _remaining: u32) -> Option<f64> {
+        None
+    }
 }
 
 impl<P: Problem + ?Sized> Problem for &mut P {
@@ -115,6 +155,18 @@ impl<P: Problem + ?Sized> Problem for &mut P {
         depth: u32,
     ) -> Expansion<Self::State> {
         (**self).expand(parent, input, depth)
+    }
+
+    fn has_goal(&self) -> bool {
+        (**self).has_goal()
+    }
+
+    fn is_goal(&mut self, state: &Self::State, depth: u32) -> bool {
+        (**self).is_goal(state, depth)
+    }
+
+    fn bound(&mut self, state: &Self::State, depth: u32, remaining: u32) -> Option<f64> {
+        (**self).bound(state, depth, remaining)
     }
 }
 
@@ -143,10 +195,13 @@ pub struct Settings {
     pub budget: Budget,
     /// Record every trial (see [`Trace`]).
     pub trace: bool,
+    /// Branch and bound with the problem's [`Problem::bound`], when it gives one.
+    pub branch_and_bound: bool,
 }
 
 impl Default for Settings {
-    /// The paper's v_retry and depth_max; 50 stages (10 s of 0.2-s stages); seed 0; no budget.
+    /// The paper's v_retry and depth_max; 50 stages (10 s of 0.2-s stages); seed 0; no budget;
+    /// branch and bound on (it acts only when the problem gives a bound).
     fn default() -> Self {
         Settings {
             v_retry: -4.0,
@@ -155,6 +210,7 @@ impl Default for Settings {
             seed: 0,
             budget: Budget::default(),
             trace: false,
+            branch_and_bound: true,
         }
     }
 }
@@ -163,9 +219,10 @@ impl Default for Settings {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
-    /// A path from the start reached the target depth.
+    /// A path from the start reached the target depth, or a goal.
     Complete,
-    /// The trial or wall-time budget ran out.
+    /// The trial or wall-time budget ran out, or (for a problem with a goal) a path reached the
+    /// target depth without reaching the goal.
     BudgetExhausted,
     /// The interrupt flag, the progress callback or the caller stopped it.
     Interrupted,
@@ -198,7 +255,8 @@ pub enum Infeasibility {
     StartPruned { clause: usize },
     /// The start state is numerically invalid.
     StartFailed,
-    /// Every node's primitives were tried (discrete control space): the heap is empty.
+    /// Every node's primitives were tried (discrete control space): the heap is empty and no
+    /// node is set aside.
     Exhausted,
 }
 
@@ -229,6 +287,15 @@ pub struct Stats {
     pub wall_seconds: f64,
     /// Wall time spent inside `Problem::expand`, s.
     pub expand_seconds: f64,
+    /// Branch and bound: times a node was set aside (when created or when its turn came).
+    #[serde(default)]
+    pub bound_cuts: u64,
+    /// Branch and bound: times a set-aside node returned to the heap.
+    #[serde(default)]
+    pub bound_revived: u64,
+    /// The plan ended at a node the problem reported as a goal.
+    #[serde(default)]
+    pub goal_reached: bool,
 }
 
 impl Stats {

@@ -1,5 +1,6 @@
 //! The search tree: nodes in an arena with a free list, child lists, a max-heap of expandable
-//! nodes, and commitment (re-rooting with the other subtrees discarded).
+//! nodes, the nodes branch and bound has set aside, and commitment (re-rooting with the other
+//! subtrees discarded).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -17,6 +18,10 @@ pub(crate) struct Node<S> {
     pub depth: u32,
     /// v_eval, including the retry term.
     pub score: f64,
+    /// f(x) + g(depth) as the problem scored it: the score without the retry term.
+    pub value: f64,
+    /// Set aside by branch and bound: out of the heap, in the shelf, until revived.
+    pub shelved: bool,
     /// Expansions of this node, survived or not.
     pub n_children: u32,
     pub parent: Option<Slot>,
@@ -28,6 +33,8 @@ pub(crate) struct Node<S> {
     pub untried: Option<Vec<usize>>,
     /// Every primitive tried: the node has left the heap for good.
     pub exhausted: bool,
+    /// Exhausted, and every child in the tree dead too: nothing below it can ever be expanded.
+    pub dead: bool,
 }
 
 /// Heap entry: max score first; equal scores go to the larger id (the newer node).
@@ -60,7 +67,8 @@ impl PartialEq for Entry {
 
 impl Eq for Entry {}
 
-/// The heap holds exactly the live, unexhausted nodes not currently being expanded: a node is
+/// The heap holds exactly the live, unexhausted, unshelved nodes not currently being expanded
+/// (a node whose turn comes and that branch and bound sets aside moves to the shelf): a node is
 /// popped to be expanded and pushed back with its new score, and the heap is rebuilt on every
 /// commitment, so it never holds stale entries.
 pub(crate) struct Tree<S> {
@@ -70,6 +78,8 @@ pub(crate) struct Tree<S> {
     root: Slot,
     next_id: u64,
     heap: BinaryHeap<Entry>,
+    /// Nodes set aside by branch and bound; their `shelved` flag is set.
+    shelf: Vec<Slot>,
 }
 
 impl<S> Tree<S> {
@@ -82,6 +92,7 @@ impl<S> Tree<S> {
             root: 0,
             next_id: 0,
             heap: BinaryHeap::new(),
+            shelf: Vec::new(),
         };
         tree.root = tree.alloc(state, 0, score, None, None);
         tree
@@ -100,12 +111,15 @@ impl<S> Tree<S> {
             state,
             depth,
             score,
+            value: score,
+            shelved: false,
             n_children: 0,
             parent,
             input,
             children: Vec::new(),
             untried: None,
             exhausted: false,
+            dead: false,
         };
         self.next_id += 1;
         self.live += 1;
@@ -147,6 +161,53 @@ impl<S> Tree<S> {
 
     pub fn heap_len(&self) -> usize {
         self.heap.len()
+    }
+
+    pub fn shelf_len(&self) -> usize {
+        self.shelf.len()
+    }
+
+    /// Marks `slot` dead if it is exhausted and all its children are dead, and so on up the
+    /// tree; returns the highest value among the nodes that died (-inf if none did).
+    pub fn settle_dead(&mut self, slot: Slot) -> f64 {
+        let mut died = f64::NEG_INFINITY;
+        let mut at = Some(slot);
+        while let Some(s) = at {
+            let n = self.node(s);
+            if n.dead || !n.exhausted || !n.children.iter().all(|&c| self.node(c).dead) {
+                break;
+            }
+            died = died.max(n.value);
+            at = n.parent;
+            self.node_mut(s).dead = true;
+        }
+        died
+    }
+
+    /// The highest value of a live node that is not dead (-inf if every node is).
+    pub fn best_open_value(&self) -> f64 {
+        self.iter()
+            .filter(|(_, n)| !n.dead)
+            .map(|(_, n)| n.value)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Sets a node aside (out of the heap; it must not be in it).
+    pub fn shelve(&mut self, slot: Slot) {
+        let node = self.node_mut(slot);
+        debug_assert!(!node.shelved && !node.exhausted);
+        node.shelved = true;
+        self.shelf.push(slot);
+    }
+
+    /// Empties the shelf: the set-aside nodes, their flags cleared, for the caller to push back
+    /// or shelve again.
+    pub fn take_shelf(&mut self) -> Vec<Slot> {
+        let shelf = std::mem::take(&mut self.shelf);
+        for &slot in &shelf {
+            self.node_mut(slot).shelved = false;
+        }
+        shelf
     }
 
     /// Live nodes, in arena order.
@@ -220,11 +281,15 @@ impl<S> Tree<S> {
     }
 
     fn rebuild_heap(&mut self) {
+        // Shelved nodes of the discarded subtrees are gone; their slots are empty until the
+        // next allocation, which comes after this.
+        let slots = &self.slots;
+        self.shelf.retain(|&s| slots[s as usize].is_some());
         let mut entries = std::mem::take(&mut self.heap).into_vec();
         entries.clear();
         entries.extend(
             self.iter()
-                .filter(|(_, n)| !n.exhausted)
+                .filter(|(_, n)| !n.exhausted && !n.shelved)
                 .map(|(slot, n)| Entry {
                     score: n.score,
                     id: n.id,

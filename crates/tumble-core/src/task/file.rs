@@ -63,6 +63,7 @@ struct TaskFile {
     terrain: Option<Spanned<String>>,
     duration: Option<Spanned<f64>>,
     score: Spanned<String>,
+    goal: Option<Spanned<String>>,
     #[serde(default)]
     sim: SimFile,
     servo: Option<ServoFile>,
@@ -113,6 +114,7 @@ struct SearchFile {
     stage: Option<Spanned<f64>>,
     depth_max: Option<Spanned<u32>>,
     v_retry: Option<Spanned<f64>>,
+    bound: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -340,6 +342,30 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         let expr = compiler.compile(src_e.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(src_e.span(), &format!("prune.{name}"), &e))?;
         prune.push(Clause { name: name.clone(), expr });
     }
+    let goal = match &f.goal {
+        Some(g) => Some(compiler.compile(g.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(g.span(), "goal", &e))?),
+        None => None,
+    };
+    let bound = match &f.search.bound {
+        Some(b) => Some(compiler.compile(b.get_ref(), Ty::Num).map_err(|e| ctx.expr_err(b.span(), "search.bound", &e))?),
+        None => None,
+    };
+    // `remaining` only means something in the bound.
+    if let Some(rem) = vars.remaining() {
+        let mut uses: Vec<(&str, std::ops::Range<usize>, &super::expr::Expr)> = vec![("score", f.score.span(), &score)];
+        for (c, (name, src_e)) in prune.iter().zip(&f.prune) {
+            uses.push((name.as_str(), src_e.span(), &c.expr));
+        }
+        if let (Some(g), Some(e)) = (&f.goal, &goal) {
+            uses.push(("goal", g.span(), e));
+        }
+        for (what, span, e) in uses {
+            if e.used_vars().contains(&rem) {
+                let what = if what == "score" || what == "goal" { what.to_string() } else { format!("prune.{what}") };
+                return Err(ctx.err(span, format!("{what}: 'remaining' is the look-ahead of [search] bound and is 0 elsewhere; use it only in the bound")));
+            }
+        }
+    }
 
     Ok(Task {
         name: f.name,
@@ -361,6 +387,8 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         space,
         score,
         prune,
+        goal,
+        bound,
         lets,
         vars,
     })

@@ -1,15 +1,18 @@
 //! Tasks: what motion is wanted. A task names a figure and a terrain, servo gains, the control
-//! space, the search settings, a start state, a score expression and named prune clauses.
+//! space, the search settings, a start state, a score expression and named prune clauses, and
+//! optionally a goal that ends the plan and a bound for branch and bound.
 //! Parsed and type-checked once (`file.rs`), then searched (`problem.rs`).
 
 pub mod expr;
 mod file;
 mod problem;
+#[cfg(test)]
+mod tests;
 mod vars;
 
 pub use file::{parse_task, Resolver};
 pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
-pub use vars::{Needs, Vars};
+pub use vars::{Context, Needs, StageStart, Vars};
 
 use crate::contact::Terrain;
 use crate::dynamics::Params;
@@ -76,6 +79,11 @@ pub struct Task {
     pub space: ControlSpace,
     pub score: Expr,
     pub prune: Vec<Clause>,
+    /// A boolean: a stage that ends where it holds completes the plan (`goal` in the file).
+    pub goal: Option<Expr>,
+    /// A number: an upper bound on the score `remaining` stages below a node, for branch and
+    /// bound (`[search] bound` in the file).
+    pub bound: Option<Expr>,
     /// the `let` definitions, in order (name, source)
     pub lets: Vec<(String, String)>,
     pub vars: Vars,

@@ -1,7 +1,7 @@
 //! A task as a search problem: one stage is the figure simulated under one input, pruned if any
 //! clause holds at any step, scored at its end. Also the replay of a plan's inputs.
 
-use super::vars::Needs;
+use super::vars::{Context, Needs, StageStart};
 use super::{Control, Task};
 use crate::dynamics::{Kinematics, Params, Simulator, State};
 use crate::error::TumbleError;
@@ -108,6 +108,18 @@ fn phases<'a>(task: &'a Task, hold: &[f64], input: &Input, buf: &'a mut Vec<f64>
     }
 }
 
+/// The context of a state: inside a stage that began at `stage`, or not.
+fn context<'a>(sim: &'a Simulator, stage: &'a StageStart, depth: u32, in_stage: bool, last: bool) -> Context<'a> {
+    Context {
+        terrain: sim.terrain(),
+        gravity: sim.params().gravity,
+        depth,
+        remaining: 0.0,
+        stage: in_stage.then_some(stage),
+        last,
+    }
+}
+
 /// The search problem of a task.
 pub struct TaskProblem<'t, E: Evaluator> {
     task: &'t Task,
@@ -117,12 +129,21 @@ pub struct TaskProblem<'t, E: Evaluator> {
     vals: Vec<f64>,
     hold: Vec<f64>,
     buf: Vec<f64>,
+    /// Variables the goal and the bound read.
+    goal_needs: Needs,
+    bound_needs: Needs,
+    /// The current stage's start (scratch).
+    stage: StageStart,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
     pub fn new(task: &'t Task, eval: E) -> Result<Self, TumbleError> {
         let sim = simulator(task)?;
+        let needs_of = |e: &Option<super::expr::Expr>| task.vars.needs(e.iter().flat_map(|e| e.used_vars().iter().copied()));
         Ok(TaskProblem {
+            goal_needs: needs_of(&task.goal),
+            bound_needs: needs_of(&task.bound),
+            stage: StageStart::default(),
             kin: Kinematics::new(&task.figure),
             vals: vec![0.0; task.vars.len()],
             hold: task.hold_targets(),
@@ -133,15 +154,16 @@ impl<'t, E: Evaluator> TaskProblem<'t, E> {
         })
     }
 
-    fn check(&mut self, s: &State, targets: &[f64], depth: u32) -> Option<usize> {
-        let fig = &self.task.figure;
-        self.task.vars.fill(self.eval.prune_needs(), fig, self.sim.params().gravity, &mut self.kin, s, targets, depth, &mut self.vals);
+    /// The first prune clause that holds at `s`; `in_stage` and `last` say where `s` is.
+    fn check(&mut self, s: &State, targets: &[f64], depth: u32, in_stage: bool, last: bool) -> Option<usize> {
+        let ctx = context(&self.sim, &self.stage, depth, in_stage, last);
+        self.task.vars.fill(self.eval.prune_needs(), &self.task.figure, &ctx, &mut self.kin, s, targets, &mut self.vals);
         self.eval.prune(&self.vals)
     }
 
-    fn score(&mut self, s: &State, targets: &[f64], depth: u32) -> f64 {
-        let fig = &self.task.figure;
-        self.task.vars.fill(self.eval.score_needs(), fig, self.sim.params().gravity, &mut self.kin, s, targets, depth, &mut self.vals);
+    fn score(&mut self, s: &State, targets: &[f64], depth: u32, in_stage: bool) -> f64 {
+        let ctx = context(&self.sim, &self.stage, depth, in_stage, in_stage);
+        self.task.vars.fill(self.eval.score_needs(), &self.task.figure, &ctx, &mut self.kin, s, targets, &mut self.vals);
         self.eval.score(&self.vals)
     }
 }
@@ -163,10 +185,10 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
             Err(_) => return Expansion::Failed { steps: 0 },
         };
         let hold = self.hold.clone();
-        if let Some(clause) = self.check(&s, &hold, 0) {
+        if let Some(clause) = self.check(&s, &hold, 0, false, false) {
             return Expansion::Pruned { clause, steps: 0 };
         }
-        let score = self.score(&s, &hold, 0);
+        let score = self.score(&s, &hold, 0, false);
         Expansion::Survived { state: s, score, steps: 0 }
     }
 
@@ -181,6 +203,8 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
             }
         };
         self.buf = buf;
+        self.stage.set(&task.figure, &mut self.kin, parent);
+        let total: u64 = stages.iter().map(|(_, n)| *n as u64).sum();
         let mut s = parent.clone();
         let mut steps = 0u64;
         for (targets, n) in &stages {
@@ -189,14 +213,36 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
                 if self.sim.step(&mut s, targets).is_err() {
                     return Expansion::Failed { steps };
                 }
-                if let Some(clause) = self.check(&s, targets, depth) {
+                if let Some(clause) = self.check(&s, targets, depth, true, steps == total) {
                     return Expansion::Pruned { clause, steps };
                 }
             }
         }
         let last = &stages.last().expect("an input has at least one phase").0;
-        let score = self.score(&s, last, depth);
+        let score = self.score(&s, last, depth, true);
         Expansion::Survived { state: s, score, steps }
+    }
+
+    fn has_goal(&self) -> bool {
+        self.task.goal.is_some()
+    }
+
+    /// The task's `goal`, at the end of a stage (the servo targets read as the start's).
+    fn is_goal(&mut self, state: &State, depth: u32) -> bool {
+        let Some(goal) = self.task.goal.as_ref() else {
+            return false;
+        };
+        let ctx = context(&self.sim, &self.stage, depth, false, false);
+        self.task.vars.fill(&self.goal_needs, &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
+        goal.eval_bool(&self.vals)
+    }
+
+    /// The task's `[search] bound` with `remaining` set.
+    fn bound(&mut self, state: &State, depth: u32, remaining: u32) -> Option<f64> {
+        let bound = self.task.bound.as_ref()?;
+        let ctx = Context { remaining: remaining as f64, ..context(&self.sim, &self.stage, depth, false, false) };
+        self.task.vars.fill(&self.bound_needs, &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
+        Some(bound.eval_num(&self.vals))
     }
 }
 
@@ -226,6 +272,7 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
         seed: opts.seed,
         budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit },
         trace: opts.trace,
+        branch_and_bound: true,
     };
     let problem = TaskProblem::new(task, eval)?;
     BestFirstPlanner::new(settings).plan(problem, control).map_err(|e| TumbleError::input(e.to_string()))
@@ -258,7 +305,7 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
     let mut r = Replay::default();
     let hold = p.hold.clone();
     let nj = task.figure.joints.len();
-    if let Some(c) = p.check(&s, &hold, 0) {
+    if let Some(c) = p.check(&s, &hold, 0, false, false) {
         r.violation = Some((0, c));
     }
     let mut buf = Vec::new();
@@ -270,8 +317,12 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
             .map(|(t, n)| (t.to_vec(), n))
             .collect();
         r.stage_starts.push(r.t.len());
+        p.stage.set(&task.figure, &mut p.kin, &s);
+        let total: usize = stages.iter().map(|(_, n)| *n).sum();
+        let mut step = 0;
         for (targets, n) in &stages {
             for _ in 0..*n {
+                step += 1;
                 r.t.push(s.t);
                 r.q.extend_from_slice(&s.q);
                 r.qd.extend_from_slice(&s.qd);
@@ -283,7 +334,7 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
                     return Ok(r);
                 }
                 if r.violation.is_none() {
-                    if let Some(c) = p.check(&s, targets, depth) {
+                    if let Some(c) = p.check(&s, targets, depth, true, step == total) {
                         r.violation = Some((r.t.len(), c));
                     }
                 }

@@ -6,8 +6,22 @@
 //! (J); each generalized coordinate by name (`x`, `y`, `theta` and the joint names, m or rad)
 //! and its rate with `.v` (`theta.v`, `waist.v`); each joint's commanded servo target with
 //! `.target`; `depth` (stages from the start) and `t` (s).
+//!
+//! The terrain: `p.ground`, the height of the terrain below point p (m), `p.clearance =
+//! p.y - p.ground`, negative exactly when p is in contact (the contact rule is y < height(x)),
+//! and `p.slope`, the angle of the ground below p from +x (rad; 0 on the level extensions and
+//! exactly at a wall's x, where the ground is the wall's top); likewise `com.ground`,
+//! `com.clearance` and `com.slope`; `terrain.start` and `terrain.end`, the x of the
+//! terrain's first and last vertex (m).
+//!
+//! The stage: `stage.t`, the time since the stage began (s); `stage.last`, a boolean true at the
+//! stage's last step; `p.dx p.dy` and `com.dx com.dy`, how far a point or the centre of mass has
+//! moved since the stage began (m). In the goal and the bound, which read a node's state alone,
+//! these are 0 and false. `remaining` is the number of stages a bound looks ahead (see `search`
+//! and the task's `[search] bound`); it is 0 in every other expression.
 
 use super::expr::{Schema, Ty, VarId};
+use crate::contact::Terrain;
 use crate::dynamics::{Kinematics, State};
 use crate::model::Figure;
 
@@ -17,10 +31,25 @@ enum Source {
     PointY(usize),
     PointVx(usize),
     PointVy(usize),
+    PointGround(usize),
+    PointClearance(usize),
+    PointSlope(usize),
+    PointDx(usize),
+    PointDy(usize),
     ComX,
     ComY,
     ComVx,
     ComVy,
+    ComGround,
+    ComClearance,
+    ComSlope,
+    ComDx,
+    ComDy,
+    StageT,
+    StageLast,
+    TerrainStart,
+    TerrainEnd,
+    Remaining,
     L,
     Ke,
     Pe,
@@ -33,7 +62,63 @@ enum Source {
 
 impl Source {
     fn needs_kinematics(self) -> bool {
-        !matches!(self, Source::Coord(_) | Source::Rate(_) | Source::Target(_) | Source::Depth | Source::Time)
+        !matches!(
+            self,
+            Source::Coord(_)
+                | Source::Rate(_)
+                | Source::Target(_)
+                | Source::Depth
+                | Source::Time
+                | Source::TerrainStart
+                | Source::TerrainEnd
+                | Source::Remaining
+                | Source::StageT
+                | Source::StageLast
+        )
+    }
+}
+
+/// Where a state stands in the search, for the variables that are not the state's own.
+#[derive(Debug, Clone, Copy)]
+pub struct Context<'a> {
+    pub terrain: &'a Terrain,
+    /// gravity, m/s^2 (for PE)
+    pub gravity: f64,
+    /// stages from the start
+    pub depth: u32,
+    /// the bound's look-ahead in stages; 0 outside the bound
+    pub remaining: f64,
+    /// the stage so far, if the state is inside one
+    pub stage: Option<&'a StageStart>,
+    /// the state is the stage's last step
+    pub last: bool,
+}
+
+/// A stage's starting point: its time, and where the named points and the centre of mass were.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StageStart {
+    /// s
+    pub t: f64,
+    /// one per named point, world frame, m
+    pub points: Vec<[f64; 2]>,
+    pub com: [f64; 2],
+}
+
+impl StageStart {
+    /// The start of a stage that begins in `state`; `kin` is scratch.
+    pub fn of(fig: &Figure, kin: &mut Kinematics, state: &State) -> StageStart {
+        let mut st = StageStart::default();
+        st.set(fig, kin, state);
+        st
+    }
+
+    /// Make this the start of a stage that begins in `state`, reusing the storage.
+    pub fn set(&mut self, fig: &Figure, kin: &mut Kinematics, state: &State) {
+        kin.update(fig, &state.q, &state.qd);
+        self.t = state.t;
+        self.points.clear();
+        self.points.extend(fig.points.iter().map(|p| kin.point(p.link, p.at_local)));
+        self.com = kin.total_com(fig).0;
     }
 }
 
@@ -42,6 +127,8 @@ impl Source {
 pub struct Vars {
     pub schema: Schema,
     sources: Vec<Source>,
+    /// the id of `remaining`, unless a figure's name took it
+    remaining: Option<VarId>,
 }
 
 /// Which variables to compute, precomputed from the expressions that will read them.
@@ -61,33 +148,57 @@ impl Vars {
     pub fn new(fig: &Figure) -> Vars {
         let mut schema = Schema::new();
         let mut sources = Vec::new();
-        let mut add = |name: String, s: Source| {
-            schema.add(&name, Ty::Num);
+        let mut add = |name: String, s: Source, ty: Ty| {
+            schema.add(&name, ty);
             sources.push(s);
         };
         for (i, p) in fig.points.iter().enumerate() {
-            add(format!("{}.x", p.name), Source::PointX(i));
-            add(format!("{}.y", p.name), Source::PointY(i));
-            add(format!("{}.vx", p.name), Source::PointVx(i));
-            add(format!("{}.vy", p.name), Source::PointVy(i));
+            add(format!("{}.x", p.name), Source::PointX(i), Ty::Num);
+            add(format!("{}.y", p.name), Source::PointY(i), Ty::Num);
+            add(format!("{}.vx", p.name), Source::PointVx(i), Ty::Num);
+            add(format!("{}.vy", p.name), Source::PointVy(i), Ty::Num);
+            add(format!("{}.ground", p.name), Source::PointGround(i), Ty::Num);
+            add(format!("{}.clearance", p.name), Source::PointClearance(i), Ty::Num);
+            add(format!("{}.slope", p.name), Source::PointSlope(i), Ty::Num);
+            add(format!("{}.dx", p.name), Source::PointDx(i), Ty::Num);
+            add(format!("{}.dy", p.name), Source::PointDy(i), Ty::Num);
         }
-        add("com.x".into(), Source::ComX);
-        add("com.y".into(), Source::ComY);
-        add("com.vx".into(), Source::ComVx);
-        add("com.vy".into(), Source::ComVy);
-        add("L".into(), Source::L);
-        add("KE".into(), Source::Ke);
-        add("PE".into(), Source::Pe);
+        add("com.x".into(), Source::ComX, Ty::Num);
+        add("com.y".into(), Source::ComY, Ty::Num);
+        add("com.vx".into(), Source::ComVx, Ty::Num);
+        add("com.vy".into(), Source::ComVy, Ty::Num);
+        add("com.ground".into(), Source::ComGround, Ty::Num);
+        add("com.clearance".into(), Source::ComClearance, Ty::Num);
+        add("com.slope".into(), Source::ComSlope, Ty::Num);
+        add("com.dx".into(), Source::ComDx, Ty::Num);
+        add("com.dy".into(), Source::ComDy, Ty::Num);
+        add("terrain.start".into(), Source::TerrainStart, Ty::Num);
+        add("terrain.end".into(), Source::TerrainEnd, Ty::Num);
+        add("L".into(), Source::L, Ty::Num);
+        add("KE".into(), Source::Ke, Ty::Num);
+        add("PE".into(), Source::Pe, Ty::Num);
         for (i, name) in fig.coord_names().into_iter().enumerate() {
-            add(name.clone(), Source::Coord(i));
-            add(format!("{name}.v"), Source::Rate(i));
+            add(name.clone(), Source::Coord(i), Ty::Num);
+            add(format!("{name}.v"), Source::Rate(i), Ty::Num);
         }
         for (j, joint) in fig.joints.iter().enumerate() {
-            add(format!("{}.target", joint.name), Source::Target(j));
+            add(format!("{}.target", joint.name), Source::Target(j), Ty::Num);
         }
-        add("depth".into(), Source::Depth);
-        add("t".into(), Source::Time);
-        Vars { schema, sources }
+        add("depth".into(), Source::Depth, Ty::Num);
+        add("t".into(), Source::Time, Ty::Num);
+        add("stage.t".into(), Source::StageT, Ty::Num);
+        add("stage.last".into(), Source::StageLast, Ty::Bool);
+        // `remaining` is not reserved in figure files: a joint of that name keeps it.
+        let remaining = schema.try_add("remaining", Ty::Num).ok();
+        if remaining.is_some() {
+            sources.push(Source::Remaining);
+        }
+        Vars { schema, sources, remaining }
+    }
+
+    /// The id of `remaining`, the bound's look-ahead in stages (None if a figure name took it).
+    pub fn remaining(&self) -> Option<VarId> {
+        self.remaining
     }
 
     pub fn len(&self) -> usize {
@@ -112,11 +223,12 @@ impl Vars {
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
     #[allow(clippy::too_many_arguments)]
-    pub fn fill(&self, needs: &Needs, fig: &Figure, gravity: f64, kin: &mut Kinematics, state: &State, targets: &[f64], depth: u32, out: &mut [f64]) {
+    pub fn fill(&self, needs: &Needs, fig: &Figure, ctx: &Context<'_>, kin: &mut Kinematics, state: &State, targets: &[f64], out: &mut [f64]) {
         if needs.kinematics {
             kin.update(fig, &state.q, &state.qd);
         }
         let k = &*kin;
+        let terrain = ctx.terrain;
         let mut com: Option<([f64; 2], [f64; 2])> = None;
         for &i in &needs.ids {
             let s = self.sources[i];
@@ -124,30 +236,116 @@ impl Vars {
                 Source::Coord(k) => state.q[k],
                 Source::Rate(k) => state.qd[k],
                 Source::Target(j) => targets[j],
-                Source::Depth => depth as f64,
+                Source::Depth => ctx.depth as f64,
                 Source::Time => state.t,
+                Source::TerrainStart => terrain.points[0][0],
+                Source::TerrainEnd => terrain.points[terrain.points.len() - 1][0],
+                Source::Remaining => ctx.remaining,
+                Source::StageT => ctx.stage.map_or(0.0, |st| state.t - st.t),
+                Source::StageLast => (ctx.last && ctx.stage.is_some()) as u8 as f64,
                 _ => {
+                    let at = |p: usize| k.point(fig.points[p].link, fig.points[p].at_local);
                     match s {
-                        Source::PointX(p) => k.point(fig.points[p].link, fig.points[p].at_local)[0],
-                        Source::PointY(p) => k.point(fig.points[p].link, fig.points[p].at_local)[1],
+                        Source::PointX(p) => at(p)[0],
+                        Source::PointY(p) => at(p)[1],
                         Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
                         Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
-                        Source::ComX | Source::ComY | Source::ComVx | Source::ComVy => {
+                        Source::PointGround(p) => terrain.height(at(p)[0]),
+                        Source::PointClearance(p) => {
+                            let a = at(p);
+                            a[1] - terrain.height(a[0])
+                        }
+                        Source::PointSlope(p) => slope(terrain, at(p)[0]),
+                        Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
+                        Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
+                        Source::ComX
+                        | Source::ComY
+                        | Source::ComVx
+                        | Source::ComVy
+                        | Source::ComGround
+                        | Source::ComClearance
+                        | Source::ComSlope
+                        | Source::ComDx
+                        | Source::ComDy => {
                             let (c, v) = *com.get_or_insert_with(|| k.total_com(fig));
                             match s {
                                 Source::ComX => c[0],
                                 Source::ComY => c[1],
                                 Source::ComVx => v[0],
-                                _ => v[1],
+                                Source::ComVy => v[1],
+                                Source::ComGround => terrain.height(c[0]),
+                                Source::ComClearance => c[1] - terrain.height(c[0]),
+                                Source::ComSlope => slope(terrain, c[0]),
+                                Source::ComDx => ctx.stage.map_or(0.0, |st| c[0] - st.com[0]),
+                                _ => ctx.stage.map_or(0.0, |st| c[1] - st.com[1]),
                             }
                         }
                         Source::L => k.angular_momentum(fig),
                         Source::Ke => k.kinetic_energy(fig),
-                        Source::Pe => k.potential_energy(fig, gravity),
+                        Source::Pe => k.potential_energy(fig, ctx.gravity),
                         _ => unreachable!(),
                     }
                 }
             };
         }
+    }
+}
+
+/// The angle from +x of the terrain segment below x (rad): 0 beyond the ends, where the ground
+/// is level, and exactly at a wall's x, where `Terrain::height` reads the wall's top.
+fn slope(terrain: &Terrain, x: f64) -> f64 {
+    let p = &terrain.points;
+    let n = p.len();
+    if n < 2 || x <= p[0][0] || x >= p[n - 1][0] {
+        return 0.0;
+    }
+    // the first vertex right of x; the segment below x runs from the one before it
+    let i = p.partition_point(|v| v[0] <= x);
+    let (a, b) = (p[i - 1], p[i]);
+    (b[1] - a[1]).atan2(b[0] - a[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::Ground;
+    use crate::model::parse_figure;
+
+    fn values(terrain: &Terrain, q: &[f64], names: &[&str]) -> Vec<f64> {
+        let fig = parse_figure(crate::builtin::figure("acrobot").unwrap(), "acrobot").unwrap();
+        let vars = Vars::new(&fig);
+        let ids: Vec<VarId> = names.iter().map(|n| vars.schema.lookup(n).unwrap().0).collect();
+        let needs = vars.needs(ids.iter().copied());
+        let mut kin = Kinematics::new(&fig);
+        let state = State { t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![] };
+        let mut out = vec![f64::NAN; vars.len()];
+        let ctx = Context { terrain, gravity: 9.81, depth: 3, remaining: 2.0, stage: None, last: false };
+        vars.fill(&needs, &fig, &ctx, &mut kin, &state, &[0.0], &mut out);
+        ids.iter().map(|id| out[id.0]).collect()
+    }
+
+    #[test]
+    fn ground_clearance_and_slope_read_the_terrain_below_a_point() {
+        // a 45-degree ramp from x = 1 to 2, then a pit from 3 to 4
+        let t = Terrain::from_points(
+            "ramp",
+            vec![[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [3.0, 1.0], [3.0, -5.0], [4.0, -5.0], [4.0, 1.0]],
+            Ground::default(),
+        )
+        .unwrap();
+        // acrobot foot at (1.5, 0.2), lying flat along +x: joint at (2.5, 0.2), head at (3.5, 0.2)
+        let v = values(
+            &t,
+            &[1.5, 0.2, 0.0, 0.0],
+            &["foot.ground", "foot.clearance", "foot.slope", "joint.slope", "head.ground", "head.clearance", "terrain.start", "terrain.end", "remaining"],
+        );
+        let expect = [0.5, -0.3, std::f64::consts::FRAC_PI_4, 0.0, -5.0, 5.2, 0.0, 4.0, 2.0];
+        for (got, want) in v.iter().zip(expect) {
+            assert!((got - want).abs() < 1e-12, "{v:?}");
+        }
+        // clearance is negative exactly when the point is in contact
+        assert!(t.penetration([1.5, 0.2]).is_some());
+        let com = values(&t, &[1.5, 0.2, 0.0, 0.0], &["com.x", "com.ground", "com.clearance", "com.slope"]);
+        assert!((com[0] - 2.5).abs() < 1e-12 && (com[1] - 1.0).abs() < 1e-12 && (com[2] + 0.8).abs() < 1e-12 && com[3] == 0.0, "{com:?}");
     }
 }

@@ -1,0 +1,383 @@
+//! Tests of the two additions to the paper's search: a goal that ends the plan, and branch and
+//! bound (the rule is in the module documentation of `search`). Branch and bound must save
+//! trials and never turn a plan that completes without it into one that does not.
+
+use super::*;
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+fn unit(key: u64) -> f64 {
+    (key >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Hop {
+    x: f64,
+    key: u64,
+}
+
+/// A one-dimensional Luxo: primitive k jumps `LENGTHS[k]` times a state-dependent factor in
+/// [0.8, 1.2); a landing inside a pit is a fall (clause 0). The score is the distance, the goal
+/// is `x >= end`, and the bound is the distance plus the longest jump for every remaining stage.
+struct Hops {
+    space: ControlSpace,
+    lengths: [f64; 5],
+    pits: Vec<(f64, f64)>,
+    end: f64,
+    bound: bool,
+    goal: bool,
+}
+
+const LENGTHS: [f64; 5] = [0.1, 0.2, 0.35, 0.5, 0.75];
+
+impl Hops {
+    fn new(pits: Vec<(f64, f64)>, end: f64) -> Self {
+        Hops {
+            space: ControlSpace::Discrete { count: 5 },
+            lengths: LENGTHS,
+            pits,
+            end,
+            bound: true,
+            goal: true,
+        }
+    }
+}
+
+impl Problem for Hops {
+    type State = Hop;
+    fn control_space(&self) -> &ControlSpace {
+        &self.space
+    }
+    fn clause_names(&self) -> Vec<String> {
+        vec!["pit".into()]
+    }
+    fn start(&mut self) -> Expansion<Hop> {
+        Expansion::Survived {
+            state: Hop { x: 0.0, key: 1 },
+            score: 0.0,
+            steps: 0,
+        }
+    }
+    fn expand(&mut self, parent: &Hop, input: &Input, _depth: u32) -> Expansion<Hop> {
+        let Input::Primitive(k) = *input else {
+            panic!("discrete")
+        };
+        let key = splitmix(parent.key ^ splitmix(k as u64 + 1));
+        let x = parent.x + self.lengths[k] * (0.8 + 0.4 * unit(key));
+        if self.pits.iter().any(|&(a, b)| x > a && x < b) {
+            return Expansion::Pruned {
+                clause: 0,
+                steps: 1,
+            };
+        }
+        Expansion::Survived {
+            state: Hop { x, key },
+            score: x,
+            steps: 1,
+        }
+    }
+    fn has_goal(&self) -> bool {
+        self.goal
+    }
+    fn is_goal(&mut self, state: &Hop, _depth: u32) -> bool {
+        self.goal && state.x >= self.end
+    }
+    fn bound(&mut self, state: &Hop, _depth: u32, remaining: u32) -> Option<f64> {
+        let longest = self.lengths.iter().fold(0.0, |a: f64, &b| a.max(b)) * 1.2;
+        self.bound.then_some(state.x + remaining as f64 * longest)
+    }
+}
+
+fn settings(seed: u64, bnb: bool) -> Settings {
+    Settings {
+        depth_max: 4,
+        target_depth: 1000,
+        seed,
+        branch_and_bound: bnb,
+        budget: Budget {
+            max_trials: Some(20_000),
+            max_seconds: None,
+        },
+        ..Settings::default()
+    }
+}
+
+fn plan(problem: &mut Hops, seed: u64, bnb: bool) -> PlanResult {
+    BestFirstPlanner::new(settings(seed, bnb))
+        .plan(problem, &mut Control::new())
+        .unwrap()
+}
+
+/// The position reached by a path, re-simulated; panics if a stage falls.
+fn replay(problem: &mut Hops, inputs: &[Input]) -> f64 {
+    let Expansion::Survived { mut state, .. } = problem.start() else {
+        panic!("start")
+    };
+    for (i, input) in inputs.iter().enumerate() {
+        match problem.expand(&state, input, i as u32 + 1) {
+            Expansion::Survived { state: s, .. } => state = s,
+            _ => panic!("stage {} falls", i + 1),
+        }
+    }
+    state.x
+}
+
+/// Pits of width 0.25 to 0.55 every 1 to 2 m, from a seed.
+fn course(seed: u64) -> (Vec<(f64, f64)>, f64) {
+    let mut key = splitmix(seed + 1000);
+    let mut pits = Vec::new();
+    let mut x = 0.6;
+    while x < 8.0 {
+        key = splitmix(key);
+        let width = 0.25 + 0.3 * unit(key);
+        key = splitmix(key);
+        pits.push((x, x + width));
+        x += width + 0.6 + 1.2 * unit(key);
+    }
+    (pits, 8.0)
+}
+
+#[test]
+fn a_goal_ends_the_plan_complete_at_the_first_node_that_reaches_it() {
+    let mut problem = Hops::new(vec![], 3.0);
+    let r = plan(&mut problem, 1, true);
+    assert_eq!(r.status, Status::Complete);
+    assert!(r.stats.goal_reached);
+    assert!((r.inputs.len() as u32) < 1000);
+    let x = replay(&mut problem, &r.inputs);
+    assert!(x >= 3.0);
+    // the path stops at the goal: one stage less is short of it
+    let before = replay(&mut problem, &r.inputs[..r.inputs.len() - 1]);
+    assert!(before < 3.0, "{before}");
+}
+
+#[test]
+fn a_start_that_is_a_goal_is_complete_with_no_stages() {
+    let mut problem = Hops::new(vec![], -1.0);
+    let r = plan(&mut problem, 1, true);
+    assert_eq!(r.status, Status::Complete);
+    assert!(r.stats.goal_reached && r.inputs.is_empty() && r.stats.trials == 0);
+}
+
+#[test]
+fn with_a_goal_the_target_depth_is_a_cap() {
+    let mut problem = Hops::new(vec![], 100.0);
+    let mut s = settings(1, true);
+    s.target_depth = 12;
+    let r = BestFirstPlanner::new(s)
+        .plan(&mut problem, &mut Control::new())
+        .unwrap();
+    assert_eq!(r.status, Status::BudgetExhausted);
+    assert!(!r.stats.goal_reached);
+    assert_eq!(r.inputs.len(), 12);
+}
+
+#[test]
+fn without_a_goal_the_target_depth_ends_the_plan() {
+    let mut problem = Hops::new(vec![], 3.0);
+    problem.goal = false;
+    let mut s = settings(1, true);
+    s.target_depth = 12;
+    let r = BestFirstPlanner::new(s)
+        .plan(&mut problem, &mut Control::new())
+        .unwrap();
+    assert_eq!(r.status, Status::Complete);
+    assert!(!r.stats.goal_reached);
+    assert_eq!(r.inputs.len(), 12);
+}
+
+/// Branch and bound on 60 plans (12 courses of pits, 5 seeds): every course crossed without it
+/// is crossed with it, it sets nodes aside, and it costs no more trials. It does not save many
+/// either: best-first search by distance seldom reaches a node whose deficit exceeds the longest
+/// jump times its remaining stages before the window moves on (docs/luxo.md), and set-aside
+/// nodes return when it does. The totals differ by the search's changed order, not by much.
+#[test]
+fn branch_and_bound_never_loses_a_crossing() {
+    let (mut plain, mut bnb, mut cuts, mut revived) = (0u64, 0u64, 0u64, 0u64);
+    let mut crossed = 0;
+    for c in 0..12 {
+        let (pits, end) = course(c);
+        for seed in 0..5 {
+            let mut problem = Hops::new(pits.clone(), end);
+            let without = plan(&mut problem, seed, false);
+            let with = plan(&mut problem, seed, true);
+            assert_eq!(without.stats.bound_cuts, 0);
+            if without.status == Status::Complete {
+                crossed += 1;
+                assert_eq!(with.status, Status::Complete, "course {c} seed {seed}");
+            }
+            if with.status == Status::Complete {
+                assert!(replay(&mut problem, &with.inputs) >= end);
+            }
+            plain += without.stats.trials;
+            bnb += with.stats.trials;
+            cuts += with.stats.bound_cuts;
+            revived += with.stats.bound_revived;
+        }
+    }
+    assert!(
+        crossed >= 50,
+        "{crossed} of 60 crossed without branch and bound"
+    );
+    assert!(cuts > 0 && revived > 0, "cuts {cuts}, revived {revived}");
+    assert!(
+        bnb <= plain,
+        "trials with branch and bound {bnb}, without {plain}"
+    );
+}
+
+#[test]
+fn a_problem_without_a_bound_is_searched_as_before() {
+    let (pits, end) = course(3);
+    let mut a = Hops::new(pits.clone(), end);
+    a.bound = false;
+    let mut s = settings(7, true);
+    s.trace = true;
+    let with_flag = BestFirstPlanner::new(s.clone())
+        .plan(&mut a, &mut Control::new())
+        .unwrap();
+    s.branch_and_bound = false;
+    let without_flag = BestFirstPlanner::new(s)
+        .plan(&mut a, &mut Control::new())
+        .unwrap();
+    assert_eq!(with_flag.trace, without_flag.trace);
+    assert_eq!(with_flag.stats.bound_cuts, 0);
+}
+
+/// Scripted values on a two-primitive tree, to pin the rule: node values come from `values` in
+/// creation order, the bound is the value plus `slack` per remaining stage.
+struct Scripted {
+    space: ControlSpace,
+    values: Vec<f64>,
+    made: usize,
+    slack: f64,
+}
+
+impl Problem for Scripted {
+    type State = f64;
+    fn control_space(&self) -> &ControlSpace {
+        &self.space
+    }
+    fn start(&mut self) -> Expansion<f64> {
+        Expansion::Survived {
+            state: 0.0,
+            score: 0.0,
+            steps: 0,
+        }
+    }
+    fn expand(&mut self, _parent: &f64, _input: &Input, _depth: u32) -> Expansion<f64> {
+        self.made += 1;
+        match self.values.get(self.made - 1) {
+            Some(&v) if v.is_finite() => Expansion::Survived {
+                state: v,
+                score: v,
+                steps: 1,
+            },
+            _ => Expansion::Pruned {
+                clause: 0,
+                steps: 1,
+            },
+        }
+    }
+    fn bound(&mut self, state: &f64, _depth: u32, remaining: u32) -> Option<f64> {
+        Some(state + self.slack * remaining as f64)
+    }
+}
+
+#[test]
+fn a_node_that_cannot_reach_the_best_score_is_set_aside_and_revived_when_nothing_else_is_left() {
+    // v_retry 0, horizon 3 (the target depth), slack 1 per stage. The start (0) gets child A
+    // (2); A's child C (0.5) cannot reach 2 by the horizon (0.5 + 1 * 1 < 2) and is set aside
+    // when created. A's second child and the start's second child fall: the heap is empty, but
+    // A is not dead (C is alive below it). C returns, and its child completes the plan.
+    let mut problem = Scripted {
+        space: ControlSpace::Discrete { count: 2 },
+        values: vec![2.0, 0.5, f64::NAN, f64::NAN, 1.0],
+        made: 0,
+        slack: 1.0,
+    };
+    let s = Settings {
+        v_retry: 0.0,
+        depth_max: 10,
+        target_depth: 3,
+        ..Settings::default()
+    };
+    let mut search = BestFirst::new(&mut problem, s).unwrap();
+    for _ in 0..4 {
+        assert_eq!(search.step(), None);
+    }
+    let nodes = search.nodes();
+    assert_eq!(nodes.len(), 3);
+    assert!(nodes[2].set_aside && !nodes[1].set_aside && nodes[1].exhausted);
+    assert_eq!(search.stats().bound_cuts, 1);
+    assert_eq!(
+        search.status(),
+        None,
+        "a set-aside node keeps the plan alive"
+    );
+    assert_eq!(search.step(), Some(Status::Complete));
+    assert_eq!(search.stats().bound_revived, 1);
+    assert_eq!(search.stats().trials, 5);
+    assert_eq!(search.path().len(), 3);
+    assert_eq!(search.path()[1], nodes[2].input.clone().unwrap());
+}
+
+#[test]
+fn a_chosen_node_is_set_aside_and_returns_when_the_best_branch_dies() {
+    // Three primitives, v_retry -10, horizon 4, slack 0.5. The start (0) gets A (1), A gets C
+    // (3); two of C's children fall, so C's score drops below A's and the start's. When their
+    // turn comes A (1 + 0.5 * 3 < 3) and the start (0 + 0.5 * 4 < 3) are set aside without a
+    // trial, and C's third child D (3.5) is expanded instead. D's three children fall: D and C
+    // are dead, the best open score is A's (1), and both set-aside nodes return.
+    let mut problem = Scripted {
+        space: ControlSpace::Discrete { count: 3 },
+        values: vec![
+            1.0,
+            3.0,
+            f64::NAN,
+            f64::NAN,
+            3.5,
+            f64::NAN,
+            f64::NAN,
+            f64::NAN,
+        ],
+        made: 0,
+        slack: 0.5,
+    };
+    let s = Settings {
+        v_retry: -10.0,
+        depth_max: 10,
+        target_depth: 4,
+        ..Settings::default()
+    };
+    let mut search = BestFirst::new(&mut problem, s).unwrap();
+    for _ in 0..4 {
+        assert_eq!(search.step(), None);
+    }
+    assert_eq!(search.stats().bound_cuts, 0);
+    assert_eq!(search.step(), None);
+    assert_eq!(search.stats().trials, 5);
+    assert_eq!(
+        search.stats().bound_cuts,
+        2,
+        "A and the start, when their turn came"
+    );
+    let nodes = search.nodes();
+    assert!(nodes[0].set_aside && nodes[1].set_aside);
+    assert_eq!(
+        nodes.last().unwrap().parent,
+        Some(nodes[2].id),
+        "D is C's child"
+    );
+    for _ in 0..3 {
+        assert_eq!(search.step(), None);
+    }
+    assert_eq!(search.stats().bound_revived, 2);
+    assert!(search.nodes().iter().all(|n| !n.set_aside));
+    assert_eq!(search.next_node(), Some(nodes[1].id), "A is next");
+}

@@ -1,0 +1,151 @@
+//! Tests of the task layer's goal, bound and terrain variables, and of Luxo's jumps as search
+//! stages (Huang & van de Panne 1996, Section 5).
+
+use super::*;
+use crate::builtin;
+use crate::search::{Expansion, Input, Problem};
+
+fn builtin_task(name: &str) -> Task {
+    parse_task(builtin::task(name).unwrap(), name, &Resolver::default()).unwrap()
+}
+
+/// `name`'s source with `from` replaced by `to`, parsed.
+fn edited(name: &str, from: &str, to: &str) -> Result<Task, crate::error::TumbleError> {
+    let src = builtin::task(name).unwrap();
+    assert!(src.contains(from), "{from}");
+    parse_task(&src.replace(from, to), "edited.toml", &Resolver::default())
+}
+
+#[test]
+fn luxo_tasks_read_their_goal_and_bound() {
+    for (name, _) in builtin::TASKS.iter().filter(|(n, _)| n.starts_with("luxo")) {
+        let t = builtin_task(name);
+        assert!(t.goal.is_some() && t.bound.is_some(), "{name}");
+        assert_eq!(t.depth_max, 4);
+        assert_eq!(t.primitive_names(), ["hop", "skip", "jump", "stride", "leap"]);
+    }
+    // the acrobot tasks have neither
+    let flip = builtin_task("flip");
+    assert!(flip.goal.is_none() && flip.bound.is_none());
+}
+
+#[test]
+fn remaining_belongs_to_the_bound_alone() {
+    let e = edited("luxo-gap", "score = \"base_x\"", "score = \"base_x + remaining\"").unwrap_err();
+    assert!(e.message.contains("'remaining'") && e.message.starts_with("score"), "{e}");
+    let line = builtin::task("luxo-gap").unwrap().lines().position(|l| l.starts_with("score =")).unwrap() + 1;
+    assert_eq!(e.location.unwrap().line as usize, line);
+    let e = edited("luxo-gap", "pit = \"max(back.y, front.y) < -0.4\"", "pit = \"remaining > 1\"").unwrap_err();
+    assert!(e.message.starts_with("prune.pit"), "{e}");
+    let e = edited("luxo-gap", "goal = \"", "goal = \"remaining > 0 or ").unwrap_err();
+    assert!(e.message.starts_with("goal"), "{e}");
+    // types: a goal is a boolean, a bound a number
+    let e = edited("luxo-gap", "goal = \"back.x > terrain.end and landed\"", "goal = \"back.x\"").unwrap_err();
+    assert!(e.message.starts_with("goal") && e.message.contains("boolean"), "{e}");
+    let e = edited("luxo-gap", "bound = \"base_x + 0.8 * remaining\"", "bound = \"remaining > 1\"").unwrap_err();
+    assert!(e.message.starts_with("search.bound") && e.message.contains("number"), "{e}");
+}
+
+#[test]
+fn each_phase_of_a_primitive_holds_its_targets_for_exactly_0_13_s() {
+    let t = builtin_task("luxo");
+    let Control::Discrete { primitives } = &t.control else {
+        panic!("discrete")
+    };
+    assert_eq!(primitives.len(), 5);
+    for p in primitives {
+        assert_eq!(p.phases.len(), 3);
+        for ph in &p.phases {
+            assert_eq!((ph.steps, ph.duration), (130, 0.13));
+        }
+    }
+    assert!((t.stage - 0.39).abs() < 1e-12);
+    // replayed, the commanded targets change exactly at 130-step boundaries
+    let inputs = [Input::Primitive(4), Input::Primitive(0)];
+    let r = replay(&t, ExprEvaluator::new(&t), &inputs).unwrap();
+    assert_eq!(r.stage_starts, [0, 390]);
+    let nj = t.figure.joints.len();
+    for (stage, input) in inputs.iter().enumerate() {
+        let Input::Primitive(k) = *input else { unreachable!() };
+        for (i, ph) in primitives[k].phases.iter().enumerate() {
+            for row in 0..130 {
+                let at = (stage * 390 + i * 130 + row) * nj;
+                assert_eq!(&r.targets[at..at + nj], &ph.targets[..], "stage {stage} phase {i} row {row}");
+            }
+        }
+    }
+    // 780 steps of 1 ms
+    assert!((r.t[780] - 0.78).abs() < 1e-9);
+}
+
+/// Level ground with a 1 cm post whose top is 1 cm above `at`, the point it must be hit at.
+fn post_at(at: [f64; 2]) -> (String, String) {
+    let (x0, x1, top) = (at[0] - 0.005, at[0] + 0.005, at[1] + 0.01);
+    let src = format!("name = \"post\"\npoints = [[0, 0], [{x0}, 0], [{x0}, {top}], [{x1}, {top}], [{x1}, 0], [3, 0]]\n");
+    ("post.toml".into(), src)
+}
+
+#[test]
+fn a_fall_in_the_middle_of_a_jump_prunes_it() {
+    // On level ground the leap survives its stage. A thin post placed where the lamp's shade
+    // passes 0.2 s in (in the extend phase, just after the base leaves the ground) is hit by the
+    // shade and by nothing else: the stage is pruned there, though by the end of the stage the
+    // lamp is well clear of the post.
+    let flat = builtin_task("luxo");
+    let leap = Input::Primitive(4);
+    let mut problem = TaskProblem::new(&flat, ExprEvaluator::new(&flat)).unwrap();
+    let Expansion::Survived { state: start, .. } = problem.start() else {
+        panic!("start")
+    };
+    let Expansion::Survived { state: end, steps, .. } = problem.expand(&start, &leap, 1) else {
+        panic!("the leap falls on level ground")
+    };
+    assert_eq!(steps, 390);
+    let r = replay(&flat, ExprEvaluator::new(&flat), std::slice::from_ref(&leap)).unwrap();
+    assert!(r.violation.is_none());
+    let mut kin = crate::dynamics::Kinematics::new(&flat.figure);
+    let lamp = flat.figure.points.iter().position(|p| p.name == "lamp").unwrap();
+    let pt = |kin: &mut crate::dynamics::Kinematics, q: &[f64]| {
+        kin.update(&flat.figure, q, &vec![0.0; q.len()]);
+        kin.point(flat.figure.points[lamp].link, flat.figure.points[lamp].at_local)
+    };
+    let nq = flat.figure.nq();
+    let mid = pt(&mut kin, &r.q[200 * nq..201 * nq]);
+    let last = pt(&mut kin, &end.q);
+
+    let resolver = Resolver { terrain: Some(post_at(mid)), ..Resolver::default() };
+    let posted = parse_task(builtin::task("luxo").unwrap(), "luxo", &resolver).unwrap();
+    let mut problem = TaskProblem::new(&posted, ExprEvaluator::new(&posted)).unwrap();
+    let Expansion::Survived { state: start, .. } = problem.start() else {
+        panic!("start")
+    };
+    match problem.expand(&start, &leap, 1) {
+        Expansion::Pruned { clause, steps } => {
+            assert_eq!(posted.prune[clause].name, "fall");
+            assert!((150..=201).contains(&steps), "pruned after {steps} steps");
+        }
+        other => panic!("the leap through the post was not pruned: {other:?}"),
+    }
+    // at the end of the stage the shade would be long past the post and above the ground
+    assert!(last[0] > mid[0] + 0.05 && last[1] > 0.3, "{last:?}");
+    let rp = replay(&posted, ExprEvaluator::new(&posted), &[leap]).unwrap();
+    let (row, clause) = rp.violation.expect("replay sees the fall");
+    assert_eq!(posted.prune[clause].name, "fall");
+    assert!(row < 390);
+}
+
+#[test]
+fn a_goal_ends_a_luxo_plan_past_the_end_of_its_course() {
+    let t = builtin_task("luxo-steps");
+    let opts = PlanOptions { seconds: t.duration, seed: 1, trials: Some(100_000), time_limit: None, trace: false };
+    let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut crate::search::Control::new()).unwrap();
+    assert_eq!(r.status, crate::search::Status::Complete);
+    assert!(r.stats.goal_reached);
+    assert!((r.inputs.len() as u32) < t.stages_for(t.duration));
+    let rp = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
+    assert!(rp.violation.is_none() && rp.fault.is_none());
+    // the last state is past the course's end: the back end of the base beyond x = 4.2
+    let nq = t.figure.nq();
+    let q = &rp.q[rp.q.len() - nq..];
+    assert!(q[0] > 4.2, "{q:?}");
+}
