@@ -1,0 +1,122 @@
+"""The paper's Luxo experiment (Section 5): five jump primitives strung together by the same
+search to cross rugged terrain, planning four jumps ahead, pruning falls; branch and bound;
+generated courses. The rows come from :func:`tumble.luxo.experiment`; docs/luxo.md says what
+each checks and why.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tumble.experiments.registry import Claim, Context, FigureFile, Outcome, Table, experiment
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f}%"
+
+
+def strip(ctx: Context, task: str, seed: int) -> FigureFile | None:
+    """Figure 2's picture of the gaps course: the leg every 0.1 s over the terrain."""
+    import tumble
+
+    try:
+        from tumble import render
+    except ImportError:
+        return None
+    p = tumble.plan(task, seed=seed)
+    path = ctx.figure(f"figure2-{task}")
+    render.strobe([p.motion], path, links=["leg"], scale=250)
+    return FigureFile(path, f"Figure 2: Luxo across the {task.removeprefix('luxo-')} course (seed {seed})",
+                      "The leg every 0.1 s, the whole lamp at the start and the end; the terrain as drawn.")
+
+
+@experiment("luxo", "Section 5: Luxo's jumps across rugged terrain (branch and bound, generated courses)")
+def luxo_terrain(ctx: Context) -> Outcome:
+    from tumble import luxo
+
+    seeds = ctx.seeds[:5]
+    rows = luxo.experiment(ctx.quick, seeds)
+    out = Outcome()
+
+    prims = rows["primitives"]
+    d = [r["distance"] for r in prims]
+    out.claims.append(Claim(
+        "5", "\"A total of 5 different types of jumps\", each \"a sequential series of three states\" of 0.13 s "
+             "holding the control inputs constant",
+        f"{len(prims)} primitives of 3 x 0.13 s, {sum(r['clean'] for r in prims)}/{len(prims)} landing on the base "
+        f"from a standing start; distances {d[0]:.2f} m to {d[-1]:.2f} m",
+        len(prims) == 5 and all(r["clean"] for r in prims) and d == sorted(d),
+        "5 primitives, each landing cleanly, distances increasing from a short hop to a long leap"))
+
+    courses = rows["courses"]
+    n = len(seeds)
+    crossed = sum(c["crossed"] for c in courses)
+    out.claims.append(Claim(
+        "5", "The search \"produce[s] an ordered sequence of these 5 types of jumps which can successfully "
+             "negotiate the terrain\" (built-in courses)",
+        f"{crossed}/{n * len(courses)} plans crossed ({', '.join(c['course'] for c in courses)}; seeds "
+        f"{seeds[0]}-{seeds[-1]}); no fall on any replay" if all(c["replay_ok"] for c in courses) else
+        f"{crossed}/{n * len(courses)} crossed; a replay failed",
+        crossed == n * len(courses) and all(c["replay_ok"] for c in courses),
+        "every course crossed on every seed, every motion replayed bit for bit with no prune clause holding"))
+
+    shares = [c["fall_share"] for c in courses]
+    out.claims.append(Claim(
+        "5", "\"The falls are sufficient to prune away 50 to 66% of the search tree\"",
+        "share of trials pruned by falls, median over the seeds: "
+        + ", ".join(f"{c['course']} {_pct(c['fall_share'])}" for c in courses),
+        all(0.5 <= s <= 0.66 for s in shares), "each course's median share within 50-66%"))
+
+    secs = [c["search_seconds"] for c in courses]
+    ratio = np.median([c["sim_ratio"] for c in courses])
+    out.notes.append(
+        f"Planning time. The paper's motions \"took between 4.5 and 9.5 minutes to plan on a 90 MHz Pentium PC, where "
+        f"the simulation itself requires 0.41 real seconds for every simulated second\". Here the search takes "
+        f"{min(secs) * 1000:.0f} to {max(secs) * 1000:.0f} ms per course (median over the seeds) and the simulation "
+        f"{ratio * 1000:.2f} ms per simulated second, on this machine; the two are not comparable across machines "
+        "and no claim is checked.")
+
+    gen = rows["generated"]
+    ok = [g for g in gen if g["crossed"]]
+    failed = [g for g in gen if not g["crossed"]]
+    need = int(0.9 * len(gen) + 1e-9)  # 18 of 20
+    note = "; ".join(f"{g['course']}: {g['status']}, crossed with depth_max 6: {g['remedy']}" for g in failed)
+    out.claims.append(Claim(
+        "5", "\"It is possible that no solutions will be found for certain instances of terrain\"; remedies include "
+             "\"a larger planning window\" (generated courses)",
+        f"{len(ok)}/{len(gen)} generated courses crossed (seed 1)" + (f"; {note}" if note else ""),
+        len(ok) >= need and all(g["remedy"] for g in failed),
+        f">= {need} of {len(gen)} crossed, and each failure crossed with the longer window"))
+
+    bb = rows["branch_and_bound"][0]
+    out.claims.append(Claim(
+        "5", "Branch and bound: \"branches which could not possibly obtain the current maximum distance, even with "
+             "future maximum-size jumps can then be pruned\"",
+        f"{bb['nodes_set_aside']} nodes set aside over {bb['plans']} plans; trials {bb['trials_with']} with, "
+        f"{bb['trials_without']} without; {bb['crossed_without'] - len(bb['lost'])}/{bb['crossed_without']} "
+        f"crossings kept ({bb['crossed_with']} with it, {bb['crossed_without']} without)",
+        not bb["lost"],
+        "no course crossed without it is lost with it (the savings are reported, not a floor: docs/luxo.md)"))
+
+    out.tables.append(Table(
+        "Luxo's jump primitives, from a standing start on level ground",
+        ["primitive", "crouch (hip, neck)", "extend", "tuck", "distance", "height", "air"],
+        [[r["primitive"], *(f"{a:.2f}, {b:.2f}" for a, b in r["phases"]), f"{r['distance']:.2f} m",
+          f"{r['height']:.2f} m", f"{r['air']:.2f} s"] for r in prims]))
+    out.tables.append(Table(
+        "Luxo's built-in courses",
+        ["course", "crossed", "pruned by falls (range)", "stalled", "trials", "stages", "search", "plan"],
+        [[c["course"], f"{c['crossed']}/{n}",
+          f"{_pct(c['fall_share'])} ({_pct(c['fall_share_range'][0])}-{_pct(c['fall_share_range'][1])})",
+          _pct(c["stalled_share"]), f"{c['trials']:.0f}", f"{c['stages']:.0f}", f"{c['search_seconds'] * 1000:.0f} ms",
+          f"{c['seconds'] * 1000:.0f} ms"] for c in courses],
+        "medians over the seeds; trials pruned by falls = fall, tilted and pit clauses"))
+    out.tables.append(Table(
+        "Generated rugged courses (`tumble terrain --seed N`), planned on seed 1",
+        ["course", "crossed", "status", "trials", "pruned by falls", "depth_max 6"],
+        [[g["course"], "yes" if g["crossed"] else "no", g["status"], str(g["trials"]), _pct(g["fall_share"]),
+          "" if g["remedy"] is None else ("crossed" if g["remedy"] else "not crossed")] for g in gen]))
+    fig = strip(ctx, "luxo-gaps", seeds[0])
+    if fig is not None:
+        out.figures.append(fig)
+    return out
