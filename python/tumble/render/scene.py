@@ -188,12 +188,15 @@ FOOT = 0.14
 
 
 def cosmetic_foot(sk: Skeleton, q) -> np.ndarray | None:
-    """A short foot at a free figure's root point when that point touches the ground: drawn
-    square to the root link, pointing forward (+x when the link stands up). Like the paper's
-    Figure 1, it is cosmetic: the simulated foot is a single point. None when there is none."""
+    """A short foot at a free figure's root point when that point is the root link's only contact
+    point (a point foot at the end of a leg, like the acrobot's): drawn square to the root link,
+    pointing forward (+x when the link stands up). Like the paper's Figure 1, it is cosmetic:
+    the simulated foot is a single point. None when there is none (a base that lands on both
+    its ends, like Luxo's, gets no foot)."""
     root = next(i for i, link in enumerate(sk.links) if link["parent_joint"] is None)
     base = [n for n, (link, at) in enumerate(sk.nodes) if link == root and at == (0.0, 0.0)]
-    if sk.pin is not None or not base or base[0] not in sk.contact_nodes:
+    root_contacts = [n for n in sk.contact_nodes if sk.nodes[n][0] == root]
+    if sk.pin is not None or not base or root_contacts != [base[0]]:
         return None
     origin, angle = sk.link_frames(q)
     heel = origin[:, root]
