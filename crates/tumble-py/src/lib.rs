@@ -516,15 +516,13 @@ impl PyEvaluator {
         Python::attach(|py| match r.bind(py).extract::<T>() {
             Ok(v) => Some(v),
             Err(_) => {
-                self.error = Some(TaskErrorType::new_err(format!("the {what} callable must return a {}", std::any::type_name::<T>())));
+                self.error = Some(TaskError::new_err(format!("the {what} callable must return a {}", std::any::type_name::<T>())));
                 self.stop.store(true, Ordering::SeqCst);
                 None
             }
         })
     }
 }
-
-type TaskErrorType = TaskError;
 
 impl Evaluator for PyEvaluator {
     fn score_needs(&self) -> &Needs {
