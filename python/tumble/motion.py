@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -24,10 +22,6 @@ from tumble.resources import PathLike
 FORMAT = "tumble-motion"
 VERSION = 1
 DEFAULT_FPS = 100.0
-
-
-def _inputs_json(inputs: list[dict]) -> str:
-    return json.dumps(inputs)
 
 
 class Motion:
@@ -288,9 +282,4 @@ def figure_meta(fig: _core.Figure) -> dict:
     }
 
 
-def finite(x: float | None) -> float | None:
-    return None if x is None or not math.isfinite(x) else x
-
-
 __all__ = ["Motion", "FORMAT", "VERSION", "build_motion"]
-_ = os

@@ -6,6 +6,8 @@ import json
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
+import numpy as np
+
 from tumble import _core
 from tumble.errors import InputError
 from tumble.motion import DEFAULT_FPS, Motion, build_motion, figure_meta, task_meta
@@ -177,8 +179,6 @@ def replay(motion: Motion) -> dict:
     every = motion.meta["frames"]["every"]
     n_steps = len(r["t"]) - 1
     rows = frame_rows(n_steps, every)
-    import numpy as np
-
     same_shape = len(rows) == len(motion.t)
     mismatch = None
     if same_shape:

@@ -86,22 +86,21 @@ pub fn simulator(task: &Task) -> Result<Simulator, TumbleError> {
 }
 
 /// The stages of one input: (servo targets for every joint, steps) per phase.
-fn phases<'a>(task: &'a Task, hold: &[f64], input: &Input, buf: &'a mut Vec<f64>) -> Result<Vec<(&'a [f64], usize)>, String> {
+fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usize)>, String> {
     match (&task.control, input) {
         (Control::Continuous { joints, steps, .. }, Input::Targets(v)) => {
             if v.len() != joints.len() {
                 return Err(format!("an input needs {} targets, got {}", joints.len(), v.len()));
             }
-            buf.clear();
-            buf.extend_from_slice(hold);
+            let mut targets = hold.to_vec();
             for (k, &j) in joints.iter().enumerate() {
-                buf[j] = v[k];
+                targets[j] = v[k];
             }
-            Ok(vec![(&buf[..], *steps)])
+            Ok(vec![(targets, *steps)])
         }
         (Control::Discrete { primitives }, Input::Primitive(k)) => {
             let p = primitives.get(*k).ok_or_else(|| format!("primitive {k} does not exist ({} primitives)", primitives.len()))?;
-            Ok(p.phases.iter().map(|ph| (&ph.targets[..], ph.steps)).collect())
+            Ok(p.phases.iter().map(|ph| (ph.targets.clone(), ph.steps)).collect())
         }
         (Control::Continuous { .. }, Input::Primitive(_)) => Err("this task takes target inputs, not primitives".into()),
         (Control::Discrete { .. }, Input::Targets(_)) => Err("this task takes primitive inputs, not targets".into()),
@@ -128,7 +127,6 @@ pub struct TaskProblem<'t, E: Evaluator> {
     kin: Kinematics,
     vals: Vec<f64>,
     hold: Vec<f64>,
-    buf: Vec<f64>,
     /// Variables the goal and the bound read.
     goal_needs: Needs,
     bound_needs: Needs,
@@ -147,7 +145,6 @@ impl<'t, E: Evaluator> TaskProblem<'t, E> {
             kin: Kinematics::new(&task.figure),
             vals: vec![0.0; task.vars.len()],
             hold: task.hold_targets(),
-            buf: Vec::new(),
             task,
             sim,
             eval,
@@ -193,16 +190,10 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
     }
 
     fn expand(&mut self, parent: &State, input: &Input, depth: u32) -> Expansion<State> {
-        let mut buf = std::mem::take(&mut self.buf);
         let task = self.task;
-        let stages = match phases(task, &self.hold, input, &mut buf) {
-            Ok(p) => p.into_iter().map(|(t, n)| (t.to_vec(), n)).collect::<Vec<_>>(),
-            Err(_) => {
-                self.buf = buf;
-                return Expansion::Failed { steps: 0 };
-            }
+        let Ok(stages) = phases(task, &self.hold, input) else {
+            return Expansion::Failed { steps: 0 };
         };
-        self.buf = buf;
         self.stage.set(&task.figure, &mut self.kin, parent);
         let total: u64 = stages.iter().map(|(_, n)| *n as u64).sum();
         let mut s = parent.clone();
@@ -308,14 +299,9 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
     if let Some(c) = p.check(&s, &hold, 0, false, false) {
         r.violation = Some((0, c));
     }
-    let mut buf = Vec::new();
     for (i, input) in inputs.iter().enumerate() {
         let depth = i as u32 + 1;
-        let stages: Vec<(Vec<f64>, usize)> = phases(task, &hold, input, &mut buf)
-            .map_err(|m| TumbleError::input(format!("input {i}: {m}")))?
-            .into_iter()
-            .map(|(t, n)| (t.to_vec(), n))
-            .collect();
+        let stages = phases(task, &hold, input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
         r.stage_starts.push(r.t.len());
         p.stage.set(&task.figure, &mut p.kin, &s);
         let total: usize = stages.iter().map(|(_, n)| *n).sum();
