@@ -112,6 +112,7 @@ class Task:
     qd0: list[float]
     stage: float
     depth_max: int
+    commit: str
     v_retry: float
     duration: float
     score: str

@@ -8,6 +8,7 @@ primitives, planning the courses, and the experiment's rows (docs/luxo.md).
 
 from __future__ import annotations
 
+import json
 import re
 import statistics
 import time
@@ -21,7 +22,7 @@ from tumble.task import load_task
 
 #: The built-in courses and their tasks.
 COURSES = {"steps": "luxo-steps", "slopes": "luxo-slopes", "gap": "luxo-gap", "gaps": "luxo-gaps"}
-#: Prune clauses that are falls (the paper's pruning); the others (`stalled`) are ours.
+#: Prune clauses that are falls (the paper's pruning): every clause of the built-in Luxo tasks.
 FALLS = ("fall", "tilted", "pit")
 #: Trial budget of a plan: far above what a course needs (a few hundred).
 TRIALS = 200_000
@@ -89,16 +90,23 @@ def measure_primitives(task: _core.Task | str = "luxo", rest: float = 1.5, terra
     return rows
 
 
-def without_bound(task: _core.Task) -> _core.Task:
-    """The same task without its `[search] bound` line: the search without branch and bound."""
-    src = re.sub(r"(?m)^bound\s*=.*\n", "", task.source)
-    return _core.Task.from_toml(src, task.file, figure=(task.figure.name, task.figure.source),
-                                terrain=(task.terrain.name, task.terrain.source) if task.terrain.source else None)
-
-
-def with_depth_max(task: _core.Task, depth_max: int) -> _core.Task:
-    """The same task planning `depth_max` stages ahead (the paper's remedy: a longer window)."""
-    src = re.sub(r"(?m)^depth_max\s*=.*$", f"depth_max = {depth_max}", task.source)
+def with_search(task: _core.Task, **settings: object) -> _core.Task:
+    """The same task with its `[search]` settings changed: ``with_search(t, depth_max=6)`` (the
+    paper's remedy, a longer window), ``with_search(t, commit="first")`` (Figure 5's rule),
+    ``with_search(t, bound=None)`` (no branch and bound: a setting given as None is removed)."""
+    src = task.source
+    head, sep, rest = src.partition("\n[search]\n")
+    if not sep:
+        raise ValueError(f"task {task.name} has no [search] table")
+    body, nxt, tail = rest.partition("\n[")
+    for key, value in settings.items():
+        line = None if value is None else f"{key} = {json.dumps(value)}"
+        pat = re.compile(rf"(?m)^{re.escape(key)}\s*=.*$\n?")
+        if pat.search(body):
+            body = pat.sub("" if line is None else line + "\n", body, count=1)
+        elif line is not None:
+            body = line + "\n" + body
+    src = head + sep + body + nxt + tail
     return _core.Task.from_toml(src, task.file, figure=(task.figure.name, task.figure.source),
                                 terrain=(task.terrain.name, task.terrain.source) if task.terrain.source else None)
 
@@ -118,6 +126,12 @@ class CourseRun:
     replay_ok: bool
     bound_cuts: int
     stages: int
+    #: stages whose gain beat the bound (non-zero: the bound is not conservative)
+    bound_exceeded: int = 0
+    #: the planned primitives, by index
+    inputs: list = field(default_factory=list, repr=False)
+    #: the longest stage any trial of the search kept, m (NaN unless asked for)
+    largest_gain: float = float("nan")
     #: the search alone (the plan's wall_seconds), s
     search_seconds: float = 0.0
     #: wall time spent simulating per simulated second
@@ -129,13 +143,27 @@ class CourseRun:
         return self.falls / self.trials if self.trials else 0.0
 
 
-def run(task: _core.Task, course: str, seed: int, *, replay: bool = True) -> CourseRun:
+def largest_gain(trace: dict) -> float:
+    """The largest rise in score over one stage among every stage a search tried and kept
+    (from its trace): for a distance score, the longest jump it saw."""
+    score = {0: trace["start_score"]}
+    best = float("-inf")
+    for t in trace["trials"]:
+        out = t["outcome"]
+        if out["kind"] == "survived":
+            score[out["child"]] = out["score"]
+            best = max(best, out["score"] - score[t["parent"]])
+    return best
+
+
+def run(task: _core.Task, course: str, seed: int, *, replay: bool = True, gains: bool = False) -> CourseRun:
     """Plan `task` on `seed`; crossed means the plan ended at the task's goal and, when
-    `replay`, that re-simulating it step by step reproduces it with no prune clause holding."""
+    `replay`, that re-simulating it step by step reproduces it with no prune clause holding;
+    `gains` records the search's longest stage (`CourseRun.largest_gain`)."""
     import tumble
 
     t0 = time.perf_counter()
-    p = tumble.plan(task, seed=seed, trials=TRIALS)
+    p = tumble.plan(task, seed=seed, trials=TRIALS, trace=gains)
     secs = time.perf_counter() - t0
     ok = True
     if replay:
@@ -146,7 +174,9 @@ def run(task: _core.Task, course: str, seed: int, *, replay: bool = True) -> Cou
     st = p.stats
     ratio = st["expand_seconds"] / (st["steps"] * task.dt) if st["steps"] else 0.0
     return CourseRun(course, seed, p.status, goal and ok, st["trials"], st["pruned"], falls, secs, ok,
-                     st.get("bound_cuts", 0), len(p.inputs), st["wall_seconds"], ratio, p.motion)
+                     st.get("bound_cuts", 0), len(p.inputs), st.get("bound_exceeded", 0),
+                     [i["primitive"] for i in p.inputs], largest_gain(p.trace) if gains else float("nan"),
+                     st["wall_seconds"], ratio, p.motion)
 
 
 def generated_task(seed: int, base: str = "luxo") -> _core.Task:
@@ -158,6 +188,15 @@ def generated_task(seed: int, base: str = "luxo") -> _core.Task:
                                 terrain=(f"rugged-{seed}", generate(seed)))
 
 
+def agree_until_goal(a: list, b: list, depth_max: int) -> bool:
+    """Whether two plans of the whole-window search agree but for the last window: the same
+    stages up to where the shorter one's last `depth_max + 1` begin. The goal ends a plan at the
+    first stage that reaches it, and which is first depends on the order the last window was
+    searched in."""
+    n = max(min(len(a), len(b)) - depth_max - 1, 0)
+    return a[:n] == b[:n]
+
+
 def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
     """The Luxo experiment's rows (docs/luxo.md says what each checks):
 
@@ -167,11 +206,14 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
       search alone), wall time per simulated second;
     - ``generated``: the rugged courses of seeds 1-20 (1-6 when quick), planned on seed 1, and
       for any not crossed the paper's remedy of a longer window (depth_max 6);
-    - ``branch_and_bound``: every plan above again without the bound: crossings kept, trials.
+    - ``branch_and_bound``: every plan above again without the bound: crossings kept, trials,
+      plans identical stage for stage;
+    - ``figure5``: every plan above again with Figure 5's commitment rule (`commit = "first"`),
+      with and without the bound: crossings, trials, stages.
     """
     seeds = seeds or ([1, 2] if quick else [1, 2, 3, 4, 5])
     n_gen = 6 if quick else 20
-    out: dict = {"primitives": measure_primitives(), "courses": [], "generated": [], "branch_and_bound": []}
+    out: dict = {"primitives": measure_primitives(), "courses": [], "generated": []}
     plans: list[tuple[_core.Task, str, int, CourseRun]] = []
     for course, name in COURSES.items():
         tk = load_task(name)
@@ -185,7 +227,6 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
             "replay_ok": all(r.replay_ok for r in runs),
             "fall_share": statistics.median(r.fall_share for r in runs),
             "fall_share_range": (min(r.fall_share for r in runs), max(r.fall_share for r in runs)),
-            "stalled_share": statistics.median(r.pruned.get("stalled", 0) / r.trials for r in runs),
             "trials": statistics.median(r.trials for r in runs),
             "seconds": statistics.median(r.seconds for r in runs),
             "search_seconds": statistics.median(r.search_seconds for r in runs),
@@ -199,29 +240,41 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
         row = {"course": r.course, "crossed": r.crossed, "status": r.status, "trials": r.trials,
                "fall_share": r.fall_share, "seconds": r.seconds, "remedy": None}
         if not r.crossed:
-            row["remedy"] = run(with_depth_max(tk, 6), r.course, 1).crossed
+            row["remedy"] = run(with_search(tk, depth_max=6), r.course, 1).crossed
         out["generated"].append(row)
-    lost, crossed_with, crossed_without, trials_with, trials_without, cuts = [], 0, 0, 0, 0, 0
-    for tk, course, seed, r in plans:
-        plain = run(without_bound(tk), course, seed)
-        trials_with += r.trials
-        trials_without += plain.trials
-        cuts += r.bound_cuts
-        crossed_with += r.crossed
-        crossed_without += plain.crossed
-        if plain.crossed and not r.crossed:
-            lost.append((course, seed))
-    out["branch_and_bound"] = [{
-        "plans": len(plans),
-        "crossed_with": crossed_with,
-        "crossed_without": crossed_without,
-        "lost": lost,
-        "trials_with": trials_with,
-        "trials_without": trials_without,
-        "nodes_set_aside": cuts,
-    }]
+
+    def compare(rule: str | None) -> dict:
+        """Every plan again, without the bound (and, for `rule`, with that commitment rule)."""
+        row = {"plans": len(plans), "crossed_with": 0, "crossed_without": 0, "lost": [], "trials_with": 0,
+               "trials_without": 0, "nodes_set_aside": 0, "bound_exceeded": 0, "identical": 0, "same_until_goal": 0,
+               "largest_gain": float("-inf"), "stages": []}
+        for tk, course, seed, r in plans:
+            if rule is not None:
+                r = run(with_search(tk, commit=rule), course, seed, replay=False)
+            change = {"bound": None} if rule is None else {"bound": None, "commit": rule}
+            plain = run(with_search(tk, **change), course, seed, replay=False, gains=rule is None)
+            row["trials_with"] += r.trials
+            row["trials_without"] += plain.trials
+            row["nodes_set_aside"] += r.bound_cuts
+            row["bound_exceeded"] += r.bound_exceeded
+            row["crossed_with"] += r.crossed
+            row["crossed_without"] += plain.crossed
+            row["identical"] += r.inputs == plain.inputs
+            row["same_until_goal"] += agree_until_goal(r.inputs, plain.inputs, tk.depth_max)
+            row["largest_gain"] = max(row["largest_gain"], plain.largest_gain)
+            if r.crossed:
+                row["stages"].append(r.stages)
+            if plain.crossed and not r.crossed:
+                row["lost"].append((course, seed))
+        row["saved"] = 1 - row["trials_with"] / row["trials_without"] if row["trials_without"] else 0.0
+        row["stages"] = statistics.median(row["stages"]) if row["stages"] else 0
+        return row
+
+    out["branch_and_bound"] = [compare(None)]
+    out["branch_and_bound"][0]["stages"] = statistics.median(r.stages for *_, r in plans if r.crossed)
+    out["figure5"] = [compare("first")]
     return out
 
 
-__all__ = ["COURSES", "FALLS", "measure_primitives", "primitive_phases", "run", "experiment", "without_bound",
-           "with_depth_max", "generated_task", "CourseRun"]
+__all__ = ["COURSES", "FALLS", "measure_primitives", "primitive_phases", "run", "experiment", "with_search",
+           "generated_task", "CourseRun"]

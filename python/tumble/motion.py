@@ -267,7 +267,7 @@ def task_meta(task: _core.Task) -> dict:
         "score": task.score,
         "settings": {
             "dt": task.dt, "integrator": task.integrator, "kp": kp, "kd": kd, "stage": task.stage,
-            "depth_max": task.depth_max, "v_retry": task.v_retry,
+            "depth_max": task.depth_max, "v_retry": task.v_retry, "commit": task.commit,
         },
     }
 

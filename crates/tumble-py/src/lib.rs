@@ -429,6 +429,11 @@ impl PyTask {
     fn v_retry(&self) -> f64 {
         self.inner.v_retry
     }
+    /// When a window ends: "first" (the paper's Figure 5) or "best" (the whole window searched).
+    #[getter]
+    fn commit(&self) -> &'static str {
+        self.inner.commit.as_str()
+    }
     #[getter]
     fn duration(&self) -> f64 {
         self.inner.duration

@@ -92,11 +92,24 @@ def luxo_terrain(ctx: Context) -> Outcome:
     out.claims.append(Claim(
         "5", "Branch and bound: \"branches which could not possibly obtain the current maximum distance, even with "
              "future maximum-size jumps can then be pruned\"",
-        f"{bb['nodes_set_aside']} nodes set aside over {bb['plans']} plans; trials {bb['trials_with']} with, "
-        f"{bb['trials_without']} without; {bb['crossed_without'] - len(bb['lost'])}/{bb['crossed_without']} "
-        f"crossings kept ({bb['crossed_with']} with it, {bb['crossed_without']} without)",
-        not bb["lost"],
-        "no course crossed without it is lost with it (the savings are reported, not a floor: docs/luxo.md)"))
+        f"trials {bb['trials_with']} with it, {bb['trials_without']} without ({_pct(bb['saved'])} saved) over "
+        f"{bb['plans']} plans; {bb['nodes_set_aside']} nodes set aside; crossings {bb['crossed_with']} with, "
+        f"{bb['crossed_without']} without, none lost" if not bb["lost"] else
+        f"trials {bb['trials_with']} with it, {bb['trials_without']} without; crossings lost: {bb['lost']}",
+        bb["trials_with"] < bb["trials_without"] and not bb["lost"] and bb["bound_exceeded"] == 0,
+        "fewer trials with it, no crossing lost, and no stage ever beating the bound"))
+    out.notes.append(
+        f"Branch and bound keeps the plan: {bb['identical']} of {bb['plans']} plans are the same stage for stage with "
+        f"and without it, and {bb['same_until_goal']} agree but for the last window (the goal ends a plan at the first "
+        "stage that reaches it, and which stage is first depends on the order that window was searched in). The "
+        f"longest stage any search without it kept was {bb['largest_gain']:.2f} m; the bound allows 1 m.")
+    f5 = rows["figure5"][0]
+    out.notes.append(
+        "Figure 5's commitment rule (`commit = \"first\"`: commit as soon as one path is five jumps deep) on the "
+        f"same {f5['plans']} plans: {f5['crossed_with']} crossed, {f5['trials_with']} trials "
+        f"({f5['trials_without']} without the bound, {_pct(f5['saved'])} saved), median {f5['stages']:.0f} jumps per "
+        f"crossing against {bb['stages']:.0f} for the whole-window search. The first path found is committed "
+        "to, so branch and bound has little to cut, and a lamp blocked by a riser can hop in place: docs/luxo.md.")
 
     out.tables.append(Table(
         "Luxo's jump primitives, from a standing start on level ground",
@@ -105,10 +118,10 @@ def luxo_terrain(ctx: Context) -> Outcome:
           f"{r['height']:.2f} m", f"{r['air']:.2f} s"] for r in prims]))
     out.tables.append(Table(
         "Luxo's built-in courses",
-        ["course", "crossed", "pruned by falls (range)", "stalled", "trials", "stages", "search", "plan"],
+        ["course", "crossed", "pruned by falls (range)", "trials", "jumps", "search", "plan"],
         [[c["course"], f"{c['crossed']}/{n}",
           f"{_pct(c['fall_share'])} ({_pct(c['fall_share_range'][0])}-{_pct(c['fall_share_range'][1])})",
-          _pct(c["stalled_share"]), f"{c['trials']:.0f}", f"{c['stages']:.0f}", f"{c['search_seconds'] * 1000:.0f} ms",
+          f"{c['trials']:.0f}", f"{c['stages']:.0f}", f"{c['search_seconds'] * 1000:.0f} ms",
           f"{c['seconds'] * 1000:.0f} ms"] for c in courses],
         "medians over the seeds; trials pruned by falls = fall, tilted and pit clauses"))
     out.tables.append(Table(

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::tree::{Node, Slot, Tree};
 use super::{
-    CommitRecord, Control, ControlSpace, Expansion, Infeasibility, Input, PlanResult, Problem,
+    Commit, CommitRecord, Control, ControlSpace, Expansion, Infeasibility, Input, PlanResult, Problem,
     Progress, SearchError, Settings, Stats, Status, Trace, TrialOutcome, TrialRecord,
 };
 
@@ -50,6 +50,8 @@ pub struct BestFirst<P: Problem> {
     /// Branch and bound's reference: the highest score without the retry term of a live node
     /// (the paper's "current maximum distance"; see the module documentation for the rule).
     best_value: f64,
+    /// The whole-window search ([`Commit::Best`]): the best leaf of the window so far.
+    leader: Option<Slot>,
 }
 
 impl<P: Problem> BestFirst<P> {
@@ -58,6 +60,13 @@ impl<P: Problem> BestFirst<P> {
         validate_settings(&settings)?;
         let space = problem.control_space().clone();
         validate_space(&space)?;
+        if settings.commit == Commit::Best && matches!(space, ControlSpace::Continuous { .. }) {
+            return Err(SearchError::Settings(
+                "commit = best searches the whole window and needs a discrete control space \
+                 (primitives): a node of a continuous space never runs out of inputs"
+                    .into(),
+            ));
+        }
         let started = Instant::now();
         let stats = Stats {
             pruned_by_clause: vec![0; problem.clause_names().len()],
@@ -78,6 +87,7 @@ impl<P: Problem> BestFirst<P> {
             stats,
             started,
             best_value: f64::NEG_INFINITY,
+            leader: None,
         };
         search.stats.steps += start.steps();
         match start {
@@ -139,16 +149,27 @@ impl<P: Problem> BestFirst<P> {
         if out_of_trials || out_of_time {
             return self.finish(Status::BudgetExhausted);
         }
+        match self.settings.commit {
+            Commit::First => self.step_first(),
+            Commit::Best => self.step_best(),
+        }
+    }
 
-        let v_retry = self.settings.v_retry;
+    /// The depth at which the window ends: `depth_max + 1` below the root, or the target.
+    fn horizon(&self) -> u32 {
+        let tree = self.tree.as_ref().expect("a running plan has a tree");
+        (tree.node(tree.root()).depth + self.settings.depth_max + 1).min(self.settings.target_depth)
+    }
+
+    /// One trial of Figure 5, committing as soon as a node passes the window.
+    fn step_first(&mut self) -> Option<Status> {
         let bnb = self.settings.branch_and_bound;
+        let horizon = self.horizon();
         let tree = self.tree.as_mut().expect("a running plan has a tree");
 
         // 1. best_node = choose_node(tree): the highest score, ties to the newer node. Branch
         //    and bound sets aside a chosen node that cannot reach the best score found within
         //    the window, and revives the set-aside nodes when nothing else is left.
-        let horizon = (tree.node(tree.root()).depth + self.settings.depth_max + 1)
-            .min(self.settings.target_depth);
         let best = loop {
             match tree.pop_best() {
                 Some(slot) => {
@@ -169,6 +190,169 @@ impl<P: Problem> BestFirst<P> {
                 }
             }
         };
+        // 2.-6.: draw, simulate, evaluate, prune or insert, charge the retry
+        let child = self.trial(best);
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        if !tree.node(best).exhausted {
+            tree.push(best);
+        } else if bnb && child.is_none() && tree.settle_dead(best) >= self.best_value {
+            // The best score was in a branch that just died: it no longer bounds anything.
+            self.best_value = tree.best_open_value();
+            self.stats.bound_revived += recheck(&mut self.problem, tree, self.best_value, horizon);
+        }
+
+        let mut ending = None;
+        if let Some(child) = child {
+            let depth = tree.node(child).depth;
+            self.best_value = self.best_value.max(tree.node(child).value);
+            if bnb && dominated(&mut self.problem, tree, self.best_value, horizon, child) {
+                tree.shelve(child);
+                self.stats.bound_cuts += 1;
+            } else {
+                tree.push(child);
+            }
+
+            // 7. if (depth(tree) > depth_max): commit the root's child on the path to new_node.
+            //    Only a new node can deepen the tree, so checking it is checking the tree.
+            if depth - tree.node(tree.root()).depth > self.settings.depth_max {
+                self.commit_towards(child);
+                if bnb {
+                    // the best node may have been in a discarded subtree; the horizon moved on
+                    let horizon = self.horizon();
+                    let tree = self.tree.as_mut().expect("a running plan has a tree");
+                    self.best_value = tree.best_open_value();
+                    self.stats.bound_revived +=
+                        recheck(&mut self.problem, tree, self.best_value, horizon);
+                }
+            }
+            // The plan is complete once a feasible path reaches the requested number of stages
+            // or a goal.
+            let tree = self.tree.as_ref().expect("a running plan has a tree");
+            let goal = self.problem.is_goal(&tree.node(child).state, depth);
+            if goal || depth >= self.settings.target_depth {
+                ending = Some(self.end_at(child, goal));
+            }
+        }
+        let tree = self.tree.as_ref().expect("a running plan has a tree");
+        if ending.is_none() && tree.heap_len() == 0 && tree.shelf_len() == 0 {
+            self.infeasible = Some(Infeasibility::Exhausted);
+            ending = Some(Status::Infeasible);
+        }
+        self.stats.live_nodes = tree.live() as u64;
+        match ending {
+            Some(status) => self.finish(status),
+            None => None,
+        }
+    }
+
+    /// One trial of the whole-window search ([`Commit::Best`]): nodes above the horizon are
+    /// expanded until done; a child at the horizon is a leaf, held out of the heap until the
+    /// window moves on. Branch and bound's reference is the best leaf's score: a node whose
+    /// bound for the stages left to the horizon is below it cannot beat it and is set aside
+    /// for this window. When the heap is empty the window ends (`end_window`). A stage that
+    /// reaches a goal ends the plan at once.
+    fn step_best(&mut self) -> Option<Status> {
+        let bnb = self.settings.branch_and_bound;
+        let horizon = self.horizon();
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        let incumbent = self.leader.map_or(f64::NEG_INFINITY, |s| tree.node(s).value);
+        let best = loop {
+            match tree.pop_best() {
+                Some(slot) => {
+                    if bnb && dominated(&mut self.problem, tree, incumbent, horizon, slot) {
+                        tree.shelve(slot);
+                        self.stats.bound_cuts += 1;
+                    } else {
+                        break slot;
+                    }
+                }
+                None => return self.end_window(),
+            }
+        };
+        let child = self.trial(best);
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        if !tree.node(best).exhausted {
+            tree.push(best);
+        }
+        if let Some(child) = child {
+            let (depth, value) = (tree.node(child).depth, tree.node(child).value);
+            if depth >= horizon {
+                if value > incumbent {
+                    self.leader = Some(child);
+                }
+            } else if bnb && dominated(&mut self.problem, tree, incumbent, horizon, child) {
+                tree.shelve(child);
+                self.stats.bound_cuts += 1;
+            } else {
+                tree.push(child);
+            }
+            // a goal ends the plan as soon as a stage reaches it, as in Figure 5's search
+            if self.problem.is_goal(&tree.node(child).state, depth) {
+                self.stats.live_nodes = tree.live() as u64;
+                let status = self.end_at(child, true);
+                return self.finish(status);
+            }
+        }
+        self.stats.live_nodes = tree.live() as u64;
+        if tree.heap_len() == 0 {
+            return self.end_window();
+        }
+        None
+    }
+
+    /// The whole window is searched ([`Commit::Best`]). With a leaf at the horizon: the plan
+    /// ends there if the horizon is the target depth; otherwise the root's child on the path to
+    /// the best leaf is committed, and every node of the kept subtree that is not done (the old
+    /// leaves, the set-aside nodes) returns to the heap for the next window. With none, no path
+    /// crosses the window: the plan is infeasible.
+    fn end_window(&mut self) -> Option<Status> {
+        let Some(leaf) = self.leader.take() else {
+            self.infeasible = Some(Infeasibility::Exhausted);
+            return self.finish(Status::Infeasible);
+        };
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        if tree.node(leaf).depth >= self.settings.target_depth {
+            let status = self.end_at(leaf, false);
+            return self.finish(status);
+        }
+        tree.take_shelf();
+        self.commit_towards(leaf);
+        None
+    }
+
+    /// Commits the root's child on the path to `towards` (Figure 5's step 7).
+    fn commit_towards(&mut self, towards: Slot) {
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        self.committed.push(tree.commit_towards(towards));
+        self.stats.committed += 1;
+        if let Some(trace) = self.trace.as_mut() {
+            let root = tree.node(tree.root());
+            trace.commits.push(CommitRecord {
+                trial: self.stats.trials.saturating_sub(1),
+                root: root.id,
+                root_depth: root.depth,
+            });
+        }
+    }
+
+    /// Marks the plan's end at `slot`, reached as a goal or at the target depth; returns the
+    /// status (for a problem with a goal, the target depth without it is a cap).
+    fn end_at(&mut self, slot: Slot, goal: bool) -> Status {
+        self.stats.goal_reached = goal;
+        self.end = Some(slot);
+        if self.problem.has_goal() && !goal {
+            Status::BudgetExhausted
+        } else {
+            Status::Complete
+        }
+    }
+
+    /// Steps 2 to 6 of Figure 5 on the chosen node: draw an input, simulate the stage, score
+    /// it, prune it or insert the child (not yet in the heap), and charge the chosen node the
+    /// retry term, whether or not the child survived. Returns the child if it entered the tree.
+    fn trial(&mut self, best: Slot) -> Option<Slot> {
+        let v_retry = self.settings.v_retry;
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
         // 2. rand_input = generate_input()
         let input = draw_input(&mut self.rng, &self.space, tree.node_mut(best));
         // 3. new_node = simulate(state(best_node), rand_input)
@@ -192,8 +376,17 @@ impl<P: Problem> BestFirst<P> {
         //    A survived stage with a non-finite score is numerical trouble, not a node.
         let (child, outcome) = match expansion {
             Expansion::Survived { state, score, .. } if score.is_finite() => {
+                if self.settings.branch_and_bound {
+                    let parent = &tree.node(best).state;
+                    if matches!(self.problem.bound(parent, parent_depth, 1), Some(b) if score > b) {
+                        self.stats.bound_exceeded += 1;
+                    }
+                }
                 let child = tree.insert(best, state, score, input);
                 let id = tree.node(child).id;
+                self.stats.survived += 1;
+                self.stats.max_depth = self.stats.max_depth.max(depth);
+                self.stats.peak_live_nodes = self.stats.peak_live_nodes.max(tree.live() as u64);
                 (Some(child), TrialOutcome::Survived { child: id, score })
             }
             Expansion::Survived { .. } | Expansion::Failed { .. } => {
@@ -214,68 +407,6 @@ impl<P: Problem> BestFirst<P> {
         let node = tree.node_mut(best);
         node.score += v_retry;
         node.n_children += 1;
-        if !node.exhausted {
-            tree.push(best);
-        } else if bnb && child.is_none() && tree.settle_dead(best) >= self.best_value {
-            // The best score was in a branch that just died: it no longer bounds anything.
-            self.best_value = tree.best_open_value();
-            self.stats.bound_revived += recheck(&mut self.problem, tree, self.best_value, horizon);
-        }
-
-        let mut ending = None;
-        if let Some(child) = child {
-            self.best_value = self.best_value.max(tree.node(child).value);
-            if bnb && dominated(&mut self.problem, tree, self.best_value, horizon, child) {
-                tree.shelve(child);
-                self.stats.bound_cuts += 1;
-            } else {
-                tree.push(child);
-            }
-            self.stats.survived += 1;
-            self.stats.max_depth = self.stats.max_depth.max(depth);
-            self.stats.peak_live_nodes = self.stats.peak_live_nodes.max(tree.live() as u64);
-
-            // 7. if (depth(tree) > depth_max): commit the root's child on the path to new_node.
-            //    Only a new node can deepen the tree, so checking it is checking the tree.
-            if depth - tree.node(tree.root()).depth > self.settings.depth_max {
-                self.committed.push(tree.commit_towards(child));
-                if bnb {
-                    // the best node may have been in a discarded subtree; the horizon moved on
-                    self.best_value = tree.best_open_value();
-                    let horizon = (tree.node(tree.root()).depth + self.settings.depth_max + 1)
-                        .min(self.settings.target_depth);
-                    self.stats.bound_revived +=
-                        recheck(&mut self.problem, tree, self.best_value, horizon);
-                }
-                self.stats.committed += 1;
-                if let Some(trace) = self.trace.as_mut() {
-                    let root = tree.node(tree.root());
-                    trace.commits.push(CommitRecord {
-                        trial,
-                        root: root.id,
-                        root_depth: root.depth,
-                    });
-                }
-            }
-            // The plan is complete once a feasible path reaches the requested number of stages
-            // or a goal.
-            let goal = self.problem.is_goal(&tree.node(child).state, depth);
-            if goal || depth >= self.settings.target_depth {
-                self.stats.goal_reached = goal;
-                self.end = Some(child);
-                let capped = self.problem.has_goal() && !goal;
-                ending = Some(if capped {
-                    Status::BudgetExhausted
-                } else {
-                    Status::Complete
-                });
-            }
-        }
-        if ending.is_none() && tree.heap_len() == 0 && tree.shelf_len() == 0 {
-            self.infeasible = Some(Infeasibility::Exhausted);
-            ending = Some(Status::Infeasible);
-        }
-        self.stats.live_nodes = tree.live() as u64;
 
         if let (Some(trace), Some(input)) = (self.trace.as_mut(), traced_input) {
             trace.trials.push(TrialRecord {
@@ -286,10 +417,7 @@ impl<P: Problem> BestFirst<P> {
                 outcome,
             });
         }
-        match ending {
-            Some(status) => self.finish(status),
-            None => None,
-        }
+        child
     }
 
     /// Runs trials until the plan ends; checks the interrupt flag before every trial and calls

@@ -381,3 +381,240 @@ fn a_chosen_node_is_set_aside_and_returns_when_the_best_branch_dies() {
     assert!(search.nodes().iter().all(|n| !n.set_aside));
     assert_eq!(search.next_node(), Some(nodes[1].id), "A is next");
 }
+
+// The whole-window search (`Commit::Best`).
+
+fn best_settings(seed: u64, bnb: bool, depth_max: u32, target_depth: u32) -> Settings {
+    Settings {
+        commit: Commit::Best,
+        depth_max,
+        target_depth,
+        ..settings(seed, bnb)
+    }
+}
+
+/// The best position after `stages` more stages from `state` over every primitive sequence,
+/// and the first primitive of a sequence that reaches it (brute force).
+fn best_sequence(problem: &mut Hops, state: &Hop, stages: u32) -> Option<(f64, usize)> {
+    if stages == 0 {
+        return Some((state.x, usize::MAX));
+    }
+    let mut best: Option<(f64, usize)> = None;
+    for k in 0..5 {
+        if let Expansion::Survived { state: s, .. } =
+            problem.expand(state, &Input::Primitive(k), 0)
+        {
+            if let Some((x, _)) = best_sequence(problem, &s, stages - 1) {
+                if best.is_none_or(|(b, _)| x > b) {
+                    best = Some((x, k));
+                }
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn the_whole_window_search_tries_every_sequence_and_commits_towards_the_farthest() {
+    // No pits: the first window (horizon 3 stages) expands the start and every node at depths
+    // 1 and 2, 5 + 25 + 125 trials, then commits the first stage of the farthest 3-stage path.
+    let mut problem = Hops::new(vec![], 100.0);
+    problem.goal = false;
+    let mut search = BestFirst::new(&mut problem, best_settings(3, false, 2, 10)).unwrap();
+    for _ in 0..154 {
+        assert_eq!(search.step(), None);
+        assert!(search.committed().is_empty());
+    }
+    assert_eq!(search.step(), None);
+    assert_eq!(search.stats().trials, 155);
+    assert_eq!(search.committed().len(), 1);
+    drop(search);
+    let Expansion::Survived { state, .. } = problem.start() else {
+        panic!("start")
+    };
+    let (_, first) = best_sequence(&mut problem, &state, 3).unwrap();
+    let mut search = BestFirst::new(&mut problem, best_settings(3, false, 2, 10)).unwrap();
+    for _ in 0..155 {
+        search.step();
+    }
+    assert_eq!(search.committed(), &[Input::Primitive(first)]);
+    // the next window expands only the kept leaves (the new depth)
+    let kept_leaves = 25;
+    for _ in 0..kept_leaves * 5 - 1 {
+        assert_eq!(search.step(), None);
+        assert_eq!(search.committed().len(), 1);
+    }
+    assert_eq!(search.step(), None);
+    assert_eq!(search.committed().len(), 2);
+}
+
+#[test]
+fn the_whole_window_search_ends_at_the_target_depth_on_the_best_leaf() {
+    let mut problem = Hops::new(vec![], 100.0);
+    problem.goal = false;
+    let r = BestFirstPlanner::new(best_settings(1, false, 2, 3))
+        .plan(&mut problem, &mut Control::new())
+        .unwrap();
+    assert_eq!(r.status, Status::Complete);
+    assert_eq!(r.inputs.len(), 3);
+    let Expansion::Survived { state, .. } = problem.start() else {
+        panic!("start")
+    };
+    let (best, _) = best_sequence(&mut problem, &state, 3).unwrap();
+    assert_eq!(replay(&mut problem, &r.inputs), best);
+}
+
+/// The whole-window search with branch and bound on 60 plans (12 courses of pits, 5 seeds, a
+/// fixed number of stages): the same plan, stage for stage, for fewer trials. The bound is
+/// conservative, so a cut branch could never have held the window's farthest leaf; the plan is
+/// the farthest leaf's path, whatever order the nodes were expanded in.
+#[test]
+fn branch_and_bound_gives_the_whole_window_search_the_same_plan_for_fewer_trials() {
+    let (mut plain, mut bnb, mut cuts) = (0u64, 0u64, 0u64);
+    for c in 0..12 {
+        let (pits, end) = course(c);
+        for seed in 0..5 {
+            let mut problem = Hops::new(pits.clone(), end);
+            problem.goal = false;
+            let run = |problem: &mut Hops, bnb| {
+                BestFirstPlanner::new(best_settings(seed, bnb, 3, 12))
+                    .plan(problem, &mut Control::new())
+                    .unwrap()
+            };
+            let without = run(&mut problem, false);
+            let with = run(&mut problem, true);
+            assert_eq!(with.status, without.status, "course {c} seed {seed}");
+            assert_eq!(with.inputs, without.inputs, "course {c} seed {seed}");
+            assert!(with.stats.trials <= without.stats.trials);
+            assert_eq!(with.stats.bound_exceeded, 0);
+            plain += without.stats.trials;
+            bnb += with.stats.trials;
+            cuts += with.stats.bound_cuts;
+        }
+    }
+    assert!(cuts > 0);
+    assert!(
+        (bnb as f64) < 0.8 * plain as f64,
+        "trials with branch and bound {bnb}, without {plain}"
+    );
+}
+
+/// With a goal: every course crossed without branch and bound is crossed with it, in fewer
+/// trials overall.
+#[test]
+fn branch_and_bound_never_loses_a_crossing_of_the_whole_window_search() {
+    let (mut plain, mut bnb, mut crossed) = (0u64, 0u64, 0);
+    for c in 0..12 {
+        let (pits, end) = course(c);
+        for seed in 0..5 {
+            let mut problem = Hops::new(pits.clone(), end);
+            let run = |problem: &mut Hops, bnb| {
+                BestFirstPlanner::new(best_settings(seed, bnb, 3, 1000))
+                    .plan(problem, &mut Control::new())
+                    .unwrap()
+            };
+            let without = run(&mut problem, false);
+            let with = run(&mut problem, true);
+            if without.status == Status::Complete {
+                crossed += 1;
+                assert_eq!(with.status, Status::Complete, "course {c} seed {seed}");
+                assert!(replay(&mut problem, &with.inputs) >= end);
+            }
+            plain += without.stats.trials;
+            bnb += with.stats.trials;
+        }
+    }
+    assert!(crossed >= 50, "{crossed} of 60 crossed");
+    assert!(
+        (bnb as f64) < 0.8 * plain as f64,
+        "trials with branch and bound {bnb}, without {plain}"
+    );
+}
+
+#[test]
+fn a_goal_ends_the_whole_window_search_at_the_stage_that_reaches_it() {
+    let mut problem = Hops::new(vec![], 3.0);
+    let r = BestFirstPlanner::new(best_settings(1, true, 3, 1000))
+        .plan(&mut problem, &mut Control::new())
+        .unwrap();
+    assert_eq!(r.status, Status::Complete);
+    assert!(r.stats.goal_reached);
+    assert!(replay(&mut problem, &r.inputs) >= 3.0);
+    assert!(replay(&mut problem, &r.inputs[..r.inputs.len() - 1]) < 3.0);
+}
+
+#[test]
+fn a_window_no_path_crosses_is_infeasible() {
+    // two primitives; every grandchild of the start falls: nothing reaches the horizon (2)
+    let mut problem = Scripted {
+        space: ControlSpace::Discrete { count: 2 },
+        values: vec![1.0, 2.0, f64::NAN, f64::NAN, f64::NAN, f64::NAN],
+        made: 0,
+        slack: 1.0,
+    };
+    let s = Settings {
+        commit: Commit::Best,
+        depth_max: 1,
+        target_depth: 10,
+        ..Settings::default()
+    };
+    let r = BestFirstPlanner::new(s)
+        .plan(&mut problem, &mut Control::new())
+        .unwrap();
+    assert_eq!(r.status, Status::Infeasible);
+    assert_eq!(r.infeasible, Some(Infeasibility::Exhausted));
+    assert_eq!(r.stats.trials, 6);
+}
+
+#[test]
+fn the_whole_window_search_needs_a_discrete_control_space() {
+    let mut problem = Scripted {
+        space: ControlSpace::Continuous {
+            lo: vec![0.0],
+            hi: vec![1.0],
+        },
+        values: vec![],
+        made: 0,
+        slack: 1.0,
+    };
+    let s = Settings {
+        commit: Commit::Best,
+        ..Settings::default()
+    };
+    assert!(matches!(
+        BestFirst::new(&mut problem, s),
+        Err(SearchError::Settings(m)) if m.contains("discrete")
+    ));
+}
+
+#[test]
+fn a_bound_a_stage_beats_is_counted() {
+    // the bound claims at most 0.3 m a stage; the leap goes 0.6 to 0.9 m
+    let mut problem = Hops::new(vec![], 100.0);
+    problem.goal = false;
+    problem.lengths = [0.1, 0.1, 0.1, 0.1, 0.75];
+    let honest = BestFirstPlanner::new(best_settings(1, true, 2, 6))
+        .plan(&mut problem, &mut Control::new())
+        .unwrap();
+    assert_eq!(honest.stats.bound_exceeded, 0);
+    struct Tight<'a>(&'a mut Hops);
+    impl Problem for Tight<'_> {
+        type State = Hop;
+        fn control_space(&self) -> &ControlSpace {
+            self.0.control_space()
+        }
+        fn start(&mut self) -> Expansion<Hop> {
+            self.0.start()
+        }
+        fn expand(&mut self, parent: &Hop, input: &Input, depth: u32) -> Expansion<Hop> {
+            self.0.expand(parent, input, depth)
+        }
+        fn bound(&mut self, state: &Hop, _depth: u32, remaining: u32) -> Option<f64> {
+            Some(state.x + 0.3 * remaining as f64)
+        }
+    }
+    let r = BestFirstPlanner::new(best_settings(1, true, 2, 6))
+        .plan(Tight(&mut problem), &mut Control::new())
+        .unwrap();
+    assert!(r.stats.bound_exceeded > 0);
+}

@@ -197,6 +197,33 @@ pub struct Settings {
     pub trace: bool,
     /// Branch and bound with the problem's [`Problem::bound`], when it gives one.
     pub branch_and_bound: bool,
+    /// When a window ends and a stage is committed (see [`Commit`]).
+    pub commit: Commit,
+}
+
+/// When the search commits a stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Commit {
+    /// The paper's Figure 5: as soon as one node is more than `depth_max` stages below the
+    /// root, commit the root's child on the path to it.
+    #[default]
+    First,
+    /// Search the whole window first: expand every node above the window's last depth (the
+    /// horizon, `depth_max + 1` stages below the root) until each has tried every primitive or
+    /// branch and bound has ruled it out, then commit the root's child on the path to the
+    /// highest-scoring node at the horizon. Needs a discrete control space (a continuous node
+    /// is never done). The reading for Luxo's four-jump look-ahead: docs/decisions.md.
+    Best,
+}
+
+impl Commit {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Commit::First => "first",
+            Commit::Best => "best",
+        }
+    }
 }
 
 impl Default for Settings {
@@ -211,6 +238,7 @@ impl Default for Settings {
             budget: Budget::default(),
             trace: false,
             branch_and_bound: true,
+            commit: Commit::First,
         }
     }
 }
@@ -293,6 +321,11 @@ pub struct Stats {
     /// Branch and bound: times a set-aside node returned to the heap.
     #[serde(default)]
     pub bound_revived: u64,
+    /// Branch and bound: surviving stages whose score beat their parent's bound for one stage.
+    /// Non-zero means the bound is not conservative, and branch and bound may have cut the
+    /// best path.
+    #[serde(default)]
+    pub bound_exceeded: u64,
     /// The plan ended at a node the problem reported as a goal.
     #[serde(default)]
     pub goal_reached: bool,

@@ -14,7 +14,7 @@ use crate::contact::Terrain;
 use crate::dynamics::{Integrator, Params};
 use crate::error::{ErrorKind, Location, TumbleError};
 use crate::model::parse_figure;
-use crate::search::ControlSpace;
+use crate::search::{Commit, ControlSpace};
 
 /// Where a task's figure and terrain come from: built-in names, files beside the task, or
 /// sources given outright (a motion file carries them, so it never depends on files that may
@@ -115,6 +115,7 @@ struct SearchFile {
     depth_max: Option<Spanned<u32>>,
     v_retry: Option<Spanned<f64>>,
     bound: Option<Spanned<String>>,
+    commit: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -346,6 +347,17 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         Some(g) => Some(compiler.compile(g.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(g.span(), "goal", &e))?),
         None => None,
     };
+    let commit = match &f.search.commit {
+        None => Commit::First,
+        Some(c) => match c.get_ref().as_str() {
+            "first" => Commit::First,
+            "best" if matches!(space, ControlSpace::Discrete { .. }) => Commit::Best,
+            "best" => {
+                return Err(ctx.err(c.span(), "search.commit = \"best\" searches the whole window and needs [[primitive]]s: with continuous [inputs] a node never runs out of inputs"))
+            }
+            other => return Err(ctx.err(c.span(), format!("search.commit must be \"first\" or \"best\", got \"{other}\""))),
+        },
+    };
     let bound = match &f.search.bound {
         Some(b) => Some(compiler.compile(b.get_ref(), Ty::Num).map_err(|e| ctx.expr_err(b.span(), "search.bound", &e))?),
         None => None,
@@ -389,6 +401,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         prune,
         goal,
         bound,
+        commit,
         lets,
         vars,
     })

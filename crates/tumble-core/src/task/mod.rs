@@ -17,7 +17,7 @@ pub use vars::{Context, Needs, StageStart, Vars};
 use crate::contact::Terrain;
 use crate::dynamics::Params;
 use crate::model::Figure;
-use crate::search::ControlSpace;
+use crate::search::{Commit, ControlSpace};
 use expr::Expr;
 
 /// One phase of a motion primitive: servo targets for every joint, held for `steps` steps.
@@ -84,6 +84,8 @@ pub struct Task {
     /// A number: an upper bound on the score `remaining` stages below a node, for branch and
     /// bound (`[search] bound` in the file).
     pub bound: Option<Expr>,
+    /// When a window ends (`[search] commit`: "first", the paper's Figure 5, or "best").
+    pub commit: Commit,
     /// the `let` definitions, in order (name, source)
     pub lets: Vec<(String, String)>,
     pub vars: Vars,

@@ -264,6 +264,7 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
         budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit },
         trace: opts.trace,
         branch_and_bound: true,
+        commit: task.commit,
     };
     let problem = TaskProblem::new(task, eval)?;
     BestFirstPlanner::new(settings).plan(problem, control).map_err(|e| TumbleError::input(e.to_string()))
