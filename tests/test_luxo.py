@@ -149,23 +149,28 @@ def test_every_builtin_course_is_crossed_on_five_seeds_with_no_fall_on_replay(co
         assert p.motion.point("back")[-1, 0] > end
 
 
-def test_falls_prune_about_half_the_trials(course_plans):
+def test_falls_prune_a_large_share_of_the_trials(course_plans):
+    # the only prune clauses are falls; the smooth slopes see the fewest (docs/luxo.md)
     shares = {}
     for name in COURSES:
         falls = sum(sum(course_plans[name, s].stats["pruned"][k] for k in luxo.FALLS) for s in SEEDS)
         trials = sum(course_plans[name, s].stats["trials"] for s in SEEDS)
         shares[name] = falls / trials
-    assert all(0.35 < v < 0.8 for v in shares.values()), shares
+    assert all(0.2 < v < 0.8 for v in shares.values()), shares
+    assert min(shares, key=shares.get) == "luxo-slopes", shares
+    assert all(set(course_plans[name, 1].stats["pruned"]) == set(luxo.FALLS) for name in COURSES)
 
 
 def test_no_stage_moves_the_base_further_than_the_bound_allows(course_plans):
-    # the bound's 0.8 m per stage is conservative on every planned stage
+    # the bound's 1 m per stage is conservative: no stage tried in any search beat it, and no
+    # planned stage comes near it
     for p in course_plans.values():
+        assert p.stats["bound_exceeded"] == 0
         m = p.motion
         base = (m.point("back")[:, 0] + m.point("front")[:, 0]) / 2
         starts = [round(t * m.fps) for t in m.meta["stage_starts"]] + [len(m.t) - 1]
         gains = [base[b] - base[a] for a, b in zip(starts, starts[1:])]
-        assert max(gains) < 0.8
+        assert max(gains) < 1.0
 
 
 def test_the_motion_carries_its_course(course_plans, tmp_path):
@@ -179,29 +184,66 @@ def test_the_motion_carries_its_course(course_plans, tmp_path):
 
 # -- branch and bound ----------------------------------------------------------------------
 
-def test_branch_and_bound_never_loses_a_crossing(course_plans):
+def test_branch_and_bound_saves_trials_and_never_loses_a_crossing(course_plans):
     plain_trials = bnb_trials = cuts = 0
     tasks = [(tumble.load_task(n), n, s) for n in COURSES for s in SEEDS]
     tasks += [(luxo.generated_task(g), f"rugged-{g}", 1) for g in range(1, 7)]
     for task, name, s in tasks:
         with_bound = course_plans.get((name, s)) or tumble.plan(task, seed=s, trials=luxo.TRIALS)
-        without = tumble.plan(luxo.without_bound(task), seed=s, trials=luxo.TRIALS)
-        assert "bound_cuts" in without.stats and without.stats["bound_cuts"] == 0
+        without = tumble.plan(luxo.with_search(task, bound=None), seed=s, trials=luxo.TRIALS)
+        assert without.stats["bound_cuts"] == 0
+        assert with_bound.stats["bound_exceeded"] == 0
         if without.stats["goal_reached"]:
             assert with_bound.stats["goal_reached"], (name, s)
+        # the same plan but for the last window, where the goal ends it at whichever stage
+        # reaching it the search met first
+        a, b = with_bound.inputs, without.inputs
+        assert luxo.agree_until_goal(a, b, task.depth_max), (name, s)
         plain_trials += without.stats["trials"]
         bnb_trials += with_bound.stats["trials"]
         cuts += with_bound.stats["bound_cuts"]
+        assert with_bound.stats["trials"] < without.stats["trials"], (name, s)
     assert cuts > 0
-    # it sets nodes aside but saves few trials here (docs/luxo.md says why); it costs few either
-    assert bnb_trials <= 1.1 * plain_trials
+    assert bnb_trials < 0.85 * plain_trials, (bnb_trials, plain_trials)
 
 
-def test_without_bound_drops_only_the_bound():
+def test_agree_until_goal_compares_all_but_the_last_window():
+    a = [1, 2, 3, 4, 5, 6, 7, 8]
+    assert luxo.agree_until_goal(a, a[:6] + [0, 0, 0], 4)  # differs only in the last 5 stages
+    assert not luxo.agree_until_goal(a, [9] + a[1:], 4)
+    assert luxo.agree_until_goal([1], [2], 4)
+
+
+def test_with_search_changes_only_the_search_settings():
     t = tumble.load_task("luxo-gap")
-    u = luxo.without_bound(t)
-    assert "bound =" in t.source and "bound =" not in u.source
+    u = luxo.with_search(t, bound=None)
+    assert "bound =" in t.source and not re.search(r"(?m)^bound\s*=", u.source)
     assert u.terrain.points == t.terrain.points and u.primitives == t.primitives
+    v = luxo.with_search(t, commit="first", depth_max=6, v_retry=-1.0)
+    assert (t.commit, v.commit, v.depth_max, v.v_retry) == ("best", "first", 6, -1.0)
+    assert v.score == t.score and v.prune == t.prune
+
+
+def test_figure_5s_rule_commits_to_the_first_path_through_the_window():
+    # the same course with Figure 5's rule: crossed, in far fewer trials and more jumps, and
+    # branch and bound has almost nothing to cut
+    t = tumble.load_task("luxo-gap")
+    best = tumble.plan(t, seed=1, trials=luxo.TRIALS)
+    first = tumble.plan(luxo.with_search(t, commit="first"), seed=1, trials=luxo.TRIALS)
+    assert first.stats["goal_reached"] and best.stats["goal_reached"]
+    assert first.stats["trials"] * 5 < best.stats["trials"]
+    assert len(first.inputs) > len(best.inputs)
+
+
+def test_commit_is_checked_when_a_task_is_read():
+    t = tumble.load_task("luxo-gap")
+    with pytest.raises(tumble.TaskError, match="first.*best"):
+        luxo.with_search(t, commit="last")
+    flip = tumble.load_task("flip")
+    assert flip.commit == "first"
+    src = flip.source.replace("[search]\n", '[search]\ncommit = "best"\n')
+    with pytest.raises(tumble.TaskError, match="primitive"):
+        _core.Task.from_toml(src, "flip-best.toml")
 
 
 # -- generated and drawn courses -----------------------------------------------------------

@@ -93,8 +93,8 @@ def luxo_terrain(ctx: Context) -> Outcome:
         "5", "Branch and bound: \"branches which could not possibly obtain the current maximum distance, even with "
              "future maximum-size jumps can then be pruned\"",
         f"trials {bb['trials_with']} with it, {bb['trials_without']} without ({_pct(bb['saved'])} saved) over "
-        f"{bb['plans']} plans; {bb['nodes_set_aside']} nodes set aside; crossings {bb['crossed_with']} with, "
-        f"{bb['crossed_without']} without, none lost" if not bb["lost"] else
+        f"{bb['plans']} plans; {bb['nodes_set_aside']} nodes set aside; crossed {bb['crossed_with']}/{bb['plans']} with "
+        f"it, {bb['crossed_without']}/{bb['plans']} without, none lost" if not bb["lost"] else
         f"trials {bb['trials_with']} with it, {bb['trials_without']} without; crossings lost: {bb['lost']}",
         bb["trials_with"] < bb["trials_without"] and not bb["lost"] and bb["bound_exceeded"] == 0,
         "fewer trials with it, no crossing lost, and no stage ever beating the bound"))

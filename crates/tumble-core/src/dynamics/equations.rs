@@ -17,7 +17,7 @@ use crate::model::{Figure, Root, V2};
 /// Which coordinates move each link: precomputed once per figure.
 #[derive(Debug, Clone)]
 pub struct Topology {
-    /// 2 when the root is free (x and y are q[0], q[1]), else 0
+    /// 2 when the root is free (x and y are `q[0]`, `q[1]`), else 0
     pub translational: usize,
     /// per link: (q index, pivot link) of every rotational coordinate on its path from the root;
     /// the pivot link's origin is the point that coordinate turns about

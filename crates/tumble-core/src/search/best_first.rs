@@ -7,8 +7,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::tree::{Node, Slot, Tree};
 use super::{
-    Commit, CommitRecord, Control, ControlSpace, Expansion, Infeasibility, Input, PlanResult, Problem,
-    Progress, SearchError, Settings, Stats, Status, Trace, TrialOutcome, TrialRecord,
+    Commit, CommitRecord, Control, ControlSpace, Expansion, Infeasibility, Input, PlanResult,
+    Problem, Progress, SearchError, Settings, Stats, Status, Trace, TrialOutcome, TrialRecord,
 };
 
 /// A node of the live tree, for inspection.
@@ -255,7 +255,9 @@ impl<P: Problem> BestFirst<P> {
         let bnb = self.settings.branch_and_bound;
         let horizon = self.horizon();
         let tree = self.tree.as_mut().expect("a running plan has a tree");
-        let incumbent = self.leader.map_or(f64::NEG_INFINITY, |s| tree.node(s).value);
+        let incumbent = self
+            .leader
+            .map_or(f64::NEG_INFINITY, |s| tree.node(s).value);
         let best = loop {
             match tree.pop_best() {
                 Some(slot) => {

@@ -401,8 +401,7 @@ fn best_sequence(problem: &mut Hops, state: &Hop, stages: u32) -> Option<(f64, u
     }
     let mut best: Option<(f64, usize)> = None;
     for k in 0..5 {
-        if let Expansion::Survived { state: s, .. } =
-            problem.expand(state, &Input::Primitive(k), 0)
+        if let Expansion::Survived { state: s, .. } = problem.expand(state, &Input::Primitive(k), 0)
         {
             if let Some((x, _)) = best_sequence(problem, &s, stages - 1) {
                 if best.is_none_or(|(b, _)| x > b) {

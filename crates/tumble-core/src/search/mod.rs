@@ -15,23 +15,26 @@
 //! - a survived stage whose score is not finite counts as a numerical failure;
 //! - the best partial path ends at the deepest live node (ties: higher score, then newer id).
 //!
-//! Two additions the paper suggests or implies, both off unless the problem asks for them:
+//! Three additions the paper suggests or implies, all off unless the problem or the settings
+//! ask for them (docs/luxo.md has the rules in full):
 //! - a goal: a problem may report a surviving node as a goal reached ([`Problem::is_goal`]);
 //!   the plan then ends `Complete` with the path to that node. For a problem with a goal the
 //!   target depth is a cap: reaching it without the goal ends the plan `BudgetExhausted`;
+//! - the whole-window search ([`Commit::Best`]): every node above the window's last depth H
+//!   (`depth_max + 1` below the root) is expanded until done, and the root's child on the path
+//!   to the best node at H is committed (the reading of Luxo's "plan ahead a maximum of 4
+//!   jumps"; [`Commit::First`], Figure 5's rule, is the default);
 //! - branch and bound (Section 5: "branches which could not possibly obtain the current maximum
 //!   distance, even with future maximum-size jumps, can then be pruned"): a problem may give an
 //!   upper bound on the score a node's descendants can reach a number of stages further down
-//!   ([`Problem::bound`]). The rule, exactly: let H be the deepest depth of any live node and V
-//!   the best score without the retry term (the problem's f(x) + g(depth)) of a live node at H.
-//!   A node at depth d whose bound for `remaining = H - d` stages is below V cannot reach, by
-//!   depth H, the score already found there; it is set aside (taken out of the heap, kept in the
-//!   tree) when it is created and whenever its turn to be expanded comes. A node at H whose own
-//!   score is V is never set aside. Set-aside nodes are not lost: when no other node is left to
-//!   expand, H and V are recomputed over the set-aside nodes alone, and the node that defines
-//!   them and every node no longer below the bound return to the heap. So branch and bound
-//!   changes the order of the search, never which nodes of the window it can reach, and never
-//!   makes a plan infeasible; commitment discards set-aside nodes with their subtrees.
+//!   ([`Problem::bound`]). A node at depth d whose bound for `H - d` stages is below the
+//!   reference V is set aside (taken out of the heap, kept in the tree) when it is created and
+//!   whenever its turn to be expanded comes. In the whole-window search V is the best score of a
+//!   node at H so far, and a set-aside node could not have changed the committed stage. Under
+//!   Figure 5's rule V is the best score (without the retry term) of a live node that is not
+//!   dead, and set-aside nodes return to the heap when the branch holding V dies, when the
+//!   window moves on, or when nothing else is left; so there it changes the order of the search,
+//!   never which nodes of the window it can reach, and never makes a plan infeasible.
 
 mod best_first;
 #[cfg(test)]
