@@ -30,6 +30,18 @@ fn luxo_tasks_read_their_goal_and_bound() {
 }
 
 #[test]
+fn commit_reads_first_or_best_and_best_needs_primitives() {
+    assert_eq!(builtin_task("luxo-gap").commit, crate::search::Commit::Best);
+    assert_eq!(builtin_task("flip").commit, crate::search::Commit::First);
+    let e = edited("luxo-gap", "commit = \"best\"", "commit = \"last\"").unwrap_err();
+    assert!(e.message.starts_with("search.commit must be") && e.message.contains("\"last\""), "{e}");
+    let line = builtin::task("luxo-gap").unwrap().lines().position(|l| l.starts_with("commit =")).unwrap() + 1;
+    assert_eq!(e.location.unwrap().line as usize, line);
+    let e = edited("flip", "[search]\n", "[search]\ncommit = \"best\"\n").unwrap_err();
+    assert!(e.message.contains("[[primitive]]"), "{e}");
+}
+
+#[test]
 fn remaining_belongs_to_the_bound_alone() {
     let e = edited("luxo-gap", "score = \"base_x\"", "score = \"base_x + remaining\"").unwrap_err();
     assert!(e.message.contains("'remaining'") && e.message.starts_with("score"), "{e}");
@@ -42,7 +54,7 @@ fn remaining_belongs_to_the_bound_alone() {
     // types: a goal is a boolean, a bound a number
     let e = edited("luxo-gap", "goal = \"back.x > terrain.end and landed\"", "goal = \"back.x\"").unwrap_err();
     assert!(e.message.starts_with("goal") && e.message.contains("boolean"), "{e}");
-    let e = edited("luxo-gap", "bound = \"base_x + 0.8 * remaining\"", "bound = \"remaining > 1\"").unwrap_err();
+    let e = edited("luxo-gap", "bound = \"base_x + 1.0 * remaining\"", "bound = \"remaining > 1\"").unwrap_err();
     assert!(e.message.starts_with("search.bound") && e.message.contains("number"), "{e}");
 }
 
