@@ -303,3 +303,14 @@ def test_terrain_command_and_plan_across_a_drawn_course(tmp_path):
     assert r.returncode == 2 and "--seed" in r.stderr
     r = cli("plan", "luxo", "--terrain", str(tmp_path / "missing.txt"))
     assert r.returncode == 2 and "missing.txt" in r.stderr
+
+
+def test_a_bound_that_stages_beat_is_reported():
+    # 0.2 m a stage is far below a leap: stages beat it, and the summary warns
+    t = luxo.with_search(tumble.load_task("luxo-gap"), bound="base_x + 0.2 * remaining")
+    p = tumble.plan(t, seed=1, trials=20_000)
+    assert p.stats["bound_exceeded"] > 0
+    assert "WARNING" in p.summary() and "not conservative" in p.summary()
+    ok = tumble.plan("luxo-gap", seed=1, trials=20_000)
+    assert ok.stats["bound_exceeded"] == 0 and "WARNING" not in ok.summary()
+    assert f"set aside {ok.stats['bound_cuts']} nodes" in ok.summary()

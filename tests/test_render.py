@@ -166,6 +166,28 @@ def test_strobe_shows_whole_figures_at_the_ends(marching, swaying, tmp_path):
         assert im.size == (lay.width, lay.height)
 
 
+def test_strobe_can_draw_the_whole_figure_where_each_stage_begins(marching, tmp_path):
+    # marching's stages begin every 0.2 s: whole figures at 0.2, 0.4, 0.6, 0.8 s, a shade
+    # between the strobe poses' and the ends'
+    lay = film.strobe(marching, tmp_path / "s.png", every=0.1, scale=40, whole="stages")
+    assert lay.frames[0] == [0, 20, 30, 40, 50, 60, 70, 80, 100]
+    img = np.asarray(PIL.open(tmp_path / "s.png").convert("RGB"))
+    end = rgb_at(img, *lay.to_pixel(0, 0.0, 1.5))
+    stage = rgb_at(img, *lay.to_pixel(0, 4.0, 1.5))
+    light = rgb_at(img, *lay.to_pixel(0, 5.0, 1.5))
+    assert all(is_figure(c) for c in (end, stage, light))
+    assert end.mean() + 30 < stage.mean() < light.mean() - 30, (end, stage, light)
+    with pytest.raises(tumble.InputError, match="whole must be"):
+        film.strobe(marching, tmp_path / "t.png", whole="jumps")
+
+
+def test_a_strobe_is_about_1600_px_wide_unless_scaled(marching, swaying, tmp_path):
+    wide = film.strobe(marching, tmp_path / "w.png")  # 10 m of motion + margins: 150 px/m
+    assert wide.scale == pytest.approx(1600 / 10.6) and wide.panel_w == 1600
+    small = film.strobe(swaying, tmp_path / "n.png")  # a short one stops at 250 px/m
+    assert small.scale == 250
+
+
 def test_stills_refuse_unknown_formats_and_bad_options(marching, tmp_path):
     with pytest.raises(tumble.InputError, match=r"\.png, \.svg or \.pdf"):
         film.film_strip(marching, tmp_path / "f.bmp")

@@ -54,11 +54,17 @@ class Plan:
         m = self.motion
         pruned = ", ".join(f"{k} {v}" for k, v in s["pruned"].items()) or "none"
         rate = s["trials"] / s["wall_seconds"] if s["wall_seconds"] > 0 else float("inf")
+        bound = ""
+        if s.get("bound_cuts"):
+            bound = f"branch and bound set aside {s['bound_cuts']} nodes; "
+        if s.get("bound_exceeded"):
+            bound += (f"WARNING: {s['bound_exceeded']} stages beat the task's bound, which is not conservative "
+                      "(branch and bound may have cut the best branch); ")
         return (
             f"{m.name}: {self.status}, {m.duration:.2f} s planned in {len(self.inputs)} stages "
             f"from {s['trials']} trials ({rate:,.0f} trials/s, {s['wall_seconds']:.2f} s wall, "
             f"{100 * s['sim_share']:.0f}% simulating); pruned: {pruned}; failed {s['failed']}; "
-            f"committed {s['committed']} stages; peak live nodes {s['peak_live_nodes']}; "
+            f"{bound}committed {s['committed']} stages; peak live nodes {s['peak_live_nodes']}; "
             f"{s['steps']:,} simulated steps."
         )
 

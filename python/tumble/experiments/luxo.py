@@ -25,9 +25,10 @@ def strip(ctx: Context, task: str, seed: int) -> FigureFile | None:
         return None
     p = tumble.plan(task, seed=seed)
     path = ctx.figure(f"figure2-{task}")
-    render.strobe([p.motion], path, links=["leg"], scale=250)
+    render.strobe([p.motion], path, links=["leg"], whole="stages")
     return FigureFile(path, f"Figure 2: Luxo across the {task.removeprefix('luxo-')} course (seed {seed})",
-                      "The leg every 0.1 s, the whole lamp at the start and the end; the terrain as drawn.")
+                      "The leg every 0.1 s, the whole lamp at the start and the end (dark) and where each jump "
+                      "begins; the terrain as drawn.")
 
 
 @experiment("luxo", "Section 5: Luxo's jumps across rugged terrain (branch and bound, generated courses)")

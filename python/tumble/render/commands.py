@@ -51,12 +51,12 @@ def cmd_render(a: argparse.Namespace) -> int:
         return 0
     if a.strobe:
         lay = render.strobe(motions, out, every=a.every if a.every else 0.1, links=a.link or None,
-                            scale=a.scale)
+                            scale=a.scale, whole=a.whole)
     else:
         if len(motions) > 1:
             raise InputError("a film strip shows one motion; give one MOTION (or use --strobe)")
         lay = render.film_strip(motions[0], out, every=a.every if a.every else 0.05, group=a.group,
-                                columns=a.columns, scale=a.scale)
+                                columns=a.columns, scale=a.scale if a.scale else 60.0)
     print(f"wrote {out}: {lay.width} x {lay.height} px")
     return 0
 
@@ -95,10 +95,14 @@ def register(sub) -> None:
                    help="seconds between poses (default 0.05; 0.1 with --strobe)")
     p.add_argument("--group", type=_count, default=8, help="poses to a panel of the film strip (default 8)")
     p.add_argument("--columns", type=_count, default=None, help="panels to a row (default: as fit in 1600 px)")
-    p.add_argument("--scale", type=_positive, default=60.0, help="pixels per metre of a still (default 60)")
+    p.add_argument("--scale", type=_positive, default=None,
+                   help="pixels per metre of a still (default 60; a strobe: about 1600 px wide, 60 to 250)")
     p.add_argument("--strobe", action="store_true",
                    help="a stroboscopic path (Figure 2): the figure every 0.1 s over the terrain")
     p.add_argument("--link", action="append", help="with --strobe: draw only this link every step (repeatable)")
+    p.add_argument("--whole", choices=("ends", "stages"), default="ends",
+                   help="with --strobe: draw the whole figure at the start and end (default) or also where each "
+                        "stage begins (each jump of a task of primitives)")
     p.add_argument("--fps", type=_positive, default=None,
                    help="animation frame rate (default 25; a GIF's must be 100/n: 50, 25, 20, 12.5, 10 ...)")
     p.add_argument("--speed", type=_positive, default=1.0, help="animation speed, times real time (default 1)")

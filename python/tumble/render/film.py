@@ -34,7 +34,7 @@ from typing import Sequence
 import numpy as np
 
 from tumble.errors import InputError
-from tumble.render.scene import PALETTE, Scene, mix, sample_times, terrain_outline
+from tumble.render.scene import PALETTE, Scene, mix, nearest_frames, sample_times, terrain_outline
 
 #: Pixels between panels and around the edge; height of the title strip.
 GAP = 6
@@ -98,12 +98,16 @@ def _figure(layout: Layout):
     return fig
 
 
-def _title(fig, layout: Layout, text: str) -> None:
-    """The title in the strip at the top, shrunk to fit the picture's width."""
+def _title(fig, layout: Layout, text: str, short: str | None = None) -> None:
+    """The title in the strip at the top, shrunk to fit the picture's width; when even 7 pt is
+    too wide, the `short` one (then shrunk down to 5 pt)."""
     t = fig.text(GAP / layout.width, 1 - (TITLE / 2) / layout.height, text, va="center", ha="left", fontsize=10,
                  color=PALETTE["text"])
-    width = t.get_window_extent(renderer=fig.canvas.get_renderer()).width
     room = 0.96 * (layout.width - 2 * GAP)
+    width = t.get_window_extent(renderer=fig.canvas.get_renderer()).width
+    if short is not None and 10.0 * room / width < 7.0:
+        t.set_text(short)
+        width = t.get_window_extent(renderer=fig.canvas.get_renderer()).width
     if width > room:
         t.set_fontsize(max(5.0, 10.0 * room / width))
 
@@ -231,15 +235,25 @@ def film_strip(motion, path, *, every: float = 0.05, group: int = 8, columns: in
     return lay
 
 
-def strobe_layout(scenes: Sequence[Scene], *, scale: float = 60.0, margin: float = 0.3) -> Layout:
+#: A strobe's default size: about this many pixels wide, at 60 to 250 pixels per metre.
+STROBE_WIDTH = 1600
+
+
+def strobe_layout(scenes: Sequence[Scene], *, scale: float | None = None, margin: float = 0.3) -> Layout:
     """One panel per motion, stacked: each as wide as its motion's x range, all as tall as the
-    tallest (see the module's docstring)."""
-    if not scale > 0:
-        raise InputError(f"scale must be positive, got {scale}")
+    tallest (see the module's docstring). Without a `scale`, the widest panel is about
+    `STROBE_WIDTH` pixels (60 to 250 pixels per metre)."""
     spans = []
     for s in scenes:
-        spans.append((float(s.nodes[..., 0].min()), float(s.nodes[..., 0].max()), s.floor(s.nodes),
-                      float(s.nodes[..., 1].max())))
+        lo, hi = float(s.nodes[..., 1].min()), float(s.nodes[..., 1].max())
+        # a pit shows half the figure's height of its depth, no more: the page is for the motion
+        spans.append((float(s.nodes[..., 0].min()), float(s.nodes[..., 0].max()),
+                      s.floor(s.nodes, drop=max(0.25, 0.5 * (hi - lo))), hi))
+    if scale is None:
+        widest = max(x1 - x0 + 2 * margin for x0, x1, _, _ in spans)
+        scale = min(250.0, max(60.0, STROBE_WIDTH / widest))
+    if not scale > 0:
+        raise InputError(f"scale must be positive, got {scale}")
     widths = [math.ceil(scale * (x1 - x0 + 2 * margin) - 1e-9) for x0, x1, _, _ in spans]
     ph = math.ceil(scale * (max(y1 - y0 for _, _, y0, y1 in spans) + 2 * margin) - 1e-9)
     origins = [(x0 - margin, y0 - margin) for x0, _, y0, _ in spans]
@@ -247,22 +261,32 @@ def strobe_layout(scenes: Sequence[Scene], *, scale: float = 60.0, margin: float
 
 
 def strobe(motions, path, *, every: float = 0.1, links: Sequence[str] | None = None, buffer: float = 0.2,
-           scale: float = 60.0, margin: float = 0.3, title: str | None = None) -> Layout:
+           scale: float | None = None, margin: float = 0.3, title: str | None = None,
+           whole: str = "ends") -> Layout:
     """Draw the stroboscopic path of one motion or several (one panel each, stacked) into
-    ``path`` (.png, .svg or .pdf) and return its layout."""
+    ``path`` (.png, .svg or .pdf) and return its layout.
+
+    Every `every` s the figure (or only `links`) is drawn light, skipping `buffer` s next to
+    each end; the whole figure is drawn dark at the start and the end (``whole="ends"``), and
+    with ``whole="stages"`` also, a shade lighter, where each planned stage begins (for a task
+    of primitives: the start and end of each jump, as the paper's Figure 2)."""
     path = Path(path)
     fmt = _check_format(path)
     if not every > 0:
         raise InputError(f"every must be positive, got {every}")
+    if whole not in ("ends", "stages"):
+        raise InputError(f"whole must be 'ends' or 'stages', got {whole!r}")
     if not isinstance(motions, (list, tuple)):
         motions = [motions]
     scenes = [Scene.of(m) for m in motions]
     lay = strobe_layout(scenes, scale=scale, margin=margin)
+    scale = lay.scale
     fig = _figure(lay)
     what = (f"the link{'s' if len(links) > 1 else ''} " + ", ".join(links)) if links else "the figure"
-    head = title if title is not None else (
-        f"{' / '.join(s.name for s in scenes)}: {what} every {every:g} s, the whole figure at start and end")
-    _title(fig, lay, head)
+    where = "each stage" if whole == "stages" else "start and end"
+    names = " / ".join(s.name for s in scenes)
+    head = title if title is not None else f"{names}: {what} every {every:g} s, the whole figure at {where}"
+    _title(fig, lay, head, short=None if title is not None else f"{names}: {what} every {every:g} s")
     for p, scene in enumerate(scenes):
         sk = scene.skeleton
         if links:
@@ -280,9 +304,14 @@ def strobe(motions, path, *, every: float = 0.1, links: Sequence[str] | None = N
         first, last = 0, len(t) - 1
         frames = [int(f) for f in sample_times(t, every)
                   if t[f] - t[first] >= buffer - 1e-9 and t[last] - t[f] >= buffer - 1e-9]
-        lay.frames[p] = [first, *frames, last]
+        stages = []
+        if whole == "stages" and scene.stage_starts:
+            stages = sorted({int(f) for f in nearest_frames(t, scene.stage_starts)} - {first, last})
+        lay.frames[p] = sorted({first, *frames, *stages, last})
         for k, f in enumerate(frames):
             _draw_pose(ax, scene, f, PALETTE["figure_light"], 1.4, 10 + k * 1e-3, segments=segs, joints=False)
+        for k, f in enumerate(stages):
+            _draw_pose(ax, scene, f, PALETTE["figure_mid"], 1.8, 15 + k * 1e-3)
         for f in (first, last):
             _draw_pose(ax, scene, f, PALETTE["figure"], 2.6, 20)
         ax.text(0.005, 0.97, f"{scene.name}, {t[last] - t[first]:.2f} s", transform=ax.transAxes, va="top",

@@ -26,6 +26,7 @@ PALETTE = {
     "sky": "#f7f9fc",
     "figure": "#1b2a41",
     "figure_light": "#a9b4c4",
+    "figure_mid": "#5f6f88",
     "contact": "#e03a2f",
     "com": "#1f9e89",
     "ground_line": "#6b5a48",
@@ -219,7 +220,15 @@ def sample_times(t: np.ndarray, every: float) -> np.ndarray:
     if len(t) == 0:
         return np.zeros(0, dtype=np.int64)
     n = int(np.floor((t[-1] - t[0]) / every + 1e-9)) + 1
-    want = t[0] + every * np.arange(n)
+    return nearest_frames(t, t[0] + every * np.arange(n))
+
+
+def nearest_frames(t: np.ndarray, want: np.ndarray) -> np.ndarray:
+    """Index of the frame nearest to each time in `want` (ties: the earlier frame)."""
+    t = np.asarray(t, dtype=np.float64)
+    want = np.asarray(want, dtype=np.float64)
+    if len(t) == 0:
+        return np.zeros(0, dtype=np.int64)
     idx = np.searchsorted(t, want)
     idx = np.clip(idx, 0, len(t) - 1)
     prev = np.clip(idx - 1, 0, len(t) - 1)
@@ -248,13 +257,15 @@ class Scene:
     contact: np.ndarray  # (frames, contact points), bool
     terrain: object
     foot: np.ndarray | None = None  # (frames, 2, 2): the cosmetic foot's heel and toe, m
+    stage_starts: tuple[float, ...] = ()  # s: when each planned stage began
 
     @classmethod
     def of(cls, motion) -> "Scene":
         sk = Skeleton.from_figure(motion.figure)
         contact = np.asarray(motion.contact, dtype=bool).reshape(len(motion.t), -1)
+        starts = tuple(float(x) for x in (motion.meta or {}).get("stage_starts", ()))
         return cls(motion.name, np.asarray(motion.t), sk, sk.nodes_at(motion.q), motion.point("com"), contact,
-                   motion.terrain, cosmetic_foot(sk, motion.q))
+                   motion.terrain, cosmetic_foot(sk, motion.q), starts)
 
     @property
     def grounded(self) -> bool:
