@@ -274,3 +274,44 @@ def test_metadata_and_inputs_plot_are_shown(open_page, pages, traced):
     p.page.mouse.click(box["x"] + left + 0.5 * (box["width"] - left - right), box["y"] + box["height"] / 2)
     assert p.js("player.time") == pytest.approx(traced.duration / 2, abs=0.02)
     assert math.isclose(p.js("player.time"), traced.t[p.js("player.frame")], abs_tol=0.006)
+
+
+@pytest.fixture(scope="module")
+def luxo_page(tmp_path_factory):
+    """Luxo across the one-pit course, planned with a trace (seed 1), in the player."""
+    m = tumble.plan("luxo-gap", seed=1, trace=True).motion
+    return m, player_mod.write_player(m, tmp_path_factory.mktemp("luxo") / "luxo.html", ghosts=8)
+
+
+def test_a_luxo_course_shows_its_terrain_jumps_and_ghosts(open_page, luxo_page):
+    motion, path = luxo_page
+    p = open_page(path)
+    p.js("player.setGhosts(false)")
+    p.js("player.seekFrame(0)")
+    img = p.screenshot()
+    ground = np.array([0xe8, 0xe0, 0xd2])
+
+    def pixel(x, y):
+        u, v = p.js(f"player.toCanvas({x}, {y})")
+        return img[int(round(v)), int(round(u))].astype(int)
+
+    # the ground before the pit is filled, the pit (x 1.5 to 1.82) is open sky
+    assert np.abs(pixel(1.0, -0.2) - ground).max() < 12
+    assert np.abs(pixel(1.66, -0.2) - ground).max() > 12
+    # the lamp stands at the start: the middle of its leg is drawn in the figure's colour
+    hip = motion.point("belly")[0]
+    nape = motion.point("nape")[0]
+    assert np.abs(pixel(*(0.5 * (hip + nape))) - FIGURE_RGB).max() < 40
+    # every stage is one jump of the search; a stage shows the jumps it tried, some pruned by falls
+    assert p.js("player.state().stages") == len(motion.meta["stage_starts"])
+    p.js("player.setGhosts(true)")
+    kinds = set()
+    for t in motion.meta["stage_starts"]:
+        p.js(f"player.seek({t + 0.05})")
+        for g in p.js("player.ghostsShown()"):
+            kinds.add(g["kind"])
+            if g["kind"] == "pruned":
+                assert g["clause"] in ("fall", "tilted", "pit")
+    assert kinds == {"explored", "pruned"}
+    assert "whole window" in p.page.locator("#meta").text_content()
+    assert p.errors() == []

@@ -404,8 +404,11 @@
       ["status", m.status], ["figure", m.figure], ["terrain", m.terrain], ["seed", m.seed],
       ["length", DURATION.toFixed(2) + " s, " + D.stage_starts.length + " stages"],
       ["trials", m.trials], ["pruned", Object.entries(m.pruned || {}).map(([k, v]) => k + " " + v).join(", ") || "none"],
-      ["servo", "kp " + m.settings.kp + ", kd " + m.settings.kd],
-      ["search", "stage " + m.settings.stage + " s, depth_max " + m.settings.depth_max + ", v_retry " + m.settings.v_retry],
+      ["servo", m.settings.kp == null && m.settings.kd == null ? "the figure's gains"
+        : "kp " + (m.settings.kp ?? "the figure's") + ", kd " + (m.settings.kd ?? "the figure's")],
+      ["search", "stage " + m.settings.stage + " s, depth_max " + m.settings.depth_max + ", v_retry " + m.settings.v_retry
+        + (m.settings.commit === "best" ? ", whole window" : "")
+        + (m.bound_cuts ? "; branch and bound set aside " + m.bound_cuts + " nodes" : "")],
       ["score", m.score],
     ];
     for (const [name, expr] of m.prune) rows.push(["prune " + name, expr]);
@@ -529,7 +532,7 @@
       D.skeleton.contact_names.forEach((n, i) => { contact[n] = inContact(f, i); });
       const shown = visibleGhosts();
       return { frame: f, time: st.time, playing: st.playing, speed: st.speed, frames: F, duration: DURATION,
-        name: D.meta.name, points: pts, com: com(f), contact,
+        name: D.meta.name, points: pts, com: com(f), contact, stage: stageAt(st.time), stages: D.stage_starts.length,
         ghosts: { recorded: !!G, shown: shown.length, pruned: shown.filter((b) => b.kind === "pruned").length } };
     },
   };

@@ -87,6 +87,7 @@ def player_data(motion, *, ghosts: int = 12) -> dict:
         "planner": plan.get("planner", ""),
         "trials": stats.get("trials"),
         "pruned": stats.get("pruned", {}),
+        "bound_cuts": stats.get("bound_cuts", 0),
         "version": motion.meta.get("tumble_version", ""),
     }
     data = {
