@@ -181,6 +181,17 @@ def test_strobe_can_draw_the_whole_figure_where_each_stage_begins(marching, tmp_
         film.strobe(marching, tmp_path / "t.png", whole="jumps")
 
 
+def test_a_film_strip_fits_its_scale_to_the_figure(marching, tmp_path):
+    # the straight acrobot is 2 m tall: 60 px/m; Luxo, about 0.8 m, larger; a pit under it is
+    # cut off at half its height
+    assert film.film_strip(marching, tmp_path / "a.png").scale == 60
+    lamp = tumble.plan("luxo-gap", seed=1).motion
+    lay = film.film_strip(lamp, tmp_path / "l.png")
+    size = film.Scene.of(lamp).size
+    assert 0.5 < size < 1.0 and lay.scale == pytest.approx(film.FIGURE_PX / size)
+    assert lay.panel_h < lay.scale * (size + 0.5 * size + 2 * 0.3) + 1
+
+
 def test_a_strobe_is_about_1600_px_wide_unless_scaled(marching, swaying, tmp_path):
     wide = film.strobe(marching, tmp_path / "w.png")  # 10 m of motion + margins: 150 px/m
     assert wide.scale == pytest.approx(1600 / 10.6) and wide.panel_w == 1600

@@ -56,7 +56,7 @@ def cmd_render(a: argparse.Namespace) -> int:
         if len(motions) > 1:
             raise InputError("a film strip shows one motion; give one MOTION (or use --strobe)")
         lay = render.film_strip(motions[0], out, every=a.every if a.every else 0.05, group=a.group,
-                                columns=a.columns, scale=a.scale if a.scale else 60.0)
+                                columns=a.columns, scale=a.scale)
     print(f"wrote {out}: {lay.width} x {lay.height} px")
     return 0
 
@@ -96,7 +96,7 @@ def register(sub) -> None:
     p.add_argument("--group", type=_count, default=8, help="poses to a panel of the film strip (default 8)")
     p.add_argument("--columns", type=_count, default=None, help="panels to a row (default: as fit in 1600 px)")
     p.add_argument("--scale", type=_positive, default=None,
-                   help="pixels per metre of a still (default 60; a strobe: about 1600 px wide, 60 to 250)")
+                   help="pixels per metre of a still (default: a film strip's figure about 120 px tall, a strobe about 1600 px wide; 60 to 250)")
     p.add_argument("--strobe", action="store_true",
                    help="a stroboscopic path (Figure 2): the figure every 0.1 s over the terrain")
     p.add_argument("--link", action="append", help="with --strobe: draw only this link every step (repeatable)")

@@ -16,12 +16,16 @@ Sizes, in pixels (``scale`` pixels per metre, ``margin`` metres around the poses
 
 with ``groups = ceil(poses / group)``, ``poses = floor(duration / every) + 1`` and
 ``rows = ceil(groups / columns)``. A group's y span runs from the lower of its lowest node and
-the terrain under it (at most two metres below the lowest node) to its highest node.
+the terrain under it (at most half the figure's height, and at least 0.25 m, below the lowest
+node: ``Scene.floor``) to its highest node. The default scale makes the figure about
+``FIGURE_PX`` pixels tall.
 
 Stroboscopic path: one panel per motion, stacked, over the motion's whole x range: the links
 (all, or the ones named) every ``every`` seconds in a light colour, and the whole figure, dark,
-at the start and the end; strobe poses closer than ``buffer`` seconds to either end are skipped
-so the two whole figures stand clear (the paper's "buffered by several skipped frames").
+at the start and the end (and, with ``whole="stages"``, where each planned stage begins);
+strobe poses closer than ``buffer`` seconds to either end are skipped so the two whole figures
+stand clear (the paper's "buffered by several skipped frames"). By default a strobe is about
+``STROBE_WIDTH`` pixels wide.
 """
 
 from __future__ import annotations
@@ -169,9 +173,17 @@ def _draw_pose(ax, scene: Scene, frame: int, color: str, lw_px: float, z: float,
             ax.scatter(nodes[on, 0], nodes[on, 1], s=_px(6.5) ** 2, color=PALETTE["contact"], zorder=50, lw=0)
 
 
+#: A film strip's default size: the figure about this many pixels tall, at 60 to 250 pixels
+#: per metre (the acrobot, 2 m tall, at 60).
+FIGURE_PX = 120
+
+
 def film_layout(scene: Scene, *, every: float = 0.05, group: int = 8, columns: int | None = None,
-                scale: float = 60.0, margin: float = 0.3) -> Layout:
-    """The film strip's panels, sizes and world windows (see the module's docstring)."""
+                scale: float | None = None, margin: float = 0.3) -> Layout:
+    """The film strip's panels, sizes and world windows (see the module's docstring). Without
+    a `scale`, the figure is about `FIGURE_PX` pixels tall (60 to 250 pixels per metre)."""
+    if scale is None:
+        scale = min(250.0, max(60.0, FIGURE_PX / scene.size)) if scene.size > 0 else 60.0
     if not every > 0:
         raise InputError(f"every must be positive, got {every}")
     if group < 1:
@@ -202,7 +214,7 @@ def film_layout(scene: Scene, *, every: float = 0.05, group: int = 8, columns: i
 
 
 def film_strip(motion, path, *, every: float = 0.05, group: int = 8, columns: int | None = None,
-               scale: float = 60.0, margin: float = 0.3, title: str | None = None) -> Layout:
+               scale: float | None = None, margin: float = 0.3, title: str | None = None) -> Layout:
     """Draw a film strip of ``motion`` into ``path`` (.png, .svg or .pdf) and return its layout.
 
     >>> import tumble
@@ -222,7 +234,7 @@ def film_strip(motion, path, *, every: float = 0.05, group: int = 8, columns: in
     for p, frames in enumerate(lay.frames):
         ax = _axes(fig, lay, p)
         x0, y0 = lay.origins[p]
-        _draw_ground(ax, scene, x0, x0 + lay.panel_w / scale, y0)
+        _draw_ground(ax, scene, x0, x0 + lay.panel_w / lay.scale, y0)
         n = len(frames)
         for k, f in enumerate(frames):
             color = mix(PALETTE["figure_light"], PALETTE["figure"], (k + 1) / n if n > 1 else 1.0)
@@ -245,10 +257,8 @@ def strobe_layout(scenes: Sequence[Scene], *, scale: float | None = None, margin
     `STROBE_WIDTH` pixels (60 to 250 pixels per metre)."""
     spans = []
     for s in scenes:
-        lo, hi = float(s.nodes[..., 1].min()), float(s.nodes[..., 1].max())
-        # a pit shows half the figure's height of its depth, no more: the page is for the motion
-        spans.append((float(s.nodes[..., 0].min()), float(s.nodes[..., 0].max()),
-                      s.floor(s.nodes, drop=max(0.25, 0.5 * (hi - lo))), hi))
+        spans.append((float(s.nodes[..., 0].min()), float(s.nodes[..., 0].max()), s.floor(s.nodes),
+                      float(s.nodes[..., 1].max())))
     if scale is None:
         widest = max(x1 - x0 + 2 * margin for x0, x1, _, _ in spans)
         scale = min(250.0, max(60.0, STROBE_WIDTH / widest))

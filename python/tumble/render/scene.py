@@ -277,11 +277,20 @@ class Scene:
     def pin(self) -> tuple[float, float] | None:
         return self.skeleton.pin
 
-    def floor(self, nodes: np.ndarray, drop: float = 2.0) -> float:
+    @property
+    def size(self) -> float:
+        """The figure's height: the largest vertical extent of its nodes in any frame, m."""
+        y = self.nodes[..., 1]
+        return float((y.max(axis=1) - y.min(axis=1)).max()) if y.size else 0.0
+
+    def floor(self, nodes: np.ndarray, drop: float | None = None) -> float:
         """The bottom of a view of these nodes: the lowest node or the terrain under them,
-        whichever is lower, but never more than ``drop`` metres below the lowest node (a pit
-        is cut off, not drawn whole). Without contact points, the lowest node."""
+        whichever is lower, but never more than ``drop`` metres below the lowest node (default:
+        half the figure's height, at least 0.25 m: a pit is cut off, not drawn whole, so the
+        figure keeps the picture). Without contact points, the lowest node."""
         low = float(nodes[..., 1].min())
         if not self.grounded:
             return low
+        if drop is None:
+            drop = max(0.25, 0.5 * self.size)
         return min(low, max(ground_below(self.terrain, nodes), low - drop))
