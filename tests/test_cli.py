@@ -89,3 +89,27 @@ def test_ctrl_c_interrupts_with_130_and_writes_the_partial_motion(tmp_path):
     assert p.returncode == 130, stderr
     assert "interrupted" in stdout
     assert tumble.Motion.load(out).status == "interrupted"
+
+
+def test_bench_reports_rates_and_ratios_as_json():
+    # numbers only: speed is never asserted; the shape and the ratios' consistency are
+    r = run("bench", "--quick", "--only", "rollout", "--only", "plan", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    tb = out["rollout"]["tumble"]
+    assert tb["steps"] == 200_000 and tb["steps_per_s"] > 0 and len(tb["repeats"]) == 3
+    mj = out["rollout"]["mujoco"]
+    if mj is not None:  # the test extra installs MuJoCo
+        assert out["rollout"]["ratio"] == pytest.approx(tb["steps_per_s"] / mj["steps_per_s"])
+    plan = out["plan"]
+    assert plan["task"] == "flip" and len(plan["runs"]) == 2
+    assert all(r["status"] == "complete" and 0 <= r["overhead"] < 1 for r in plan["runs"])
+    assert plan["python_callables"]["slowdown"] > 1
+
+
+def test_bench_text_names_each_benchmark():
+    r = run("bench", "--quick", "--only", "luxo")
+    assert r.returncode == 0, r.stderr
+    assert "branch and bound" in r.stdout and "fewer than" in r.stdout and "crossed" in r.stdout
+    bad = run("bench", "--only", "nothing")
+    assert bad.returncode == 2 and "invalid choice" in bad.stderr

@@ -16,7 +16,7 @@ EXIT_OK, EXIT_CHECK, EXIT_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED = 0, 1, 2, 3,
 
 #: Modules that add subcommands: each has ``register(subparsers)``; a command's function takes
 #: the parsed arguments and returns an exit status.
-COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.commands", "tumble.terrain_gen"]
+COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.commands", "tumble.terrain_gen", "tumble.bench"]
 
 
 class _Parser(argparse.ArgumentParser):

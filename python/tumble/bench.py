@@ -1,0 +1,309 @@
+"""Benchmarks: how fast tumble simulates and plans, as medians and ratios (never asserted in
+tests; the machine is shared and noisy). `tumble bench` runs them; `benches/bench_rollout.py`
+and `benches/bench_plan.py` are the same programs with more options.
+
+- ``rollout``: steps per second through `tumble.Simulator.rollout` on the paper's acrobot, and
+  the same model in MuJoCo through its batched `mujoco.rollout.rollout` when MuJoCo is installed
+  (`pip install 'tumble[bench]'`), with the ratio;
+- ``plan``: trials and simulated steps per second planning a task (flip), the share of wall time
+  outside stage simulation (search overhead), and what Python callables cost against
+  expressions;
+- ``luxo``: the whole-window search across the built-in Luxo courses with and without branch and
+  bound: trials, the share saved, and trials per second.
+
+The rollout scenario (both simulators): the acrobot (two 10 kg, 1 m links, centres of mass at
+0.5 m, I = 0.8333 kg m^2 about them) standing on flat ground at theta = pi/2 + 0.05, its waist
+servo (kp 200 N m/rad, kd 20 N m s/rad) switching its target between +0.6 and -0.6 rad every
+0.3 s, dt = 1 ms, one thread. The figure falls and then lies and swings on the ground with
+about a third of its three contact points (foot, joint, head) in contact. Both loops record
+every state (tumble: t, q, qdot and contact flags; MuJoCo: its full physics state). Rates are
+given by the wall clock and per second of the calling thread's CPU time (which a busy machine's
+other processes do not inflate).
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+
+import tumble
+
+KP, KD = 200.0, 20.0
+DT = 0.001
+SWITCH = 300  # steps between target switches (0.3 s)
+TARGET = 0.6  # rad
+Q0 = np.array([0.0, 0.0, np.pi / 2 + 0.05, 0.0])
+
+# The acrobot in MuJoCo: the x-z plane is tumble's x-y plane. Joints slide-x, slide-z and a
+# hinge at the foot (the root), a hinge at the waist; hinges turn about -y so that positive
+# angles are counter-clockwise seen with x right and z up, as in tumble. Each link's x axis
+# runs along it. Explicit inertias: 10 kg, centre of mass at 0.5 m, I = m l^2 / 12 about the
+# in-plane axis (y) and the axis across the link (z), a thin rod's 1e-3 about its own axis (x:
+# it never turns about it). Contact: small spheres at foot, joint and head against the floor
+# plane (friction 1, the links themselves do not collide); the waist servo is a PD through
+# gainprm/biasprm: tau = kp (ctrl - q) - kd qdot.
+MJCF = f"""
+<mujoco model="acrobot">
+  <option timestep="{DT}" gravity="0 0 -9.81" integrator="Euler"/>
+  <default>
+    <geom contype="0" conaffinity="0" friction="1 0.005 0.0001"/>
+  </default>
+  <worldbody>
+    <geom name="floor" type="plane" size="50 50 0.1" contype="1" conaffinity="1"/>
+    <body name="leg" pos="0 0 0">
+      <joint name="x" type="slide" axis="1 0 0" damping="0"/>
+      <joint name="z" type="slide" axis="0 0 1" damping="0"/>
+      <joint name="theta" type="hinge" axis="0 -1 0" damping="0"/>
+      <inertial pos="0.5 0 0" mass="10" diaginertia="0.001 0.8333333333333334 0.8333333333333334"/>
+      <geom name="leg" type="capsule" fromto="0 0 0 1 0 0" size="0.02"/>
+      <geom name="foot" type="sphere" pos="0 0 0" size="0.01" contype="1" conaffinity="1"/>
+      <body name="body" pos="1 0 0">
+        <joint name="waist" type="hinge" axis="0 -1 0" damping="0"/>
+        <inertial pos="0.5 0 0" mass="10" diaginertia="0.001 0.8333333333333334 0.8333333333333334"/>
+        <geom name="body" type="capsule" fromto="0 0 0 1 0 0" size="0.02"/>
+        <geom name="joint" type="sphere" pos="0 0 0" size="0.01" contype="1" conaffinity="1"/>
+        <geom name="head" type="sphere" pos="1 0 0" size="0.01" contype="1" conaffinity="1"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <general name="waist" joint="waist" gaintype="fixed" gainprm="{KP}" biastype="affine" biasprm="0 {-KP} {-KD}"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def targets(steps: int) -> np.ndarray:
+    """The servo target of every step: +0.6 rad for 0.3 s, then -0.6 rad, and so on."""
+    return np.where((np.arange(steps) // SWITCH) % 2 == 0, TARGET, -TARGET).reshape(-1, 1)
+
+
+def bench_tumble(steps: int, repeat: int) -> dict:
+    sim = tumble.Simulator("acrobot", kp=KP, kd=KD)
+    tg = targets(steps)
+    qd0 = np.zeros(4)
+    sim.rollout(Q0, qd0, tg[: min(steps, 10_000)])  # warm up
+    rates, cpu_rates, contact = [], [], None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        r = sim.rollout(Q0, qd0, tg)
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+        if r.fault is not None:
+            raise SystemExit(f"tumble rollout stopped early: {r.fault}")
+        rates.append(steps / wall)
+        cpu_rates.append(steps / cpu)
+        contact = r.contact[:-1].mean(axis=0).tolist()
+        del r
+    return {
+        "steps": steps,
+        "repeats": rates,
+        "steps_per_s": statistics.median(rates),
+        "cpu_steps_per_s": statistics.median(cpu_rates),
+        "contact_fraction": contact,
+    }
+
+
+def bench_mujoco(steps: int, repeat: int) -> dict | None:
+    try:
+        import mujoco
+        from mujoco import rollout as mj_rollout
+    except ImportError:
+        return None
+    model = mujoco.MjModel.from_xml_string(MJCF)
+    data = mujoco.MjData(model)
+    # the start: foot on the ground (its sphere resting on the plane), leaning as tumble's
+    data.qpos[:] = [Q0[0], 0.01, Q0[2], Q0[3]]
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(model, data)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state0, spec)
+    control = targets(steps).reshape(1, steps, 1)
+    mj_rollout.rollout(model, data, state0, control[:, : min(steps, 10_000)])  # warm up
+    rates, cpu_rates, state = [], [], None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        state, _ = mj_rollout.rollout(model, data, state0, control)
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+        rates.append(steps / wall)
+        cpu_rates.append(steps / cpu)
+    # contact fraction from the recorded positions: foot, joint and head below a sphere radius
+    qpos = state[0, :, 1 : 1 + model.nq]
+    x, z, th, ph = qpos.T
+    joint_z = z + np.sin(th)
+    head_z = joint_z + np.sin(th + ph)
+    contact = [float(np.mean(h < 0.01 + 1e-9)) for h in (z, joint_z, head_z)]
+    return {
+        "steps": steps,
+        "repeats": rates,
+        "steps_per_s": statistics.median(rates),
+        "cpu_steps_per_s": statistics.median(cpu_rates),
+        "contact_fraction": contact,
+        "version": mujoco.__version__,
+    }
+
+
+def rollout(steps: int = 2_000_000, mujoco_steps: int | None = None, repeat: int = 5) -> dict:
+    """The rollout benchmark: tumble and, when installed, MuJoCo, and their ratios."""
+    if steps < 1 or repeat < 1 or (mujoco_steps is not None and mujoco_steps < 1):
+        raise tumble.InputError("steps, mujoco steps and repeat must be positive")
+    mj_steps = mujoco_steps if mujoco_steps is not None else min(steps, 200_000)
+    tb = bench_tumble(steps, repeat)
+    mj = bench_mujoco(mj_steps, repeat)
+    return {
+        "scenario": "acrobot on flat ground, waist servo kp 200 kd 20, target +-0.6 rad every 0.3 s, dt 1 ms",
+        "machine": platform.processor() or platform.machine(),
+        "repeat": repeat,
+        "tumble": tb,
+        "mujoco": mj,
+        "ratio": (tb["steps_per_s"] / mj["steps_per_s"]) if mj else None,
+        "cpu_ratio": (tb["cpu_steps_per_s"] / mj["cpu_steps_per_s"]) if mj else None,
+    }
+
+
+def rollout_text(out: dict) -> str:
+    tb, mj, n = out["tumble"], out["mujoco"], out["repeat"]
+    lines = [out["scenario"]]
+    frac = " ".join(f"{c:.2f}" for c in tb["contact_fraction"])
+    lines.append(f"tumble  rollout: {tb['steps_per_s'] / 1e6:8.3f} M steps/s wall, {tb['cpu_steps_per_s'] / 1e6:8.3f} "
+                 f"per CPU second  (median of {n} x {tb['steps']} steps; in contact foot/joint/head {frac})")
+    if mj is None:
+        lines.append("mujoco  rollout: not installed (pip install mujoco, or the 'bench' extra), tumble alone")
+        return "\n".join(lines)
+    frac = " ".join(f"{c:.2f}" for c in mj["contact_fraction"])
+    lines.append(f"mujoco  rollout: {mj['steps_per_s'] / 1e6:8.3f} M steps/s wall, {mj['cpu_steps_per_s'] / 1e6:8.3f} "
+                 f"per CPU second  (median of {n} x {mj['steps']} steps; mujoco {mj['version']}; in contact {frac})")
+    lines.append(f"ratio tumble / mujoco: {out['ratio']:.1f}x wall, {out['cpu_ratio']:.1f}x CPU")
+    return "\n".join(lines)
+
+
+def one(task, seconds, seed, **kw):
+    t0 = time.perf_counter()
+    p = tumble.plan(task, seconds=seconds, seed=seed, **kw)
+    wall = time.perf_counter() - t0
+    s = p.stats
+    return {
+        "seed": seed,
+        "status": p.status,
+        "trials": s["trials"],
+        "steps": s["steps"],
+        "plan_wall": s["wall_seconds"],
+        "call_wall": wall,
+        "trials_per_s": s["trials"] / s["wall_seconds"],
+        "steps_per_s": s["steps"] / s["wall_seconds"],
+        "overhead": 1.0 - s["sim_share"],
+    }
+
+
+def plan(task: str = "flip", seconds: float = 30.0, seeds: int = 5) -> dict:
+    """The planning benchmark: medians over seeds 1..`seeds`; for flip, also the same functions
+    as Python callables."""
+    if not seconds > 0 or seeds < 1:
+        raise tumble.InputError("seconds and seeds must be positive")
+    tk = tumble.load_task(task)
+    rows = [one(tk, seconds, seed) for seed in range(1, seeds + 1)]
+    med = {k: statistics.median(r[k] for r in rows) for k in ("trials", "trials_per_s", "steps_per_s", "overhead",
+                                                              "plan_wall")}
+    py = None
+    if tk.name == "flip":
+        def score(v):
+            return -10 * abs(v["com.x"] - v["foot.x"]) + v["depth"]
+
+        prune = [lambda v: v["joint.y"] < 0.2, lambda v: v["head.y"] < 0.4]
+        secs = min(seconds, 2.0)
+        e = one(tk, secs, 1)
+        c = one(tk, secs, 1, score=score, prune=prune)
+        py = {"seconds": secs, "expr_trials_per_s": e["trials_per_s"], "callable_trials_per_s": c["trials_per_s"],
+              "slowdown": e["trials_per_s"] / c["trials_per_s"]}
+    return {"task": tk.name, "seconds": seconds, "seeds": seeds, "runs": rows, "median": med, "python_callables": py}
+
+
+def plan_text(out: dict) -> str:
+    med, py = out["median"], out["python_callables"]
+    lines = [f"{out['task']}, {out['seconds']:g} s motions, {out['seeds']} seeds (medians):",
+             f"  trials per plan      {med['trials']:>12,.0f}",
+             f"  trials per second    {med['trials_per_s']:>12,.0f}",
+             f"  sim steps per second {med['steps_per_s']:>12,.0f}",
+             f"  plan wall time       {med['plan_wall']:>12.3f} s",
+             f"  search overhead      {100 * med['overhead']:>11.2f} %  (wall time outside stage simulation)"]
+    if py:
+        lines.append(f"  Python callables: {py['callable_trials_per_s']:,.0f} trials/s vs {py['expr_trials_per_s']:,.0f} "
+                     f"with expressions ({py['slowdown']:.0f}x slower), {py['seconds']:g} s motion")
+    return "\n".join(lines)
+
+
+def luxo(seeds: int = 3) -> dict:
+    """The whole-window search across the four built-in Luxo courses on seeds 1..`seeds`, with
+    and without branch and bound: trials (totals, and the share saved) and trials per second."""
+    from tumble.luxo import COURSES, TRIALS, with_search
+
+    if seeds < 1:
+        raise tumble.InputError("seeds must be positive")
+    rows = []
+    for course, name in COURSES.items():
+        tk = tumble.load_task(name)
+        plain = with_search(tk, bound=None)
+        for seed in range(1, seeds + 1):
+            a = tumble.plan(tk, seed=seed, trials=TRIALS).stats
+            b = tumble.plan(plain, seed=seed, trials=TRIALS).stats
+            rows.append({"course": course, "seed": seed, "trials": a["trials"], "trials_without": b["trials"],
+                         "trials_per_s": a["trials"] / a["wall_seconds"], "plan_wall": a["wall_seconds"],
+                         "crossed": bool(a["goal_reached"]), "crossed_without": bool(b["goal_reached"])})
+    total, total_without = sum(r["trials"] for r in rows), sum(r["trials_without"] for r in rows)
+    return {"courses": list(COURSES), "seeds": seeds, "runs": rows, "trials": total, "trials_without": total_without,
+            "saved": 1 - total / total_without,
+            "median": {k: statistics.median(r[k] for r in rows) for k in ("trials_per_s", "plan_wall")}}
+
+
+def luxo_text(out: dict) -> str:
+    med = out["median"]
+    crossed = sum(r["crossed"] for r in out["runs"])
+    crossed_without = sum(r["crossed_without"] for r in out["runs"])
+    return "\n".join([
+        f"Luxo, whole-window search, courses {', '.join(out['courses'])}, {out['seeds']} seeds:",
+        f"  trials with branch and bound {out['trials']:>10,d}  ({100 * out['saved']:.0f}% fewer than "
+        f"{out['trials_without']:,d} without)",
+        f"  trials per second (median)   {med['trials_per_s']:>10,.0f}",
+        f"  plan wall time (median)      {med['plan_wall']:>10.3f} s",
+        f"  crossed                      {crossed:>10d} of {len(out['runs'])} ({crossed_without} without)",
+    ])
+
+
+#: name -> (run(quick) -> dict, text(dict) -> str)
+BENCHES = {
+    "rollout": (lambda quick: rollout(200_000 if quick else 2_000_000, 50_000 if quick else None, 3 if quick else 5),
+                rollout_text),
+    "plan": (lambda quick: plan("flip", 5.0 if quick else 30.0, 2 if quick else 5), plan_text),
+    "luxo": (lambda quick: luxo(1 if quick else 3), luxo_text),
+}
+
+
+def cmd_bench(a) -> int:
+    names = a.only or list(BENCHES)
+    results = {}
+    for name in names:
+        run, text = BENCHES[name]
+        results[name] = run(a.quick)
+        if not a.json:
+            print(text(results[name]), flush=True)
+    if a.json:
+        print(json.dumps(results, indent=2))
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="how fast tumble simulates and plans: medians and ratios (MuJoCo if installed)",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("--only", action="append", choices=list(BENCHES),
+                   help="one benchmark (repeatable): rollout, plan or luxo; default all")
+    p.add_argument("--quick", action="store_true", help="smaller runs (seconds), for a look")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.set_defaults(func=cmd_bench)
+
+
+__all__ = ["rollout", "plan", "luxo", "BENCHES", "MJCF"]
