@@ -192,7 +192,8 @@ def agree_until_goal(a: list, b: list, depth_max: int) -> bool:
     """Whether two plans of the whole-window search agree but for the last window: the same
     stages up to where the shorter one's last `depth_max + 1` begin. The goal ends a plan at the
     first stage that reaches it, and which is first depends on the order the last window was
-    searched in."""
+    searched in and on what branch and bound set aside (the bound is on the score, not the
+    goal)."""
     n = max(min(len(a), len(b)) - depth_max - 1, 0)
     return a[:n] == b[:n]
 

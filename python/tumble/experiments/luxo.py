@@ -102,7 +102,8 @@ def luxo_terrain(ctx: Context) -> Outcome:
     out.notes.append(
         f"Branch and bound keeps the plan: {bb['identical']} of {bb['plans']} plans are the same stage for stage with "
         f"and without it, and {bb['same_until_goal']} agree but for the last window (the goal ends a plan at the first "
-        "stage that reaches it, and which stage is first depends on the order that window was searched in). The "
+        "stage that reaches it, and which stage is first depends on the order that window was searched in and on the "
+        "branches the bound set aside: the bound is on the distance, not on the goal). The "
         f"longest stage any search without it kept was {bb['largest_gain']:.2f} m; the bound allows 1 m.")
     f5 = rows["figure5"][0]
     out.notes.append(

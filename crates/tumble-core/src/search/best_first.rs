@@ -158,7 +158,10 @@ impl<P: Problem> BestFirst<P> {
     /// The depth at which the window ends: `depth_max + 1` below the root, or the target.
     fn horizon(&self) -> u32 {
         let tree = self.tree.as_ref().expect("a running plan has a tree");
-        (tree.node(tree.root()).depth + self.settings.depth_max + 1).min(self.settings.target_depth)
+        (tree.node(tree.root()).depth)
+            .saturating_add(self.settings.depth_max)
+            .saturating_add(1)
+            .min(self.settings.target_depth)
     }
 
     /// One trial of Figure 5, committing as soon as a node passes the window.
@@ -279,7 +282,16 @@ impl<P: Problem> BestFirst<P> {
         if let Some(child) = child {
             let (depth, value) = (tree.node(child).depth, tree.node(child).value);
             if depth >= horizon {
-                if value > incumbent {
+                // equal scores go to the smaller sequence of primitives: the leader does not
+                // depend on the order the window was searched in
+                let leads = match self.leader {
+                    None => true,
+                    Some(l) => {
+                        value > incumbent
+                            || (value == incumbent && tree.primitives(child) < tree.primitives(l))
+                    }
+                };
+                if leads {
                     self.leader = Some(child);
                 }
             } else if bnb && dominated(&mut self.problem, tree, incumbent, horizon, child) {
@@ -317,8 +329,13 @@ impl<P: Problem> BestFirst<P> {
             let status = self.end_at(leaf, false);
             return self.finish(status);
         }
-        tree.take_shelf();
+        // the set-aside nodes of the kept subtree return with the new window
+        let shelved = tree.take_shelf();
         self.commit_towards(leaf);
+        let tree = self.tree.as_ref().expect("a running plan has a tree");
+        let slots = shelved.iter().filter(|&&s| tree.contains(s)).count();
+        self.stats.bound_revived += slots as u64;
+        self.stats.live_nodes = tree.live() as u64;
         None
     }
 
@@ -380,7 +397,10 @@ impl<P: Problem> BestFirst<P> {
             Expansion::Survived { state, score, .. } if score.is_finite() => {
                 if self.settings.branch_and_bound {
                     let parent = &tree.node(best).state;
-                    if matches!(self.problem.bound(parent, parent_depth, 1), Some(b) if score > b) {
+                    // a one-stage check on the stages tried, with room for round-off: a count
+                    // above zero shows the bound is not conservative; zero does not prove it is
+                    let beaten = |b: f64| score > b + 1e-9 * b.abs().max(1.0);
+                    if matches!(self.problem.bound(parent, parent_depth, 1), Some(b) if beaten(b)) {
                         self.stats.bound_exceeded += 1;
                     }
                 }

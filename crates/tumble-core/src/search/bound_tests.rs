@@ -617,3 +617,103 @@ fn a_bound_a_stage_beats_is_counted() {
         .unwrap();
     assert!(r.stats.bound_exceeded > 0);
 }
+
+/// A line without noise: primitive k moves `lengths[k]`; optionally a goal at a given (x,
+/// depth). The bound is exact: the longest length per remaining stage.
+struct Line {
+    space: ControlSpace,
+    lengths: Vec<f64>,
+    goal: Option<(f64, u32)>,
+}
+
+impl Line {
+    fn new(lengths: &[f64], goal: Option<(f64, u32)>) -> Self {
+        Line {
+            space: ControlSpace::Discrete {
+                count: lengths.len(),
+            },
+            lengths: lengths.to_vec(),
+            goal,
+        }
+    }
+}
+
+impl Problem for Line {
+    type State = f64;
+    fn control_space(&self) -> &ControlSpace {
+        &self.space
+    }
+    fn start(&mut self) -> Expansion<f64> {
+        Expansion::Survived {
+            state: 0.0,
+            score: 0.0,
+            steps: 0,
+        }
+    }
+    fn expand(&mut self, parent: &f64, input: &Input, _depth: u32) -> Expansion<f64> {
+        let Input::Primitive(k) = *input else {
+            panic!("discrete")
+        };
+        let x = parent + self.lengths[k];
+        Expansion::Survived {
+            state: x,
+            score: x,
+            steps: 1,
+        }
+    }
+    fn has_goal(&self) -> bool {
+        self.goal.is_some()
+    }
+    fn is_goal(&mut self, state: &f64, depth: u32) -> bool {
+        self.goal == Some((*state, depth))
+    }
+    fn bound(&mut self, state: &f64, _depth: u32, remaining: u32) -> Option<f64> {
+        let longest = self.lengths.iter().fold(0.0, |a: f64, &b| a.max(b));
+        Some(state + longest * remaining as f64)
+    }
+}
+
+#[test]
+fn equal_leaves_are_chosen_by_their_primitives_not_by_the_search_order() {
+    // two primitives of the same length: every window has tied leaves; with and without
+    // branch and bound (which changes the order), the plan is the same
+    for seed in 0..20 {
+        let run = |bnb| {
+            BestFirstPlanner::new(best_settings(seed, bnb, 2, 8))
+                .plan(Line::new(&[3.0, 1.0, 3.0, 0.5], None), &mut Control::new())
+                .unwrap()
+        };
+        let (with, without) = (run(true), run(false));
+        assert_eq!(with.inputs, without.inputs, "seed {seed}");
+        // the smaller sequence: primitive 0 wherever 0 and 2 tie
+        assert!(with.inputs.iter().all(|i| *i == Input::Primitive(0)));
+        assert!(with.stats.bound_cuts > 0);
+    }
+}
+
+#[test]
+fn a_goal_node_that_branch_and_bound_sets_aside_still_ends_the_plan() {
+    // primitive 1 gains 1, primitive 0 nothing; the goal is standing still for one stage
+    // (x 0 at depth 1). Whenever the start's child by primitive 0 comes after a leaf at x 2, it
+    // is set aside (bound 1 < 2) as it is made; being a goal, it ends the plan all the same.
+    let mut cut = 0;
+    for seed in 0..20 {
+        let r = BestFirstPlanner::new(best_settings(seed, true, 1, 10))
+            .plan(Line::new(&[0.0, 1.0], Some((0.0, 1))), &mut Control::new())
+            .unwrap();
+        assert_eq!(r.status, Status::Complete, "seed {seed}");
+        assert!(r.stats.goal_reached);
+        assert_eq!(r.inputs, [Input::Primitive(0)]);
+        cut += r.stats.bound_cuts;
+    }
+    assert!(cut > 0, "some seed set the goal node aside");
+}
+
+#[test]
+fn set_aside_nodes_return_when_the_window_moves_on() {
+    let r = BestFirstPlanner::new(best_settings(1, true, 2, 8))
+        .plan(Line::new(&[0.1, 1.0], None), &mut Control::new())
+        .unwrap();
+    assert!(r.stats.bound_cuts > 0 && r.stats.bound_revived > 0);
+    assert_eq!(r.inputs, vec![Input::Primitive(1); 8]);
+}

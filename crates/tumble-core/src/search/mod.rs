@@ -30,7 +30,10 @@
 //!   ([`Problem::bound`]). A node at depth d whose bound for `H - d` stages is below the
 //!   reference V is set aside (taken out of the heap, kept in the tree) when it is created and
 //!   whenever its turn to be expanded comes. In the whole-window search V is the best score of a
-//!   node at H so far, and a set-aside node could not have changed the committed stage. Under
+//!   node at H so far (ties go to the smaller sequence of primitives), and a set-aside node
+//!   could not have changed the committed stage; but the bound is on the score, not the goal:
+//!   a goal below a set-aside node is not looked for, so with a goal the plan may end at
+//!   another stage (a node that is itself a goal still ends it). Under
 //!   Figure 5's rule V is the best score (without the retry term) of a live node that is not
 //!   dead, and set-aside nodes return to the heap when the branch holding V dies, when the
 //!   window moves on, or when nothing else is left; so there it changes the order of the search,
@@ -318,15 +321,16 @@ pub struct Stats {
     pub wall_seconds: f64,
     /// Wall time spent inside `Problem::expand`, s.
     pub expand_seconds: f64,
-    /// Branch and bound: times a node was set aside (when created or when its turn came).
+    /// Branch and bound: times a node was set aside (when created or when its turn came; in the
+    /// whole-window search a node can be set aside again in a later window).
     #[serde(default)]
     pub bound_cuts: u64,
     /// Branch and bound: times a set-aside node returned to the heap.
     #[serde(default)]
     pub bound_revived: u64,
-    /// Branch and bound: surviving stages whose score beat their parent's bound for one stage.
-    /// Non-zero means the bound is not conservative, and branch and bound may have cut the
-    /// best path.
+    /// Branch and bound: surviving stages whose score beat their parent's bound for one stage
+    /// (beyond round-off). Non-zero means the bound is not conservative, and branch and bound
+    /// may have cut the best path; zero does not prove it is (cut branches are not simulated).
     #[serde(default)]
     pub bound_exceeded: u64,
     /// The plan ended at a node the problem reported as a goal.

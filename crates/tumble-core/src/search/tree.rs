@@ -299,6 +299,23 @@ impl<S> Tree<S> {
         self.heap = BinaryHeap::from(entries);
     }
 
+    /// Whether `slot` holds a live node.
+    pub fn contains(&self, slot: Slot) -> bool {
+        self.slots.get(slot as usize).is_some_and(|n| n.is_some())
+    }
+
+    /// The primitives from the root (exclusive) down to `slot` (`usize::MAX` for an input that
+    /// is not a primitive): a key that orders paths independently of the search's order.
+    pub fn primitives(&self, slot: Slot) -> Vec<usize> {
+        self.path_inputs(slot)
+            .into_iter()
+            .map(|i| match i {
+                Input::Primitive(k) => k,
+                Input::Targets(_) => usize::MAX,
+            })
+            .collect()
+    }
+
     /// Inputs from the root (exclusive) down to `slot`.
     pub fn path_inputs(&self, slot: Slot) -> Vec<Input> {
         let mut inputs = Vec::new();
