@@ -314,3 +314,13 @@ def test_a_bound_that_stages_beat_is_reported():
     ok = tumble.plan("luxo-gap", seed=1, trials=20_000)
     assert ok.stats["bound_exceeded"] == 0 and "WARNING" not in ok.summary()
     assert f"set aside {ok.stats['bound_cuts']} nodes" in ok.summary()
+
+
+def test_the_jump_over_the_pit_is_found_in_the_motion():
+    m = tumble.plan("luxo-gap", seed=1, trials=luxo.TRIALS).motion
+    lip = max(x for x, y in m.terrain.points if y < -1)
+    assert lip == 1.82
+    jump = luxo.takeoff_jump(m, lip)
+    assert jump in m.meta["task"]["primitives"]
+    with pytest.raises(ValueError, match="never passes"):
+        luxo.takeoff_jump(m, 100.0)

@@ -188,6 +188,21 @@ def generated_task(seed: int, base: str = "luxo") -> _core.Task:
                                 terrain=(f"rugged-{seed}", generate(seed)))
 
 
+def takeoff_jump(motion, far_lip: float) -> str:
+    """The primitive running when the base last touched the ground before its back end passed
+    `far_lip` (x of a pit's far edge): the jump that carried the lamp over the pit."""
+    back = motion.point("back")
+    names = motion.contact_names
+    touch = motion.contact[:, [names.index("back"), names.index("front")]].any(axis=1)
+    passed = int(np.argmax(back[:, 0] > far_lip))
+    if back[passed, 0] <= far_lip:
+        raise ValueError(f"the base never passes x = {far_lip}")
+    last = max(i for i in range(passed) if touch[i])
+    starts = [round(t * motion.fps) for t in motion.meta["stage_starts"]]
+    stage = max(k for k, s in enumerate(starts) if s <= last)
+    return motion.meta["task"]["primitives"][motion.meta["inputs"][stage]["primitive"]]
+
+
 def agree_until_goal(a: list, b: list, depth_max: int) -> bool:
     """Whether two plans of the whole-window search agree but for the last window: the same
     stages up to where the shorter one's last `depth_max + 1` begin. The goal ends a plan at the
@@ -196,6 +211,12 @@ def agree_until_goal(a: list, b: list, depth_max: int) -> bool:
     goal)."""
     n = max(min(len(a), len(b)) - depth_max - 1, 0)
     return a[:n] == b[:n]
+
+
+def tumble_plan(task: _core.Task, seed: int):
+    import tumble
+
+    return tumble.plan(task, seed=seed, trials=TRIALS)
 
 
 def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
@@ -209,6 +230,7 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
       for any not crossed the paper's remedy of a longer window (depth_max 6);
     - ``branch_and_bound``: every plan above again without the bound: crossings kept, trials,
       plans identical stage for stage;
+    - ``gap_takeoff``: the jump that carried the lamp over the `gap` pit, seeds 1-10 (1-3);
     - ``figure5``: every plan above again with Figure 5's commitment rule (`commit = "first"`),
       with and without the bound: crossings, trials, stages.
     """
@@ -271,6 +293,9 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
         row["stages"] = statistics.median(row["stages"]) if row["stages"] else 0
         return row
 
+    gap = load_task(COURSES["gap"])
+    lip = max(x for x, y in gap.terrain.points if y < -1)  # the pit's far edge
+    out["gap_takeoff"] = {s: takeoff_jump(tumble_plan(gap, s).motion, lip) for s in range(1, 4 if quick else 11)}
     out["branch_and_bound"] = [compare(None)]
     out["branch_and_bound"][0]["stages"] = statistics.median(r.stages for *_, r in plans if r.crossed)
     out["figure5"] = [compare("first")]
@@ -278,4 +303,4 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
 
 
 __all__ = ["COURSES", "FALLS", "measure_primitives", "primitive_phases", "run", "experiment", "with_search",
-           "generated_task", "CourseRun"]
+           "generated_task", "takeoff_jump", "agree_until_goal", "CourseRun"]

@@ -105,6 +105,15 @@ def luxo_terrain(ctx: Context) -> Outcome:
         "stage that reaches it, and which stage is first depends on the order that window was searched in and on the "
         "branches the bound set aside: the bound is on the distance, not on the goal). The "
         f"longest stage any search without it kept was {bb['largest_gain']:.2f} m; the bound allows 1 m.")
+    from collections import Counter
+
+    took = Counter(rows["gap_takeoff"].values())
+    seeds_g = sorted(rows["gap_takeoff"])
+    out.notes.append(
+        f"Anticipation: over the `gap` pit (seeds {seeds_g[0]}-{seeds_g[-1]}) the jump running at take-off was "
+        + ", ".join(f"the {k} {v} time{'s' if v > 1 else ''}" for k, v in took.most_common())
+        + " (the stage running at the base's last touch before it passed the far lip). From a standing start only the "
+          "leap clears the pit; in motion the planned jump is launched from the landing before it.")
     f5 = rows["figure5"][0]
     out.notes.append(
         "Figure 5's commitment rule (`commit = \"first\"`: commit as soon as one path is five jumps deep) on the "
