@@ -53,7 +53,7 @@ def header_facts(ctx: Context, command: str, seconds: float) -> list[tuple[str, 
 def markdown(ctx: Context, done, command: str, seconds: float) -> str:
     claims = claims_of(done)
     held = sum(c.holds is True for c in claims)
-    lines = ["# Reproducing Huang & van de Panne (1996), Section 4", ""]
+    lines = ["# Reproducing Huang & van de Panne (1996), Sections 4 and 5", ""]
     lines += [f"- **{k}**: {v}" for k, v in header_facts(ctx, command, seconds)]
     lines += ["", f"**{held} of {len(claims)} claims hold.** docs/reproduction.md says what each row checks; "
               "docs/analysis.md defines flights, somersaults, cartwheels and hops.", "", "## Claims", ""]
@@ -86,6 +86,7 @@ th { background: #f2f4f7; }
 td.yes { background: #e5f5ea; font-weight: 600; } td.NO { background: #fde7e4; font-weight: 600; }
 figure { margin: 1em 0 1.8em; } figure img { max-width: 100%; border: 1px solid #e3e6eb; }
 figcaption { font-size: 13px; color: #555; } code { background: #f2f4f7; padding: 0 3px; }
+pre { white-space: pre-wrap; font: 14px/1.45 system-ui, sans-serif; }
 """
 
 
@@ -105,7 +106,7 @@ def html_page(ctx: Context, done, command: str, seconds: float) -> str:
     held = sum(c.holds is True for c in claims)
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>tumble: reproduction report</title>"
              f"<style>{CSS}</style></head><body>",
-             "<h1>Reproducing Huang &amp; van de Panne (1996), Section 4</h1><ul>"]
+             "<h1>Reproducing Huang &amp; van de Panne (1996), Sections 4 and 5</h1><ul>"]
     parts += [f"<li><b>{html.escape(k)}</b>: {html.escape(v)}</li>" for k, v in header_facts(ctx, command, seconds)]
     parts += ["</ul>", f"<p><b>{held} of {len(claims)} claims hold.</b> docs/reproduction.md says what each row "
               "checks; docs/analysis.md defines flights, somersaults, cartwheels and hops.</p>", "<h2>Claims</h2>",
