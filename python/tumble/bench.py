@@ -83,29 +83,30 @@ def targets(steps: int) -> np.ndarray:
     return np.where((np.arange(steps) // SWITCH) % 2 == 0, TARGET, -TARGET).reshape(-1, 1)
 
 
+def timed(run, steps: int, repeat: int) -> tuple[dict, object]:
+    """`run()` timed `repeat` times, each simulating `steps` steps: the rates (wall clock and
+    the calling thread's CPU time) and their medians, and the last result."""
+    rates, cpu_rates, last = [], [], None
+    for _ in range(repeat):
+        last = None  # free the previous result before the next run allocates its own
+        t0, c0 = time.perf_counter(), time.thread_time()
+        last = run()
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+        rates.append(steps / wall)
+        cpu_rates.append(steps / cpu)
+    return {"steps": steps, "repeats": rates, "steps_per_s": statistics.median(rates),
+            "cpu_steps_per_s": statistics.median(cpu_rates)}, last
+
+
 def bench_tumble(steps: int, repeat: int) -> dict:
     sim = tumble.Simulator("acrobot", kp=KP, kd=KD)
     tg = targets(steps)
     qd0 = np.zeros(4)
     sim.rollout(Q0, qd0, tg[: min(steps, 10_000)])  # warm up
-    rates, cpu_rates, contact = [], [], None
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.thread_time()
-        r = sim.rollout(Q0, qd0, tg)
-        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
-        if r.fault is not None:
-            raise SystemExit(f"tumble rollout stopped early: {r.fault}")
-        rates.append(steps / wall)
-        cpu_rates.append(steps / cpu)
-        contact = r.contact[:-1].mean(axis=0).tolist()
-        del r
-    return {
-        "steps": steps,
-        "repeats": rates,
-        "steps_per_s": statistics.median(rates),
-        "cpu_steps_per_s": statistics.median(cpu_rates),
-        "contact_fraction": contact,
-    }
+    out, r = timed(lambda: sim.rollout(Q0, qd0, tg), steps, repeat)
+    if r.fault is not None:
+        raise SystemExit(f"tumble rollout stopped early: {r.fault}")
+    return {**out, "contact_fraction": r.contact[:-1].mean(axis=0).tolist()}
 
 
 def bench_mujoco(steps: int, repeat: int) -> dict | None:
@@ -125,27 +126,14 @@ def bench_mujoco(steps: int, repeat: int) -> dict | None:
     mujoco.mj_getState(model, data, state0, spec)
     control = targets(steps).reshape(1, steps, 1)
     mj_rollout.rollout(model, data, state0, control[:, : min(steps, 10_000)])  # warm up
-    rates, cpu_rates, state = [], [], None
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.thread_time()
-        state, _ = mj_rollout.rollout(model, data, state0, control)
-        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
-        rates.append(steps / wall)
-        cpu_rates.append(steps / cpu)
+    out, (state, _) = timed(lambda: mj_rollout.rollout(model, data, state0, control), steps, repeat)
     # contact fraction from the recorded positions: foot, joint and head below a sphere radius
     qpos = state[0, :, 1 : 1 + model.nq]
     x, z, th, ph = qpos.T
     joint_z = z + np.sin(th)
     head_z = joint_z + np.sin(th + ph)
     contact = [float(np.mean(h < 0.01 + 1e-9)) for h in (z, joint_z, head_z)]
-    return {
-        "steps": steps,
-        "repeats": rates,
-        "steps_per_s": statistics.median(rates),
-        "cpu_steps_per_s": statistics.median(cpu_rates),
-        "contact_fraction": contact,
-        "version": mujoco.__version__,
-    }
+    return {**out, "contact_fraction": contact, "version": mujoco.__version__}
 
 
 def rollout(steps: int = 2_000_000, mujoco_steps: int | None = None, repeat: int = 5) -> dict:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tumble import _core
-from tumble.task import load_task
+from tumble.task import load_task, rebuild
 
 #: The built-in courses and their tasks.
 COURSES = {"steps": "luxo-steps", "slopes": "luxo-slopes", "gap": "luxo-gap", "gaps": "luxo-gaps"}
@@ -106,9 +106,7 @@ def with_search(task: _core.Task, **settings: object) -> _core.Task:
             body = pat.sub("" if line is None else line + "\n", body, count=1)
         elif line is not None:
             body = line + "\n" + body
-    src = head + sep + body + nxt + tail
-    return _core.Task.from_toml(src, task.file, figure=(task.figure.name, task.figure.source),
-                                terrain=(task.terrain.name, task.terrain.source) if task.terrain.source else None)
+    return rebuild(task, source=head + sep + body + nxt + tail)
 
 
 @dataclass
@@ -183,9 +181,7 @@ def generated_task(seed: int, base: str = "luxo") -> _core.Task:
     """The task `base` on the rugged course generated from `seed`."""
     from tumble.terrain_gen import generate
 
-    tk = load_task(base)
-    return _core.Task.from_toml(tk.source, tk.file, figure=(tk.figure.name, tk.figure.source),
-                                terrain=(f"rugged-{seed}", generate(seed)))
+    return rebuild(load_task(base), terrain=(f"rugged-{seed}", generate(seed)))
 
 
 def takeoff_jump(motion, far_lip: float) -> str:
@@ -211,12 +207,6 @@ def agree_until_goal(a: list, b: list, depth_max: int) -> bool:
     goal)."""
     n = max(min(len(a), len(b)) - depth_max - 1, 0)
     return a[:n] == b[:n]
-
-
-def tumble_plan(task: _core.Task, seed: int):
-    import tumble
-
-    return tumble.plan(task, seed=seed, trials=TRIALS)
 
 
 def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
@@ -295,7 +285,9 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
 
     gap = load_task(COURSES["gap"])
     lip = max(x for x, y in gap.terrain.points if y < -1)  # the pit's far edge
-    out["gap_takeoff"] = {s: takeoff_jump(tumble_plan(gap, s).motion, lip) for s in range(1, 4 if quick else 11)}
+    gap_runs = {seed: r for _, course, seed, r in plans if course == "gap"}  # planned above
+    out["gap_takeoff"] = {s: takeoff_jump((gap_runs.get(s) or run(gap, "gap", s, replay=False)).motion, lip)
+                          for s in range(1, 4 if quick else 11)}
     out["branch_and_bound"] = [compare(None)]
     out["branch_and_bound"][0]["stages"] = statistics.median(r.stages for *_, r in plans if r.crossed)
     out["figure5"] = [compare("first")]

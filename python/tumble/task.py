@@ -42,6 +42,16 @@ def task_from_sources(source: str, file: str, figure: tuple[str, str], terrain: 
     return _core.Task.from_toml(source, file, figure=figure, terrain=terrain)
 
 
+def rebuild(task: _core.Task, *, source: str | None = None, terrain: tuple[str, str] | None = None) -> _core.Task:
+    """`task` read again from `source` (default: its own) with `terrain` ((name, source);
+    default: its own) in place of its terrain; the figure's and terrain's sources travel with
+    it, so nothing is looked up again."""
+    if terrain is None and task.terrain.source:
+        terrain = (task.terrain.name, task.terrain.source)
+    return task_from_sources(task.source if source is None else source, task.file,
+                             (task.figure.name, task.figure.source), terrain)
+
+
 def tasks() -> list[tuple[str, str]]:
     """(name, description) of every built-in task."""
     return [(name, load_task(name).description) for name in builtin_names("tasks")]

@@ -156,12 +156,11 @@ def task_on(task: _core.Task | PathLike, course: PathLike) -> _core.Task:
     >>> t.terrain.name
     'gap'
     """
-    from tumble.task import load_task
+    from tumble.task import load_task, rebuild
 
-    tk = load_task(task)
     label, src = course_source(course)
     course_terrain(src, label)  # a broken course fails here, with its own file name
-    return _core.Task.from_toml(tk.source, tk.file, figure=(tk.figure.name, tk.figure.source), terrain=(label, src))
+    return rebuild(load_task(task), terrain=(label, src))
 
 
 # -- the command line ---------------------------------------------------------------------

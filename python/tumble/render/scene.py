@@ -17,6 +17,7 @@ Forward kinematics (the same as the core's, docs/figures.md):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -277,7 +278,7 @@ class Scene:
     def pin(self) -> tuple[float, float] | None:
         return self.skeleton.pin
 
-    @property
+    @cached_property
     def size(self) -> float:
         """The figure's height: the largest vertical extent of its nodes in any frame, m."""
         y = self.nodes[..., 1]

@@ -168,30 +168,21 @@ impl<P: Problem> BestFirst<P> {
     fn step_first(&mut self) -> Option<Status> {
         let bnb = self.settings.branch_and_bound;
         let horizon = self.horizon();
-        let tree = self.tree.as_mut().expect("a running plan has a tree");
 
         // 1. best_node = choose_node(tree): the highest score, ties to the newer node. Branch
         //    and bound sets aside a chosen node that cannot reach the best score found within
         //    the window, and revives the set-aside nodes when nothing else is left.
         let best = loop {
-            match tree.pop_best() {
-                Some(slot) => {
-                    if bnb && dominated(&mut self.problem, tree, self.best_value, horizon, slot) {
-                        tree.shelve(slot);
-                        self.stats.bound_cuts += 1;
-                    } else {
-                        break slot;
-                    }
-                }
-                None => {
-                    let revived = revive(&mut self.problem, tree, &mut self.best_value, horizon);
-                    assert!(
-                        revived > 0,
-                        "a running plan has an expandable or set-aside node"
-                    );
-                    self.stats.bound_revived += revived;
-                }
+            if let Some(slot) = self.pop_undominated(self.best_value, horizon) {
+                break slot;
             }
+            let tree = self.tree.as_mut().expect("a running plan has a tree");
+            let revived = revive(&mut self.problem, tree, &mut self.best_value, horizon);
+            assert!(
+                revived > 0,
+                "a running plan has an expandable or set-aside node"
+            );
+            self.stats.bound_revived += revived;
         };
         // 2.-6.: draw, simulate, evaluate, prune or insert, charge the retry
         let child = self.trial(best);
@@ -208,16 +199,12 @@ impl<P: Problem> BestFirst<P> {
         if let Some(child) = child {
             let depth = tree.node(child).depth;
             self.best_value = self.best_value.max(tree.node(child).value);
-            if bnb && dominated(&mut self.problem, tree, self.best_value, horizon, child) {
-                tree.shelve(child);
-                self.stats.bound_cuts += 1;
-            } else {
-                tree.push(child);
-            }
+            self.admit(child, self.best_value, horizon);
 
             // 7. if (depth(tree) > depth_max): commit the root's child on the path to new_node.
             //    Only a new node can deepen the tree, so checking it is checking the tree.
-            if depth - tree.node(tree.root()).depth > self.settings.depth_max {
+            let root_depth = self.tree.as_ref().map_or(0, |t| t.node(t.root()).depth);
+            if depth - root_depth > self.settings.depth_max {
                 self.commit_towards(child);
                 if bnb {
                     // the best node may have been in a discarded subtree; the horizon moved on
@@ -255,24 +242,13 @@ impl<P: Problem> BestFirst<P> {
     /// for this window. When the heap is empty the window ends (`end_window`). A stage that
     /// reaches a goal ends the plan at once.
     fn step_best(&mut self) -> Option<Status> {
-        let bnb = self.settings.branch_and_bound;
         let horizon = self.horizon();
-        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        let tree = self.tree.as_ref().expect("a running plan has a tree");
         let incumbent = self
             .leader
             .map_or(f64::NEG_INFINITY, |s| tree.node(s).value);
-        let best = loop {
-            match tree.pop_best() {
-                Some(slot) => {
-                    if bnb && dominated(&mut self.problem, tree, incumbent, horizon, slot) {
-                        tree.shelve(slot);
-                        self.stats.bound_cuts += 1;
-                    } else {
-                        break slot;
-                    }
-                }
-                None => return self.end_window(),
-            }
+        let Some(best) = self.pop_undominated(incumbent, horizon) else {
+            return self.end_window();
         };
         let child = self.trial(best);
         let tree = self.tree.as_mut().expect("a running plan has a tree");
@@ -294,24 +270,52 @@ impl<P: Problem> BestFirst<P> {
                 if leads {
                     self.leader = Some(child);
                 }
-            } else if bnb && dominated(&mut self.problem, tree, incumbent, horizon, child) {
-                tree.shelve(child);
-                self.stats.bound_cuts += 1;
             } else {
-                tree.push(child);
+                self.admit(child, incumbent, horizon);
             }
             // a goal ends the plan as soon as a stage reaches it, as in Figure 5's search
+            let tree = self.tree.as_ref().expect("a running plan has a tree");
             if self.problem.is_goal(&tree.node(child).state, depth) {
                 self.stats.live_nodes = tree.live() as u64;
                 let status = self.end_at(child, true);
                 return self.finish(status);
             }
         }
+        let tree = self.tree.as_ref().expect("a running plan has a tree");
         self.stats.live_nodes = tree.live() as u64;
         if tree.heap_len() == 0 {
             return self.end_window();
         }
         None
+    }
+
+    /// Pops the highest-scoring node that branch and bound, against `reference`, does not set
+    /// aside (setting aside those it does); `None` when the heap is empty.
+    fn pop_undominated(&mut self, reference: f64, horizon: u32) -> Option<Slot> {
+        let bnb = self.settings.branch_and_bound;
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        while let Some(slot) = tree.pop_best() {
+            if bnb && dominated(&mut self.problem, tree, reference, horizon, slot) {
+                tree.shelve(slot);
+                self.stats.bound_cuts += 1;
+            } else {
+                return Some(slot);
+            }
+        }
+        None
+    }
+
+    /// Puts a new node in the heap, or sets it aside when branch and bound, against
+    /// `reference`, rules it out.
+    fn admit(&mut self, slot: Slot, reference: f64, horizon: u32) {
+        let bnb = self.settings.branch_and_bound;
+        let tree = self.tree.as_mut().expect("a running plan has a tree");
+        if bnb && dominated(&mut self.problem, tree, reference, horizon, slot) {
+            tree.shelve(slot);
+            self.stats.bound_cuts += 1;
+        } else {
+            tree.push(slot);
+        }
     }
 
     /// The whole window is searched ([`Commit::Best`]). With a leaf at the horizon: the plan
