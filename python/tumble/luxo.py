@@ -289,7 +289,6 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
     out["gap_takeoff"] = {s: takeoff_jump((gap_runs.get(s) or run(gap, "gap", s, replay=False)).motion, lip)
                           for s in range(1, 4 if quick else 11)}
     out["branch_and_bound"] = [compare(None)]
-    out["branch_and_bound"][0]["stages"] = statistics.median(r.stages for *_, r in plans if r.crossed)
     out["figure5"] = [compare("first")]
     return out
 
