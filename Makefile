@@ -1,16 +1,36 @@
 # tumble: two commands on a fresh machine: `make demo` and `make test`.
+#
+# Everything Python goes into a virtual environment of the project's own, `.venv` at the root,
+# made with `$(PYTHON) -m venv` and reused when present. So the same commands work with a
+# system Python that refuses `pip install` (PEP 668, Debian and Ubuntu), with pyenv, and from
+# inside another active venv. Afterwards run `.venv/bin/tumble`, or `source .venv/bin/activate`.
 PYTHON ?= python3
-PIP ?= $(PYTHON) -m pip
+VENV ?= .venv
+VPY := $(VENV)/bin/python
+VPIP := $(VPY) -m pip
+# The package is rebuilt (a release build of the Rust core) only when its sources change.
+SOURCES := pyproject.toml Cargo.toml Cargo.lock $(shell find crates python figures tasks terrains -type f \
+	-not -path '*/target/*' -not -name '*.pyc' 2>/dev/null)
+STAMP := $(VENV)/.tumble-installed
 
-.PHONY: demo test install test-rust test-python bench clean
+.PHONY: demo test install venv test-rust test-python bench fuzz wheel clean
+
+$(VPY):
+	$(PYTHON) -m venv $(VENV)
+	$(VPIP) install --quiet --upgrade pip
+
+venv: $(VPY)
 
 # Build the Rust core in release mode and install the package with its test extras.
-install:
-	$(PIP) install --quiet '.[test]'
+$(STAMP): $(VPY) $(SOURCES)
+	$(VPIP) install --quiet '.[test]'
+	touch $@
+
+install: $(STAMP)
 
 # The main job: plan a back-flip motion, verify it, and write it with its player, GIF and film strip.
 demo: install
-	$(PYTHON) -m tumble demo
+	$(VPY) -m tumble demo
 
 # Every Rust and Python test.
 test: test-rust test-python
@@ -19,12 +39,12 @@ test-rust:
 	cargo test --release --workspace --exclude tumble-py
 
 test-python: install
-	$(PYTHON) -m pytest -q
+	$(VPY) -m pytest -q
 
 bench: install
 	cargo bench -p tumble-core
-	$(PYTHON) benches/bench_rollout.py
+	$(VPY) -m tumble bench
 
 clean:
 	cargo clean
-	rm -rf build dist out
+	rm -rf build dist out $(VENV)
