@@ -464,6 +464,7 @@ fn solve_spd<const R: usize>(s: &[[f64; R]; R], b: &[f64; R], x: &mut [f64; R]) 
 pub(super) fn step<const N: usize, const L: usize, const C: bool>(
     cx: &Ctx,
     params: &Params,
+    step: &mut u64,
     t: &mut f64,
     q: &mut [f64; N],
     qd: &mut [f64; N],
@@ -484,7 +485,8 @@ pub(super) fn step<const N: usize, const L: usize, const C: bool>(
         }
         Integrator::Rk4 => rk4::<N, L, C>(cx, dt, q, qd, targets, anchors)?,
     }
-    *t += dt;
+    *step += 1;
+    *t = *step as f64 * dt;
     check(q, qd, params.max_speed)
 }
 
@@ -514,6 +516,10 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
             qd_tmp[i] = qd[i] + w * qdd[k - 1][i];
             qd_k[k - 1][i] = qd_tmp[i];
         }
+        // a blown-up sub-step is a fault here, before it reaches the contact and terrain code
+        if !finite(&q_tmp) || !finite(&qd_tmp) {
+            return Err(Fault::NonFinite);
+        }
         let rest = &mut qdd[k..];
         if !accelerations::<N, L, C>(cx, &q_tmp, &qd_tmp, targets, anchors, false, None, &mut rest[0]) {
             return Err(Fault::NonFinite);
@@ -527,6 +533,12 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
         qd[i] += c * a;
     }
     Ok(())
+}
+
+/// Whether every entry is finite.
+#[inline(always)]
+pub(super) fn finite(x: &[f64]) -> bool {
+    x.iter().all(|v| v.is_finite())
 }
 
 /// A finite state under the speed limit, or the fault.
@@ -546,7 +558,7 @@ pub(super) fn check(q: &[f64], qd: &[f64], max_speed: f64) -> Result<(), Fault> 
 pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(cx: &Ctx, params: &Params, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
     let mut q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let mut qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
-    let res = step::<N, L, C>(cx, params, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors);
+    let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors);
     s.q.copy_from_slice(&q);
     s.qd.copy_from_slice(&qd);
     res
@@ -586,21 +598,21 @@ pub(super) fn rollout<const N: usize, const L: usize, const C: bool>(
 ) -> Option<(usize, Fault)> {
     let mut q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let mut qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
-    let mut t = s.t;
+    let (mut k_step, mut t) = (s.step, s.t);
     let mut fault = None;
     for k in 0..steps {
         r.t.push(t);
         r.q.extend_from_slice(&q);
         r.qd.extend_from_slice(&qd);
         let row = &targets[k * nt..(k + 1) * nt];
-        let res = step::<N, L, C>(cx, params, &mut t, &mut q, &mut qd, row, &mut s.anchors);
+        let res = step::<N, L, C>(cx, params, &mut k_step, &mut t, &mut q, &mut qd, row, &mut s.anchors);
         r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
         if let Err(f) = res {
             fault = Some((k, f));
             break;
         }
     }
-    s.t = t;
+    (s.step, s.t) = (k_step, t);
     s.q.copy_from_slice(&q);
     s.qd.copy_from_slice(&qd);
     fault

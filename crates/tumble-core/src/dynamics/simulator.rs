@@ -239,7 +239,7 @@ impl Simulator {
         if q.iter().chain(qd).any(|x| !x.is_finite()) {
             return Err(TumbleError::input("q and qd must be finite"));
         }
-        Ok(State { t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()] })
+        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()] })
     }
 
     /// Advance `s` by one time step holding the servo targets (one per joint). On a fault the
@@ -284,6 +284,9 @@ impl Simulator {
                         ws.qd_tmp[i] = s.qd[i] + w * ws.qdd[k - 1][i];
                         ws.qd_k[k - 1][i] = ws.qd_tmp[i];
                     }
+                    if !kernel::finite(&ws.q_tmp) || !kernel::finite(&ws.qd_tmp) {
+                        return Err(Fault::NonFinite);
+                    }
                     let (q_tmp, qd_tmp) = (std::mem::take(&mut ws.q_tmp), std::mem::take(&mut ws.qd_tmp));
                     let ok = accelerations(model, ws, &q_tmp, &qd_tmp, targets, &mut s.anchors, false, None, k);
                     ws.q_tmp = q_tmp;
@@ -301,8 +304,9 @@ impl Simulator {
                 }
             }
         }
-        s.t += dt;
-        check(&s.q, &s.qd, model.params.max_speed)
+        s.step += 1;
+        s.t = s.step as f64 * dt;
+        kernel::check(&s.q, &s.qd, model.params.max_speed)
     }
 
     /// Run one step per row of `targets` (rows x n_targets, row-major) from `s`, recording every
@@ -399,16 +403,6 @@ impl Simulator {
         }
         Ok(ws.qdd[0].clone())
     }
-}
-
-fn check(q: &[f64], qd: &[f64], max_speed: f64) -> Result<(), Fault> {
-    if q.iter().chain(qd).any(|x| !x.is_finite()) {
-        return Err(Fault::NonFinite);
-    }
-    if qd.iter().any(|x| x.abs() > max_speed) {
-        return Err(Fault::Runaway);
-    }
-    Ok(())
 }
 
 /// qddot into `ws.qdd[slot]` for (q, qd): servo torques, contact forces, dynamics.

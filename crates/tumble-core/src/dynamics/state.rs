@@ -7,7 +7,9 @@ use crate::contact::Anchor;
 /// Time, generalized coordinates and velocities, and the contact anchors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
-    /// time, s
+    /// steps taken since time 0
+    pub step: u64,
+    /// time, s: always `step * dt` (counted, never accumulated, so it does not drift)
     pub t: f64,
     pub q: Vec<f64>,
     pub qd: Vec<f64>,

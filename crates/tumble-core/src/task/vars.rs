@@ -84,6 +84,8 @@ pub struct Context<'a> {
     pub terrain: &'a Terrain,
     /// gravity, m/s^2 (for PE)
     pub gravity: f64,
+    /// time step, s
+    pub dt: f64,
     /// stages from the start
     pub depth: u32,
     /// the bound's look-ahead in stages; 0 outside the bound
@@ -97,8 +99,8 @@ pub struct Context<'a> {
 /// A stage's starting point: its time, and where the named points and the centre of mass were.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StageStart {
-    /// s
-    pub t: f64,
+    /// the step the stage begins at
+    pub step: u64,
     /// one per named point, world frame, m
     pub points: Vec<[f64; 2]>,
     pub com: [f64; 2],
@@ -115,7 +117,7 @@ impl StageStart {
     /// Make this the start of a stage that begins in `state`, reusing the storage.
     pub fn set(&mut self, fig: &Figure, kin: &mut Kinematics, state: &State) {
         kin.update(fig, &state.q, &state.qd);
-        self.t = state.t;
+        self.step = state.step;
         self.points.clear();
         self.points.extend(fig.points.iter().map(|p| kin.point(p.link, p.at_local)));
         self.com = kin.total_com(fig).0;
@@ -241,7 +243,7 @@ impl Vars {
                 Source::TerrainStart => terrain.points[0][0],
                 Source::TerrainEnd => terrain.points[terrain.points.len() - 1][0],
                 Source::Remaining => ctx.remaining,
-                Source::StageT => ctx.stage.map_or(0.0, |st| state.t - st.t),
+                Source::StageT => ctx.stage.map_or(0.0, |st| state.step.saturating_sub(st.step) as f64 * ctx.dt),
                 Source::StageLast => (ctx.last && ctx.stage.is_some()) as u8 as f64,
                 _ => {
                     let at = |p: usize| k.point(fig.points[p].link, fig.points[p].at_local);
@@ -317,9 +319,9 @@ mod tests {
         let ids: Vec<VarId> = names.iter().map(|n| vars.schema.lookup(n).unwrap().0).collect();
         let needs = vars.needs(ids.iter().copied());
         let mut kin = Kinematics::new(&fig);
-        let state = State { t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![] };
+        let state = State { step: 0, t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![] };
         let mut out = vec![f64::NAN; vars.len()];
-        let ctx = Context { terrain, gravity: 9.81, depth: 3, remaining: 2.0, stage: None, last: false };
+        let ctx = Context { terrain, gravity: 9.81, dt: 0.001, depth: 3, remaining: 2.0, stage: None, last: false };
         vars.fill(&needs, &fig, &ctx, &mut kin, &state, &[0.0], &mut out);
         ids.iter().map(|id| out[id.0]).collect()
     }
