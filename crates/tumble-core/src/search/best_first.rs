@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::tree::{Node, Slot, Tree};
 use super::{
-    Commit, CommitRecord, Control, ControlSpace, Expansion, Infeasibility, Input, PlanResult,
+    Commit, CommitRecord, Control, Limit, ControlSpace, Expansion, Infeasibility, Input, PlanResult,
     Problem, Progress, SearchError, Settings, Stats, Status, Trace, TrialOutcome, TrialRecord,
 };
 
@@ -146,7 +146,20 @@ impl<P: Problem> BestFirst<P> {
         let out_of_time = budget
             .max_seconds
             .is_some_and(|max| self.started.elapsed().as_secs_f64() >= max);
-        if out_of_trials || out_of_time {
+        let out_of_nodes = budget.max_live_nodes.is_some_and(|max| {
+            self.tree.as_ref().is_some_and(|t| t.live() as u64 >= max)
+        });
+        let limit = if out_of_trials {
+            Some(Limit::Trials)
+        } else if out_of_time {
+            Some(Limit::Seconds)
+        } else if out_of_nodes {
+            Some(Limit::LiveNodes)
+        } else {
+            None
+        };
+        if limit.is_some() {
+            self.stats.limit = limit;
             return self.finish(Status::BudgetExhausted);
         }
         match self.settings.commit {
@@ -389,6 +402,11 @@ impl<P: Problem> BestFirst<P> {
         let trial = self.stats.trials;
         self.stats.trials += 1;
         self.stats.trial_depths.push(depth);
+        let d = depth as usize;
+        if self.stats.depth_histogram.len() <= d {
+            self.stats.depth_histogram.resize(d + 1, 0);
+        }
+        self.stats.depth_histogram[d] += 1;
         self.stats.steps += expansion.steps();
         let traced_input = self.trace.as_ref().map(|_| input.clone());
 

@@ -101,7 +101,7 @@ fn settings(seed: u64, bnb: bool) -> Settings {
         branch_and_bound: bnb,
         budget: Budget {
             max_trials: Some(20_000),
-            max_seconds: None,
+            ..Budget::default()
         },
         ..Settings::default()
     }

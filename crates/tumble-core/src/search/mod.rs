@@ -184,6 +184,18 @@ pub struct Budget {
     pub max_trials: Option<u64>,
     /// Maximum wall time from the planner's creation, s.
     pub max_seconds: Option<f64>,
+    /// Maximum nodes alive in the tree at once: bounds the plan's memory when no trial budget
+    /// does (each node holds a full simulator state).
+    pub max_live_nodes: Option<u64>,
+}
+
+/// Which budget ended a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Limit {
+    Trials,
+    Seconds,
+    LiveNodes,
 }
 
 /// Settings of the best-first search (paper, Figure 7).
@@ -305,8 +317,12 @@ pub struct Stats {
     pub pruned_by_clause: Vec<u64>,
     /// Trials rejected for numerical trouble.
     pub failed: u64,
-    /// Absolute depth of every trial's child, in trial order (the paper's Figure 11).
+    /// Absolute depth of every trial's child, in trial order (the paper's Figure 11). Kept in
+    /// memory (4 bytes a trial); motion files save it only for a traced plan.
     pub trial_depths: Vec<u32>,
+    /// Trials by the absolute depth of their child: entry d counts the trials at depth d.
+    #[serde(default)]
+    pub depth_histogram: Vec<u64>,
     /// Deepest absolute depth a surviving node reached.
     pub max_depth: u32,
     /// Stages committed.
@@ -336,6 +352,9 @@ pub struct Stats {
     /// The plan ended at a node the problem reported as a goal.
     #[serde(default)]
     pub goal_reached: bool,
+    /// The budget that ended the plan, if one did.
+    #[serde(default)]
+    pub limit: Option<Limit>,
 }
 
 impl Stats {

@@ -397,6 +397,10 @@ fn trace_resimulates_every_branch() {
     assert_eq!(result.stats.trial_depths.len() as u64, result.stats.trials);
     let depths: Vec<u32> = trace.trials.iter().map(|r| r.parent_depth + 1).collect();
     assert_eq!(depths, result.stats.trial_depths);
+    // the histogram motion files keep in place of the per-trial list counts the same trials
+    let mut hist = vec![0u64; *depths.iter().max().unwrap() as usize + 1];
+    depths.iter().for_each(|&d| hist[d as usize] += 1);
+    assert_eq!(hist, result.stats.depth_histogram);
 }
 
 #[test]
