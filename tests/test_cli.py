@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -43,7 +44,9 @@ def test_plan_writes_a_motion_and_a_summary(tmp_path):
 
 
 def test_python_dash_m_and_the_entry_point_agree(tmp_path):
-    r = subprocess.run(["tumble", "tasks"], capture_output=True, text=True)
+    # the entry point beside this interpreter: the venv's, whether or not it is activated
+    exe = Path(sys.executable).parent / "tumble"
+    r = subprocess.run([str(exe), "tasks"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout == run("tasks").stdout
 
 

@@ -13,6 +13,7 @@ class TerrainError(TumbleError): ...
 class TaskError(TumbleError): ...
 class MotionError(TumbleError): ...
 class InputError(TumbleError): ...
+class InternalError(TumbleError): ...
 
 class Figure:
     @staticmethod
@@ -121,6 +122,9 @@ class Task:
     variables: list[str]
     input_joints: list[str]
     primitives: list[str]
+    primitive_phases: list[tuple[str, list[tuple[float, list[float]]]]]
+    has_goal: bool
+    has_bound: bool
     control_space: str
     def stages_for(self, seconds: float) -> int: ...
 
@@ -135,13 +139,19 @@ def plan(
     progress: Callable[[dict[str, Any]], bool | None] | None = None,
     score: Callable[[Mapping[str, float]], float] | None = None,
     prune: Sequence[Callable[[Mapping[str, float]], bool]] | None = None,
+    goal: Callable[[Mapping[str, float]], bool] | None = None,
+    bound: Callable[[Mapping[str, float]], float] | None = None,
+    max_nodes: int | None = 2_000_000,
 ) -> dict[str, Any]: ...
 def replay(
     task: Task,
     inputs: str,
     score: Callable[[Mapping[str, float]], float] | None = None,
     prune: Sequence[Callable[[Mapping[str, float]], bool]] | None = None,
+    goal: Callable[[Mapping[str, float]], bool] | None = None,
+    bound: Callable[[Mapping[str, float]], float] | None = None,
 ) -> dict[str, Any]: ...
+def _force_internal_error(message: str) -> None: ...
 def analyze(
     task: Task,
     t: npt.NDArray[np.float64],

@@ -12,7 +12,6 @@ import json
 import re
 import statistics
 import time
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,19 +28,9 @@ TRIALS = 200_000
 
 
 def primitive_phases(task: _core.Task) -> list[tuple[str, list[tuple[float, list[float]]]]]:
-    """(name, [(duration, targets for every joint), ...]) of each of the task's primitives, read
-    from its source; a joint a phase leaves out holds its start angle."""
-    doc = tomllib.loads(task.source)
-    joints = task.figure.joint_names
-    hold = dict(zip(joints, task.q0[len(task.q0) - len(joints):]))
-    out = []
-    for p in doc.get("primitive", []):
-        phases = []
-        for ph in p["phases"]:
-            tg = {**hold, **{k: float(v) for k, v in ph["targets"].items()}}
-            phases.append((float(ph["duration"]), [tg[j] for j in joints]))
-        out.append((p["name"], phases))
-    return out
+    """(name, [(duration, targets for every joint), ...]) of each of the task's primitives, as
+    the core parsed them; a joint a phase leaves out holds its start angle."""
+    return task.primitive_phases
 
 
 def measure_primitives(task: _core.Task | str = "luxo", rest: float = 1.5, terrain: _core.Terrain | None = None,

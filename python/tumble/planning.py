@@ -18,8 +18,32 @@ from tumble.task import load_task
 #: same task and seed give a byte-identical file.
 TIMING_KEYS = ("wall_seconds", "expand_seconds")
 
+#: Nodes alive at once by default (the core's default: about a gigabyte for a few links).
+MAX_NODES = 2_000_000
+
 ScoreFn = Callable[[Mapping[str, float]], float]
 PruneFn = Callable[[Mapping[str, float]], bool]
+GoalFn = Callable[[Mapping[str, float]], bool]
+BoundFn = Callable[[Mapping[str, float]], float]
+
+
+def _callable_name(f: Callable) -> str:
+    """How a motion file names a callable: its module and qualified name."""
+    return f"{getattr(f, '__module__', None) or '?'}.{getattr(f, '__qualname__', None) or repr(f)}"
+
+
+def _callables_meta(score, prune, goal, bound) -> dict | None:
+    """What a motion file records of the Python callables a plan was made with (None: none)."""
+    out = {}
+    if score is not None:
+        out["score"] = _callable_name(score)
+    if prune is not None:
+        out["prune"] = [_callable_name(f) for f in prune]
+    if goal is not None:
+        out["goal"] = _callable_name(goal)
+    if bound is not None:
+        out["bound"] = _callable_name(bound)
+    return out or None
 
 
 @dataclass
@@ -29,7 +53,8 @@ class Plan:
     Attributes:
         status: ``"complete"``, ``"budget_exhausted"``, ``"interrupted"`` or ``"infeasible"``.
         stats: trials, survived, pruned (by clause name), failed, trial_depths (the paper's
-            Figure 11), committed, peak_live_nodes, live_nodes, steps, wall_seconds,
+            Figure 11; motion files keep it only for a traced plan), depth_histogram (trials
+            by depth), committed, peak_live_nodes, live_nodes, steps, wall_seconds,
             expand_seconds and sim_share (the share of wall time spent simulating).
         motion: the planned motion (complete, or the best partial one).
         inputs: one input per stage.
@@ -89,6 +114,10 @@ def plan(
     progress: bool | Callable[[dict], bool | None] = False,
     score: ScoreFn | None = None,
     prune: Sequence[PruneFn] | None = None,
+    goal: GoalFn | None = None,
+    bound: BoundFn | None = None,
+    terrain: PathLike | _core.Terrain | None = None,
+    max_nodes: int | None = MAX_NODES,
     fps: float = DEFAULT_FPS,
 ) -> Plan:
     """Plan a motion with the best-first search of Huang & van de Panne (1996).
@@ -103,9 +132,20 @@ def plan(
         progress: True for a progress bar on stderr, or a callable given a dict (trials,
             best_depth, target_depth, committed, live_nodes, elapsed) about every 0.1 s;
             returning False stops the plan (status ``"interrupted"``). Ctrl-C also interrupts.
+            An exception the callable raises is raised from ``plan``.
         score, prune: Python callables that replace the task's score expression and its prune
             clauses (one per clause, in order); each is given a dict of every task variable.
             They run in Python at every simulation step and are much slower than expressions.
+        goal, bound: callables that replace the task's goal and its branch-and-bound bound
+            (given the same dict, with ``remaining`` set for the bound). The bound bounds the
+            score in use: with a ``score`` callable and no ``bound`` callable, branch and bound
+            is off. The goal is the task's unless replaced. The motion records which callables
+            were used, and :func:`replay` takes the same ones.
+        max_nodes: the most nodes alive in the tree at once (each holds a simulator state);
+            reaching it ends the plan ``"budget_exhausted"`` (``stats["limit"]`` says which
+            budget ended a plan). None: no limit but memory.
+        terrain: a course to plan on instead of the task's terrain: a Terrain, a built-in
+            terrain name, a terrain ``.toml`` file or a text file of "x y" points.
         fps: frame rate of the motion's sampled states.
 
     >>> p = plan("flip", seconds=2, seed=1)
@@ -113,11 +153,17 @@ def plan(
     ('complete', 2.0)
     """
     tk = load_task(task)
+    if terrain is not None:
+        from tumble.task import on_terrain
+
+        tk = on_terrain(tk, terrain)
     secs = tk.duration if seconds is None else float(seconds)
     if not secs > 0:
         raise InputError(f"seconds must be positive, got {seconds}")
     if trials is not None and trials < 0:
         raise InputError("trials must be zero or more")
+    if max_nodes is not None and max_nodes < 1:
+        raise InputError("max_nodes must be at least 1")
     bar = None
     cb = None
     if progress is True:
@@ -133,18 +179,21 @@ def plan(
             return True
     elif callable(progress):
         cb = progress
+    prune = list(prune) if prune is not None else None
     try:
-        r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, list(prune) if prune is not None else None)
+        r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, prune, goal, bound, max_nodes)
     finally:
         if bar is not None:
             bar.close()
     status = r["status"]
-    if r["signal"] is not None and status != "complete":
+    if r["interrupted"] and status != "complete":
         status = "interrupted"
     clause_names = [name for name, _ in tk.prune]
     stats = _stats(r["stats"], clause_names)
     inputs = json.loads(r["inputs"])
-    saved_stats = {k: v for k, v in stats.items() if k not in TIMING_KEYS + ("sim_share",)}
+    # the per-trial depths grow with the trial count: files keep them only for a traced plan
+    dropped = TIMING_KEYS + ("sim_share",) + (() if trace else ("trial_depths",))
+    saved_stats = {k: v for k, v in stats.items() if k not in dropped}
     meta = {
         "format": "tumble-motion",
         "version": 1,
@@ -157,8 +206,10 @@ def plan(
             "seconds": secs,
             "trials_budget": trials,
             "time_limit": time_limit,
+            "max_nodes": max_nodes,
             "status": status,
             "infeasible": json.loads(r["infeasible"]) if r["infeasible"] else None,
+            "callables": _callables_meta(score, prune, goal, bound),
         },
         "inputs": inputs,
         "stats": saved_stats,
@@ -171,17 +222,32 @@ def plan(
                 infeasible=meta["plan"]["infeasible"], task=tk)
 
 
-def replay(motion: Motion) -> dict:
+def replay(
+    motion: Motion,
+    *,
+    score: ScoreFn | None = None,
+    prune: Sequence[PruneFn] | None = None,
+    goal: GoalFn | None = None,
+    bound: BoundFn | None = None,
+) -> dict:
     """Re-simulate a motion from its inputs: whether every stored frame is reproduced bit for
     bit and no prune clause is ever violated.
 
+    A motion planned with Python callables records their names; pass the same callables here.
+    Its prune clauses are then checked with them; without them the clauses are not checked
+    (``clauses_checked`` is False), since the task's own clauses were not the plan's.
+
     Returns a dict: ``identical`` (bool), ``mismatch`` (first differing frame or None),
-    ``violation`` ((time, clause) or None), ``fault`` (None or (row, reason)), ``frames``.
+    ``violation`` ((time, clause) or None), ``fault`` (None or (row, reason)), ``frames``,
+    ``clauses_checked`` (bool).
     """
     from tumble.motion import frame_rows
 
     tk = motion.task
-    r = _core.replay(tk, json.dumps(motion.inputs))
+    planned_with = (motion.meta.get("plan") or {}).get("callables") or {}
+    prune = list(prune) if prune is not None else None
+    clauses_checked = "prune" not in planned_with or prune is not None
+    r = _core.replay(tk, json.dumps(motion.inputs), score, prune, goal, bound)
     every = motion.meta["frames"]["every"]
     n_steps = len(r["t"]) - 1
     rows = frame_rows(n_steps, every)
@@ -196,7 +262,7 @@ def replay(motion: Motion) -> dict:
     else:
         mismatch = (min(len(rows), len(motion.t)), None, "frame count")
     violation = None
-    if r["violation"] is not None:
+    if r["violation"] is not None and clauses_checked:
         row, clause = r["violation"]
         violation = (float(r["t"][row]), clause)
     return {
@@ -205,4 +271,5 @@ def replay(motion: Motion) -> dict:
         "violation": violation,
         "fault": r["fault"],
         "frames": len(rows),
+        "clauses_checked": clauses_checked,
     }

@@ -55,3 +55,22 @@ def rebuild(task: _core.Task, *, source: str | None = None, terrain: tuple[str, 
 def tasks() -> list[tuple[str, str]]:
     """(name, description) of every built-in task."""
     return [(name, load_task(name).description) for name in builtin_names("tasks")]
+
+
+def on_terrain(task: _core.Task | PathLike, terrain: PathLike | _core.Terrain) -> _core.Task:
+    """`task` with its terrain replaced: a Terrain, a built-in terrain name, a terrain ``.toml``
+    file or a text file of "x y" points. The terrain's source goes into the task, so a motion
+    planned on it carries the course.
+
+    >>> on_terrain("luxo", "gap").terrain.name
+    'gap'
+    """
+    from tumble import terrain_gen
+
+    if isinstance(terrain, _core.Terrain):
+        src = terrain.source or terrain_gen.points_to_toml(terrain.points, terrain.name, terrain.description)
+        label = terrain.name
+    else:
+        label, src = terrain_gen.course_source(terrain)
+    terrain_gen.course_terrain(src, label)  # a broken course fails here, with its own file name
+    return rebuild(load_task(task), terrain=(label, src))

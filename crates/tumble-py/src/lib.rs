@@ -24,6 +24,26 @@ create_exception!(_core, TerrainError, TumbleErrorPy, "A terrain file or terrain
 create_exception!(_core, TaskError, TumbleErrorPy, "A task file or task value is invalid.");
 create_exception!(_core, MotionError, TumbleErrorPy, "A motion file is invalid or of an unknown version.");
 create_exception!(_core, InputError, TumbleErrorPy, "An argument is invalid.");
+create_exception!(_core, InternalError, TumbleErrorPy, "A bug in tumble: an internal check failed. Please report it with its message.");
+
+/// Run `f`, turning a panic in the core into an `InternalError` with the panic's message, so
+/// that no panic crosses into Python (PyO3 would raise a `PanicException`, a BaseException).
+fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
+        let msg = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        InternalError::new_err(format!("internal error (a bug in tumble, please report it): {msg}"))
+    })
+}
+
+/// Panics inside the core, through the same guard as every entry point: the test of the guard.
+#[pyfunction]
+fn _force_internal_error(message: &str) -> PyResult<()> {
+    guard(|| panic!("{message}"))
+}
 
 /// The one place core errors become Python exceptions.
 fn to_py(e: TumbleError) -> PyErr {
@@ -52,7 +72,7 @@ impl PyFigure {
     /// Parse a figure from TOML source; `file` names it in errors.
     #[staticmethod]
     fn from_toml(src: &str, file: &str) -> PyResult<Self> {
-        parse_figure(src, file).map(|inner| PyFigure { inner }).map_err(to_py)
+        guard(|| parse_figure(src, file))?.map(|inner| PyFigure { inner }).map_err(to_py)
     }
 
     #[getter]
@@ -162,7 +182,7 @@ struct PyTerrain {
 impl PyTerrain {
     #[staticmethod]
     fn from_toml(src: &str, file: &str) -> PyResult<Self> {
-        Terrain::parse(src, file).map(|inner| PyTerrain { inner }).map_err(to_py)
+        guard(|| Terrain::parse(src, file))?.map(|inner| PyTerrain { inner }).map_err(to_py)
     }
 
     #[staticmethod]
@@ -182,7 +202,7 @@ impl PyTerrain {
             ..d
         };
         let pts = points.into_iter().map(|(x, y)| [x, y]).collect();
-        Terrain::from_points(name, pts, g).map(|inner| PyTerrain { inner }).map_err(to_py)
+        guard(|| Terrain::from_points(name, pts, g))?.map(|inner| PyTerrain { inner }).map_err(to_py)
     }
 
     #[getter]
@@ -217,8 +237,8 @@ impl PyTerrain {
         Ok(d)
     }
 
-    fn height(&self, x: f64) -> f64 {
-        self.inner.height(x)
+    fn height(&self, x: f64) -> PyResult<f64> {
+        guard(|| self.inner.height(x))
     }
 }
 
@@ -280,7 +300,7 @@ impl PySimulator {
         }
         let mut state = self.inner.state(&q0, &qd0).map_err(to_py)?;
         let sim = &mut self.inner;
-        let r = py.detach(move || sim.rollout(&mut state, &flat));
+        let r = py.detach(move || guard(|| sim.rollout(&mut state, &flat)))?;
         let n = q0.len();
         let rows = r.t.len();
         let nc = self.inner.n_contacts();
@@ -352,7 +372,7 @@ impl PySimulator {
         if targets.len() != nt || torque.as_ref().is_some_and(|t| t.len() != nt) {
             return Err(input_err(format!("targets and torque must have {nt} entries (one per joint)")));
         }
-        let qdd = self.inner.accelerations(&st, &targets, torque.as_deref()).map_err(|f| input_err(f.to_string()))?;
+        let qdd = guard(|| self.inner.accelerations(&st, &targets, torque.as_deref()))?.map_err(|f| input_err(f.to_string()))?;
         Ok(PyArray1::from_vec(py, qdd))
     }
 }
@@ -370,7 +390,7 @@ impl PyTask {
     #[pyo3(signature = (src, file, base_dir=None, figure=None, terrain=None))]
     fn from_toml(src: &str, file: &str, base_dir: Option<String>, figure: Option<(String, String)>, terrain: Option<(String, String)>) -> PyResult<Self> {
         let resolver = Resolver { base_dir: base_dir.map(Into::into), figure, terrain };
-        parse_task(src, file, &resolver).map(|inner| PyTask { inner }).map_err(to_py)
+        guard(|| parse_task(src, file, &resolver))?.map(|inner| PyTask { inner }).map_err(to_py)
     }
 
     #[getter]
@@ -462,6 +482,28 @@ impl PyTask {
     fn primitives(&self) -> Vec<String> {
         self.inner.primitive_names()
     }
+    /// (name, [(duration s, targets for every joint), ...]) of each primitive, as the core
+    /// parsed them (a joint a phase leaves out holds its start angle); empty for a continuous
+    /// control space.
+    #[getter]
+    fn primitive_phases(&self) -> Vec<(String, Vec<(f64, Vec<f64>)>)> {
+        match &self.inner.control {
+            task::Control::Discrete { primitives } => primitives
+                .iter()
+                .map(|p| (p.name.clone(), p.phases.iter().map(|ph| (ph.duration, ph.targets.clone())).collect()))
+                .collect(),
+            task::Control::Continuous { .. } => Vec::new(),
+        }
+    }
+    /// Whether the task has a goal expression, and a branch-and-bound bound.
+    #[getter]
+    fn has_goal(&self) -> bool {
+        self.inner.goal.is_some()
+    }
+    #[getter]
+    fn has_bound(&self) -> bool {
+        self.inner.bound.is_some()
+    }
     /// The control space as JSON: {"continuous": {"lo": [..], "hi": [..]}} or {"discrete": {"count": n}}.
     #[getter]
     fn control_space(&self) -> String {
@@ -472,29 +514,54 @@ impl PyTask {
     }
 }
 
-/// Scores and prunes with Python callables where given, the task's expressions elsewhere.
-/// Callables receive a dict of every task variable. The first exception stops the plan.
+/// Scores, prunes, goals and bounds with Python callables where given, the task's expressions
+/// elsewhere. Callables receive a dict of every task variable. A score callable without a bound
+/// callable turns branch and bound off: the task's bound bounds the task's score, not this one.
+/// The first exception stops the plan.
 struct PyEvaluator {
     base: ExprEvaluator,
     score: Option<Py<PyAny>>,
     prune: Option<Vec<Py<PyAny>>>,
+    goal: Option<Py<PyAny>>,
+    bound: Option<Py<PyAny>>,
     names: Vec<String>,
     all: Needs,
     error: Option<PyErr>,
     stop: Arc<AtomicBool>,
 }
 
+/// The Python callables that replace parts of a task's evaluation.
+#[derive(Default)]
+struct Callables {
+    score: Option<Py<PyAny>>,
+    prune: Option<Vec<Py<PyAny>>>,
+    goal: Option<Py<PyAny>>,
+    bound: Option<Py<PyAny>>,
+}
+
 impl PyEvaluator {
-    fn new(task: &Task, score: Option<Py<PyAny>>, prune: Option<Vec<Py<PyAny>>>, stop: Arc<AtomicBool>) -> Self {
-        PyEvaluator {
+    fn new(task: &Task, c: Callables, stop: Arc<AtomicBool>) -> PyResult<Self> {
+        if let Some(p) = &c.prune {
+            if p.len() != task.prune.len() {
+                return Err(input_err(format!(
+                    "prune needs {} callables, one per clause ({}), got {}",
+                    task.prune.len(),
+                    task.clause_names().join(", "),
+                    p.len()
+                )));
+            }
+        }
+        Ok(PyEvaluator {
             base: ExprEvaluator::new(task),
-            score,
-            prune,
+            score: c.score,
+            prune: c.prune,
+            goal: c.goal,
+            bound: c.bound,
             names: task.vars.names(),
             all: Needs::all(&task.vars),
             error: None,
             stop,
-        }
+        })
     }
 
     fn call(&mut self, f: &Py<PyAny>, vals: &[f64]) -> Option<Py<PyAny>> {
@@ -527,6 +594,13 @@ impl PyEvaluator {
             }
         })
     }
+
+    /// Call the callable `f` (cloned out of self) and extract a `T`.
+    fn ask<T: for<'a, 'py> pyo3::FromPyObject<'a, 'py>>(&mut self, f: &Py<PyAny>, vals: &[f64], what: &str) -> Option<T> {
+        let f = Python::attach(|py| f.clone_ref(py));
+        let r = self.call(&f, vals)?;
+        self.extract::<T>(r, what)
+    }
 }
 
 impl Evaluator for PyEvaluator {
@@ -536,13 +610,16 @@ impl Evaluator for PyEvaluator {
     fn prune_needs(&self) -> &Needs {
         if self.prune.is_some() { &self.all } else { self.base.prune_needs() }
     }
+    fn goal_needs(&self) -> &Needs {
+        if self.goal.is_some() { &self.all } else { self.base.goal_needs() }
+    }
+    fn bound_needs(&self) -> &Needs {
+        if self.bound.is_some() { &self.all } else { self.base.bound_needs() }
+    }
     fn score(&mut self, vals: &[f64]) -> f64 {
-        let Some(f) = self.score.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) else {
-            return self.base.score(vals);
-        };
-        match self.call(&f, vals) {
-            Some(r) => self.extract::<f64>(r, "score").unwrap_or(f64::NAN),
-            None => f64::NAN,
+        match self.score.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) {
+            Some(f) => self.ask::<f64>(&f, vals, "score").unwrap_or(f64::NAN),
+            None => self.base.score(vals),
         }
     }
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
@@ -550,14 +627,32 @@ impl Evaluator for PyEvaluator {
             return self.base.prune(vals);
         };
         for (i, f) in fs.iter().enumerate() {
-            let r = self.call(f, vals)?;
-            match self.extract::<bool>(r, "prune") {
-                Some(true) => return Some(i),
+            match self.ask::<bool>(f, vals, "prune") {
                 Some(false) => {}
-                None => return Some(i),
+                Some(true) | None => return Some(i),
             }
         }
         None
+    }
+    fn has_goal(&self) -> bool {
+        self.goal.is_some() || self.base.has_goal()
+    }
+    fn goal(&mut self, vals: &[f64]) -> bool {
+        match self.goal.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) {
+            Some(f) => self.ask::<bool>(&f, vals, "goal").unwrap_or(false),
+            None => self.base.goal(vals),
+        }
+    }
+    fn has_bound(&self) -> bool {
+        self.bound.is_some() || (self.score.is_none() && self.base.has_bound())
+    }
+    fn bound(&mut self, vals: &[f64]) -> Option<f64> {
+        match self.bound.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) {
+            // an unusable bound (an exception, a wrong type) bounds nothing
+            Some(f) => Some(self.ask::<f64>(&f, vals, "bound").unwrap_or(f64::INFINITY)),
+            None if self.score.is_none() => self.base.bound(vals),
+            None => None,
+        }
     }
 }
 
@@ -566,10 +661,11 @@ fn inputs_from_json(s: &str) -> PyResult<Vec<Input>> {
 }
 
 /// Plan a task. Returns a dict: status, infeasible, inputs (JSON), stats (JSON), trace (JSON or
-/// None). Releases the GIL; `progress(dict) -> bool` is called about every 0.1 s (False stops),
-/// and Ctrl-C interrupts.
+/// None), interrupted (Ctrl-C stopped it). Releases the GIL; `progress(dict) -> bool` is called
+/// about every 0.1 s (False stops). An exception raised by a callable, the progress callback
+/// included, is raised to the caller; only Ctrl-C counts as an interruption.
 #[pyfunction]
-#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None))]
+#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES)))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -582,80 +678,86 @@ fn plan<'py>(
     progress: Option<Py<PyAny>>,
     score: Option<Py<PyAny>>,
     prune: Option<Vec<Py<PyAny>>>,
+    goal: Option<Py<PyAny>>,
+    bound: Option<Py<PyAny>>,
+    max_nodes: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
-    if let Some(p) = &prune {
-        if p.len() != t.prune.len() {
-            return Err(input_err(format!("prune needs {} callables, one per clause ({}), got {}", t.prune.len(), t.clause_names().join(", "), p.len())));
-        }
-    }
     let stop = Arc::new(AtomicBool::new(false));
-    let eval = PyEvaluator::new(t, score, prune, stop.clone());
-    let opts = PlanOptions { seconds, seed, trials, time_limit, trace };
-    let (result, err, signal) = py.detach(move || {
-        let mut signal: Option<PyErr> = None;
+    let eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop.clone())?;
+    let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes };
+    let (result, err, interrupted) = py.detach(move || {
+        // Ctrl-C (an interruption) and an exception of the callback (an error) are told apart
+        let mut interrupted = false;
+        let mut callback_error: Option<PyErr> = None;
         let mut cb = |p: &Progress| -> bool {
             Python::attach(|py| {
-                if let Err(e) = py.check_signals() {
-                    signal = Some(e);
+                if py.check_signals().is_err() {
+                    interrupted = true;
                     return false;
                 }
-                match &progress {
-                    None => true,
-                    Some(f) => {
-                        let d = PyDict::new(py);
-                        let _ = d.set_item("trials", p.trials);
-                        let _ = d.set_item("best_depth", p.best_depth);
-                        let _ = d.set_item("target_depth", p.target_depth);
-                        let _ = d.set_item("committed", p.committed);
-                        let _ = d.set_item("live_nodes", p.live_nodes);
-                        let _ = d.set_item("elapsed", p.elapsed_seconds);
-                        match f.call1(py, (d,)) {
-                            Ok(r) => !matches!(r.bind(py).extract::<bool>(), Ok(false)),
-                            Err(e) => {
-                                signal = Some(e);
-                                false
-                            }
-                        }
+                let Some(f) = &progress else {
+                    return true;
+                };
+                let d = PyDict::new(py);
+                let _ = d.set_item("trials", p.trials);
+                let _ = d.set_item("best_depth", p.best_depth);
+                let _ = d.set_item("target_depth", p.target_depth);
+                let _ = d.set_item("committed", p.committed);
+                let _ = d.set_item("live_nodes", p.live_nodes);
+                let _ = d.set_item("elapsed", p.elapsed_seconds);
+                match f.call1(py, (d,)) {
+                    Ok(r) => !matches!(r.bind(py).extract::<bool>(), Ok(false)),
+                    Err(e) => {
+                        callback_error = Some(e);
+                        false
                     }
                 }
             })
         };
         let mut eval = eval;
-        let r = {
+        let r = guard(|| {
             let mut control = Control::new().with_interrupt(stop).with_progress(&mut cb);
             task::plan(t, &mut eval, &opts, &mut control)
-        };
-        (r, eval.error.take(), signal)
+        });
+        (r, eval.error.take().or(callback_error), interrupted)
     });
     if let Some(e) = err {
         return Err(e);
     }
-    let result = result.map_err(to_py)?;
+    let result = result?.map_err(to_py)?;
     let d = PyDict::new(py);
     d.set_item("status", result.status.as_str())?;
     d.set_item("infeasible", result.infeasible.as_ref().map(|i| serde_json::to_string(i).unwrap_or_default()))?;
     d.set_item("inputs", serde_json::to_string(&result.inputs).unwrap_or_default())?;
     d.set_item("stats", serde_json::to_string(&result.stats).unwrap_or_default())?;
     d.set_item("trace", result.trace.as_ref().map(|tr| serde_json::to_string(tr).unwrap_or_default()))?;
-    d.set_item("signal", signal.map(|e| e.to_string()))?;
+    d.set_item("interrupted", interrupted)?;
     Ok(d)
 }
 
 /// Re-simulate a plan's inputs (JSON) from the task's start, every step; returns arrays and
-/// the first prune violation and fault, if any.
+/// the first prune violation and fault, if any. The callables are those the plan was made with.
 #[pyfunction]
-#[pyo3(signature = (task, inputs, score=None, prune=None))]
-fn replay<'py>(py: Python<'py>, task: &PyTask, inputs: &str, score: Option<Py<PyAny>>, prune: Option<Vec<Py<PyAny>>>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (task, inputs, score=None, prune=None, goal=None, bound=None))]
+fn replay<'py>(
+    py: Python<'py>,
+    task: &PyTask,
+    inputs: &str,
+    score: Option<Py<PyAny>>,
+    prune: Option<Vec<Py<PyAny>>>,
+    goal: Option<Py<PyAny>>,
+    bound: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
     let inputs = inputs_from_json(inputs)?;
     let stop = Arc::new(AtomicBool::new(false));
-    let mut eval = PyEvaluator::new(t, score, prune, stop);
-    let r = py.detach(|| task::replay(t, &mut eval, &inputs));
+    let mut eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop)?;
+    let r = py.detach(|| guard(|| task::replay(t, &mut eval, &inputs)));
     if let Some(e) = eval.error.take() {
         return Err(e);
     }
-    let r = r.map_err(to_py)?;
+    let r = r?.map_err(to_py)?;
     let rows = r.t.len();
     let (n, nj, nc) = (t.figure.nq(), t.figure.joints.len(), t.figure.contact_points().len());
     let d = PyDict::new(py);
@@ -691,6 +793,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TaskError", py.get_type::<TaskError>())?;
     m.add("MotionError", py.get_type::<MotionError>())?;
     m.add("InputError", py.get_type::<InputError>())?;
+    m.add("InternalError", py.get_type::<InternalError>())?;
+    // a panic's message travels in the InternalError; the default hook would also print it
+    std::panic::set_hook(Box::new(|_| {}));
     m.add_class::<PyFigure>()?;
     m.add_class::<PyTerrain>()?;
     m.add_class::<PySimulator>()?;
@@ -699,6 +804,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(replay, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(_force_internal_error, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
@@ -725,10 +831,10 @@ fn analyze<'py>(
     let (t, q, qd) = (vec_of(&t)?, q.as_array().iter().copied().collect::<Vec<f64>>(), qd.as_array().iter().copied().collect::<Vec<f64>>());
     let contact: Vec<u8> = contact.as_array().iter().map(|&c| c as u8).collect();
     let tk = &task.inner;
-    let r = py.detach(|| {
+    let r = py.detach(|| guard(|| {
         let samples = Samples { t: &t, q: &q, qd: &qd, contact: &contact };
         analysis::analyze(&tk.figure, &tk.terrain, &samples, &settings)
-    });
-    let a = r.map_err(to_py)?;
+    }));
+    let a = r?.map_err(to_py)?;
     serde_json::to_string(&a).map_err(|e| input_err(format!("analysis: {e}")))
 }

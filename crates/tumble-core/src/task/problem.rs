@@ -7,18 +7,32 @@ use crate::dynamics::{Kinematics, Params, Simulator, State};
 use crate::error::TumbleError;
 use crate::search::{BestFirstPlanner, Budget, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Planner, Problem, Settings};
 
-/// Scores states and checks prune clauses, reading variables from a value slice (indexed by
-/// the task's variable ids). The task's own expressions are one evaluator; the Python binding
-/// supplies another that calls Python functions.
+/// Scores states, checks prune clauses, and says when a goal is reached and how high a
+/// branch's score can go, reading variables from a value slice (indexed by the task's variable
+/// ids). The four come from one evaluator, so that a bound always bounds the score in use. The
+/// task's own expressions are one evaluator; the Python binding supplies another that calls
+/// Python functions.
 pub trait Evaluator {
     /// Variables the score reads.
     fn score_needs(&self) -> &Needs;
     /// Variables the prune clauses read.
     fn prune_needs(&self) -> &Needs;
+    /// Variables the goal reads.
+    fn goal_needs(&self) -> &Needs;
+    /// Variables the bound reads (with `remaining` set).
+    fn bound_needs(&self) -> &Needs;
     /// f(x) + g(depth): the evaluation without the retry term.
     fn score(&mut self, vals: &[f64]) -> f64;
     /// The first prune clause that holds, if any.
     fn prune(&mut self, vals: &[f64]) -> Option<usize>;
+    /// Whether there is a goal at all.
+    fn has_goal(&self) -> bool;
+    /// Whether the goal holds (false when there is none).
+    fn goal(&mut self, vals: &[f64]) -> bool;
+    /// Whether there is a bound at all (branch and bound is off without one).
+    fn has_bound(&self) -> bool;
+    /// An upper bound on the score `remaining` stages further down, if there is a bound.
+    fn bound(&mut self, vals: &[f64]) -> Option<f64>;
 }
 
 impl<E: Evaluator + ?Sized> Evaluator for &mut E {
@@ -28,11 +42,29 @@ impl<E: Evaluator + ?Sized> Evaluator for &mut E {
     fn prune_needs(&self) -> &Needs {
         (**self).prune_needs()
     }
+    fn goal_needs(&self) -> &Needs {
+        (**self).goal_needs()
+    }
+    fn bound_needs(&self) -> &Needs {
+        (**self).bound_needs()
+    }
     fn score(&mut self, vals: &[f64]) -> f64 {
         (**self).score(vals)
     }
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
         (**self).prune(vals)
+    }
+    fn has_goal(&self) -> bool {
+        (**self).has_goal()
+    }
+    fn goal(&mut self, vals: &[f64]) -> bool {
+        (**self).goal(vals)
+    }
+    fn has_bound(&self) -> bool {
+        (**self).has_bound()
+    }
+    fn bound(&mut self, vals: &[f64]) -> Option<f64> {
+        (**self).bound(vals)
     }
 }
 
@@ -41,19 +73,26 @@ impl<E: Evaluator + ?Sized> Evaluator for &mut E {
 pub struct ExprEvaluator {
     score: super::expr::Expr,
     prune: Vec<super::expr::Expr>,
+    goal: Option<super::expr::Expr>,
+    bound: Option<super::expr::Expr>,
     score_needs: Needs,
     prune_needs: Needs,
+    goal_needs: Needs,
+    bound_needs: Needs,
 }
 
 impl ExprEvaluator {
     pub fn new(task: &Task) -> Self {
-        let score_needs = task.vars.needs(task.score.used_vars().iter().copied());
-        let prune_needs = task.vars.needs(task.prune.iter().flat_map(|c| c.expr.used_vars().iter().copied()));
+        let needs_of = |e: &Option<super::expr::Expr>| task.vars.needs(e.iter().flat_map(|e| e.used_vars().iter().copied()));
         ExprEvaluator {
+            score_needs: task.vars.needs(task.score.used_vars().iter().copied()),
+            prune_needs: task.vars.needs(task.prune.iter().flat_map(|c| c.expr.used_vars().iter().copied())),
+            goal_needs: needs_of(&task.goal),
+            bound_needs: needs_of(&task.bound),
             score: task.score.clone(),
             prune: task.prune.iter().map(|c| c.expr.clone()).collect(),
-            score_needs,
-            prune_needs,
+            goal: task.goal.clone(),
+            bound: task.bound.clone(),
         }
     }
 }
@@ -62,19 +101,34 @@ impl Evaluator for ExprEvaluator {
     fn score_needs(&self) -> &Needs {
         &self.score_needs
     }
-
     fn prune_needs(&self) -> &Needs {
         &self.prune_needs
     }
-
+    fn goal_needs(&self) -> &Needs {
+        &self.goal_needs
+    }
+    fn bound_needs(&self) -> &Needs {
+        &self.bound_needs
+    }
     #[inline]
     fn score(&mut self, vals: &[f64]) -> f64 {
         self.score.eval_num(vals)
     }
-
     #[inline]
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
         self.prune.iter().position(|e| e.eval_bool(vals))
+    }
+    fn has_goal(&self) -> bool {
+        self.goal.is_some()
+    }
+    fn goal(&mut self, vals: &[f64]) -> bool {
+        self.goal.as_ref().is_some_and(|g| g.eval_bool(vals))
+    }
+    fn has_bound(&self) -> bool {
+        self.bound.is_some()
+    }
+    fn bound(&mut self, vals: &[f64]) -> Option<f64> {
+        self.bound.as_ref().map(|b| b.eval_num(vals))
     }
 }
 
@@ -112,6 +166,7 @@ fn context<'a>(sim: &'a Simulator, stage: &'a StageStart, depth: u32, in_stage: 
     Context {
         terrain: sim.terrain(),
         gravity: sim.params().gravity,
+        dt: sim.params().dt,
         depth,
         remaining: 0.0,
         stage: in_stage.then_some(stage),
@@ -127,9 +182,6 @@ pub struct TaskProblem<'t, E: Evaluator> {
     kin: Kinematics,
     vals: Vec<f64>,
     hold: Vec<f64>,
-    /// Variables the goal and the bound read.
-    goal_needs: Needs,
-    bound_needs: Needs,
     /// The current stage's start (scratch).
     stage: StageStart,
 }
@@ -137,10 +189,7 @@ pub struct TaskProblem<'t, E: Evaluator> {
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
     pub fn new(task: &'t Task, eval: E) -> Result<Self, TumbleError> {
         let sim = simulator(task)?;
-        let needs_of = |e: &Option<super::expr::Expr>| task.vars.needs(e.iter().flat_map(|e| e.used_vars().iter().copied()));
         Ok(TaskProblem {
-            goal_needs: needs_of(&task.goal),
-            bound_needs: needs_of(&task.bound),
             stage: StageStart::default(),
             kin: Kinematics::new(&task.figure),
             vals: vec![0.0; task.vars.len()],
@@ -215,25 +264,27 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
     }
 
     fn has_goal(&self) -> bool {
-        self.task.goal.is_some()
+        self.eval.has_goal()
     }
 
-    /// The task's `goal`, at the end of a stage (the servo targets read as the start's).
+    /// The evaluator's goal, at the end of a stage (the servo targets read as the start's).
     fn is_goal(&mut self, state: &State, depth: u32) -> bool {
-        let Some(goal) = self.task.goal.as_ref() else {
+        if !self.eval.has_goal() {
             return false;
-        };
+        }
         let ctx = context(&self.sim, &self.stage, depth, false, false);
-        self.task.vars.fill(&self.goal_needs, &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
-        goal.eval_bool(&self.vals)
+        self.task.vars.fill(self.eval.goal_needs(), &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
+        self.eval.goal(&self.vals)
     }
 
-    /// The task's `[search] bound` with `remaining` set.
+    /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
     fn bound(&mut self, state: &State, depth: u32, remaining: u32) -> Option<f64> {
-        let bound = self.task.bound.as_ref()?;
+        if !self.eval.has_bound() {
+            return None;
+        }
         let ctx = Context { remaining: remaining as f64, ..context(&self.sim, &self.stage, depth, false, false) };
-        self.task.vars.fill(&self.bound_needs, &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
-        Some(bound.eval_num(&self.vals))
+        self.task.vars.fill(self.eval.bound_needs(), &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
+        self.eval.bound(&self.vals)
     }
 }
 
@@ -249,6 +300,13 @@ pub struct PlanOptions {
     pub time_limit: Option<f64>,
     /// record every trial for viewers
     pub trace: bool,
+    /// most nodes alive at once (None: no limit)
+    pub max_nodes: Option<u64>,
+}
+
+impl PlanOptions {
+    /// Nodes alive at once by default: about a gigabyte of tree for a figure of a few links.
+    pub const DEFAULT_MAX_NODES: u64 = 2_000_000;
 }
 
 /// Plan a task with the paper's best-first search.
@@ -261,7 +319,7 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
         depth_max: task.depth_max,
         target_depth: task.stages_for(opts.seconds),
         seed: opts.seed,
-        budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit },
+        budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit, max_live_nodes: opts.max_nodes },
         trace: opts.trace,
         branch_and_bound: true,
         commit: task.commit,
