@@ -13,7 +13,7 @@ SOURCES := pyproject.toml Cargo.toml Cargo.lock $(shell find crates python figur
 	-not -path '*/target/*' -not -name '*.pyc' 2>/dev/null)
 STAMP := $(VENV)/.tumble-installed
 
-.PHONY: demo test install venv test-rust test-python bench fuzz wheel clean
+.PHONY: demo test install venv test-rust test-python bench package-check clean
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -44,6 +44,10 @@ test-python: install
 bench: install
 	cargo bench -p tumble-core
 	$(VPY) -m tumble bench
+
+# The wheel (abi3, manylinux) and the sdist build, and the wheel alone runs the demo.
+package-check:
+	scripts/package-check $(PYTHON)
 
 clean:
 	cargo clean
