@@ -13,8 +13,15 @@
 //! dynamics     M = sum_i m_i J_i^T J_i + I_i A_i^T A_i
 //!              Q - h = sum_i J_i^T m_i (g - b_i) + tau + sum_c J_c^T F_c
 //!              M qddot = Q - h
+//! implicit     (M + h D) qddot = Q - h,  D = diag(d_j) on the joints' coordinates
 //! integration  semi-implicit Euler: qdot += dt qddot, then q += dt qdot;  or classic RK4
 //! ```
+//! The servos' and limit springs' damping is taken at the end of the step (h = dt), the way
+//! MuJoCo's implicit integrators treat joint damping: with `tau_j = ... - d_j phidot_j`,
+//! `tau_j(qdot + h qddot) = tau_j(qdot) - h d_j qddot_j`, and moving the last term to the left
+//! adds `h d_j` to M's diagonal entry of joint j. A light link under a strong servo (kd h / I
+//! far above 1) is then damped as it should be instead of ringing up. A saturated servo has
+//! d_j = 0 (its torque does not change with the speed). h = 0 gives the plain accelerations.
 //! A figure's rotational coordinates map one to one to its links: link 0 turns with theta
 //! (q index `th`), link i > 0 with its parent joint's angle (q index `th + i`); that
 //! coordinate turns the subtree of link i about link i's origin o_i. The Jacobian column of a
@@ -34,7 +41,7 @@
 //! Cholesky factorization S = G D G^T through the reciprocals of D.
 
 use super::kinematics::{cross, perp, rot};
-use super::servo::{limit_torque, servo_torque};
+use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::simulator::{Integrator, Params, Rollout};
 use super::state::{Fault, State};
 use crate::contact::{contact_force, contact_force_level, Anchor, Terrain};
@@ -249,6 +256,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     anchors: &mut [Anchor],
     update: bool,
     extra_torque: Option<&[f64]>,
+    h: f64,
     qdd: &mut [f64; N],
 ) -> bool {
     let free = N == L + 2;
@@ -260,15 +268,18 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     // (t: x and y of a free root, r: the rotational coordinates, r[k] turning link k)
     let mut gen_t = [0.0; 2];
     let mut gen_r = [0.0; L];
+    let mut damping = [0.0; L];
     for i in 1..L {
         let c = th + i;
         let (phi, phid) = (q[c], qd[c]);
-        let mut tau = servo_torque(&cx.servos[i - 1], targets[i - 1], phi, phid)
-            + limit_torque(&cx.fig.joints[i - 1], &cx.fig.limit_spring, phi, phid);
+        let (servo, d_servo) = servo_torque_damping(&cx.servos[i - 1], targets[i - 1], phi, phid);
+        let (limit, d_limit) = limit_torque_damping(&cx.fig.joints[i - 1], &cx.fig.limit_spring, phi, phid);
+        let mut tau = servo + limit;
         if let Some(extra) = extra_torque {
             tau += extra[i - 1];
         }
         gen_r[i] = tau;
+        damping[i] = d_servo + d_limit;
     }
 
     // M and the weight and velocity terms, link by link: the centre of mass of link i has the
@@ -279,6 +290,8 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
         for b in 0..L {
             c_rr[a][b] = plan.ibar[a][b];
         }
+        // the implicit damping: h D on the diagonal (D is zero for the root's rotation)
+        c_rr[a][a] += h * damping[a];
     }
     for i in 0..L {
         let mi = plan.mass[i];
@@ -472,10 +485,11 @@ pub(super) fn step<const N: usize, const L: usize, const C: bool>(
     anchors: &mut [Anchor],
 ) -> Result<(), Fault> {
     let dt = params.dt;
+    let h = params.implicit_step();
     match params.integrator {
         Integrator::Euler => {
             let mut qdd = [0.0; N];
-            if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, &mut qdd) {
+            if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h, &mut qdd) {
                 return Err(Fault::NonFinite);
             }
             for i in 0..N {
@@ -483,18 +497,20 @@ pub(super) fn step<const N: usize, const L: usize, const C: bool>(
                 q[i] += dt * qd[i];
             }
         }
-        Integrator::Rk4 => rk4::<N, L, C>(cx, dt, q, qd, targets, anchors)?,
+        Integrator::Rk4 => rk4::<N, L, C>(cx, dt, h, q, qd, targets, anchors)?,
     }
     *step += 1;
     *t = *step as f64 * dt;
     check(q, qd, params.max_speed)
 }
 
-/// Classic RK4; k1 alone updates the anchors, which k2..k4 then read.
+/// Classic RK4 on the accelerations with implicit damping over `h` (see the module header);
+/// k1 alone updates the anchors, which k2..k4 then read.
 #[inline(never)]
 fn rk4<const N: usize, const L: usize, const C: bool>(
     cx: &Ctx,
     dt: f64,
+    h_implicit: f64,
     q: &mut [f64; N],
     qd: &mut [f64; N],
     targets: &[f64],
@@ -503,7 +519,7 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
     let h = 0.5 * dt;
     let mut qdd = [[0.0; N]; 4];
     let mut qd_k = [[0.0; N]; 3];
-    if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, &mut qdd[0]) {
+    if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h_implicit, &mut qdd[0]) {
         return Err(Fault::NonFinite);
     }
     for k in 1..4 {
@@ -521,7 +537,7 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
             return Err(Fault::NonFinite);
         }
         let rest = &mut qdd[k..];
-        if !accelerations::<N, L, C>(cx, &q_tmp, &qd_tmp, targets, anchors, false, None, &mut rest[0]) {
+        if !accelerations::<N, L, C>(cx, &q_tmp, &qd_tmp, targets, anchors, false, None, h_implicit, &mut rest[0]) {
             return Err(Fault::NonFinite);
         }
     }
@@ -576,7 +592,7 @@ pub(super) fn accelerations_state<const N: usize, const L: usize, const C: bool>
     let q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
     let mut qdd = [0.0; N];
-    if !accelerations::<N, L, C>(cx, &q, &qd, targets, anchors, false, extra_torque, &mut qdd) {
+    if !accelerations::<N, L, C>(cx, &q, &qd, targets, anchors, false, extra_torque, 0.0, &mut qdd) {
         return Err(Fault::NonFinite);
     }
     Ok(qdd.to_vec())

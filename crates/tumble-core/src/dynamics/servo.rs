@@ -12,6 +12,26 @@ pub fn servo_torque(s: &Servo, target: f64, phi: f64, phid: f64) -> f64 {
     }
 }
 
+/// Servo torque, N m, and its damping for the implicit step, N m s/rad: `-d tau / d phidot`,
+/// which is kd while the servo is within its torque limit and 0 once it saturates (a
+/// saturated servo's torque does not change with the speed).
+#[inline(always)]
+pub fn servo_torque_damping(s: &Servo, target: f64, phi: f64, phid: f64) -> (f64, f64) {
+    let tau = s.kp * (target - phi) - s.kd * phid;
+    match s.torque_limit {
+        Some(lim) if tau.abs() > lim => (tau.clamp(-lim, lim), 0.0),
+        _ => (tau, s.kd),
+    }
+}
+
+/// Joint-limit torque, N m, and its damping for the implicit step: the limit spring's damping
+/// while it pushes, else 0.
+#[inline(always)]
+pub fn limit_torque_damping(j: &Joint, spring: &LimitSpring, phi: f64, phid: f64) -> (f64, f64) {
+    let tau = limit_torque(j, spring, phi, phid);
+    (tau, if tau != 0.0 { spring.damping } else { 0.0 })
+}
+
 /// Joint-limit torque, N m: a spring-damper that only pushes back into the range.
 #[inline(always)]
 pub fn limit_torque(j: &Joint, spring: &LimitSpring, phi: f64, phid: f64) -> f64 {
@@ -33,6 +53,15 @@ mod tests {
         let s = Servo { torque_limit: Some(3.0), ..s };
         assert_eq!(servo_torque(&s, 1.0, 0.0, 0.0), 3.0);
         assert_eq!(servo_torque(&s, -1.0, 0.0, 0.0), -3.0);
+    }
+
+    #[test]
+    fn damping_is_kd_until_the_servo_saturates() {
+        let s = Servo { kp: 50.0, kd: 5.0, torque_limit: Some(3.0) };
+        assert_eq!(servo_torque_damping(&s, 0.01, 0.0, 0.0), (0.5, 5.0));
+        assert_eq!(servo_torque_damping(&s, 1.0, 0.0, 0.0), (3.0, 0.0));
+        let free = Servo { torque_limit: None, ..s };
+        assert_eq!(servo_torque_damping(&free, 1.0, 0.0, 0.0), (50.0, 5.0));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
 use super::kernel::{self, Ctx, Plan};
 use super::kinematics::Kinematics;
-use super::servo::{limit_torque, servo_torque};
+use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::state::{Fault, State};
 use crate::contact::{contact_force, Anchor, Terrain};
 use crate::error::TumbleError;
@@ -47,11 +47,22 @@ pub struct Params {
     pub gravity: f64,
     /// a velocity component above this, in m/s or rad/s, is a runaway and rejects the step
     pub max_speed: f64,
+    /// the servos' and limit springs' damping taken at the end of each step (kernel.rs): stable
+    /// for light links under strong servos; false gives the explicit step of round 1
+    pub implicit: bool,
+}
+
+impl Params {
+    /// The step over which damping is implicit: dt, or 0 for the explicit step.
+    #[inline(always)]
+    pub fn implicit_step(&self) -> f64 {
+        if self.implicit { self.dt } else { 0.0 }
+    }
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { dt: 0.001, integrator: Integrator::Euler, gravity: GRAVITY, max_speed: 1e3 }
+        Params { dt: 0.001, integrator: Integrator::Euler, gravity: GRAVITY, max_speed: 1e3, implicit: true }
     }
 }
 
@@ -79,6 +90,8 @@ struct Workspace {
     qd_k: [Vec<f64>; 3],
     q_tmp: Vec<f64>,
     qd_tmp: Vec<f64>,
+    /// per coordinate: the damping of the servos and limit springs, N m s/rad
+    damping: Vec<f64>,
 }
 
 /// The model side of a simulation (what never changes while it runs).
@@ -178,6 +191,7 @@ impl Simulator {
             qd_k: std::array::from_fn(|_| vec![0.0; n]),
             q_tmp: vec![0.0; n],
             qd_tmp: vec![0.0; n],
+            damping: vec![0.0; n],
         };
         let meas = Kinematics::new(&figure);
         let plan = Plan::new(&figure);
@@ -258,10 +272,11 @@ impl Simulator {
     fn step_general(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
         let Simulator { model, ws, .. } = self;
         let dt = model.params.dt;
+        let h = model.params.implicit_step();
         let n = s.q.len();
         match model.params.integrator {
             Integrator::Euler => {
-                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, 0) {
+                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, h, 0) {
                     return Err(Fault::NonFinite);
                 }
                 let qdd = &ws.qdd[0];
@@ -271,13 +286,13 @@ impl Simulator {
                 }
             }
             Integrator::Rk4 => {
-                let h = 0.5 * dt;
+                let half = 0.5 * dt;
                 // k1 at the start; it alone updates the anchors, which k2..k4 then read
-                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, 0) {
+                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, h, 0) {
                     return Err(Fault::NonFinite);
                 }
                 for k in 1..4 {
-                    let w = if k == 3 { dt } else { h };
+                    let w = if k == 3 { dt } else { half };
                     for i in 0..n {
                         let qd_prev = if k == 1 { s.qd[i] } else { ws.qd_k[k - 2][i] };
                         ws.q_tmp[i] = s.q[i] + w * qd_prev;
@@ -288,7 +303,7 @@ impl Simulator {
                         return Err(Fault::NonFinite);
                     }
                     let (q_tmp, qd_tmp) = (std::mem::take(&mut ws.q_tmp), std::mem::take(&mut ws.qd_tmp));
-                    let ok = accelerations(model, ws, &q_tmp, &qd_tmp, targets, &mut s.anchors, false, None, k);
+                    let ok = accelerations(model, ws, &q_tmp, &qd_tmp, targets, &mut s.anchors, false, None, h, k);
                     ws.q_tmp = q_tmp;
                     ws.qd_tmp = qd_tmp;
                     if !ok {
@@ -398,7 +413,7 @@ impl Simulator {
     /// `accelerations` on the general path (any figure size).
     fn accelerations_general(&mut self, s: &State, mut anchors: Vec<Anchor>, targets: &[f64], extra_torque: Option<&[f64]>) -> Result<Vec<f64>, Fault> {
         let Simulator { model, ws, .. } = self;
-        if !accelerations(model, ws, &s.q, &s.qd, targets, &mut anchors, false, extra_torque, 0) {
+        if !accelerations(model, ws, &s.q, &s.qd, targets, &mut anchors, false, extra_torque, 0.0, 0) {
             return Err(Fault::NonFinite);
         }
         Ok(ws.qdd[0].clone())
@@ -417,20 +432,25 @@ fn accelerations(
     anchors: &mut [Anchor],
     update_anchors: bool,
     extra_torque: Option<&[f64]>,
+    h: f64,
     slot: usize,
 ) -> bool {
     let fig = &model.figure;
     ws.kin.update(fig, q, qd);
     ws.gen.iter_mut().for_each(|g| *g = 0.0);
 
-    // servo torques and joint limits, on the joints' own coordinates
+    // servo torques and joint limits, on the joints' own coordinates, and their damping
+    ws.damping.iter_mut().for_each(|d| *d = 0.0);
     for (j, joint) in fig.joints.iter().enumerate() {
         let (phi, phid) = (q[joint.coord], qd[joint.coord]);
-        let mut tau = servo_torque(&model.servos[j], targets[j], phi, phid) + limit_torque(joint, &fig.limit_spring, phi, phid);
+        let (servo, d_servo) = servo_torque_damping(&model.servos[j], targets[j], phi, phid);
+        let (limit, d_limit) = limit_torque_damping(joint, &fig.limit_spring, phi, phid);
+        let mut tau = servo + limit;
         if let Some(extra) = extra_torque {
             tau += extra[j];
         }
         ws.gen[joint.coord] += tau;
+        ws.damping[joint.coord] += d_servo + d_limit;
     }
 
     // contact forces, mapped through the points' Jacobians
@@ -447,8 +467,12 @@ fn accelerations(
         }
     }
 
-    // M qddot = Q - h
+    // (M + h D) qddot = Q - h(q, qdot): the damping implicit over the step (kernel.rs)
     mass_matrix_and_bias(fig, &model.topo, &ws.kin, model.params.gravity, &mut ws.m, &mut ws.gen);
+    let n = ws.gen.len();
+    for (c, d) in ws.damping.iter().enumerate() {
+        ws.m[c * n + c] += h * d;
+    }
     let ok = cholesky_solve(&mut ws.m, &mut ws.gen);
     ws.qdd[slot].copy_from_slice(&ws.gen);
     ok
