@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from tumble.experiments.registry import Claim, Context, FigureFile, Outcome, Run, Table, experiment
+from tumble.resources import save_figure
 
 #: (task, full length s, quick length s) of every acrobot experiment.
 LENGTHS = {
@@ -131,7 +132,7 @@ def figure9(ctx: Context, run: Run) -> FigureFile:
     ax.legend(loc="upper right", fontsize=8, frameon=False, ncol=2)
     ax.set_title(f"Figure 9: control inputs to the joint angle (cartwheel, seed {run.seed})", fontsize=10)
     path = ctx.figure("figure9-cartwheel-joint")
-    fig.savefig(path)
+    save_figure(fig, path)
     return FigureFile(path, "Figure 9: commanded and actual joint angle of a cartwheel",
                       f"The first {end:g} s of the cartwheel of seed {run.seed} (kp 50, kd 5): each 0.2 s stage holds "
                       "one commanded waist angle (a step function); the PD servo pulls the actual angle toward it.")
@@ -198,7 +199,7 @@ def orientation_plot(ctx: Context, run: Run, name: str, title: str) -> FigureFil
     ax.legend(loc="best", fontsize=8, frameon=False)
     ax.set_title(f"{title} (seed {run.seed}, facing {face})", fontsize=10)
     path = ctx.figure(name)
-    fig.savefig(path)
+    save_figure(fig, path)
     return FigureFile(path, title, "The root link's unwrapped angle in turns; shaded: somersaults (flights that land on "
                       "the foot after at least half a turn), back flips red, forward flips blue.")
 
@@ -313,7 +314,7 @@ def rotation_histogram(ctx: Context, groups: dict[str, list[Run]]) -> FigureFile
     ax.legend(fontsize=8, frameon=False)
     ax.set_title("Higher-order flips: rotation per flight as kp rises", fontsize=10)
     path = ctx.figure("higher-order-flips")
-    fig.savefig(path)
+    save_figure(fig, path)
     return FigureFile(path, "Rotation per flight: flip (kp 200), double-flip (kp 300), triple-flip (kp 400)",
                       "Flights of at least half a turn, every seed; dashed: the 1.75 and 2.75 turn floors.")
 
@@ -384,7 +385,7 @@ def figure11(ctx: Context, groups: dict[str, Run]) -> FigureFile:
         ax.set_ylim(0, r.seconds * 1.03)
     fig.suptitle("Figure 11: progress depth per trial for different locomotion modes", fontsize=10)
     path = ctx.figure("figure11-depth-per-trial")
-    fig.savefig(path)
+    save_figure(fig, path)
     return FigureFile(path, "Figure 11: depth of each trial against trial number",
                       "The depth (time into the motion) of the node each trial made; a steep rise is an easy motion "
                       "to plan, a fall is back-tracking.")

@@ -10,6 +10,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from tumble.experiments.registry import Claim, Context, Experiment, Outcome
+from tumble.resources import write_atomic
 
 VERDICT = {True: "yes", False: "NO", None: "not checked"}
 
@@ -163,9 +164,9 @@ def write(ctx: Context, done, command: str, seconds: float) -> dict[str, Path]:
     out = ctx.out
     out.mkdir(parents=True, exist_ok=True)
     paths = {"markdown": out / "report.md", "html": out / "report.html", "results": out / "results.json"}
-    paths["markdown"].write_text(markdown(ctx, done, command, seconds), encoding="utf-8")
-    paths["html"].write_text(html_page(ctx, done, command, seconds), encoding="utf-8")
-    paths["results"].write_text(json.dumps(results(ctx, done), indent=1), encoding="utf-8")
+    write_atomic(paths["markdown"], markdown(ctx, done, command, seconds))
+    write_atomic(paths["html"], html_page(ctx, done, command, seconds))
+    write_atomic(paths["results"], json.dumps(results(ctx, done), indent=1))
     motions = out / "motions"
     motions.mkdir(exist_ok=True)
     first = ctx.seeds[0]

@@ -1,8 +1,9 @@
 """Seeing motions: film strips and stroboscopic paths (PNG, SVG), animations (GIF, MP4), plots,
 and a self-contained HTML player. See docs/rendering.md.
 
-The drawing libraries (matplotlib, Pillow, imageio-ffmpeg; the ``render`` extra) are imported
-only when something is drawn, so ``import tumble`` stays light.
+The drawing libraries (matplotlib and Pillow, installed with tumble; imageio-ffmpeg for MP4,
+the ``render`` extra) are imported only when something is drawn, so ``import tumble`` stays
+light; a missing one is a one-line error naming the extra (``tumble.resources.require``).
 
 >>> import tumble
 >>> from tumble import render

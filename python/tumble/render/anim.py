@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from tumble.errors import InputError
+from tumble.resources import atomic_write, require
 from tumble.render.scene import PALETTE, Scene, rgb, terrain_outline
 
 ANIM_FORMATS = (".gif", ".mp4")
@@ -29,6 +30,9 @@ ANIM_FORMATS = (".gif", ".mp4")
 HEADER = 30
 #: Supersampling factor of the drawing.
 SS = 2
+#: The largest side, pixels, and the most frames of an animation (a GIF is built in memory).
+MAX_SIDE = 4096
+MAX_FRAMES = {".gif": 3000, ".mp4": 100_000}
 
 
 @dataclass
@@ -62,6 +66,14 @@ class Animation:
     def seconds(self) -> float:
         """Playing time, s."""
         return len(self.frames) / self.fps
+
+
+def frame_count(t: np.ndarray, fps: float, speed: float) -> float:
+    """How many frames :func:`animation_frames` gives (a float: it may be huge)."""
+    if len(t) == 0:
+        return 0.0
+    n = (float(t[-1]) - float(t[0])) * fps / speed
+    return math.floor(n + 1e-9) + 1.0 if math.isfinite(n) else math.inf
 
 
 def animation_frames(t: np.ndarray, fps: float, speed: float) -> np.ndarray:
@@ -108,11 +120,9 @@ def make_camera(scene: Scene, frames: np.ndarray, width: int, height: int) -> Ca
 
 
 def _font(size: int):
-    from PIL import ImageFont
-
+    ImageFont = require("PIL.ImageFont", purpose="animation")
     try:
-        from matplotlib import font_manager
-
+        font_manager = require("matplotlib.font_manager")
         return ImageFont.truetype(font_manager.findfont("DejaVu Sans"), size)
     except Exception:  # noqa: BLE001 - any font trouble: Pillow's own font
         return ImageFont.load_default()
@@ -127,7 +137,8 @@ class _Painter:
         self.small = _font(10)
 
     def frame(self, k: int, f: int, label: str):
-        from PIL import Image, ImageDraw
+        Image = require("PIL.Image", purpose="animation")
+        ImageDraw = require("PIL.ImageDraw", purpose="animation")
 
         cam, sc = self.cam, self.scene
         W, H = cam.width * SS, cam.height * SS
@@ -204,35 +215,43 @@ def animate(motion, path, *, fps: float = 25.0, speed: float = 1.0, size: tuple[
     ext = path.suffix.lower()
     if ext not in ANIM_FORMATS:
         raise InputError(f"{path}: an animation is .gif or .mp4, not '{ext or 'no extension'}'")
-    if not fps > 0:
-        raise InputError(f"fps must be positive, got {fps}")
-    if not speed > 0:
-        raise InputError(f"speed must be positive, got {speed}")
+    if not (math.isfinite(fps) and fps > 0):
+        raise InputError(f"fps must be a positive finite number, got {fps}")
+    if not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"speed must be a positive finite number, got {speed}")
     width, height = int(size[0]), int(size[1])
     if ext == ".mp4":  # yuv420p wants even sides
         width, height = width + width % 2, height + height % 2
     if width < 64 or height < HEADER + 32:
         raise InputError(f"an animation needs at least 64 x {HEADER + 32} pixels, got {width} x {height}")
+    if width > MAX_SIDE or height > MAX_SIDE:
+        raise InputError(f"an animation is at most {MAX_SIDE} x {MAX_SIDE} pixels, got {width} x {height}")
     delay_cs = gif_delay_cs(fps) if ext == ".gif" else None
     scene = Scene.of(motion)
+    n = frame_count(scene.t, fps, speed)
+    if n > MAX_FRAMES[ext]:
+        raise InputError(f"{n:.4g} frames ({scene.t[-1] - scene.t[0]:g} s at {fps:g} fps, {speed:g}x real time): "
+                         f"a {ext[1:].upper()} has at most {MAX_FRAMES[ext]}; raise the speed or lower the fps")
     frames = animation_frames(scene.t, fps, speed)
     cam = make_camera(scene, frames, width, height)
     rate = "real time" if speed == 1 else f"{speed:g}x real time"
     painter = _Painter(scene, cam, title if title is not None else f"{scene.name} ({rate})")
     t0 = scene.t[0] if len(scene.t) else 0.0
     images = (painter.frame(k, int(f), f"t = {scene.t[f] - t0:5.2f} s") for k, f in enumerate(frames))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if ext == ".gif":
-        _write_gif(path, list(images), delay_cs)
-        delay = 10.0 * delay_cs
-    else:
-        _write_mp4(path, images, (width, height), fps)
-        delay = 1000.0 / fps
+    if ext == ".mp4":
+        require("imageio_ffmpeg", purpose="MP4")  # before the drawing
+    with atomic_write(path) as tmp:
+        if ext == ".gif":
+            _write_gif(tmp, list(images), delay_cs)
+            delay = 10.0 * delay_cs
+        else:
+            _write_mp4(tmp, images, (width, height), fps)
+            delay = 1000.0 / fps
     return Animation(path, frames, fps, speed, delay, cam)
 
 
 def _write_gif(path: Path, images: list, delay_cs: int) -> None:
-    from PIL import Image
+    Image = require("PIL.Image", purpose="animation")
 
     # One palette for every frame, taken from a few frames side by side.
     picks = images[:: max(1, len(images) // 6)][:6]
@@ -242,18 +261,16 @@ def _write_gif(path: Path, images: list, delay_cs: int) -> None:
         sheet.paste(im, (i * w, 0))
     pal = sheet.quantize(colors=96, method=Image.Quantize.MEDIANCUT)
     frames = [im.quantize(palette=pal, dither=Image.Dither.NONE) for im in images]
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=delay_cs * 10, loop=0,
+    frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], duration=delay_cs * 10, loop=0,
                    optimize=False, disposal=1)
 
 
 def _write_mp4(path: Path, images, size: tuple[int, int], fps: float) -> None:
-    try:
-        import imageio_ffmpeg
-    except ImportError:  # pragma: no cover - the render extra has it
-        raise InputError("MP4 needs imageio-ffmpeg: pip install 'tumble[render]'") from None
+    imageio_ffmpeg = require("imageio_ffmpeg", purpose="MP4")
+    # the container is named: the temporary file's name does not end in .mp4
     w = imageio_ffmpeg.write_frames(str(path), size, fps=fps, codec="libx264", pix_fmt_in="rgb24",
                                     pix_fmt_out="yuv420p", quality=7, macro_block_size=1,
-                                    ffmpeg_log_level="error", output_params=["-movflags", "+faststart"])
+                                    ffmpeg_log_level="error", output_params=["-movflags", "+faststart", "-f", "mp4"])
     w.send(None)
     try:
         for im in images:

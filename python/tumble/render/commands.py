@@ -5,28 +5,23 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from tumble.cli import U64_MAX, positive as _positive, whole
 from tumble.errors import InputError
 
 
-def _positive(x: str) -> float:
-    v = float(x)
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {x}")
-    return v
+#: The largest animation side, pixels.
+MAX_SIDE = 4096
 
-
-def _count(x: str) -> int:
-    v = int(x)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {x}")
-    return v
+_count = whole(1, U64_MAX, "a count")
 
 
 def _size(x: str) -> tuple[int, int]:
     try:
-        w, h = (int(v) for v in x.lower().split("x"))
+        w, h = (int(v, 10) for v in x.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"a size is WIDTHxHEIGHT in pixels, e.g. 720x400, not '{x}'") from None
+    if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
+        raise argparse.ArgumentTypeError(f"a size's sides must be 1 to {MAX_SIDE} pixels, got '{x}'")
     return w, h
 
 
@@ -121,6 +116,6 @@ def register(sub) -> None:
     p.add_argument("motion")
     p.add_argument("-o", "--output", help="the .html file (default: the motion's name with .html)")
     p.add_argument("--open", action="store_true", help="open it in the web browser")
-    p.add_argument("--ghosts", type=int, default=12,
+    p.add_argument("--ghosts", type=whole(0, U64_MAX, "a number of ghosts"), default=12,
                    help="search branches shown per stage for a motion planned with --trace (default 12; 0: none)")
     p.set_defaults(func=cmd_view)

@@ -38,6 +38,7 @@ from typing import Sequence
 import numpy as np
 
 from tumble.errors import InputError
+from tumble.resources import require, save_figure
 from tumble.render.scene import PALETTE, Scene, mix, nearest_frames, sample_times, terrain_outline
 
 #: Pixels between panels and around the edge; height of the title strip.
@@ -49,6 +50,8 @@ DPI = 100
 AUTO_WIDTH = 1600
 
 STILL_FORMATS = (".png", ".svg", ".pdf")
+#: The largest side of a still, pixels (matplotlib's raster limit is 2^16).
+MAX_PX = 60000
 
 
 @dataclass
@@ -94,9 +97,11 @@ def _check_format(path: Path) -> str:
 
 
 def _figure(layout: Layout):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
+    FigureCanvasAgg = require("matplotlib.backends.backend_agg", purpose="drawing").FigureCanvasAgg
+    Figure = require("matplotlib.figure", purpose="drawing").Figure
+    if layout.width > MAX_PX or layout.height > MAX_PX:
+        raise InputError(f"the picture would be {layout.width} x {layout.height} pixels, more than {MAX_PX} a side: "
+                         "use a smaller scale (or, for a film strip, fewer columns)")
     fig = Figure(figsize=(layout.width / DPI, layout.height / DPI), dpi=DPI, facecolor=PALETTE["background"])
     FigureCanvasAgg(fig)
     return fig
@@ -199,7 +204,7 @@ def film_layout(scene: Scene, *, every: float = 0.05, group: int = 8, columns: i
         spans.append((float(n[..., 0].min()), float(n[..., 0].max()), lo, float(n[..., 1].max())))
     w_world = max(x1 - x0 for x0, x1, _, _ in spans) + 2 * margin
     h_world = max(y1 - y0 for _, _, y0, y1 in spans) + 2 * margin
-    pw, ph = math.ceil(scale * w_world - 1e-9), math.ceil(scale * h_world - 1e-9)
+    pw, ph = _pixels(scale * w_world), _pixels(scale * h_world)
     if columns is None:
         columns = max(1, min(len(groups), (AUTO_WIDTH - GAP) // (pw + GAP)))
     elif columns < 1:
@@ -264,8 +269,8 @@ def strobe_layout(scenes: Sequence[Scene], *, scale: float | None = None, margin
         scale = min(250.0, max(60.0, STROBE_WIDTH / widest))
     if not scale > 0:
         raise InputError(f"scale must be positive, got {scale}")
-    widths = [math.ceil(scale * (x1 - x0 + 2 * margin) - 1e-9) for x0, x1, _, _ in spans]
-    ph = math.ceil(scale * (max(y1 - y0 for _, _, y0, y1 in spans) + 2 * margin) - 1e-9)
+    widths = [_pixels(scale * (x1 - x0 + 2 * margin)) for x0, x1, _, _ in spans]
+    ph = _pixels(scale * (max(y1 - y0 for _, _, y0, y1 in spans) + 2 * margin))
     origins = [(x0 - margin, y0 - margin) for x0, _, y0, _ in spans]
     return Layout(scale, max(widths), ph, 1, len(scenes), TITLE, origins, [[] for _ in scenes], widths)
 
@@ -330,7 +335,13 @@ def strobe(motions, path, *, every: float = 0.1, links: Sequence[str] | None = N
     return lay
 
 
+def _pixels(v: float) -> int:
+    """A length in whole pixels; InputError past MAX_PX (a scale far too large)."""
+    if not v <= MAX_PX:
+        raise InputError(f"a panel would be {v:.3g} pixels, more than {MAX_PX}: use a smaller scale")
+    return math.ceil(v - 1e-9)
+
+
 def _save(fig, path: Path, fmt: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
     meta = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}[fmt]
-    fig.savefig(path, format=fmt, dpi=DPI, facecolor=fig.get_facecolor(), metadata=meta)
+    save_figure(fig, path, format=fmt, dpi=DPI, facecolor=fig.get_facecolor(), metadata=meta)

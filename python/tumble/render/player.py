@@ -26,7 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
+from tumble.errors import InputError
+
 from tumble.render.scene import Scene
+from tumble.resources import write_atomic
 
 _ESCAPES = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028", "\u2029": "\\u2029"}
 
@@ -161,6 +164,7 @@ def write_player(motion, path, *, ghosts: int = 12) -> Path:
     'flip.html'
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(render_html(player_data(motion, ghosts=ghosts)), encoding="utf-8")
+    if ghosts < 0:
+        raise InputError(f"ghosts must be zero or more, got {ghosts}")
+    write_atomic(path, render_html(player_data(motion, ghosts=ghosts)))
     return path

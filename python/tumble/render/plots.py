@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from tumble.errors import InputError
+from tumble.resources import require, save_figure
 from tumble.render.scene import PALETTE
 
 KINDS = ("controls", "progress", "energy", "contacts")
@@ -123,8 +124,6 @@ def contacts(ax, motion) -> None:
 def plot(motion, what: str, path, *, size: tuple[float, float] | None = None, dpi: int = 120) -> Path:
     """Draw one plot (``what`` in controls, progress, energy, contacts, all) into ``path``
     (.png, .svg or .pdf). ``progress`` also takes a list of motions, drawn together."""
-    from matplotlib.figure import Figure
-
     path = Path(path)
     if isinstance(motion, (list, tuple)):
         if what != "progress" and len(motion) > 1:
@@ -140,6 +139,7 @@ def plot(motion, what: str, path, *, size: tuple[float, float] | None = None, dp
             raise InputError(f"no plot '{what}' (plots: {', '.join(KINDS)}, all)")
     if size is None:
         size = (12.0, 7.5) if what == "all" else (8.0, 3.6 if what != "contacts" else 2.0 + 0.35 * len(first.contact_names))
+    Figure = require("matplotlib.figure", purpose="plotting").Figure
     fig = Figure(figsize=size, dpi=dpi, layout="constrained")
     axes = fig.subplots(2, 2).ravel() if what == "all" else [fig.add_subplot()]
     draw = {"controls": controls, "progress": progress, "energy": energy, "contacts": contacts}
@@ -148,7 +148,6 @@ def plot(motion, what: str, path, *, size: tuple[float, float] | None = None, dp
         for s in ("top", "right"):
             if k != "progress" or s == "top":
                 ax.spines[s].set_visible(False)
-    path.parent.mkdir(parents=True, exist_ok=True)
     meta = {".png": {"Software": None}, ".svg": {"Date": None}, ".pdf": {"CreationDate": None}}[ext]
-    fig.savefig(path, dpi=dpi, metadata=meta)
+    save_figure(fig, path, format=ext[1:], dpi=dpi, metadata=meta)
     return path

@@ -21,6 +21,8 @@ from functools import cached_property
 
 import numpy as np
 
+from tumble.errors import InputError
+
 #: Colours (RGB hex) shared by the film strips, animations, plots and the player.
 PALETTE = {
     "background": "#ffffff",
@@ -215,12 +217,21 @@ def terrain_outline(terrain, x0: float, x1: float) -> np.ndarray:
     return np.array([(x0, terrain.height(x0)), *inner, (x1, terrain.height(x1))], dtype=np.float64)
 
 
+#: The most poses one picture draws.
+MAX_POSES = 20_000
+
+
 def sample_times(t: np.ndarray, every: float) -> np.ndarray:
-    """Frame indices nearest to t[0], t[0] + every, ... up to the last frame."""
+    """Frame indices nearest to t[0], t[0] + every, ... up to the last frame (at most
+    MAX_POSES of them, else an InputError)."""
     t = np.asarray(t, dtype=np.float64)
     if len(t) == 0:
         return np.zeros(0, dtype=np.int64)
-    n = int(np.floor((t[-1] - t[0]) / every + 1e-9)) + 1
+    span = float(t[-1] - t[0]) / every
+    if not span + 1 <= MAX_POSES:
+        raise InputError(f"a pose every {every:g} s over {t[-1] - t[0]:g} s is {span + 1:.3g} poses, "
+                         f"more than {MAX_POSES}: draw them less often")
+    n = int(np.floor(span + 1e-9)) + 1
     return nearest_frames(t, t[0] + every * np.arange(n))
 
 
