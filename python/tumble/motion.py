@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import io
 import json
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from tumble import _core
-from tumble.errors import MotionError
-from tumble.resources import PathLike
+from tumble.errors import MotionError, TumbleError
+from tumble.resources import PathLike, write_atomic
 
 FORMAT = "tumble-motion"
 VERSION = 1
@@ -45,6 +46,8 @@ class Motion:
         self.contact = np.asarray(contact, dtype=bool).reshape(len(self.t), -1)
         self._task: _core.Task | None = None
         self._measures = None
+        #: The file it was loaded from (None for a motion just planned).
+        self.path: Path | None = None
 
     # -- metadata ---------------------------------------------------------------------------
     @property
@@ -160,7 +163,8 @@ class Motion:
         return json.dumps(self.to_dict(), allow_nan=False, separators=(",", ":"))
 
     def save(self, path: PathLike) -> Path:
-        """Write to ``.json`` (default) or ``.npz``, by the file's extension."""
+        """Write to ``.json`` (default) or ``.npz``, by the file's extension. The write is
+        atomic: `path` holds its old content or the whole new file, never part of one."""
         p = Path(path)
         if p.suffix == ".npz":
             meta = json.dumps(self.meta, allow_nan=False)
@@ -169,57 +173,337 @@ class Motion:
                 buf, metadata=np.array(meta), t=self.t, q=self.q, qd=self.qd, targets=self.targets,
                 contact=self.contact, inputs=self.input_array,
             )
-            p.write_bytes(buf.getvalue())
+            write_atomic(p, buf.getvalue())
         else:
-            p.write_text(self.to_json(), encoding="utf-8")
+            write_atomic(p, self.to_json())
         return p
 
     @classmethod
     def load(cls, path: PathLike) -> "Motion":
-        """Read a motion file (``.json`` or ``.npz``)."""
+        """Read a motion file (``.json`` or ``.npz``). Anything wrong with it (unreadable,
+        truncated, not a motion file, a newer format version, missing or malformed fields,
+        non-finite numbers, a task that does not load) is a :class:`MotionError` naming the file."""
         p = Path(path)
+        if p.is_dir():
+            raise MotionError(f"{p}: is a directory, not a motion file")
         try:
             data = p.read_bytes()
         except OSError as e:
             raise MotionError(f"{p}: cannot read: {e.strerror or e}") from None
-        if p.suffix == ".npz" or data[:2] == b"PK":
+        if not data:
+            raise MotionError(f"{p}: empty file, not a motion file")
+        if data[:2] == b"PK":
+            meta, arrays = _read_npz(data, p)
+        elif p.suffix == ".npz":
+            raise MotionError(f"{p}: not an NPZ motion file (not a zip archive)")
+        else:
             try:
-                z = np.load(io.BytesIO(data), allow_pickle=False)
-                meta = json.loads(str(z["metadata"]))
-                _check_version(meta, p)
-                return cls(meta, z["t"], z["q"], z["qd"], z["targets"], z["contact"])
-            except MotionError:
-                raise
-            except Exception as e:  # noqa: BLE001 - any malformed archive
-                raise MotionError(f"{p}: not a tumble NPZ motion file: {e}") from None
-        try:
-            d = json.loads(data.decode("utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError) as e:
-            raise MotionError(f"{p}: not a JSON motion file: {e}") from None
-        return cls.from_dict(d, p)
+                d = json.loads(data.decode("utf-8"), parse_constant=_no_constant)
+            except UnicodeDecodeError:
+                raise MotionError(f"{p}: not a motion file (neither UTF-8 JSON nor NPZ)") from None
+            except json.JSONDecodeError as e:
+                what = "truncated" if e.pos >= len(e.doc.rstrip()) else "not valid JSON"
+                raise MotionError(f"{p}: {what} (line {e.lineno} column {e.colno}: {e.msg})") from None
+            except (ValueError, RecursionError) as e:
+                raise MotionError(f"{p}: not valid JSON: {e}") from None
+            return cls.from_dict(d, p)
+        return cls._checked(meta, arrays, p)
 
     @classmethod
     def from_dict(cls, d: Any, where: Any = "<motion>") -> "Motion":
+        """A motion from a motion file's JSON object (checked as :meth:`load` does)."""
         if not isinstance(d, dict):
-            raise MotionError(f"{where}: a motion file is a JSON object")
+            raise MotionError(f"{where}: not a motion file (a motion file is a JSON object)")
         _check_version(d, where)
+        fr = d.get("frames")
+        if not isinstance(fr, dict):
+            raise MotionError(f"{where}: frames: missing or not an object")
+        meta = {k: v for k, v in d.items() if k != "frames"}
+        meta["frames"] = {k: v for k, v in fr.items() if k not in ARRAYS}
+        arrays = {}
+        for k in ARRAYS:
+            if k not in fr:
+                raise MotionError(f"{where}: frames.{k}: missing")
+            arrays[k] = fr[k]
+        return cls._checked(meta, arrays, where)
+
+    @classmethod
+    def _checked(cls, meta: dict, arrays: dict, where: Any) -> "Motion":
+        c = _Checker(where)
+        arr = c.motion(meta, arrays)
+        m = cls(meta, arr["t"], arr["q"], arr["qd"], arr["targets"], arr["contact"])
+        m.path = where if isinstance(where, Path) else None
+        # The task it carries must load and agree with the figure and inputs it describes.
         try:
-            fr = d["frames"]
-            meta = {k: v for k, v in d.items() if k != "frames"}
-            meta["frames"] = {k: v for k, v in fr.items() if k not in ("t", "q", "qd", "targets", "contact")}
-            return cls(meta, fr["t"], fr["q"], fr["qd"], fr["targets"], fr["contact"])
-        except (KeyError, TypeError, ValueError) as e:
-            raise MotionError(f"{where}: malformed motion file: missing or bad {e}") from None
+            task = m.task
+        except MotionError:
+            raise
+        except TumbleError as e:
+            raise MotionError(f"{where}: the task it carries does not load: {e}") from None
+        c.agrees(meta, task)
+        return m
+
+
+#: The per-frame arrays of a motion file.
+ARRAYS = ("t", "q", "qd", "targets", "contact")
+STATUSES = ("complete", "budget_exhausted", "interrupted", "infeasible")
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not allowed in a motion file")
+
+
+def _read_npz(data: bytes, p: Path) -> tuple[dict, dict]:
+    """(metadata, arrays) of an NPZ motion file; a broken archive is a MotionError."""
+    try:
+        z = np.load(io.BytesIO(data), allow_pickle=False)
+    except Exception as e:  # noqa: BLE001 - numpy raises many kinds for a broken archive
+        raise MotionError(f"{p}: truncated or corrupted NPZ archive ({_reason(e)})") from None
+    if not isinstance(z, np.lib.npyio.NpzFile):
+        raise MotionError(f"{p}: not an NPZ motion file (a single array, not an archive)")
+    with z:
+        missing = [k for k in ("metadata", *ARRAYS) if k not in z.files]
+        if missing:
+            raise MotionError(f"{p}: not a tumble NPZ motion file: no array {', '.join(missing)}")
+        try:
+            raw = z["metadata"]
+            arrays = {k: z[k] for k in ARRAYS}
+        except Exception as e:  # noqa: BLE001 - truncated or corrupted members
+            raise MotionError(f"{p}: corrupted NPZ motion file ({_reason(e)})") from None
+    if raw.shape != () or raw.dtype.kind != "U":
+        raise MotionError(f"{p}: metadata: expected a JSON string")
+    try:
+        meta = json.loads(str(raw), parse_constant=_no_constant)
+    except (ValueError, RecursionError) as e:
+        raise MotionError(f"{p}: metadata: not valid JSON ({_reason(e)})") from None
+    if not isinstance(meta, dict):
+        raise MotionError(f"{p}: metadata: expected a JSON object")
+    _check_version(meta, p)
+    if not isinstance(meta.get("frames"), dict):
+        raise MotionError(f"{p}: frames: missing or not an object")
+    return meta, arrays
+
+
+def _reason(e: BaseException) -> str:
+    return f"{type(e).__name__}: {e}".splitlines()[0][:200]
 
 
 def _check_version(d: dict, where: Any) -> None:
     if d.get("format") != FORMAT:
-        raise MotionError(f"{where}: not a tumble motion file (format is {d.get('format')!r})")
+        raise MotionError(f"{where}: not a tumble motion file (format is {_short(d.get('format'))})")
     v = d.get("version")
+    if _is_int(v) and v > VERSION:
+        raise MotionError(
+            f"{where}: motion format version {v} is not supported by this tumble (reads version {VERSION}): "
+            "the file is from a newer tumble; upgrade tumble to read it")
     if v != VERSION:
         raise MotionError(
-            f"{where}: motion format version {v!r} is not supported by this tumble (reads version {VERSION})"
-        )
+            f"{where}: motion format version {_short(v)} is not supported by this tumble (reads version {VERSION})")
+
+
+def _short(v: Any) -> str:
+    r = repr(v)
+    return r if len(r) <= 40 else r[:37] + "..."
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v: Any) -> bool:
+    """A finite JSON number (not a bool)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer beyond any float
+        return False
+
+
+class _Checker:
+    """Checks a motion file's fields; each problem is a MotionError naming the file and field."""
+
+    def __init__(self, where: Any) -> None:
+        self.where = where
+
+    def fail(self, field: str, what: str):
+        raise MotionError(f"{self.where}: {field}: {what}")
+
+    def get(self, d: dict, key: str, field: str) -> Any:
+        if not isinstance(d, dict):
+            self.fail(field.rsplit(".", 1)[0], "expected an object")
+        if key not in d:
+            self.fail(field, "missing")
+        return d[key]
+
+    def obj(self, d: dict, key: str, field: str) -> dict:
+        v = self.get(d, key, field)
+        if not isinstance(v, dict):
+            self.fail(field, f"expected an object, got {_short(v)}")
+        return v
+
+    def string(self, d: dict, key: str, field: str) -> str:
+        v = self.get(d, key, field)
+        if not isinstance(v, str):
+            self.fail(field, f"expected a string, got {_short(v)}")
+        return v
+
+    def names(self, d: dict, key: str, field: str) -> list[str]:
+        v = self.get(d, key, field)
+        if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+            self.fail(field, f"expected a list of names, got {_short(v)}")
+        return v
+
+    def number(self, d: dict, key: str, field: str, positive: bool = False) -> float:
+        v = self.get(d, key, field)
+        if not _is_num(v) or (positive and not v > 0):
+            self.fail(field, f"expected a {'positive' if positive else 'finite'} number, got {_short(v)}")
+        return float(v)
+
+    def count(self, d: dict, key: str, field: str, least: int = 0) -> int:
+        v = self.get(d, key, field)
+        if not _is_int(v) or v < least:
+            self.fail(field, f"expected a whole number >= {least}, got {_short(v)}")
+        return v
+
+    def array(self, v: Any, field: str, shape: tuple, kind: str = "f") -> np.ndarray:
+        """An array of `shape` (None: any length) of finite numbers (kind "f") or 0/1 ("b")."""
+        try:
+            a = np.asarray(v)
+        except (ValueError, TypeError, OverflowError):
+            self.fail(field, "not a rectangular array of numbers")
+        if a.dtype.kind not in "biuf" or (a.dtype.kind == "b" and kind == "f"):
+            got = "strings" if a.dtype.kind in "US" else f"a {a.dtype} array"
+            self.fail(field, f"expected numbers, got {got}")
+        want = tuple("N" if n is None else n for n in shape)
+        if a.ndim != len(shape) or any(n is not None and n != m for n, m in zip(shape, a.shape)):
+            self.fail(field, f"expected shape {want}, got {a.shape}")
+        if kind == "f":
+            a = a.astype(np.float64)
+            if not np.all(np.isfinite(a)):
+                self.fail(field, "holds NaN or infinite values")
+        elif a.size and not np.all((a == 0) | (a == 1)):
+            self.fail(field, "expected 0 or 1 values")
+        return a
+
+    def input(self, v: Any, field: str, n_targets: int, n_primitives: int) -> None:
+        if not isinstance(v, dict) or len(v) != 1 or not ({"targets", "primitive"} & v.keys()):
+            self.fail(field, f"expected {{\"targets\": [...]}} or {{\"primitive\": k}}, got {_short(v)}")
+        if "primitive" in v:
+            k = v["primitive"]
+            if not n_primitives:
+                self.fail(field, "a primitive input, but the task has no primitives")
+            if not _is_int(k) or not 0 <= k < n_primitives:
+                self.fail(field, f"primitive must be 0 to {n_primitives - 1}, got {_short(k)}")
+        else:
+            u = v["targets"]
+            if n_primitives:
+                self.fail(field, "targets, but the task's inputs are primitives")
+            if not isinstance(u, list) or len(u) != n_targets or not all(_is_num(x) for x in u):
+                self.fail(field, f"expected {n_targets} finite target(s), got {_short(u)}")
+
+    def motion(self, meta: dict, arrays: dict) -> dict[str, np.ndarray]:
+        task = self.obj(meta, "task", "task")
+        for k in ("name", "file", "source"):
+            self.string(task, k, f"task.{k}")
+        fig = self.obj(task, "figure", "task.figure")
+        self.string(fig, "label", "task.figure.label")
+        self.string(fig, "source", "task.figure.source")
+        ter = self.get(task, "terrain", "task.terrain")
+        if ter is not None:
+            if not isinstance(ter, dict):
+                self.fail("task.terrain", f"expected an object or null, got {_short(ter)}")
+            self.string(ter, "label", "task.terrain.label")
+            if ter.get("source") is not None:
+                self.string(ter, "source", "task.terrain.source")
+        joints = self.names(task, "input_joints", "task.input_joints")
+        prims = self.names(task, "primitives", "task.primitives")
+        settings = self.obj(task, "settings", "task.settings")
+        self.number(settings, "dt", "task.settings.dt", positive=True)
+        self.number(settings, "stage", "task.settings.stage", positive=True)
+        figure = self.obj(meta, "figure", "figure")
+        coords = self.names(figure, "coord_names", "figure.coord_names")
+        fjoints = self.names(figure, "joint_names", "figure.joint_names")
+        self.names(figure, "point_names", "figure.point_names")
+        contacts = self.names(figure, "contact_names", "figure.contact_names")
+        plan = self.obj(meta, "plan", "plan")
+        if self.get(plan, "status", "plan.status") not in STATUSES:
+            self.fail("plan.status", f"expected one of {', '.join(STATUSES)}, got {_short(plan['status'])}")
+        inputs = self.get(meta, "inputs", "inputs")
+        if not isinstance(inputs, list):
+            self.fail("inputs", f"expected a list, got {_short(inputs)}")
+        for i, inp in enumerate(inputs):
+            self.input(inp, f"inputs[{i}]", len(joints), len(prims))
+        starts = meta.get("stage_starts", [])
+        if not isinstance(starts, list) or not all(_is_num(x) for x in starts):
+            self.fail("stage_starts", f"expected a list of times, got {_short(starts)}")
+        stats = self.obj(meta, "stats", "stats")
+        depths = stats.get("trial_depths", [])
+        if not isinstance(depths, list) or not all(_is_int(x) and x >= 0 for x in depths):
+            self.fail("stats.trial_depths", "expected a list of whole numbers >= 0")
+        frames = meta["frames"]
+        self.number(frames, "fps", "frames.fps", positive=True)
+        self.count(frames, "every", "frames.every", least=1)
+        self.count(frames, "steps", "frames.steps")
+        if meta.get("trace") is not None:
+            self.trace(meta["trace"], len(joints), len(prims), len(self.get(task, "prune", "task.prune") or []))
+        t = self.array(arrays["t"], "frames.t", (None,))
+        if len(t) == 0:
+            self.fail("frames.t", "no frames")
+        if np.any(np.diff(t) <= 0):
+            self.fail("frames.t", "times must increase")
+        n = len(t)
+        return {
+            "t": t,
+            "q": self.array(arrays["q"], "frames.q", (n, len(coords))),
+            "qd": self.array(arrays["qd"], "frames.qd", (n, len(coords))),
+            "targets": self.array(arrays["targets"], "frames.targets", (n, len(fjoints))),
+            "contact": self.array(arrays["contact"], "frames.contact", (n, len(contacts)), kind="b"),
+        }
+
+    def trace(self, tr: Any, n_targets: int, n_primitives: int, n_clauses: int) -> None:
+        """The search trace the player's ghost branches replay: every parent is the start (0)
+        or a node an earlier trial made, so following parents always ends at the start."""
+        if not isinstance(tr, dict) or not isinstance(tr.get("trials"), list):
+            self.fail("trace", "expected an object with a list of trials")
+        made = {0}
+        for i, t in enumerate(tr["trials"]):
+            f = f"trace.trials[{i}]"
+            self.count(t, "trial", f"{f}.trial")
+            parent = self.count(t, "parent", f"{f}.parent")
+            self.count(t, "parent_depth", f"{f}.parent_depth")
+            if parent not in made:
+                self.fail(f"{f}.parent", f"node {parent} is made by no earlier trial")
+            self.input(self.get(t, "input", f"{f}.input"), f"{f}.input", n_targets, n_primitives)
+            out = self.obj(t, "outcome", f"{f}.outcome")
+            kind = self.get(out, "kind", f"{f}.outcome.kind")
+            if kind == "survived":
+                child = self.count(out, "child", f"{f}.outcome.child", least=1)
+                if child in made:
+                    self.fail(f"{f}.outcome.child", f"node {child} is made twice")
+                made.add(child)
+                if out.get("score") is not None and not _is_num(out["score"]):
+                    self.fail(f"{f}.outcome.score", f"expected a number, got {_short(out['score'])}")
+            elif kind == "pruned":
+                k = self.get(out, "clause", f"{f}.outcome.clause")
+                if not _is_int(k) or not 0 <= k < n_clauses:
+                    self.fail(f"{f}.outcome.clause", f"expected a clause number below {n_clauses}, got {_short(k)}")
+            elif kind != "failed":
+                self.fail(f"{f}.outcome.kind", f"expected survived, pruned or failed, got {_short(kind)}")
+
+    def agrees(self, meta: dict, task: _core.Task) -> None:
+        """The names the file lists are those of the task it carries."""
+        fig = task.figure
+        for key, have in (("coord_names", fig.coord_names), ("joint_names", fig.joint_names),
+                          ("point_names", fig.point_names), ("contact_names", fig.contact_names)):
+            if meta["figure"][key] != list(have):
+                self.fail(f"figure.{key}", f"{_short(meta['figure'][key])} is not the carried figure's {_short(list(have))}")
+        for key, have in (("input_joints", task.input_joints), ("primitives", task.primitives)):
+            if meta["task"][key] != list(have):
+                self.fail(f"task.{key}", f"{_short(meta['task'][key])} is not the carried task's {_short(list(have))}")
+        prune = meta["task"].get("prune")
+        if prune is not None and len(prune) != len(task.prune):
+            self.fail("task.prune", f"{len(prune)} clauses, the carried task has {len(task.prune)}")
 
 
 def frame_rows(n_steps: int, every: int) -> np.ndarray:
