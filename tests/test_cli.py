@@ -4,10 +4,12 @@
 from __future__ import annotations
 
 import json
+import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -43,7 +45,9 @@ def test_plan_writes_a_motion_and_a_summary(tmp_path):
 
 
 def test_python_dash_m_and_the_entry_point_agree(tmp_path):
-    r = subprocess.run(["tumble", "tasks"], capture_output=True, text=True)
+    # the entry point installed beside this Python (the venv's bin/, on PATH or not)
+    exe = shutil.which("tumble", path=str(Path(sys.executable).parent)) or "tumble"
+    r = subprocess.run([exe, "tasks"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout == run("tasks").stdout
 
 

@@ -1,49 +1,124 @@
 """The ``tumble`` command line.
 
 Exit status: 0 success, 1 a check failed (replay), 2 bad input, 3 plan incomplete (the partial
-motion is still written), 130 interrupted.
+motion is still written), 130 interrupted, 141 the reader of stdout went away (a broken pipe).
+
+Every bad input, an argument or a file, is one line on stderr, ``tumble: error: ...``, naming
+what is wrong and where, and exit status 2; never a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import json
+import math
+import os
+import signal
 import sys
 from pathlib import Path
+from typing import Callable, Iterator
 
-EXIT_OK, EXIT_CHECK, EXIT_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_OK, EXIT_CHECK, EXIT_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_PIPE = 0, 1, 2, 3, 130, 141
 
 #: Modules that add subcommands: each has ``register(subparsers)``; a command's function takes
 #: the parsed arguments and returns an exit status.
 COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.commands", "tumble.terrain_gen", "tumble.bench"]
 
+#: The largest seed (seeds are unsigned 64-bit) and trial budget.
+U64_MAX = 2**64 - 1
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit status 2
-        self.print_usage(sys.stderr)
-        print(f"tumble: error: {message}", file=sys.stderr)
+        print(f"tumble: error: {message} (see '{self.prog} --help')", file=sys.stderr)
         raise SystemExit(EXIT_INPUT)
 
 
-def _positive(x: str) -> float:
-    v = float(x)
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {x}")
+# -- argument types: every numeric argument of every subcommand is parsed by one of these ------
+
+def whole(least: int = 0, most: int = U64_MAX, what: str = "a whole number") -> Callable[[str], int]:
+    """An argument type: a whole number in [least, most]."""
+
+    def parse(x: str) -> int:
+        try:
+            v = int(x, 10)
+        except ValueError:
+            v = None
+        if v is None or not least <= v <= most:
+            raise argparse.ArgumentTypeError(f"{what} must be a whole number from {least} to {most}, got '{x}'")
+        return v
+
+    parse.__name__ = what
+    return parse
+
+
+#: A seed: an unsigned 64-bit integer.
+seed = whole(0, U64_MAX, "a seed")
+#: A trial budget: zero or more, unsigned 64-bit.
+trials = whole(0, U64_MAX, "a trial budget")
+
+
+def positive(x: str) -> float:
+    """An argument type: a positive finite number."""
+    try:
+        v = float(x)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got '{x}'")
     return v
+
+
+_positive = positive  # the old name
+
+
+@contextlib.contextmanager
+def _sigint_deferred() -> Iterator[list]:
+    """Hold Ctrl-C while the block runs (the block's work, a file being written, is not lost);
+    the list it yields is non-empty when one arrived."""
+    got: list = []
+    try:
+        old = signal.signal(signal.SIGINT, lambda *_: got.append(True))
+    except ValueError:  # not the main thread: nothing to hold
+        yield got
+        return
+    try:
+        yield got
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _writable(out: Path) -> None:
+    """An InputError now if `out` cannot be written (a directory, or a folder not writable)."""
+    from tumble.errors import InputError
+
+    if out.is_dir():
+        raise InputError(f"{out}: is a directory, not a file to write")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"{out}: cannot write: {e.strerror or e}") from None
+    if not os.access(out.parent, os.W_OK):
+        raise InputError(f"{out}: cannot write: the folder is not writable")
 
 
 def cmd_plan(a: argparse.Namespace) -> int:
     import tumble
 
     task = tumble.load_task(a.task)
+    out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
+    _writable(out)  # before the planning, not after
     p = tumble.plan(task, seconds=a.seconds, seed=a.seed, trials=a.trials, time_limit=a.time_limit,
                     trace=a.trace, progress=not a.quiet and sys.stderr.isatty() or a.progress)
-    out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    p.motion.save(out)
-    print(p.summary())
-    print(f"wrote {out}")
+    # What was planned is written even if Ctrl-C comes again while it is written.
+    with _sigint_deferred() as interrupted:
+        p.motion.save(out)
+        print(p.summary())
+        print(f"wrote {out}")
+    if interrupted:
+        return EXIT_INTERRUPTED
     if p.status == "complete":
         return EXIT_OK
     return EXIT_INTERRUPTED if p.status == "interrupted" else EXIT_INCOMPLETE
@@ -108,10 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plan", help="plan a motion for a task and write it")
     p.add_argument("task", help="a built-in task name (see `tumble tasks`) or a task .toml file")
-    p.add_argument("--seconds", type=_positive, default=None, help="motion length to plan, s (default: the task's)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--trials", type=int, default=None, help="trial budget")
-    p.add_argument("--time-limit", type=_positive, default=None, help="wall-clock budget, s")
+    p.add_argument("--seconds", type=positive, default=None, help="motion length to plan, s (default: the task's)")
+    p.add_argument("--seed", type=seed, default=0, help=f"random seed, 0 to {U64_MAX} (default 0)")
+    p.add_argument("--trials", type=trials, default=None, help="trial budget")
+    p.add_argument("--time-limit", type=positive, default=None, help="wall-clock budget, s")
     p.add_argument("--trace", action="store_true", help="record every trial (for the viewer)")
     p.add_argument("-o", "--output", help="motion file to write (.json or .npz)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -147,11 +222,25 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except TumbleError as e:
-        print(f"tumble: error: {e}", file=sys.stderr)
+        print(f"tumble: error: {_one_line(e)}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("tumble: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # `tumble ... | head`: the reader left; say nothing more (stdout now goes nowhere)
+        with contextlib.suppress(OSError, ValueError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_PIPE
+    except OSError as e:  # a file that cannot be read or written, not caught nearer
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"tumble: error: {where}{e.strerror or e}", file=sys.stderr)
+        return EXIT_INPUT
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split("\n"))
 
 
 if __name__ == "__main__":

@@ -30,6 +30,8 @@ from tumble.resources import PathLike, builtin_source
 PIT_FLOOR = -5.0
 #: Walkable heights of a generated course stay within [LOW, HIGH], m.
 LOW, HIGH = -0.3, 0.5
+#: The longest course generated, m.
+MAX_LENGTH = 10_000.0
 
 
 def _features(rng: random.Random, length: float) -> list[tuple[float, float]]:
@@ -78,8 +80,8 @@ def _features(rng: random.Random, length: float) -> list[tuple[float, float]]:
 def generate(seed: int, length: float = 6.0) -> str:
     """The TOML source of a rugged course from `seed`: about `length` m of steps, slopes, pits
     and humps between level treads. The same seed always gives the same course."""
-    if not length > 0:
-        raise TerrainError(f"a course length must be positive, got {length}")
+    if not (math.isfinite(length) and 0 < length <= MAX_LENGTH):
+        raise TerrainError(f"a course length must be positive and at most {MAX_LENGTH:g} m, got {length}")
     rng = random.Random(seed)
     pts = _features(rng, length)
     rows = ",\n".join(f"  [{x:g}, {y:g}]" for x, y in pts)
@@ -102,8 +104,12 @@ def points_to_toml(points: list[tuple[float, float]], name: str, description: st
 
 def read_points(text: str, where: str = "<points>") -> list[tuple[float, float]]:
     """(x, y) pairs from plain text: one point a line, "x y" or "x, y" (CSV); blank lines,
-    `#` comments and a header line of words are skipped."""
-    pts = []
+    `#` comments and a header line of words are skipped. Every problem is a TerrainError
+    naming the file and line: an empty file, no points, a line that is not two numbers, a
+    number that is not finite, x going back."""
+    if not text.strip():
+        raise TerrainError(f"{where}: empty file: expected one point 'x y' a line")
+    pts: list[tuple[float, float]] = []
     for n, line in enumerate(text.splitlines(), 1):
         s = line.split("#", 1)[0].strip()
         if not s:
@@ -114,13 +120,23 @@ def read_points(text: str, where: str = "<points>") -> list[tuple[float, float]]
         except ValueError:
             if not pts and all(p.isidentifier() for p in parts):
                 continue  # a header such as "x,y"
-            raise TerrainError(f"{where}:{n}: expected two numbers 'x y', got {line.strip()!r}") from None
+            raise TerrainError(f"{where}:{n}: expected two numbers 'x y', got {_clip(line.strip())}") from None
         if len(vals) != 2:
-            raise TerrainError(f"{where}:{n}: expected two numbers 'x y', got {len(vals)}")
-        pts.append((vals[0], vals[1]))
+            raise TerrainError(f"{where}:{n}: expected two numbers 'x y', got {len(vals)}: {_clip(line.strip())}")
+        x, y = vals
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise TerrainError(f"{where}:{n}: a point must be finite, got {_clip(line.strip())}")
+        if pts and x < pts[-1][0]:
+            raise TerrainError(f"{where}:{n}: x goes back, from {pts[-1][0]:g} to {x:g}: x must never decrease "
+                               "(a wall is two points at one x)")
+        pts.append((x, y))
     if not pts:
-        raise TerrainError(f"{where}: no points")
+        raise TerrainError(f"{where}: no points: expected one point 'x y' a line")
     return pts
+
+
+def _clip(s: str, n: int = 60) -> str:
+    return repr(s if len(s) <= n else s[: n - 3] + "...")
 
 
 def course_source(name_or_path: PathLike) -> tuple[str, str]:
@@ -132,12 +148,22 @@ def course_source(name_or_path: PathLike) -> tuple[str, str]:
         src = builtin_source("terrains", s)
         if src is not None:
             return s, src
-        raise TerrainError(f"no built-in terrain or file named '{s}'")
+        if p.is_dir():
+            raise TerrainError(f"{p}: is a directory, not a course file")
+        if p.exists():
+            raise TerrainError(f"{p}: not a regular file")
+        from tumble.resources import builtin_names
+
+        raise TerrainError(f"no built-in terrain or file named '{s}' (built-ins: {', '.join(builtin_names('terrains'))})")
     try:
         text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise TerrainError(f"{p}: cannot read: {e}") from None
+    except UnicodeDecodeError:
+        raise TerrainError(f"{p}: not a text file (not UTF-8)") from None
+    except OSError as e:
+        raise TerrainError(f"{p}: cannot read: {e.strerror or e}") from None
     if p.suffix == ".toml":
+        if not text.strip():
+            raise TerrainError(f"{p}: empty file: expected a terrain (name and points)")
         return str(p), text
     return str(p), points_to_toml(read_points(text, str(p)), p.stem, f"drawn in {p.name}")
 
@@ -166,17 +192,18 @@ def task_on(task: _core.Task | PathLike, course: PathLike) -> _core.Task:
 # -- the command line ---------------------------------------------------------------------
 
 def cmd_terrain(a) -> int:
+    from tumble.resources import write_atomic
+
     if a.points is not None:
         label, src = course_source(a.points)
     elif a.seed is not None:
-        src = generate(a.seed, a.length)
+        label, src = f"<rugged course of seed {a.seed}>", generate(a.seed, a.length)
     else:
         raise TerrainError("give --seed N to generate a course, or --points FILE to convert a drawn one")
-    course_terrain(src)
+    course_terrain(src, label)  # a broken course fails here, naming its file
     if a.output:
         out = Path(a.output)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(src, encoding="utf-8")
+        write_atomic(out, src)
         t = course_terrain(src, str(out))
         print(f"wrote {out}: {t.name}, {len(t.points)} points, ends at x = {t.points[-1][0]:g}")
     else:
@@ -196,12 +223,15 @@ def _plan_with_terrain(original):
 
 
 def register(sub) -> None:
+    from tumble import cli
+
     p = sub.add_parser("terrain", help="generate a rugged course from a seed, or convert a drawn one",
                        description="Write a terrain TOML file for Luxo's courses (docs/luxo.md): a rugged course "
                                    "generated from a seed, or a course drawn as a text file of 'x y' points. "
                                    "Plan across it with `tumble plan luxo --terrain FILE`.")
-    p.add_argument("--seed", type=int, default=None, help="generate the rugged course of this seed")
-    p.add_argument("--length", type=float, default=6.0, help="length of a generated course, m (default 6)")
+    p.add_argument("--seed", type=cli.seed, default=None, help="generate the rugged course of this seed")
+    p.add_argument("--length", type=cli.positive, default=6.0,
+                   help=f"length of a generated course, m (default 6, at most {MAX_LENGTH:g})")
     p.add_argument("--points", metavar="FILE", default=None, help="convert a text/CSV file of 'x y' points")
     p.add_argument("-o", "--output", help="file to write (default: print to stdout)")
     p.set_defaults(func=cmd_terrain)

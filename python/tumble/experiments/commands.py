@@ -11,13 +11,6 @@ FULL_SEEDS = list(range(1, 11))
 QUICK_SEEDS = [1, 2, 3]
 
 
-def _count(x: str) -> int:
-    v = int(x)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {x}")
-    return v
-
-
 def cmd_reproduce(a: argparse.Namespace) -> int:
     from tumble.experiments import Context, run_all
     from tumble.experiments.report import VERDICT, claims_of, write
@@ -38,6 +31,8 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
+    from tumble.cli import whole
+
     p = sub.add_parser("reproduce", help="run the paper's experiments over 10 seeds and write a report",
                        description="Plan every experiment of the paper's Section 4 on 10 seeds, analyse the motions and "
                                    "write report.md and report.html (one row per claim, Figures 9 and 11, the "
@@ -45,6 +40,6 @@ def register(sub) -> None:
                                    "does not hold.")
     p.add_argument("--quick", action="store_true", help="3 seeds and shorter motions (about a minute); for tests")
     p.add_argument("-o", "--output", default="reproduction", help="folder to write into (default reproduction/)")
-    p.add_argument("--seeds", type=_count, default=None, help="use seeds 1..N instead")
+    p.add_argument("--seeds", type=whole(1, 10_000, "a number of seeds"), default=None, help="use seeds 1..N instead")
     p.add_argument("--only", action="append", metavar="EXPERIMENT", help="run only this experiment (repeatable)")
     p.set_defaults(func=cmd_reproduce)
