@@ -42,8 +42,12 @@ def read_source(kind: str, name_or_path: PathLike, error: type[Exception]) -> tu
     if path.is_file():
         try:
             return path.read_text(encoding="utf-8"), str(path)
-        except (OSError, UnicodeDecodeError) as e:
-            raise error(f"{path}: cannot read: {e}") from None
+        except UnicodeDecodeError:
+            raise error(f"{path}: not a text file (not UTF-8)") from None
+        except OSError as e:
+            raise error(f"{path}: cannot read: {e.strerror or e}") from None
+    if path.is_dir():
+        raise error(f"{path}: is a directory, not a {kind[:-1]} file")
     known = ", ".join(builtin_names(kind))
     raise error(f"no built-in {kind[:-1]} or file named '{s}' (built-ins: {known})")
 
