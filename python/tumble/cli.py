@@ -220,7 +220,9 @@ def main(argv: list[str] | None = None) -> int:
     from tumble.errors import TumbleError
 
     try:
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()  # a broken pipe shows here, not at exit
+        return status
     except TumbleError as e:
         print(f"tumble: error: {_one_line(e)}", file=sys.stderr)
         return EXIT_INPUT
