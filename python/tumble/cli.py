@@ -30,9 +30,16 @@ COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.comm
 U64_MAX = 2**64 - 1
 
 
+def say_error(message: str) -> None:
+    """``tumble: error: MESSAGE`` on stderr, one line: control characters (newlines, carriage
+    returns, escapes, from a file name or an argument) are shown escaped."""
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(message))
+    print(f"tumble: error: {text}", file=sys.stderr)
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit status 2
-        print(f"tumble: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        say_error(f"{message} (see '{self.prog} --help')")
         raise SystemExit(EXIT_INPUT)
 
 
@@ -224,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()  # a broken pipe shows here, not at exit
         return status
     except TumbleError as e:
-        print(f"tumble: error: {_one_line(e)}", file=sys.stderr)
+        say_error(str(e))
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("tumble: interrupted", file=sys.stderr)
@@ -237,12 +244,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_PIPE
     except OSError as e:  # a file that cannot be read or written, not caught nearer
         where = f"{e.filename}: " if e.filename else ""
-        print(f"tumble: error: {where}{e.strerror or e}", file=sys.stderr)
+        say_error(f"{where}{e.strerror or e}")
         return EXIT_INPUT
-
-
-def _one_line(e: BaseException) -> str:
-    return " ".join(str(e).split("\n"))
 
 
 if __name__ == "__main__":
