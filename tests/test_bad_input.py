@@ -276,7 +276,7 @@ def test_require_is_the_one_place_optional_imports_fail():
     from tumble.resources import MissingDependency, require
 
     assert require("json").dumps([1]) == "[1]"
-    with pytest.raises(MissingDependency, match=r"^MP4 needs no_such_pkg_xyz is not installed: pip install 'tumble\[render\]'$"):
+    with pytest.raises(MissingDependency, match=r"^MP4 needs no_such_pkg_xyz, which is not installed: pip install 'tumble\[render\]'$"):
         require("no_such_pkg_xyz", "render", purpose="MP4")
     assert issubclass(MissingDependency, tumble.InputError)
 

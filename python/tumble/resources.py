@@ -102,7 +102,7 @@ def require(module: str, extra: str = "render", purpose: str | None = None) -> M
         top = module.split(".")[0]
         dist = DISTRIBUTIONS.get(top, top)
         why = "is not installed" if (e.name or top).split(".")[0] == top else f"cannot be imported ({e})"
-        need = f"{purpose} needs {dist}" if purpose else f"{dist} is needed and"
+        need = f"{purpose} needs {dist}, which" if purpose else dist
         raise MissingDependency(f"{need} {why}: pip install 'tumble[{extra}]'") from None
 
 
