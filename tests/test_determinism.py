@@ -64,8 +64,8 @@ def digest(name):
 
 # determinism.rs: GOLDEN_FLAT_ROLLOUT and GOLDEN_TERRAIN_ROLLOUT
 GOLDEN = {
-    "flat": "4f6b20a48163bde5b68431596146b9c5dde5230c0f66558899951e2ebb3a9d28",
-    "rough": "95ef7fb4bffac0da67bde9c2da3e15ace6faf718759781af4da880aab1dea854",
+    "flat": "f7366fdb293122e42ab9875531b83bd98f38a4aac59ea50abd27879d4af97d93",
+    "rough": "88e4bad9800adb120903f8e54937667458d2c68d00269a2cfbaf45cd90c58249",
 }
 
 

@@ -270,7 +270,7 @@ def test_points_files_read_as_courses(tmp_path):
     label, src = terrain_gen.course_source(f)
     t = terrain_gen.course_terrain(src, label)
     assert t.points == [(0.0, 0.0), (1.2, 0.0), (1.2, 0.08), (2.5, 0.08)]
-    task = terrain_gen.task_on("luxo", f)
+    task = tumble.task.on_terrain("luxo", f)
     assert task.terrain.points == t.points and task.terrain.source == src
     bad = tmp_path / "bad.txt"
     bad.write_text("0 0\n1 2 3\n", encoding="utf-8")

@@ -203,3 +203,28 @@ def test_plan_takes_a_terrain_directly():
     flat = tumble.Terrain.from_points("drawn", [(-5.0, 0.0), (0.5, 0.0), (0.6, -0.05), (20.0, -0.05)])
     p = tumble.plan("luxo", seconds=2, seed=0, terrain=flat)
     assert p.motion.task.terrain.points == flat.points
+
+
+# -- arguments of the Python API -------------------------------------------------------------
+
+@pytest.mark.parametrize("kw", [{"seed": -5}, {"seed": 10**23}, {"seed": 1.5}, {"trials": -1}, {"trials": 2**64},
+                                {"max_nodes": 0}, {"time_limit": float("nan")}, {"time_limit": -1.0}])
+def test_plan_refuses_arguments_out_of_range_with_an_input_error(kw):
+    """Seeds and budgets are unsigned 64-bit: anything else is an InputError, not an
+    OverflowError from the binding."""
+    with pytest.raises(tumble.InputError):
+        tumble.plan("flip", seconds=1, **kw)
+
+
+def test_load_task_of_a_directory_says_so(tmp_path):
+    with pytest.raises(tumble.TaskError, match="is a directory"):
+        tumble.load_task(tmp_path)
+
+
+def test_plan_terrain_option_on_the_command_line(tmp_path):
+    """`tumble plan --terrain` is declared by the plan command itself and takes a course."""
+    from tumble.cli import main
+
+    out = tmp_path / "gap.json"
+    assert main(["plan", "luxo", "--terrain", "gap", "--seconds", "1", "--quiet", "-o", str(out)]) in (0, 3)
+    assert tumble.Motion.load(out).task.terrain.name == "gap"

@@ -28,6 +28,9 @@ COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.comm
 
 #: The largest seed (seeds are unsigned 64-bit) and trial budget.
 U64_MAX = 2**64 - 1
+#: The planner's default live-node limit (tumble.planning.MAX_NODES, kept here so that building
+#: the parser imports nothing heavy).
+MAX_NODES = 2_000_000
 
 
 def say_error(message: str) -> None:
@@ -65,6 +68,8 @@ def whole(least: int = 0, most: int = U64_MAX, what: str = "a whole number") -> 
 seed = whole(0, U64_MAX, "a seed")
 #: A trial budget: zero or more, unsigned 64-bit.
 trials = whole(0, U64_MAX, "a trial budget")
+#: A node limit: one or more.
+whole_at_least_1 = whole(1, U64_MAX, "a node limit")
 
 
 def positive(x: str) -> float:
@@ -115,10 +120,13 @@ def cmd_plan(a: argparse.Namespace) -> int:
     import tumble
 
     task = tumble.load_task(a.task)
+    if a.terrain is not None:
+        task = tumble.task.on_terrain(task, a.terrain)  # a broken course fails here, before planning
     out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
     _writable(out)  # before the planning, not after
     p = tumble.plan(task, seconds=a.seconds, seed=a.seed, trials=a.trials, time_limit=a.time_limit,
-                    trace=a.trace, progress=not a.quiet and sys.stderr.isatty() or a.progress)
+                    trace=a.trace, max_nodes=a.max_nodes,
+                    progress=not a.quiet and sys.stderr.isatty() or a.progress)
     # What was planned is written even if Ctrl-C comes again while it is written.
     with _sigint_deferred() as interrupted:
         p.motion.save(out)
@@ -194,6 +202,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=seed, default=0, help=f"random seed, 0 to {U64_MAX} (default 0)")
     p.add_argument("--trials", type=trials, default=None, help="trial budget")
     p.add_argument("--time-limit", type=positive, default=None, help="wall-clock budget, s")
+    p.add_argument("--max-nodes", type=whole_at_least_1, default=MAX_NODES,
+                   help=f"most nodes alive in the search tree at once, a memory bound (default {MAX_NODES:,})")
+    p.add_argument("--terrain", metavar="COURSE", default=None,
+                   help="replace the task's terrain: a built-in terrain, a .toml file or a text file of 'x y' points")
     p.add_argument("--trace", action="store_true", help="record every trial (for the viewer)")
     p.add_argument("-o", "--output", help="motion file to write (.json or .npz)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
@@ -94,6 +95,12 @@ class Plan:
         )
 
 
+def _whole(name: str, value: object, least: int) -> None:
+    """Refuse anything but a whole number from `least` to 2^64 - 1 (the core's u64)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not least <= value <= 2**64 - 1:
+        raise InputError(f"{name} must be a whole number from {least} to {2**64 - 1}, got {value!r}")
+
+
 def _stats(raw: str, clause_names: list[str]) -> dict:
     s = json.loads(raw)
     by = s.pop("pruned_by_clause")
@@ -160,10 +167,13 @@ def plan(
     secs = tk.duration if seconds is None else float(seconds)
     if not secs > 0:
         raise InputError(f"seconds must be positive, got {seconds}")
-    if trials is not None and trials < 0:
-        raise InputError("trials must be zero or more")
-    if max_nodes is not None and max_nodes < 1:
-        raise InputError("max_nodes must be at least 1")
+    _whole("seed", seed, 0)
+    if trials is not None:
+        _whole("trials", trials, 0)
+    if max_nodes is not None:
+        _whole("max_nodes", max_nodes, 1)
+    if time_limit is not None and not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+        raise InputError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
     bar = None
     cb = None
     if progress is True:

@@ -27,6 +27,8 @@ def load_task(name_or_path: PathLike) -> _core.Task:
         if src is not None:
             return _core.Task.from_toml(src, f"<builtin task {s}>")
     path = Path(s)
+    if path.is_dir():
+        raise TaskError(f"{path}: is a directory, not a task file")
     if not path.is_file():
         known = ", ".join(builtin_names("tasks"))
         raise TaskError(f"no built-in task or file named '{s}' (built-ins: {known})")

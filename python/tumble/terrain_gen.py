@@ -173,22 +173,6 @@ def course_terrain(source: str, label: str = "<course>") -> _core.Terrain:
     return _core.Terrain.from_toml(source, label)
 
 
-def task_on(task: _core.Task | PathLike, course: PathLike) -> _core.Task:
-    """`task` with its terrain replaced by `course` (a built-in terrain name, a ``.toml`` file or
-    a text file of "x y" points). The new terrain's source goes into the task, so a motion
-    planned with it carries the course.
-
-    >>> t = task_on("luxo", "gap")
-    >>> t.terrain.name
-    'gap'
-    """
-    from tumble.task import load_task, rebuild
-
-    label, src = course_source(course)
-    course_terrain(src, label)  # a broken course fails here, with its own file name
-    return rebuild(load_task(task), terrain=(label, src))
-
-
 # -- the command line ---------------------------------------------------------------------
 
 def cmd_terrain(a) -> int:
@@ -211,17 +195,6 @@ def cmd_terrain(a) -> int:
     return 0
 
 
-def _plan_with_terrain(original):
-    """Wraps `tumble plan` so that ``--terrain COURSE`` replaces the task's terrain."""
-
-    def run(a) -> int:
-        if getattr(a, "terrain", None):
-            a.task = task_on(a.task, a.terrain)
-        return original(a)
-
-    return run
-
-
 def register(sub) -> None:
     from tumble import cli
 
@@ -235,12 +208,6 @@ def register(sub) -> None:
     p.add_argument("--points", metavar="FILE", default=None, help="convert a text/CSV file of 'x y' points")
     p.add_argument("-o", "--output", help="file to write (default: print to stdout)")
     p.set_defaults(func=cmd_terrain)
-    # `tumble plan TASK --terrain COURSE`: the plan command itself is unchanged.
-    plan = sub.choices.get("plan")
-    if plan is not None and "--terrain" not in plan._option_string_actions:
-        plan.add_argument("--terrain", metavar="COURSE",
-                          help="replace the task's terrain: a built-in terrain, a .toml file or a text file of 'x y' points")
-        plan.set_defaults(func=_plan_with_terrain(plan.get_default("func")))
 
 
-__all__ = ["generate", "points_to_toml", "read_points", "course_source", "course_terrain", "task_on"]
+__all__ = ["generate", "points_to_toml", "read_points", "course_source", "course_terrain"]

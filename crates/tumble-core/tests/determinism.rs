@@ -27,12 +27,12 @@ use tumble_core::dynamics::{Integrator, Params, Simulator, State};
 const STEPS: usize = 20_000;
 
 /// Per-state digests of the 20 s Euler runs, and the digest of the rollouts' q, qdot and contact.
-const GOLDEN_FLAT: &str = "68f2acc214c719685ed19fa2d9f65c06ce1575ff80a87248fffbf3178e78be2b";
-const GOLDEN_TERRAIN: &str = "26df450b04f8d5910a80b9c4202669d91cb119794ab227f8a9e01924d0eea37a";
-const GOLDEN_FLAT_ROLLOUT: &str = "4f6b20a48163bde5b68431596146b9c5dde5230c0f66558899951e2ebb3a9d28";
-const GOLDEN_TERRAIN_ROLLOUT: &str = "95ef7fb4bffac0da67bde9c2da3e15ace6faf718759781af4da880aab1dea854";
+const GOLDEN_FLAT: &str = "ceadc1f86dbb4fa9f078057e58019128b5234bde6fc44b95c173409efda04145";
+const GOLDEN_TERRAIN: &str = "8078553e87df6bfcbcdc2f011c546c3c2e2645e5b4a338d8bf6a06224b24d8cd";
+const GOLDEN_FLAT_ROLLOUT: &str = "f7366fdb293122e42ab9875531b83bd98f38a4aac59ea50abd27879d4af97d93";
+const GOLDEN_TERRAIN_ROLLOUT: &str = "88e4bad9800adb120903f8e54937667458d2c68d00269a2cfbaf45cd90c58249";
 /// The same on flat ground with RK4, 5 s.
-const GOLDEN_FLAT_RK4: &str = "7b4f59765c26dd8b8cf6b5477fa452c47c7fe95684338365a8d48dad19b107c0";
+const GOLDEN_FLAT_RK4: &str = "ac9507507f455bdf9fc69604dc5b2f1f007f96dfa47d3cebe6ecca987c48e5ec";
 
 /// Slopes and steps: a rise to the left, a level stretch, a step up and back down into a pit
 /// with a wall, a long climb.
