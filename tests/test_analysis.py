@@ -207,10 +207,11 @@ def test_flip_floors():
 
 @needs_exact_replay
 def test_forward_flip_floors():
-    runs = planned("forward-flip", 15, [1, 2, 3])
+    # the reproduction's claim at its own length (30 s, >= 3 forward flips a seed), on 3 seeds
+    runs = planned("forward-flip", 30, [1, 2, 3])
     for p, a, _ in runs:
         s = a["somersaults"]
-        assert p.status == "complete" and s["back"] == 0 and s["count"] >= math.ceil(3 * 15 / 30)
+        assert p.status == "complete" and s["back"] == 0 and s["count"] >= 3
     assert_replays(runs)
 
 
@@ -218,7 +219,8 @@ def test_forward_flip_floors():
 def test_double_and_triple_flip_floors():
     double = planned("double-flip", 20, [1, 2])
     assert all(p.status == "complete" and a["max_flight_rotation"] >= 1.75 for p, a, _ in double)
-    triple = planned("triple-flip", 20, [1, 2, 3])
+    # the claim is over 10 seeds ("a flight of >= 2.75 turns in >= 1 seeds"): all ten, 20 s each
+    triple = planned("triple-flip", 20, range(1, 11))
     assert all(p.status == "complete" for p, _, _ in triple)
     assert max(a["max_flight_rotation"] for _, a, _ in triple) >= 2.75
     assert_replays(double + triple)

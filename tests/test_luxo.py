@@ -49,7 +49,9 @@ def test_standing_luxo_stays_standing():
     r = sim.rollout(np.array(task.q0), np.zeros(5), hold)
     assert r.ok
     assert not r.contact[:, 2:].any()
-    assert abs(r.q[-1, 2]) < 1e-3 and abs(r.q[-1, 0]) < 1e-3
+    # the base stays level; its penalty contacts chatter at the step's frequency, which with
+    # the implicit servo damping creeps the base back about 0.6 mm/s (docs/physics.md)
+    assert abs(r.q[-1, 2]) < 1e-3 and abs(r.q[-1, 0]) < 3e-3
 
 
 def test_five_primitives_of_three_phases_of_0_13_s():

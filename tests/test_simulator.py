@@ -478,10 +478,10 @@ def test_flight_centre_of_mass_follows_the_parabola(sky, flight_start, integrato
 
 
 def test_euler_step_is_semi_implicit(sky, flight_start):
-    # one step: qd1 = qd0 + dt qdd(q0, qd0), then q1 = q0 + dt qd1 (the new velocity)
+    # one explicit step: qd1 = qd0 + dt qdd(q0, qd0), then q1 = q0 + dt qd1 (the new velocity)
     q0, qd0 = flight_start
     dt = 0.001
-    sim = tumble.Simulator("acrobot", terrain=sky, dt=dt)
+    sim = tumble.Simulator("acrobot", terrain=sky, dt=dt, implicit=False)
     qdd = sim.accelerations(q0, qd0, [0.8])
     r = sim.rollout(q0, qd0, [[0.8]])
     qd1 = qd0 + dt * qdd
@@ -489,11 +489,29 @@ def test_euler_step_is_semi_implicit(sky, flight_start):
     np.testing.assert_allclose(r.q[1], q0 + dt * qd1, rtol=0, atol=1e-14)
 
 
+def test_implicit_damping_is_the_servo_damping_at_the_end_of_the_step(sky, flight_start):
+    """(M + dt kd) qdd = Q - h: the Euler step's acceleration is the one whose servo damping is
+    taken at the velocity the step ends with. Rebuilt from accelerations() with the change of
+    the damping torque as an extra joint torque."""
+    q0, qd0 = flight_start
+    dt, kd = 0.001, 20.0
+    sim = tumble.Simulator("acrobot", terrain=sky, dt=dt, kp=200, kd=kd)
+    assert sim.implicit
+    r = tumble.Simulator("acrobot", terrain=sky, dt=dt, kp=200, kd=kd).rollout(q0, qd0, [[0.8]])
+    qdd = (r.qd[1] - qd0) / dt
+    # the same acceleration, with the servo's damping at qd1 instead of qd0
+    extra = np.array([-kd * (r.qd[1][3] - qd0[3])])
+    want = sim.accelerations(q0, qd0, [0.8], torque=extra)
+    np.testing.assert_allclose(qdd, want, rtol=0, atol=1e-9)
+    explicit = tumble.Simulator("acrobot", terrain=sky, dt=dt, kp=200, kd=kd, implicit=False).rollout(q0, qd0, [[0.8]])
+    assert not np.array_equal(explicit.qd[1], r.qd[1])
+
+
 def test_rk4_step_is_the_classic_scheme(sky, flight_start):
-    # in flight no anchors matter, so one RK4 step can be rebuilt from accelerations()
+    # in flight no anchors matter, so one explicit RK4 step can be rebuilt from accelerations()
     q0, qd0 = flight_start
     dt = 0.01
-    sim = tumble.Simulator("acrobot", terrain=sky, dt=dt, integrator="rk4")
+    sim = tumble.Simulator("acrobot", terrain=sky, dt=dt, integrator="rk4", implicit=False)
 
     def f(q, qd):
         return qd, sim.accelerations(q, qd, [0.8])

@@ -74,13 +74,14 @@ class Simulator:
         integrator: str = "euler",
         kp: float | None = None,
         kd: float | None = None,
+        implicit: bool = True,
     ) -> None:
         for name, g in (("kp", kp), ("kd", kd)):
             if g is not None and not (np.isfinite(g) and g >= 0):
                 raise InputError(f"{name} must be a finite number of zero or more, got {g}")
         self.figure = as_figure(figure)
         self.terrain = as_terrain(terrain)
-        self._sim = _core.Simulator(self.figure, self.terrain, dt, integrator, kp, kd)
+        self._sim = _core.Simulator(self.figure, self.terrain, dt, integrator, kp, kd, bool(implicit))
 
     @property
     def dt(self) -> float:
@@ -89,6 +90,12 @@ class Simulator:
     @property
     def integrator(self) -> str:
         return self._sim.integrator
+
+    @property
+    def implicit(self) -> bool:
+        """Whether the servos' and limit springs' damping is implicit over each step (the
+        default; docs/physics.md): stable for light links under strong servos."""
+        return self._sim.implicit
 
     @property
     def gains(self) -> list[tuple[float, float]]:

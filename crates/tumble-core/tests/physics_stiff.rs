@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use tumble_core::contact::Terrain;
-use tumble_core::dynamics::{Integrator, Params, Simulator, State};
+use tumble_core::dynamics::{EnergyGuard, Integrator, Params, Simulator, State};
 use tumble_core::model::parse_figure;
 
 /// The stiff gymnast: standing, every servo holding its start angle (heel at the origin).
@@ -82,5 +82,48 @@ fn a_stage_that_must_blow_up_is_a_fault() {
         let mut st = s.state(&[0.0, 0.0, 1.2, 0.3], &[0.0; 4]).unwrap();
         let fault = (0..200).find(|_| s.step(&mut st, &[2.0]).is_err());
         assert!(fault.is_some(), "{integrator:?}: 200 steps at kp 1e9 without a fault");
+    }
+}
+
+/// The round-1 explicit RK4 at 1 ms lets the stiff gymnast's energy climb to 1e5 J without a
+/// fault of the step: the stage's energy guard reports it, so a planner counts the stage as
+/// failed (the stage runner checks the guard at every stage's end).
+#[test]
+fn the_energy_guard_catches_a_blow_up_the_step_does_not() {
+    let mut s = gymnast(0.001, Integrator::Rk4, false);
+    let mut st: State = s.state(&Q0, &[0.0; 8]).unwrap();
+    let hold = Q0[3..].to_vec();
+    let (mut torque, mut angle) = (vec![0.0; 5], vec![0.0; 5]);
+    let fig = s.figure().clone();
+    let mut caught = None;
+    'stages: for stage in 0..10 {
+        let kinetic = s.measure(&st.q, &st.qd).kinetic_energy(&fig);
+        let mut guard = EnergyGuard::new(s.energy(&st), kinetic);
+        for _ in 0..200 {
+            s.servo_torques(&st, &hold, &mut torque, &mut angle);
+            if s.step(&mut st, &hold).is_err() {
+                break 'stages;
+            }
+            guard.add_work(s.servo_work(&st, &torque, &angle));
+        }
+        if guard.check(s.energy(&st)).is_err() {
+            caught = Some(stage);
+            break;
+        }
+    }
+    let stage = caught.expect("the energy guard never fired, or a step fault came first");
+    assert!(stage < 10);
+    // and the implicit step's stages all pass the guard
+    let mut s = gymnast(0.001, Integrator::Rk4, true);
+    let mut st: State = s.state(&Q0, &[0.0; 8]).unwrap();
+    for _ in 0..7 {
+        let kinetic = s.measure(&st.q, &st.qd).kinetic_energy(&fig);
+        let mut guard = EnergyGuard::new(s.energy(&st), kinetic);
+        for _ in 0..200 {
+            s.servo_torques(&st, &hold, &mut torque, &mut angle);
+            s.step(&mut st, &hold).unwrap();
+            guard.add_work(s.servo_work(&st, &torque, &angle));
+        }
+        guard.check(s.energy(&st)).unwrap();
     }
 }

@@ -254,10 +254,11 @@ fn vec_of(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
 #[pymethods]
 impl PySimulator {
     #[new]
-    #[pyo3(signature = (figure, terrain, dt=0.001, integrator="euler", kp=None, kd=None))]
-    fn new(figure: &PyFigure, terrain: &PyTerrain, dt: f64, integrator: &str, kp: Option<f64>, kd: Option<f64>) -> PyResult<Self> {
+    #[pyo3(signature = (figure, terrain, dt=0.001, integrator="euler", kp=None, kd=None, implicit=true))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(figure: &PyFigure, terrain: &PyTerrain, dt: f64, integrator: &str, kp: Option<f64>, kd: Option<f64>, implicit: bool) -> PyResult<Self> {
         let integrator = Integrator::parse(integrator).map_err(to_py)?;
-        let params = Params { dt, integrator, ..Params::default() };
+        let params = Params { dt, integrator, implicit, ..Params::default() };
         let mut inner = Simulator::new(figure.inner.clone(), terrain.inner.clone(), params).map_err(to_py)?;
         inner.set_gains(kp, kd);
         Ok(PySimulator { inner })
@@ -271,6 +272,11 @@ impl PySimulator {
     #[getter]
     fn integrator(&self) -> &'static str {
         self.inner.params().integrator.name()
+    }
+
+    #[getter]
+    fn implicit(&self) -> bool {
+        self.inner.params().implicit
     }
 
     #[getter]

@@ -11,4 +11,4 @@ mod state;
 
 pub use kinematics::Kinematics;
 pub use simulator::{Integrator, Params, Rollout, Simulator, GRAVITY};
-pub use state::{Fault, State};
+pub use state::{EnergyGuard, Fault, State, ENERGY_SLACK};

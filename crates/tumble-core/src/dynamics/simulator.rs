@@ -384,6 +384,53 @@ impl Simulator {
         &self.meas
     }
 
+    /// The mechanical energy of a state, J: kinetic, gravitational, and what the penalty
+    /// springs hold (the ground's normal and tangential springs at the contact points, the
+    /// joint-limit springs). Without servo work and numerical error it can only fall.
+    pub fn energy(&mut self, s: &State) -> f64 {
+        self.meas.update(&self.model.figure, &s.q, &s.qd);
+        let Simulator { model, meas, .. } = self;
+        let fig = &model.figure;
+        let g = &model.terrain.ground;
+        let mut e = meas.kinetic_energy(fig) + meas.potential_energy(fig, model.params.gravity);
+        for (&(link, local), a) in model.contacts.iter().zip(&s.anchors) {
+            let p = meas.point(link, local);
+            if let Some(pen) = model.terrain.penetration(p) {
+                e += 0.5 * g.stiffness * pen.depth * pen.depth;
+                if a.active {
+                    let d = [p[0] - a.at[0], p[1] - a.at[1]];
+                    e += 0.5 * g.tangential_stiffness * (d[0] * d[0] + d[1] * d[1]);
+                }
+            }
+        }
+        for j in &fig.joints {
+            if let Some((lo, hi)) = j.limits {
+                let phi = s.q[j.coord];
+                let over = if phi < lo { lo - phi } else if phi > hi { phi - hi } else { 0.0 };
+                e += 0.5 * fig.limit_spring.stiffness * over * over;
+            }
+        }
+        e
+    }
+
+    /// Each joint's servo torque at `s` holding `targets` (N m), and its angle (rad), into
+    /// `torque` and `angle`: with the angles after a step, the servos' work over it is
+    /// `sum torque (angle' - angle)`.
+    pub fn servo_torques(&self, s: &State, targets: &[f64], torque: &mut [f64], angle: &mut [f64]) {
+        let fig = &self.model.figure;
+        for (k, (j, servo)) in fig.joints.iter().zip(&self.model.servos).enumerate() {
+            let c = j.coord;
+            torque[k] = super::servo::servo_torque(servo, targets[k], s.q[c], s.qd[c]);
+            angle[k] = s.q[c];
+        }
+    }
+
+    /// The servos' work over a step, J, from `servo_torques` before it and the state after.
+    pub fn servo_work(&self, after: &State, torque: &[f64], angle: &[f64]) -> f64 {
+        let fig = &self.model.figure;
+        fig.joints.iter().enumerate().map(|(k, j)| torque[k] * (after.q[j.coord] - angle[k])).sum()
+    }
+
     /// Which contact points of a state are below the ground surface.
     pub fn in_contact(&mut self, s: &State) -> Vec<bool> {
         self.meas.update(&self.model.figure, &s.q, &s.qd);

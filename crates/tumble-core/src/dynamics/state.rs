@@ -25,6 +25,9 @@ pub enum Fault {
     NonFinite,
     /// a velocity exceeded the simulator's speed limit (runaway energy)
     Runaway,
+    /// over a stage the energy grew by far more than the servos supplied (a blow-up that
+    /// stayed under the speed limit)
+    EnergyGain,
 }
 
 impl std::fmt::Display for Fault {
@@ -32,6 +35,45 @@ impl std::fmt::Display for Fault {
         match self {
             Fault::NonFinite => write!(f, "the state became non-finite"),
             Fault::Runaway => write!(f, "a velocity ran away past the speed limit"),
+            Fault::EnergyGain => write!(f, "the energy grew by more than the servos supplied (a numerical blow-up)"),
         }
+    }
+}
+
+/// Watches a stage for a blow-up that stays under the speed limit: the energy at the end may
+/// exceed the energy at the start plus the servos' work only by the allowance
+/// `ENERGY_SLACK * (E_kinetic,0 + |W| + 1 J)` (integration error and penalty-spring round-off
+/// are far smaller; a blow-up is orders of magnitude larger).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EnergyGuard {
+    start: f64,
+    scale: f64,
+    work: f64,
+    abs_work: f64,
+}
+
+/// The allowance of [`EnergyGuard`], as a share of the stage's energy scale.
+pub const ENERGY_SLACK: f64 = 1.0;
+
+impl EnergyGuard {
+    /// A guard for a stage that starts with energy `energy` and kinetic energy `kinetic`.
+    pub fn new(energy: f64, kinetic: f64) -> Self {
+        EnergyGuard { start: energy, scale: kinetic.abs() + 1.0, work: 0.0, abs_work: 0.0 }
+    }
+
+    /// Add one step's servo work, J.
+    #[inline]
+    pub fn add_work(&mut self, w: f64) {
+        self.work += w;
+        self.abs_work += w.abs();
+    }
+
+    /// The fault, if the stage ending with energy `energy` gained more than it could have.
+    pub fn check(&self, energy: f64) -> Result<(), Fault> {
+        let allowed = self.start + self.work + ENERGY_SLACK * (self.scale + self.abs_work);
+        if energy > allowed || !energy.is_finite() {
+            return Err(Fault::EnergyGain);
+        }
+        Ok(())
     }
 }

@@ -3,7 +3,7 @@
 
 use super::vars::{Context, Needs, StageStart};
 use super::{Control, Task};
-use crate::dynamics::{Kinematics, Params, Simulator, State};
+use crate::dynamics::{EnergyGuard, Kinematics, Params, Simulator, State};
 use crate::error::TumbleError;
 use crate::search::{BestFirstPlanner, Budget, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Planner, Problem, Settings};
 
@@ -184,13 +184,19 @@ pub struct TaskProblem<'t, E: Evaluator> {
     hold: Vec<f64>,
     /// The current stage's start (scratch).
     stage: StageStart,
+    /// Servo torques and joint angles before a step, for the stage's energy guard (scratch).
+    torque: Vec<f64>,
+    angle: Vec<f64>,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
     pub fn new(task: &'t Task, eval: E) -> Result<Self, TumbleError> {
         let sim = simulator(task)?;
+        let nj = task.figure.joints.len();
         Ok(TaskProblem {
             stage: StageStart::default(),
+            torque: vec![0.0; nj],
+            angle: vec![0.0; nj],
             kin: Kinematics::new(&task.figure),
             vals: vec![0.0; task.vars.len()],
             hold: task.hold_targets(),
@@ -205,6 +211,22 @@ impl<'t, E: Evaluator> TaskProblem<'t, E> {
         let ctx = context(&self.sim, &self.stage, depth, in_stage, last);
         self.task.vars.fill(self.eval.prune_needs(), &self.task.figure, &ctx, &mut self.kin, s, targets, &mut self.vals);
         self.eval.prune(&self.vals)
+    }
+
+    /// The energy guard of a stage starting at `s`.
+    fn guard(&mut self, s: &State) -> EnergyGuard {
+        let energy = self.sim.energy(s);
+        let fig = &self.task.figure;
+        self.kin.update(fig, &s.q, &s.qd);
+        EnergyGuard::new(energy, self.kin.kinetic_energy(fig))
+    }
+
+    /// One step of a stage: the simulator's step, with its servo work added to the guard.
+    fn step(&mut self, s: &mut State, targets: &[f64], guard: &mut EnergyGuard) -> Result<(), crate::dynamics::Fault> {
+        self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
+        self.sim.step(s, targets)?;
+        guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
+        Ok(())
     }
 
     fn score(&mut self, s: &State, targets: &[f64], depth: u32, in_stage: bool) -> f64 {
@@ -247,16 +269,20 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
         let total: u64 = stages.iter().map(|(_, n)| *n as u64).sum();
         let mut s = parent.clone();
         let mut steps = 0u64;
+        let mut guard = self.guard(parent);
         for (targets, n) in &stages {
             for _ in 0..*n {
                 steps += 1;
-                if self.sim.step(&mut s, targets).is_err() {
+                if self.step(&mut s, targets, &mut guard).is_err() {
                     return Expansion::Failed { steps };
                 }
                 if let Some(clause) = self.check(&s, targets, depth, true, steps == total) {
                     return Expansion::Pruned { clause, steps };
                 }
             }
+        }
+        if guard.check(self.sim.energy(&s)).is_err() {
+            return Expansion::Failed { steps };
         }
         let last = &stages.last().expect("an input has at least one phase").0;
         let score = self.score(&s, last, depth, true);
@@ -365,6 +391,7 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
         p.stage.set(&task.figure, &mut p.kin, &s);
         let total: usize = stages.iter().map(|(_, n)| *n).sum();
         let mut step = 0;
+        let mut guard = p.guard(&s);
         for (targets, n) in &stages {
             for _ in 0..*n {
                 step += 1;
@@ -372,7 +399,7 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
                 r.q.extend_from_slice(&s.q);
                 r.qd.extend_from_slice(&s.qd);
                 r.targets.extend_from_slice(&targets[..nj]);
-                let res = p.sim.step(&mut s, targets);
+                let res = p.step(&mut s, targets, &mut guard);
                 r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
                 if let Err(f) = res {
                     r.fault = Some((r.t.len(), f.to_string()));
@@ -384,6 +411,10 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
                     }
                 }
             }
+        }
+        if let Err(f) = guard.check(p.sim.energy(&s)) {
+            r.fault = Some((r.t.len(), f.to_string()));
+            return Ok(r);
         }
     }
     r.t.push(s.t);
