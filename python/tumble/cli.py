@@ -183,6 +183,21 @@ def cmd_analyze(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_check_figure(a: argparse.Namespace) -> int:
+    from tumble.errors import InputError
+    from tumble.figure_check import check_figure, describe
+
+    q0 = None
+    if a.q is not None:
+        try:
+            q0 = [float(v) for v in a.q.split(",")]
+        except ValueError:
+            raise InputError(f"--q must be numbers separated by commas, got '{a.q}'") from None
+    r = check_figure(a.figure, dt=a.dt, integrator=a.integrator, seconds=a.seconds, drop=a.drop, q0=q0)
+    print(json.dumps(r, indent=2) if a.json else describe(r))
+    return EXIT_OK
+
+
 def cmd_demo(a: argparse.Namespace) -> int:
     from tumble.demo import run
 
@@ -227,6 +242,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(sub)
+
+    p = sub.add_parser("check-figure", help="is the time step small enough for a figure's servos? (a convergence check)",
+                       description="Simulate a figure holding its start pose, standing and dropped, at DT and at DT / 20, "
+                                   "and report whether they agree, each joint's kd dt / I and kp dt^2 / I, and advice.")
+    p.add_argument("figure", help="a built-in figure or task, or a figure or task .toml file (a task gives its start and gains)")
+    p.add_argument("--dt", type=positive, default=0.001, help="the time step to check, s (default 0.001)")
+    p.add_argument("--integrator", choices=["euler", "rk4"], default="euler")
+    p.add_argument("--seconds", type=positive, default=1.5, help="how long to hold the start pose, s (default 1.5)")
+    p.add_argument("--drop", type=positive, default=0.3, help="the drop's height, m (default 0.3)")
+    p.add_argument("--q", default=None, help="the start pose, comma-separated coordinates (default: the task's, or upright)")
+    p.add_argument("--json", action="store_true", help="the report as JSON")
+    p.set_defaults(func=cmd_check_figure)
 
     p = sub.add_parser("demo", help="the main job: plan a back-flip motion and write it")
     p.add_argument("-o", "--output", default="out", help="folder to write into (default out/)")

@@ -140,6 +140,10 @@ class Simulator:
         pts = {n: m["points"][:, i, :] for i, n in enumerate(names)}
         return Measures(pts, m["com"], m["L"], m["kinetic"], m["potential"])
 
+    def mass_matrix(self, q) -> np.ndarray:
+        """The mass matrix M(q), shape (nq, nq): kg for x and y, kg m^2 for the angles."""
+        return self._sim.mass_matrix(self._vec(q, "q"))
+
     def accelerations(self, q, qd, targets, torque=None) -> np.ndarray:
         """Generalized accelerations at (q, qd) under the servo targets (one per joint) plus
         optional extra joint torques, N m. Contact is included."""

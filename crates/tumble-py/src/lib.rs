@@ -361,6 +361,17 @@ impl PySimulator {
         Ok(d)
     }
 
+    /// The mass matrix M(q), (nq, nq).
+    fn mass_matrix<'py>(&mut self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec_of(&q)?;
+        let n = self.inner.nq();
+        if q.len() != n || q.iter().any(|x| !x.is_finite()) {
+            return Err(input_err(format!("q must have {n} finite entries")));
+        }
+        let m = guard(|| self.inner.mass_matrix(&q))?;
+        Ok(PyArray1::from_vec(py, m).reshape([n, n])?)
+    }
+
     /// Generalized accelerations at (q, qd) under the servo targets plus optional joint torques.
     #[pyo3(signature = (q, qd, targets, torque=None))]
     fn accelerations<'py>(

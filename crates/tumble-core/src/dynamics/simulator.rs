@@ -431,6 +431,16 @@ impl Simulator {
         fig.joints.iter().enumerate().map(|(k, j)| torque[k] * (after.q[j.coord] - angle[k])).sum()
     }
 
+    /// The mass matrix M(q), row-major nq x nq, kg and kg m^2 (no implicit terms).
+    pub fn mass_matrix(&mut self, q: &[f64]) -> Vec<f64> {
+        let Simulator { model, ws, .. } = self;
+        let zero = vec![0.0; q.len()];
+        ws.kin.update(&model.figure, q, &zero);
+        ws.gen.iter_mut().for_each(|g| *g = 0.0);
+        mass_matrix_and_bias(&model.figure, &model.topo, &ws.kin, model.params.gravity, &mut ws.m, &mut ws.gen);
+        ws.m.clone()
+    }
+
     /// Which contact points of a state are below the ground surface.
     pub fn in_contact(&mut self, s: &State) -> Vec<bool> {
         self.meas.update(&self.model.figure, &s.q, &s.qd);
