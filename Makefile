@@ -36,7 +36,7 @@ demo: install
 test: test-rust test-python
 
 test-rust:
-	cargo test --release --workspace --exclude tumble-py
+	cargo test --profile test-opt --workspace --exclude tumble-py
 
 test-python: install
 	$(VPY) -m pytest -q

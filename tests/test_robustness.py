@@ -228,3 +228,39 @@ def test_plan_terrain_option_on_the_command_line(tmp_path):
     out = tmp_path / "gap.json"
     assert main(["plan", "luxo", "--terrain", "gap", "--seconds", "1", "--quiet", "-o", str(out)]) in (0, 3)
     assert tumble.Motion.load(out).task.terrain.name == "gap"
+
+
+# -- the whole state ------------------------------------------------------------------------
+
+def test_a_rollout_resumed_from_its_final_state_is_the_whole_rollout_bit_for_bit():
+    """300 steps, then 1700 from `.final`, equal 2000 steps: the anchors (a foot is down) and the
+    step count travel in the state."""
+    sim = tumble.Simulator("acrobot", kp=200, kd=20)
+    rng = np.random.default_rng(0)
+    targets = np.repeat(rng.uniform(-2, 2, (10, 1)), 200, axis=0)
+    targets[:400] = 0.0  # standing on its foot through the seam
+    whole = sim.rollout(sim.start([0.0, 0.0, np.pi / 2 + 0.05, 0.0]), targets)
+    a = sim.rollout(sim.start([0.0, 0.0, np.pi / 2 + 0.05, 0.0]), targets[:300])
+    assert any(active for active, _, _ in a.final.anchors)  # the foot is down at the seam
+    b = sim.rollout(a.final, targets[300:])
+    assert a.final.step == 300 and a.final.t == 0.3
+    np.testing.assert_array_equal(np.vstack([a.q, b.q[1:]]), whole.q)
+    np.testing.assert_array_equal(np.concatenate([a.t, b.t[1:]]), whole.t)
+    assert b.final == whole.final
+    # the old form starts afresh
+    old = sim.rollout(np.array([0.0, 0.0, np.pi / 2 + 0.05, 0.0]), np.zeros(4), targets)
+    np.testing.assert_array_equal(old.q, whole.q)
+
+
+def test_motion_files_keep_the_whole_state_at_each_stage_start(tmp_path):
+    """A stage's start state from the file resumes the motion exactly: simulating the stage's
+    targets from it gives the stored frames."""
+    p = tumble.plan("hop", seconds=2, seed=1)
+    m = tumble.Motion.load(p.motion.save(tmp_path / "hop.json"))
+    k = 4
+    st = m.stage_state(k)
+    assert st.step == k * 200 and st.t == m.meta["stage_starts"][k]
+    sim = m.simulator()
+    tg = np.tile(m.inputs[k]["targets"], (200, 1))
+    r = sim.rollout(st, tg)
+    assert r.final == m.stage_state(k + 1)

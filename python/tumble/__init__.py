@@ -9,7 +9,7 @@ functions written in a small, safe expression language. The numerical work is in
 >>> sim = tumble.Simulator(tumble.load_figure("acrobot"))
 """
 
-from tumble._core import Figure, Terrain, __version__
+from tumble._core import Figure, State, Terrain, __version__
 from tumble.errors import FigureError, InputError, MotionError, TaskError, TerrainError, TumbleError
 from tumble.resources import builtin_names, load_figure, load_terrain
 from tumble.simulator import Measures, Rollout, Simulator
@@ -24,6 +24,7 @@ __all__ = [
     "Figure",
     "Terrain",
     "Simulator",
+    "State",
     "Rollout",
     "Measures",
     "Task",

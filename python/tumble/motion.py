@@ -130,6 +130,14 @@ class Motion:
             self._measures = self.simulator().measure(self.q, self.qd)
         return self._measures
 
+    def stage_state(self, k: int) -> _core.State:
+        """The whole simulator state (anchors and step count included) where stage `k` begins:
+        a rollout or a replan resumed from it continues the motion exactly."""
+        states = self.meta.get("stage_states")
+        if not states:
+            raise MotionError(f"{self.name}: this motion file keeps no stage states (written by an older tumble)")
+        return state_from_dict(states[k])
+
     def point(self, name: str) -> np.ndarray:
         """Positions (frames, 2) of a named point (``"foot"``, ``"head"``, ...) or ``"com"``."""
         m = self.measures()
@@ -156,10 +164,13 @@ class Motion:
         )
         return d
 
-    def to_json(self) -> str:
+    def _check_finite(self) -> None:
         for a in (self.t, self.q, self.qd, self.targets):
             if not np.all(np.isfinite(a)):
                 raise MotionError("a motion with non-finite values cannot be written")
+
+    def to_json(self) -> str:
+        self._check_finite()
         return json.dumps(self.to_dict(), allow_nan=False, separators=(",", ":"))
 
     def save(self, path: PathLike) -> Path:
@@ -167,6 +178,7 @@ class Motion:
         atomic: `path` holds its old content or the whole new file, never part of one."""
         p = Path(path)
         if p.suffix == ".npz":
+            self._check_finite()
             meta = json.dumps(self.meta, allow_nan=False)
             buf = io.BytesIO()
             np.savez_compressed(
@@ -519,6 +531,18 @@ def frames_every(dt: float, fps: float) -> int:
     return every
 
 
+def state_to_dict(s: _core.State) -> dict:
+    """A whole state as a motion file keeps it: step, t, q, qd, anchors ([active, x, y] each)."""
+    return {"step": s.step, "t": s.t, "q": s.q.tolist(), "qd": s.qd.tolist(),
+            "anchors": [[bool(a), x, y] for a, x, y in s.anchors]}
+
+
+def state_from_dict(d: dict) -> _core.State:
+    """The state `state_to_dict` wrote."""
+    return _core.State(int(d["step"]), float(d["t"]), [float(x) for x in d["q"]], [float(x) for x in d["qd"]],
+                       [(bool(a), float(x), float(y)) for a, x, y in d["anchors"]])
+
+
 def build_motion(task: _core.Task, inputs_json: str, meta: dict, fps: float = DEFAULT_FPS) -> Motion:
     """Replay ``inputs`` from the task's start and sample the states at ``fps``."""
     r = _core.replay(task, inputs_json)
@@ -530,7 +554,8 @@ def build_motion(task: _core.Task, inputs_json: str, meta: dict, fps: float = DE
     meta = dict(meta)
     meta["frames"] = {"fps": 1.0 / (every * task.dt), "every": every, "steps": n_steps}
     meta["stage_starts"] = [float(r["t"][i]) for i in r["stage_starts"]]
-    t = np.round(rows * task.dt, 12)
+    meta["stage_states"] = [state_to_dict(s) for s in r["stage_states"]]
+    t = r["t"][rows]  # the core's t = step * dt, exact
     return Motion(meta, t, r["q"][rows], r["qd"][rows], r["targets"][rows], r["contact"][rows])
 
 

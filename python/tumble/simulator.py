@@ -23,6 +23,8 @@ class Rollout:
         contact: which contact points are below the ground, shape (rows, n_contacts)
         fault: None, or (step, reason) when a step was rejected (NaN or runaway); the rows
             recorded before it are valid
+        final: the whole state after the last row (step count and contact anchors included):
+            ``sim.rollout(r.final, more)`` continues this rollout exactly. None after a fault.
     """
 
     t: np.ndarray
@@ -30,6 +32,7 @@ class Rollout:
     qd: np.ndarray
     contact: np.ndarray
     fault: tuple[int, str] | None
+    final: "_core.State | None" = None
 
     @property
     def ok(self) -> bool:
@@ -113,11 +116,26 @@ class Simulator:
             raise InputError(f"{what} must have shape ({self.figure.nq},) for ({names}), got {a.shape}")
         return a
 
-    def rollout(self, q0, qd0, targets) -> Rollout:
-        """Simulate one step per row of ``targets`` (shape (steps, n_joints); a 1-D array of
-        length steps is taken as one joint's targets). Releases the GIL while it runs."""
-        q0 = self._vec(q0, "q0")
-        qd0 = self._vec(qd0, "qd0")
+    def start(self, q, qd=None) -> _core.State:
+        """The whole state at step 0 (t = 0, no contact anchors) from ``q`` and ``qd`` (default
+        at rest): what :meth:`rollout` starts from and returns as ``.final``."""
+        q = self._vec(q, "q")
+        return self._sim.start(q, np.zeros_like(q) if qd is None else self._vec(qd, "qd"))
+
+    def rollout(self, *args) -> Rollout:
+        """``rollout(state, targets)`` or ``rollout(q0, qd0, targets)``: simulate one step per
+        row of ``targets`` (shape (steps, n_joints); a 1-D array of length steps is taken as one
+        joint's targets) from a whole state (see :meth:`start`, ``Rollout.final``), or from
+        (q0, qd0) at t = 0 with no contact anchors. Releases the GIL while it runs.
+
+        Rolling 300 steps and then 1700 more from ``.final`` gives the 2000-step rollout bit
+        for bit (anchors and the step count travel in the state)."""
+        if len(args) == 2 and isinstance(args[0], _core.State):
+            state, targets = args
+        elif len(args) == 3:
+            state, targets = self.start(args[0], args[1]), args[2]
+        else:
+            raise InputError("rollout takes (state, targets) or (q0, qd0, targets)")
         tg = np.asarray(targets, dtype=np.float64)
         if tg.ndim == 1:
             if len(self.figure.joint_names) > 1:
@@ -127,8 +145,8 @@ class Simulator:
             tg = tg.reshape(-1, 1)
         if tg.ndim != 2:
             raise InputError(f"targets must be a 2-D array (steps, n_joints), got shape {tg.shape}")
-        r = self._sim.rollout(q0, qd0, np.ascontiguousarray(tg))
-        return Rollout(t=r["t"], q=r["q"], qd=r["qd"], contact=r["contact"], fault=r["fault"])
+        r = self._sim.rollout(state, np.ascontiguousarray(tg))
+        return Rollout(t=r["t"], q=r["q"], qd=r["qd"], contact=r["contact"], fault=r["fault"], final=r["final"])
 
     def measure(self, q, qd) -> Measures:
         """Named points, centre of mass, angular momentum and energies of states: ``q`` and

@@ -8,8 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use tumble_core::builtin;
-use tumble_core::contact::{Ground, Terrain};
-use tumble_core::dynamics::{Integrator, Params, Simulator};
+use tumble_core::contact::{Anchor, Ground, Terrain};
+use tumble_core::dynamics::{Integrator, Params, Simulator, State};
 use tumble_core::error::{ErrorKind, TumbleError};
 use tumble_core::model::{parse_figure, Figure, Root};
 use tumble_core::search::{Control, Input, Progress};
@@ -242,6 +242,58 @@ impl PyTerrain {
     }
 }
 
+/// The whole simulator state: step count, time (step * dt), q, qd and the contact anchors.
+#[pyclass(name = "State", module = "tumble._core", frozen)]
+#[derive(Clone)]
+struct PyState {
+    inner: State,
+}
+
+#[pymethods]
+impl PyState {
+    /// A state from its parts (as a motion file or `to_dict` gives them); `anchors` is one
+    /// (active, x, y) per contact point.
+    #[new]
+    #[pyo3(signature = (step, t, q, qd, anchors))]
+    fn new(step: u64, t: f64, q: Vec<f64>, qd: Vec<f64>, anchors: Vec<(bool, f64, f64)>) -> PyResult<Self> {
+        if q.len() != qd.len() || q.iter().chain(&qd).any(|x| !x.is_finite()) || !t.is_finite() {
+            return Err(input_err("a state needs finite q and qd of one length and a finite t"));
+        }
+        if anchors.iter().any(|a| !(a.1.is_finite() && a.2.is_finite())) {
+            return Err(input_err("a state's anchors must be finite"));
+        }
+        let anchors = anchors.into_iter().map(|(active, x, y)| Anchor { active, at: [x, y] }).collect();
+        Ok(PyState { inner: State { step, t, q, qd, anchors } })
+    }
+    #[getter]
+    fn step(&self) -> u64 {
+        self.inner.step
+    }
+    #[getter]
+    fn t(&self) -> f64 {
+        self.inner.t
+    }
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.q)
+    }
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.qd)
+    }
+    /// (active, x, y) per contact point.
+    #[getter]
+    fn anchors(&self) -> Vec<(bool, f64, f64)> {
+        self.inner.anchors.iter().map(|a| (a.active, a.at[0], a.at[1])).collect()
+    }
+    fn __eq__(&self, other: &PyState) -> bool {
+        self.inner == other.inner
+    }
+    fn __repr__(&self) -> String {
+        format!("State(step={}, t={}, q={:?})", self.inner.step, self.inner.t, self.inner.q)
+    }
+}
+
 #[pyclass(name = "Simulator", module = "tumble._core")]
 struct PySimulator {
     inner: Simulator,
@@ -284,16 +336,25 @@ impl PySimulator {
         self.inner.servos().iter().map(|s| (s.kp, s.kd)).collect()
     }
 
-    /// Step once per row of `targets` from (q0, qd0); returns a dict of arrays t, q, qd,
-    /// contact and the fault (None, or (step, reason)). Releases the GIL.
-    fn rollout<'py>(
-        &mut self,
-        py: Python<'py>,
-        q0: PyReadonlyArray1<'py, f64>,
-        qd0: PyReadonlyArray1<'py, f64>,
-        targets: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let (q0, qd0) = (vec_of(&q0)?, vec_of(&qd0)?);
+    /// The state at step 0 from (q, qd), with no contact anchors.
+    fn start(&self, q: PyReadonlyArray1<'_, f64>, qd: PyReadonlyArray1<'_, f64>) -> PyResult<PyState> {
+        Ok(PyState { inner: self.inner.state(&vec_of(&q)?, &vec_of(&qd)?).map_err(to_py)? })
+    }
+
+    /// Step once per row of `targets` from `state`; returns a dict of arrays t, q, qd, contact,
+    /// the fault (None, or (step, reason)) and `final`, the state after the last row (anchors
+    /// and step count included, so a rollout resumed from it continues this one exactly).
+    /// Releases the GIL.
+    fn rollout<'py>(&mut self, py: Python<'py>, state: &PyState, targets: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.inner.nq();
+        if state.inner.q.len() != n || state.inner.anchors.len() != self.inner.n_contacts() {
+            return Err(input_err(format!(
+                "the state has {} coordinates and {} anchors; this figure has {n} and {}",
+                state.inner.q.len(),
+                state.inner.anchors.len(),
+                self.inner.n_contacts()
+            )));
+        }
         let nt = self.inner.n_targets();
         let shape = targets.shape();
         if shape[1] != nt && !(nt == 0 && shape[1] <= 1) {
@@ -304,10 +365,9 @@ impl PySimulator {
         if flat.iter().any(|x| !x.is_finite()) {
             return Err(input_err("targets must be finite"));
         }
-        let mut state = self.inner.state(&q0, &qd0).map_err(to_py)?;
+        let mut state = state.inner.clone();
         let sim = &mut self.inner;
-        let r = py.detach(move || guard(|| sim.rollout(&mut state, &flat)))?;
-        let n = q0.len();
+        let (r, state) = py.detach(move || guard(|| (sim.rollout(&mut state, &flat), state)))?;
         let rows = r.t.len();
         let nc = self.inner.n_contacts();
         let d = PyDict::new(py);
@@ -316,7 +376,10 @@ impl PySimulator {
         d.set_item("qd", PyArray1::from_vec(py, r.qd).reshape([rows, n])?)?;
         let contact: Vec<bool> = r.contact.into_iter().map(|c| c != 0).collect();
         d.set_item("contact", PyArray1::from_vec(py, contact).reshape([rows, nc])?)?;
+        // after a fault the state is part-way through the rejected step: there is no final state
+        let fin = r.fault.is_none().then(|| PyState { inner: state });
         d.set_item("fault", r.fault.map(|(k, f)| (k, f.to_string())))?;
+        d.set_item("final", fin)?;
         Ok(d)
     }
 
@@ -785,6 +848,8 @@ fn replay<'py>(
     let contact: Vec<bool> = r.contact.into_iter().map(|c| c != 0).collect();
     d.set_item("contact", PyArray1::from_vec(py, contact).reshape([rows, nc])?)?;
     d.set_item("stage_starts", r.stage_starts)?;
+    let states: Vec<PyState> = r.stage_states.into_iter().map(|inner| PyState { inner }).collect();
+    d.set_item("stage_states", states)?;
     d.set_item("violation", r.violation.map(|(row, c)| (row, t.prune[c].name.clone())))?;
     d.set_item("fault", r.fault)?;
     Ok(d)
@@ -816,6 +881,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFigure>()?;
     m.add_class::<PyTerrain>()?;
     m.add_class::<PySimulator>()?;
+    m.add_class::<PyState>()?;
     m.add_class::<PyTask>()?;
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;

@@ -367,6 +367,8 @@ pub struct Replay {
     pub contact: Vec<u8>,
     /// the row each input's stage starts at
     pub stage_starts: Vec<usize>,
+    /// the whole state (anchors and step count included) where each input's stage starts
+    pub stage_states: Vec<State>,
     /// the first row where a prune clause held, and the clause
     pub violation: Option<(usize, usize)>,
     /// the row where a step was rejected, and why
@@ -388,6 +390,7 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
         let depth = i as u32 + 1;
         let stages = phases(task, &hold, input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
         r.stage_starts.push(r.t.len());
+        r.stage_states.push(s.clone());
         p.stage.set(&task.figure, &mut p.kin, &s);
         let total: usize = stages.iter().map(|(_, n)| *n).sum();
         let mut step = 0;
