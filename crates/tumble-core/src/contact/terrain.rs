@@ -7,7 +7,7 @@
 use serde::Deserialize;
 
 use crate::error::{ErrorKind, Location, TumbleError};
-use crate::model::V2;
+use crate::model::{Pair, V2};
 
 /// The penalty ground's material (DESIGN.md section 2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,6 +45,12 @@ pub struct Penetration {
     pub normal: V2,
 }
 
+/// Most vertices a terrain may have.
+pub const MAX_TERRAIN_POINTS: usize = 100_000;
+
+/// Largest magnitude of a vertex coordinate, m (a thousand kilometres).
+pub const MAX_TERRAIN_COORD: f64 = 1e6;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Terrain {
     pub name: String,
@@ -55,6 +61,8 @@ pub struct Terrain {
     /// the TOML source it was read from, if any (carried into motion files)
     pub source: String,
     flat: Option<f64>,
+    /// the angle from +x of each segment, points[k] to points[k + 1], rad (libm's atan2)
+    slopes: Vec<f64>,
 }
 
 impl Default for Terrain {
@@ -69,19 +77,70 @@ struct TerrainFile {
     name: String,
     #[serde(default)]
     description: String,
-    points: toml::Spanned<Vec<[f64; 2]>>,
+    points: toml::Spanned<Vec<toml::Spanned<Pair>>>,
     #[serde(default)]
     ground: Option<GroundFile>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct GroundFile {
-    stiffness: Option<f64>,
-    damping: Option<f64>,
-    tangential_stiffness: Option<f64>,
-    tangential_damping: Option<f64>,
-    friction: Option<f64>,
+    stiffness: Option<toml::Spanned<f64>>,
+    damping: Option<toml::Spanned<f64>>,
+    tangential_stiffness: Option<toml::Spanned<f64>>,
+    tangential_damping: Option<toml::Spanned<f64>>,
+    friction: Option<toml::Spanned<f64>>,
+}
+
+/// A fault in a list of vertices: the index of the vertex it is about, and the message.
+type PointFault = (usize, String);
+
+/// Check a profile's vertices: one at least, at most MAX_TERRAIN_POINTS, every coordinate
+/// finite and within MAX_TERRAIN_COORD, x never decreasing, at most two vertices (a wall) per x.
+fn check_points(points: &[V2]) -> Result<(), PointFault> {
+    if points.is_empty() {
+        return Err((0, "a terrain needs at least one point".into()));
+    }
+    if points.len() > MAX_TERRAIN_POINTS {
+        return Err((
+            MAX_TERRAIN_POINTS,
+            format!("a terrain has at most {MAX_TERRAIN_POINTS} points, got {}", points.len()),
+        ));
+    }
+    for (i, p) in points.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err((i, format!("point {i} is not finite ([{}, {}])", p[0], p[1])));
+        }
+        if p[0].abs() > MAX_TERRAIN_COORD || p[1].abs() > MAX_TERRAIN_COORD {
+            return Err((i, format!("point {i} ([{}, {}]) is beyond {MAX_TERRAIN_COORD} m", p[0], p[1])));
+        }
+        if i > 0 && p[0] < points[i - 1][0] {
+            return Err((
+                i,
+                format!("point {i} goes back in x ({} after {}): x must never decrease", p[0], points[i - 1][0]),
+            ));
+        }
+        if i > 1 && p[0] == points[i - 1][0] && p[0] == points[i - 2][0] {
+            return Err((i, format!("points {} to {i} share x = {}: a wall is two points", i - 2, p[0])));
+        }
+    }
+    Ok(())
+}
+
+/// Check the ground's material: every value finite and zero or more. The error names the field.
+fn check_ground(g: &Ground) -> Result<(), (&'static str, String)> {
+    for (what, v) in [
+        ("stiffness", g.stiffness),
+        ("damping", g.damping),
+        ("tangential_stiffness", g.tangential_stiffness),
+        ("tangential_damping", g.tangential_damping),
+        ("friction", g.friction),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err((what, format!("ground {what} must be zero or more and finite, got {v}")));
+        }
+    }
+    Ok(())
 }
 
 impl Terrain {
@@ -94,98 +153,124 @@ impl Terrain {
             ground: Ground::default(),
             source: String::new(),
             flat: Some(y),
+            slopes: Vec::new(),
         }
     }
 
-    /// A terrain from its vertices; refuses an empty list, non-finite values or x going back.
+    /// A terrain from its vertices; refuses an empty list, too many vertices, non-finite or
+    /// far-off values, x going back, three vertices at one x and a negative or non-finite ground.
     pub fn from_points(name: &str, points: Vec<V2>, ground: Ground) -> Result<Terrain, TumbleError> {
-        if points.is_empty() {
-            return Err(TumbleError::new(ErrorKind::Terrain, "a terrain needs at least one point"));
-        }
-        for (i, p) in points.iter().enumerate() {
-            if !(p[0].is_finite() && p[1].is_finite()) {
-                return Err(TumbleError::new(ErrorKind::Terrain, format!("point {i} is not finite")));
-            }
-            if i > 0 && p[0] < points[i - 1][0] {
-                return Err(TumbleError::new(
-                    ErrorKind::Terrain,
-                    format!("point {i} goes back in x ({} after {}): x must never decrease", p[0], points[i - 1][0]),
-                ));
-            }
-            if i > 1 && p[0] == points[i - 1][0] && p[0] == points[i - 2][0] {
-                return Err(TumbleError::new(
-                    ErrorKind::Terrain,
-                    format!("points {} to {i} share x = {}: a wall is two points", i - 2, p[0]),
-                ));
-            }
-        }
-        let g = ground;
-        for (what, v) in [
-            ("stiffness", g.stiffness),
-            ("damping", g.damping),
-            ("tangential_stiffness", g.tangential_stiffness),
-            ("tangential_damping", g.tangential_damping),
-            ("friction", g.friction),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(TumbleError::new(ErrorKind::Terrain, format!("ground {what} must be zero or more")));
-            }
-        }
+        check_points(&points).map_err(|(_, m)| TumbleError::new(ErrorKind::Terrain, m))?;
+        check_ground(&ground).map_err(|(_, m)| TumbleError::new(ErrorKind::Terrain, m))?;
+        Ok(Terrain::new_checked(name, points, ground))
+    }
+
+    /// Build from vertices and ground that passed the checks: the level height and the
+    /// segments' slopes are computed here, once.
+    fn new_checked(name: &str, points: Vec<V2>, ground: Ground) -> Terrain {
         let flat = if points.iter().all(|p| p[1] == points[0][1]) { Some(points[0][1]) } else { None };
-        Ok(Terrain {
+        let slopes = points.windows(2).map(|w| libm::atan2(w[1][1] - w[0][1], w[1][0] - w[0][0])).collect();
+        Terrain {
             name: name.to_string(),
             description: String::new(),
             points,
             ground,
             source: String::new(),
             flat,
-        })
+            slopes,
+        }
     }
 
-    /// Parse a terrain file. `file` names it in error messages.
+    /// Parse a terrain file. `file` names it in error messages; a fault in a vertex points at
+    /// that vertex, a fault in the ground at its field.
     pub fn parse(src: &str, file: &str) -> Result<Terrain, TumbleError> {
+        TumbleError::check_source_size(ErrorKind::Terrain, file, src)?;
         let f: TerrainFile =
             toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Terrain, file, src, &e))?;
-        let d = Ground::default();
-        let g = f.ground.unwrap_or(GroundFile {
-            stiffness: None,
-            damping: None,
-            tangential_stiffness: None,
-            tangential_damping: None,
-            friction: None,
-        });
-        let ground = Ground {
-            stiffness: g.stiffness.unwrap_or(d.stiffness),
-            damping: g.damping.unwrap_or(d.damping),
-            tangential_stiffness: g.tangential_stiffness.unwrap_or(d.tangential_stiffness),
-            tangential_damping: g.tangential_damping.unwrap_or(d.tangential_damping),
-            friction: g.friction.unwrap_or(d.friction),
+        let at = |span: std::ops::Range<usize>, m: String| {
+            TumbleError::new(ErrorKind::Terrain, m).at(Some(file), Some(Location::of_offset(src, span.start)))
         };
-        let span = f.points.span();
-        let mut t = Terrain::from_points(&f.name, f.points.into_inner(), ground)
-            .map_err(|e| e.at(Some(file), Some(Location::of_offset(src, span.start))))?;
+        let d = Ground::default();
+        let g = f.ground.unwrap_or_default();
+        let value = |v: &Option<toml::Spanned<f64>>, default: f64| v.as_ref().map_or(default, |s| *s.get_ref());
+        let ground = Ground {
+            stiffness: value(&g.stiffness, d.stiffness),
+            damping: value(&g.damping, d.damping),
+            tangential_stiffness: value(&g.tangential_stiffness, d.tangential_stiffness),
+            tangential_damping: value(&g.tangential_damping, d.tangential_damping),
+            friction: value(&g.friction, d.friction),
+        };
+        let points_span = f.points.span();
+        let spanned = f.points.into_inner();
+        let points: Vec<V2> = spanned.iter().map(|p| p.get_ref().0).collect();
+        check_points(&points).map_err(|(i, m)| {
+            let span = spanned.get(i).map_or(points_span.clone(), |p| p.span());
+            at(span, m)
+        })?;
+        check_ground(&ground).map_err(|(what, m)| {
+            let field = match what {
+                "stiffness" => &g.stiffness,
+                "damping" => &g.damping,
+                "tangential_stiffness" => &g.tangential_stiffness,
+                "tangential_damping" => &g.tangential_damping,
+                _ => &g.friction,
+            };
+            at(field.as_ref().map_or(0..0, |s| s.span()), m)
+        })?;
+        let mut t = Terrain::new_checked(&f.name, points, ground);
         t.description = f.description;
         t.source = src.to_string();
         Ok(t)
     }
 
-    /// Ground height at x (the highest surface point above x at a wall).
+    /// The segment below x, points[k] to points[k + 1], or None on the level extensions beyond
+    /// the ends (and for NaN). At a wall's x it is the segment right of the wall.
+    #[inline]
+    fn segment_at(&self, x: f64) -> Option<usize> {
+        let p = &self.points;
+        let n = p.len();
+        if !(x > p[0][0] && x < p[n - 1][0]) {
+            return None;
+        }
+        // the first vertex with vx > x: 1 ..= n - 1, as p[0].x < x < p[n - 1].x
+        Some(p.partition_point(|v| v[0] <= x) - 1)
+    }
+
+    /// Ground height at x (the highest surface point above x at a wall). Total: the end heights
+    /// beyond the ends (infinities included); for a NaN x, NaN on a profile and the height of
+    /// level ground, which is the same for every x.
     pub fn height(&self, x: f64) -> f64 {
         if let Some(y) = self.flat {
             return y;
         }
+        if x.is_nan() {
+            return x;
+        }
         let p = &self.points;
-        let n = p.len();
-        if x <= p[0][0] {
-            return p[0][1];
+        match self.segment_at(x) {
+            Some(k) => {
+                let (a, b) = (p[k], p[k + 1]);
+                a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
+            }
+            None if x <= p[0][0] => p[0][1],
+            None => p[p.len() - 1][1],
         }
-        if x >= p[n - 1][0] {
-            return p[n - 1][1];
+    }
+
+    /// The angle from +x of the ground below x (rad): the segment's, precomputed; 0 beyond the
+    /// ends, where the ground is level; at a wall's x, that of the segment right of the wall.
+    /// For a NaN x, NaN on a profile and 0 on level ground.
+    pub fn slope(&self, x: f64) -> f64 {
+        if self.flat.is_some() {
+            return 0.0;
         }
-        // first vertex with vx > x
-        let i = p.partition_point(|v| v[0] <= x);
-        let (a, b) = (p[i - 1], p[i]);
-        a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
+        if x.is_nan() {
+            return x;
+        }
+        match self.segment_at(x) {
+            Some(k) => self.slopes[k],
+            None => 0.0,
+        }
     }
 
     /// The height of level ground (a profile whose vertices all share one height), else None.
@@ -210,8 +295,13 @@ impl Terrain {
     #[inline(never)]
     fn penetration_of_profile(&self, pt: V2) -> Option<Penetration> {
         let h = self.height(pt[0]);
-        if pt[1] >= h {
+        // above or on the surface, or NaN anywhere: no contact
+        if !(pt[1] < h) {
             return None;
+        }
+        if !pt[0].is_finite() {
+            // infinitely far out, on a level extension
+            return Some(Penetration { depth: h - pt[1], normal: [0.0, 1.0] });
         }
         // The surface point straight above is at distance h - y, so the closest point lies
         // within that horizontal reach: test the segments (and the level extensions) there.
@@ -310,5 +400,111 @@ mod tests {
         let e = Terrain::parse(bad, "s.toml").unwrap_err();
         assert_eq!(e.file.as_deref(), Some("s.toml"));
         assert_eq!(e.location.unwrap().line, 2);
+    }
+
+    #[test]
+    fn a_nan_x_gives_nan_height_and_slope_not_a_panic() {
+        let t = Terrain::from_points("t", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
+        assert!(t.height(f64::NAN).is_nan());
+        assert!(t.slope(f64::NAN).is_nan());
+        assert!(t.penetration([f64::NAN, -1.0]).is_none());
+        assert!(t.penetration([0.5, f64::NAN]).is_none());
+        // level ground has one height and slope for every x
+        let f = Terrain::flat(0.25);
+        assert_eq!((f.height(f64::NAN), f.slope(f64::NAN)), (0.25, 0.0));
+    }
+
+    #[test]
+    fn infinite_x_clamps_to_the_end_segments() {
+        let t = step();
+        assert_eq!(t.height(f64::INFINITY), 0.5);
+        assert_eq!(t.height(f64::NEG_INFINITY), 0.0);
+        assert_eq!((t.slope(f64::INFINITY), t.slope(f64::NEG_INFINITY)), (0.0, 0.0));
+        let p = t.penetration([f64::INFINITY, 0.25]).unwrap();
+        assert_eq!((p.depth, p.normal), (0.25, [0.0, 1.0]));
+        assert!(t.penetration([f64::NEG_INFINITY, 0.25]).is_none());
+        // an infinitely deep point does not panic either
+        assert!(t.penetration([2.0, f64::NEG_INFINITY]).is_some());
+    }
+
+    #[test]
+    fn each_segment_slope_is_precomputed_with_libm() {
+        let t = Terrain::from_points("r", vec![[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [2.0, 3.0], [5.0, 2.0]], Ground::default())
+            .unwrap();
+        assert_eq!(t.slopes.len(), 4);
+        assert_eq!(t.slope(1.5).to_bits(), libm::atan2(1.0, 1.0).to_bits());
+        assert_eq!(t.slope(0.5), 0.0);
+        // at the wall's x: the segment right of the wall
+        assert_eq!(t.slope(2.0).to_bits(), libm::atan2(-1.0, 3.0).to_bits());
+        assert_eq!(t.slope(9.0), 0.0);
+    }
+
+    #[test]
+    fn a_bad_vertex_is_located_at_its_own_line() {
+        let src = "name = \"s\"\npoints = [\n  [0, 0],\n  [2, 1],\n  [1, nan],\n]\n";
+        let e = Terrain::parse(src, "s.toml").unwrap_err();
+        assert_eq!(e.location, Some(Location { line: 5, col: 3 }), "{e}");
+        assert!(e.message.contains("point 2 is not finite"), "{e}");
+        let back = "name = \"s\"\npoints = [\n  [0, 0],\n  [2, 1],\n  [1, 0],\n]\n";
+        let e = Terrain::parse(back, "s.toml").unwrap_err();
+        assert_eq!(e.location.unwrap().line, 5, "{e}");
+        assert!(e.message.contains("goes back"), "{e}");
+    }
+
+    #[test]
+    fn an_empty_terrain_is_refused() {
+        let e = Terrain::parse("name = \"e\"\npoints = []\n", "e.toml").unwrap_err();
+        assert_eq!(e.to_string(), "e.toml:2:10: a terrain needs at least one point");
+        assert!(Terrain::from_points("e", vec![], Ground::default()).is_err());
+    }
+
+    #[test]
+    fn nan_and_infinite_literals_are_refused_anywhere() {
+        for (src, words) in [
+            ("name = \"n\"\npoints = [[nan, 0]]\n", "point 0 is not finite"),
+            ("name = \"n\"\npoints = [[0, -inf]]\n", "point 0 is not finite"),
+            ("name = \"n\"\npoints = [[0, 0]]\n[ground]\nfriction = nan\n", "ground friction"),
+            ("name = \"n\"\npoints = [[0, 0]]\n[ground]\nstiffness = inf\n", "ground stiffness"),
+            ("name = \"n\"\npoints = [[0, 0]]\n[ground]\ndamping = -1\n", "ground damping"),
+        ] {
+            let e = Terrain::parse(src, "n.toml").unwrap_err();
+            assert!(e.message.contains(words), "{src:?}: {e}");
+            assert!(e.location.is_some(), "{e}");
+        }
+        let e = Terrain::parse("name = \"n\"\npoints = [[0, 0]]\n[ground]\nfriction = nan\n", "n.toml").unwrap_err();
+        assert_eq!(e.location, Some(Location { line: 4, col: 12 }));
+    }
+
+    #[test]
+    fn absurd_sizes_and_coordinates_are_refused_with_the_limit() {
+        let many: Vec<V2> = (0..=MAX_TERRAIN_POINTS).map(|i| [i as f64 * 1e-3, 0.0]).collect();
+        let e = Terrain::from_points("m", many, Ground::default()).unwrap_err();
+        assert!(e.message.contains("at most 100000 points"), "{e}");
+        let e = Terrain::parse("name = \"far\"\npoints = [[0, 0], [1e300, 0]]\n", "far.toml").unwrap_err();
+        assert!(e.message.contains("beyond"), "{e}");
+        let big = format!("name = \"big\"\n# {}\npoints = [[0, 0]]\n", "x".repeat(crate::error::MAX_SOURCE_BYTES));
+        let e = Terrain::parse(&big, "big.toml").unwrap_err();
+        assert!(e.message.contains("the limit is"), "{e}");
+    }
+
+    #[test]
+    fn syntax_errors_wrong_types_and_unknown_fields_are_one_line_with_a_place() {
+        for (src, line, words) in [
+            ("name = \"s\"\npoints = [[0.0, 0.0]\n", 2, "unclosed array"),
+            ("name = \"s\"\npoints = [[0.0, \"a\"]]\n", 2, "invalid type"),
+            ("name = \"s\"\npoints = [[0.0, 0.0, 1.0]]\n", 2, "invalid length 3, expected an array of two numbers"),
+            ("name = \"s\"\npoints = [[0.0]]\n", 2, "invalid length 1"),
+            ("name = \"s\"\npoints = [[0, 0]]\n[ground]\nfrction = 1.0\n", 4, "did you mean `friction`?"),
+            ("name = \"s\"\npointz = [[0, 0]]\n", 2, "did you mean `points`?"),
+            ("name = \"s\"\npoints = [[0, 99999999999999999999]]\n", 2, ""),
+        ] {
+            let e = Terrain::parse(src, "s.toml").unwrap_err();
+            let text = e.to_string();
+            assert!(!text.contains('\n'), "{text}");
+            assert!(text.starts_with(&format!("s.toml:{line}:")), "{src:?}: {text}");
+            assert!(text.contains(words), "{src:?}: {text}");
+        }
+        let e = Terrain::parse("points = [[0, 0]]\n", "s.toml").unwrap_err();
+        assert!(e.message.contains("missing field `name`"), "{e}");
     }
 }

@@ -14,6 +14,43 @@ pub use file::parse_figure;
 /// A 2-vector in the plane.
 pub type V2 = [f64; 2];
 
+/// Most links a figure may have (so at most 63 joints).
+pub const MAX_LINKS: usize = 64;
+
+/// Most named points a figure may have.
+pub const MAX_POINTS: usize = 256;
+
+/// Exactly two numbers read from a file, `[a, b]`: serde's `[f64; 2]` would silently drop a
+/// third element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Pair(pub V2);
+
+impl<'de> serde::Deserialize<'de> for Pair {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Pair, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Pair;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an array of two numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Pair, A::Error> {
+                use serde::de::Error;
+                let a: Option<f64> = seq.next_element()?;
+                let b: Option<f64> = if a.is_some() { seq.next_element()? } else { None };
+                let mut n = a.is_some() as usize + b.is_some() as usize;
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    n += 1;
+                }
+                match (a, b, n) {
+                    (Some(a), Some(b), 2) => Ok(Pair([a, b])),
+                    _ => Err(A::Error::invalid_length(n, &self)),
+                }
+            }
+        }
+        d.deserialize_seq(Visit)
+    }
+}
+
 /// One rigid link.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Link {

@@ -9,8 +9,9 @@
 //!
 //! The terrain: `p.ground`, the height of the terrain below point p (m), `p.clearance =
 //! p.y - p.ground`, negative exactly when p is in contact (the contact rule is y < height(x)),
-//! and `p.slope`, the angle of the ground below p from +x (rad; 0 on the level extensions and
-//! exactly at a wall's x, where the ground is the wall's top); likewise `com.ground`,
+//! and `p.slope`, the angle of the ground below p from +x (rad; 0 on the level extensions; at a
+//! wall's x, the slope of the segment right of the wall; each segment's slope computed once when
+//! the terrain is built); on a profile both read NaN when p's x is NaN; likewise `com.ground`,
 //! `com.clearance` and `com.slope`; `terrain.start` and `terrain.end`, the x of the
 //! terrain's first and last vertex (m).
 //!
@@ -255,7 +256,7 @@ impl Vars {
                             let a = at(p);
                             a[1] - terrain.height(a[0])
                         }
-                        Source::PointSlope(p) => slope(terrain, at(p)[0]),
+                        Source::PointSlope(p) => terrain.slope(at(p)[0]),
                         Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
                         Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
                         Source::ComX
@@ -275,7 +276,7 @@ impl Vars {
                                 Source::ComVy => v[1],
                                 Source::ComGround => terrain.height(c[0]),
                                 Source::ComClearance => c[1] - terrain.height(c[0]),
-                                Source::ComSlope => slope(terrain, c[0]),
+                                Source::ComSlope => terrain.slope(c[0]),
                                 Source::ComDx => ctx.stage.map_or(0.0, |st| c[0] - st.com[0]),
                                 _ => ctx.stage.map_or(0.0, |st| c[1] - st.com[1]),
                             }
@@ -289,20 +290,6 @@ impl Vars {
             };
         }
     }
-}
-
-/// The angle from +x of the terrain segment below x (rad): 0 beyond the ends, where the ground
-/// is level, and exactly at a wall's x, where `Terrain::height` reads the wall's top.
-fn slope(terrain: &Terrain, x: f64) -> f64 {
-    let p = &terrain.points;
-    let n = p.len();
-    if n < 2 || x <= p[0][0] || x >= p[n - 1][0] {
-        return 0.0;
-    }
-    // the first vertex right of x; the segment below x runs from the one before it
-    let i = p.partition_point(|v| v[0] <= x);
-    let (a, b) = (p[i - 1], p[i]);
-    (b[1] - a[1]).atan2(b[0] - a[0])
 }
 
 #[cfg(test)]

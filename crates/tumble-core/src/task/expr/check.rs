@@ -185,56 +185,9 @@ pub(crate) fn name_problem(name: &str) -> Option<String> {
     None
 }
 
-/// Edit distance (optimal string alignment: insertions, deletions, substitutions, adjacent
-/// transpositions), by characters.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let w = b.len() + 1;
-    let mut d = vec![0usize; (a.len() + 1) * w];
-    for i in 0..=a.len() {
-        for j in 0..=b.len() {
-            d[i * w + j] = if i == 0 {
-                j
-            } else if j == 0 {
-                i
-            } else {
-                let cost = usize::from(a[i - 1] != b[j - 1]);
-                let mut v = (d[(i - 1) * w + j] + 1)
-                    .min(d[i * w + j - 1] + 1)
-                    .min(d[(i - 1) * w + j - 1] + cost);
-                if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
-                    v = v.min(d[(i - 2) * w + j - 2] + 1);
-                }
-                v
-            };
-        }
-    }
-    d[a.len() * w + b.len()]
-}
-
-/// The closest candidate to `name`, if close enough to be a likely typo: same letters ignoring
-/// case, or within about one edit per three characters.
-fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    let n = name.chars().count();
-    let limit = if n < 3 { 0 } else { (n / 3).max(1) };
-    let mut best: Option<(usize, &str)> = None;
-    for c in candidates {
-        let d = if c.eq_ignore_ascii_case(name) {
-            0
-        } else {
-            edit_distance(name, c)
-        };
-        let better = match best {
-            None => true,
-            Some((bd, _)) => d < bd,
-        };
-        if d <= limit && better {
-            best = Some((d, c));
-        }
-    }
-    best.map(|(_, c)| c)
-}
+use crate::error::suggest;
+#[cfg(test)]
+use crate::error::edit_distance;
 
 fn did_you_mean(s: Option<&str>) -> String {
     s.map(|s| format!(" (did you mean '{s}'?)"))
