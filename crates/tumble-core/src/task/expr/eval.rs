@@ -63,14 +63,14 @@ pub(crate) fn sign(x: f64) -> f64 {
     }
 }
 
-/// `a ^ b`: `a * a` when `b` is exactly 2 (fast and correctly rounded; it agrees with `powf` on
-/// every special value), else `a.powf(b)`.
+/// `a ^ b`: `a * a` when `b` is exactly 2 (fast and correctly rounded; it agrees with `pow` on
+/// every special value), else libm's `pow`.
 #[inline]
 pub(crate) fn pow(a: f64, b: f64) -> f64 {
     if b == 2.0 {
         a * a
     } else {
-        a.powf(b)
+        libm::pow(a, b)
     }
 }
 
@@ -87,6 +87,9 @@ pub(crate) fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
     }
 }
 
+// The transcendental functions come from the `libm` crate (pure Rust, the same bits on every
+// platform), never the platform's libm through std; sqrt, abs, floor, min and max are exact in
+// IEEE arithmetic. Constant folding calls these same `apply`s, so folded and evaluated agree.
 impl UnOp {
     #[inline(always)]
     pub(crate) fn apply(self, a: f64) -> f64 {
@@ -94,11 +97,11 @@ impl UnOp {
             UnOp::Neg => -a,
             UnOp::Abs => a.abs(),
             UnOp::Sqrt => a.sqrt(),
-            UnOp::Sin => a.sin(),
-            UnOp::Cos => a.cos(),
-            UnOp::Tan => a.tan(),
-            UnOp::Exp => a.exp(),
-            UnOp::Log => a.ln(),
+            UnOp::Sin => libm::sin(a),
+            UnOp::Cos => libm::cos(a),
+            UnOp::Tan => libm::tan(a),
+            UnOp::Exp => libm::exp(a),
+            UnOp::Log => libm::log(a),
             UnOp::Sign => sign(a),
             UnOp::Floor => a.floor(),
             UnOp::Square => a * a,
@@ -118,7 +121,7 @@ impl BinOp {
             BinOp::Pow => pow(a, b),
             BinOp::Min => a.min(b),
             BinOp::Max => a.max(b),
-            BinOp::Atan2 => a.atan2(b),
+            BinOp::Atan2 => libm::atan2(a, b),
             BinOp::Lt => b2f(a < b),
             BinOp::Le => b2f(a <= b),
             BinOp::Gt => b2f(a > b),
@@ -466,15 +469,12 @@ mod tests {
             f64::INFINITY,
             f64::NEG_INFINITY,
         ] {
-            assert_eq!(pow(x, 2.0).to_bits(), x.powf(2.0).to_bits(), "{x}");
+            assert_eq!(pow(x, 2.0).to_bits(), libm::pow(x, 2.0).to_bits(), "{x}");
             assert_eq!(UnOp::Square.apply(x).to_bits(), pow(x, 2.0).to_bits());
         }
         assert!(pow(f64::NAN, 2.0).is_nan());
         assert_eq!(pow(2.0, 0.5), 2f64.sqrt());
-        assert_eq!(
-            pow(-8.0, 1.0 / 3.0).is_nan(),
-            (-8f64).powf(1.0 / 3.0).is_nan()
-        );
+        assert!(pow(-8.0, 1.0 / 3.0).is_nan());
     }
 
     #[test]

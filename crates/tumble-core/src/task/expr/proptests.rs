@@ -243,7 +243,7 @@ fn reference(r: &R, nums: &[f64], bools: &[bool]) -> V {
                 Op::Mul => V::N(x * y),
                 Op::Div => V::N(x / y),
                 // Documented: an exponent of exactly 2 squares.
-                Op::Pow => V::N(if y == 2.0 { x * x } else { x.powf(y) }),
+                Op::Pow => V::N(if y == 2.0 { x * x } else { libm::pow(x, y) }),
                 Op::Lt => V::B(x < y),
                 Op::Le => V::B(x <= y),
                 Op::Gt => V::B(x > y),
@@ -260,11 +260,11 @@ fn reference(r: &R, nums: &[f64], bools: &[bool]) -> V {
             V::N(match *f {
                 "abs" => x().abs(),
                 "sqrt" => x().sqrt(),
-                "sin" => x().sin(),
-                "cos" => x().cos(),
-                "tan" => x().tan(),
-                "exp" => x().exp(),
-                "log" => x().ln(),
+                "sin" => libm::sin(x()),
+                "cos" => libm::cos(x()),
+                "tan" => libm::tan(x()),
+                "exp" => libm::exp(x()),
+                "log" => libm::log(x()),
                 "floor" => x().floor(),
                 "sign" => {
                     let v = x();
@@ -276,7 +276,7 @@ fn reference(r: &R, nums: &[f64], bools: &[bool]) -> V {
                         v
                     }
                 }
-                "atan2" => x().atan2(a[1].n()),
+                "atan2" => libm::atan2(x(), a[1].n()),
                 "min" => a[1..].iter().fold(x(), |m, v| m.min(v.n())),
                 "max" => a[1..].iter().fold(x(), |m, v| m.max(v.n())),
                 "clamp" => {

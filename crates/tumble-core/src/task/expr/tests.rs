@@ -1,6 +1,6 @@
 //! Behaviour of the whole pipeline: source -> Compiler -> Expr -> value.
 
-use std::f64::consts::{E, PI};
+use std::f64::consts::PI;
 
 use super::eval::{Instr, Tracer};
 use super::*;
@@ -104,7 +104,7 @@ fn arithmetic_precedence() {
     assert_eq!(num("x - y - z", &v), 3.0);
     assert_eq!(num("x / y / z", &v), 10.0 / 4.0 / 3.0);
     assert_eq!(num("x - y * z", &v), -2.0);
-    assert_eq!(num("z ^ z ^ y", &v), 3f64.powf(81.0));
+    assert_eq!(num("z ^ z ^ y", &v), libm::pow(3.0, 81.0));
 }
 
 #[test]
@@ -195,15 +195,16 @@ fn functions_exact_values() {
         ("cos(0)", 1.0),
         ("cos(pi)", -1.0),
         ("tan(0)", 0.0),
-        ("tan(1)", 1f64.tan()),
+        ("tan(1)", libm::tan(1.0)),
         ("atan2(1, 1)", PI / 4.0),
-        ("atan2(1, -1)", 1f64.atan2(-1.0)),
-        ("atan2(-1, 0)", (-1f64).atan2(0.0)),
+        ("atan2(1, -1)", libm::atan2(1.0, -1.0)),
+        ("atan2(-1, 0)", libm::atan2(-1.0, 0.0)),
         ("exp(0)", 1.0),
-        ("exp(1)", E),
-        ("exp(-1)", (-1f64).exp()),
+        // libm's exp(1) is one ulp above the double nearest e
+        ("exp(1)", libm::exp(1.0)),
+        ("exp(-1)", libm::exp(-1.0)),
         ("log(1)", 0.0),
-        ("log(exp(2))", 2f64.exp().ln()),
+        ("log(exp(2))", libm::log(libm::exp(2.0))),
         ("sign(-3)", -1.0),
         ("sign(0)", 0.0),
         ("sign(0.25)", 1.0),
@@ -260,7 +261,7 @@ fn functions_with_variables() {
     assert_eq!(num("if(x < 0, y, z)", &v), 3.0);
     assert!(boolean("if(b, x > 0, y > 0)", &[("b", 0.0), ("y", 1.0)]));
     assert!(!boolean("if(b, x > 0, y > 0)", &[("b", 1.0), ("y", 1.0)]));
-    assert_eq!(num("atan2(y, x)", &v), 3f64.atan2(-2.0));
+    assert_eq!(num("atan2(y, x)", &v), libm::atan2(3.0, -2.0));
     assert_eq!(num("sqrt(abs(x)) * sign(x)", &v), -(2f64.sqrt()));
 }
 
@@ -1158,4 +1159,30 @@ fn limits_fit_comfortably_on_a_small_stack() {
 
 fn same_value(a: f64, b: f64) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+/// The transcendental functions are libm's (the pure-Rust crate), not the platform's: the same
+/// bits everywhere, whether folded at compile time or evaluated with variables. Pinned to the
+/// bit patterns libm 0.2 gives, so a change of library shows here. (0.7 ^ 1.3 is one where
+/// glibc's pow, correctly rounded, gives the next double up: 0x3FE4207E29C0D5E5.)
+#[test]
+fn transcendental_functions_are_libms_bit_for_bit_folded_or_not() {
+    let cases: &[(&str, f64, u64)] = &[
+        ("sin(@)", libm::sin(0.7), 0x3FE49D6E694619B8),
+        ("cos(@)", libm::cos(0.7), 0x3FE87996529F9D93),
+        ("tan(@)", libm::tan(0.7), 0x3FEAF406C2FC78AE),
+        ("exp(@)", libm::exp(0.7), 0x40001C2A61268987),
+        ("log(@)", libm::log(0.7), 0xBFD6D3C324E13F50),
+        ("@ ^ 1.3", libm::pow(0.7, 1.3), 0x3FE4207E29C0D5E4),
+        ("atan2(@, -3)", libm::atan2(0.7, -3.0), 0x40074C83C6FF3011),
+        ("sin(@ * 1e6)", libm::sin(0.7e6), 0x3FCFB44BC68252A3),
+    ];
+    for &(src, want, bits) in cases {
+        let got = num(&src.replace('@', "x"), &[("x", 0.7)]);
+        assert_eq!(got.to_bits(), want.to_bits(), "{src}");
+        assert_eq!(got.to_bits(), bits, "{src}: {:#018X}", got.to_bits());
+        // folded: the literal in place of x
+        let folded = compiler().compile(&src.replace('@', "0.7"), Ty::Num).unwrap();
+        assert_eq!(folded.constant().map(f64::to_bits), Some(want.to_bits()), "{src} folded");
+    }
 }
