@@ -5,8 +5,9 @@ use std::collections::HashMap;
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{Figure, Joint, LimitSpring, Link, Point, Root, Servo, V2};
+use super::{Figure, Joint, LimitSpring, Link, Pair, Point, Root, Servo, MAX_LINKS, MAX_POINTS, V2};
 use crate::error::{ErrorKind, Location, TumbleError};
+use crate::task::expr::{CONSTANTS, FUNCTIONS, KEYWORDS};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -32,7 +33,7 @@ struct RootFile {
     link: Option<Spanned<String>>,
     #[serde(default = "free")]
     kind: Spanned<String>,
-    pin: Option<[f64; 2]>,
+    pin: Option<Spanned<Pair>>,
 }
 
 fn free() -> Spanned<String> {
@@ -42,16 +43,40 @@ fn free() -> Spanned<String> {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LimitSpringFile {
-    stiffness: f64,
-    damping: f64,
+    stiffness: Spanned<f64>,
+    damping: Spanned<f64>,
 }
 
 /// A position on a link: a distance along its axis, or an (x, y) pair in its frame.
-#[derive(Deserialize, Clone, Copy)]
-#[serde(untagged)]
+#[derive(Clone, Copy)]
 enum Pos {
     Along(f64),
     Xy([f64; 2]),
+}
+
+impl<'de> Deserialize<'de> for Pos {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Pos, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Pos;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a distance along the link (a number) or a position [x, y] in its frame")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Pos, E> {
+                Ok(Pos::Along(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Pos, E> {
+                Ok(Pos::Along(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Pos, E> {
+                Ok(Pos::Along(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Pos, A::Error> {
+                Pair::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(|p| Pos::Xy(p.0))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 impl Pos {
@@ -88,7 +113,7 @@ struct JointFile {
     #[serde(default)]
     kd: Option<Spanned<f64>>,
     torque_limit: Option<Spanned<f64>>,
-    limits: Option<Spanned<[f64; 2]>>,
+    limits: Option<Spanned<Pair>>,
 }
 
 #[derive(Deserialize)]
@@ -101,8 +126,13 @@ struct PointFile {
     contact: bool,
 }
 
-/// Names the task language uses for its own variables and constants.
-const RESERVED: &[&str] = &["x", "y", "theta", "t", "depth", "L", "com", "pi", "and", "or", "not"];
+/// Names the task language uses for its own variables (besides its keywords, constants and
+/// functions, also reserved).
+const RESERVED: &[&str] = &["x", "y", "theta", "t", "depth", "L", "KE", "PE", "com"];
+
+fn is_reserved(n: &str) -> bool {
+    [RESERVED, KEYWORDS, CONSTANTS, FUNCTIONS].iter().any(|list| list.contains(&n))
+}
 
 struct Ctx<'a> {
     file: &'a str,
@@ -118,7 +148,7 @@ impl Ctx<'_> {
     fn positive(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
         let x = *v.get_ref();
         if !(x.is_finite() && x > 0.0) {
-            return Err(self.err(v.span(), format!("{owner}: {what} must be positive, got {x}")));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be positive and finite, got {x}")));
         }
         Ok(x)
     }
@@ -126,7 +156,7 @@ impl Ctx<'_> {
     fn non_negative(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
         let x = *v.get_ref();
         if !(x.is_finite() && x >= 0.0) {
-            return Err(self.err(v.span(), format!("{owner}: {what} must be zero or more, got {x}")));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be zero or more and finite, got {x}")));
         }
         Ok(x)
     }
@@ -134,7 +164,7 @@ impl Ctx<'_> {
     fn finite_pos(&self, v: &Spanned<Pos>, what: &str, owner: &str) -> Result<V2, TumbleError> {
         let p = v.get_ref().v2();
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err(self.err(v.span(), format!("{owner}: {what} must be finite")));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be finite, got [{}, {}]", p[0], p[1])));
         }
         Ok(p)
     }
@@ -143,11 +173,25 @@ impl Ctx<'_> {
 /// Parse and check a figure file. `file` names it in error messages.
 pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
     let ctx = Ctx { file, src };
+    TumbleError::check_source_size(ErrorKind::Figure, file, src)?;
     let f: FigureFile =
         toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Figure, file, src, &e))?;
     if f.links.is_empty() {
         return Err(TumbleError::new(ErrorKind::Figure, "a figure needs at least one [[link]]")
             .at(Some(file), None));
+    }
+    // sizes first, before anything is built from them
+    if f.links.len() > MAX_LINKS {
+        return Err(ctx.err(f.links[MAX_LINKS].span(), format!("a figure has at most {MAX_LINKS} links, got {}", f.links.len())));
+    }
+    if f.joints.len() > MAX_LINKS - 1 {
+        return Err(ctx.err(
+            f.joints[MAX_LINKS - 1].span(),
+            format!("a figure has at most {} joints, got {}", MAX_LINKS - 1, f.joints.len()),
+        ));
+    }
+    if f.points.len() > MAX_POINTS {
+        return Err(ctx.err(f.points[MAX_POINTS].span(), format!("a figure has at most {MAX_POINTS} points, got {}", f.points.len())));
     }
 
     // Links, in file order first; reordered parents-first below.
@@ -162,7 +206,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
                 format!("{what} name '{n}' must be letters, digits and '_', not starting with a digit"),
             ));
         }
-        if RESERVED.contains(&n.as_str()) {
+        if is_reserved(n) {
             return Err(ctx.err(name.span(), format!("{what} name '{n}' is reserved for a task variable")));
         }
         if let Some(prev) = names.insert(n.clone(), name.span()) {
@@ -186,6 +230,12 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             Some(i) => ctx.positive(i, "inertia", &owner)?,
             None => mass * length * length / 12.0,
         };
+        if !(inertia.is_finite() && inertia > 0.0) {
+            return Err(ctx.err(
+                sl.span(),
+                format!("{owner}: its default inertia m l^2 / 12 = {inertia} is not a positive finite number; give 'inertia'"),
+            ));
+        }
         file_links.push(Link {
             name: l.name.get_ref().clone(),
             length,
@@ -212,15 +262,16 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             };
             let root = match rf.kind.get_ref().as_str() {
                 "free" => {
-                    if rf.pin.is_some() {
-                        return Err(ctx.err(r.span(), "root: 'pin' is only for kind = \"pinned\""));
+                    if let Some(p) = &rf.pin {
+                        return Err(ctx.err(p.span(), "root: 'pin' is only for kind = \"pinned\""));
                     }
                     Root::Free
                 }
                 "pinned" => {
-                    let at = rf.pin.unwrap_or([0.0, 0.0]);
+                    let at = rf.pin.as_ref().map_or([0.0, 0.0], |p| p.get_ref().0);
                     if !(at[0].is_finite() && at[1].is_finite()) {
-                        return Err(ctx.err(r.span(), "root: pin must be finite"));
+                        let span = rf.pin.as_ref().map_or(r.span(), |p| p.span());
+                        return Err(ctx.err(span, format!("root: pin must be finite, got [{}, {}]", at[0], at[1])));
                     }
                     Root::Pinned { at }
                 }
@@ -286,9 +337,12 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         };
         let limits = match &j.limits {
             Some(v) => {
-                let [lo, hi] = *v.get_ref();
+                let [lo, hi] = v.get_ref().0;
                 if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return Err(ctx.err(v.span(), format!("{owner}: limits must be [low, high] with low < high")));
+                    return Err(ctx.err(
+                        v.span(),
+                        format!("{owner}: limits must be [low, high], finite with low < high, got [{lo}, {hi}]"),
+                    ));
                 }
                 Some((lo, hi))
             }
@@ -362,12 +416,9 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
     let limit_spring = match &f.limit_spring {
         Some(sl) => {
             let l = sl.get_ref();
-            for (what, v) in [("stiffness", l.stiffness), ("damping", l.damping)] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(ctx.err(sl.span(), format!("limit_spring: {what} must be zero or more, got {v}")));
-                }
-            }
-            LimitSpring { stiffness: l.stiffness, damping: l.damping }
+            let stiffness = ctx.non_negative(&l.stiffness, "stiffness", "limit_spring")?;
+            let damping = ctx.non_negative(&l.damping, "damping", "limit_spring")?;
+            LimitSpring { stiffness, damping }
         }
         None => LimitSpring { stiffness: 2000.0, damping: 50.0 },
     };

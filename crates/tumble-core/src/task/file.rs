@@ -12,9 +12,32 @@ use super::{Clause, Control, Phase, Primitive, Task, Vars};
 use crate::builtin;
 use crate::contact::Terrain;
 use crate::dynamics::{Integrator, Params};
-use crate::error::{ErrorKind, Location, TumbleError};
-use crate::model::parse_figure;
+use crate::error::{suggest, ErrorKind, Location, TumbleError, MAX_SOURCE_BYTES};
+use crate::model::{parse_figure, Pair};
 use crate::search::{Commit, ControlSpace};
+
+/// Smallest and largest simulation time step, s.
+pub const MIN_DT: f64 = 1e-6;
+pub const MAX_DT: f64 = 0.1;
+/// Longest stage (continuous control) or primitive (the sum of its phases), s.
+pub const MAX_STAGE_SECONDS: f64 = 60.0;
+/// Most simulation steps in one stage or primitive.
+pub const MAX_STAGE_STEPS: usize = 1_000_000;
+/// Longest motion a task asks for (`duration`), s.
+pub const MAX_DURATION: f64 = 3600.0;
+/// Most stages in a motion: a task's duration and a plan's inputs.
+pub const MAX_STAGES: usize = 100_000;
+/// Most motion primitives in a task, and phases in one primitive.
+pub const MAX_PRIMITIVES: usize = 10_000;
+pub const MAX_PHASES: usize = 100;
+/// Largest `[search] depth_max`.
+pub const MAX_DEPTH_MAX: u32 = 10_000;
+/// With `commit = "best"` the whole window is searched: at most this many leaves,
+/// primitives ^ (depth_max + 1).
+pub const MAX_WINDOW_LEAVES: f64 = 1e6;
+/// Most `[let]` definitions and `[prune]` clauses in a task, each.
+pub const MAX_LETS: usize = 1_000;
+pub const MAX_CLAUSES: usize = 1_000;
 
 /// Where a task's figure and terrain come from: built-in names, files beside the task, or
 /// sources given outright (a motion file carries them, so it never depends on files that may
@@ -47,10 +70,36 @@ impl Resolver {
             Some(d) => d.join(name),
             None => PathBuf::from(name),
         };
-        std::fs::read_to_string(&path)
-            .map(|s| (path.display().to_string(), s))
-            .map_err(|e| format!("no built-in {kind} '{name}' and cannot read {}: {e}", path.display()))
+        read_source(&path).map(|s| (path.display().to_string(), s)).map_err(|e| {
+            let names = match kind {
+                "figure" => builtin::FIGURES,
+                _ => builtin::TERRAINS,
+            };
+            let hint = suggest(name, names.iter().map(|(n, _)| *n)).map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default();
+            format!("no built-in {kind} '{name}'{hint} and cannot read {}: {e}", path.display())
+        })
     }
+}
+
+/// Read a figure or terrain file: a regular file of at most MAX_SOURCE_BYTES (so a name such
+/// as /dev/zero or a pipe cannot hang or exhaust memory), as UTF-8.
+fn read_source(path: &std::path::Path) -> Result<String, String> {
+    use std::io::Read;
+    // before opening: opening a FIFO blocks
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    if meta.len() > MAX_SOURCE_BYTES as u64 {
+        return Err(format!("the file is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes (8 MiB)", meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut s = String::new();
+    file.take(MAX_SOURCE_BYTES as u64 + 1).read_to_string(&mut s).map_err(|e| e.to_string())?;
+    if s.len() > MAX_SOURCE_BYTES {
+        return Err(format!("the file is larger than the limit of {MAX_SOURCE_BYTES} bytes (8 MiB)"));
+    }
+    Ok(s)
 }
 
 #[derive(Deserialize)]
@@ -70,7 +119,7 @@ struct TaskFile {
     start: Spanned<StartFile>,
     #[serde(default)]
     search: SearchFile,
-    inputs: Option<Spanned<IndexMap<String, Spanned<[f64; 2]>>>>,
+    inputs: Option<Spanned<IndexMap<String, Spanned<Pair>>>>,
     #[serde(rename = "primitive", default)]
     primitives: Vec<Spanned<PrimitiveFile>>,
     #[serde(rename = "let", default)]
@@ -94,11 +143,35 @@ struct ServoFile {
 }
 
 /// A number, or a string holding a constant expression such as "pi / 2".
-#[derive(Deserialize, Clone)]
-#[serde(untagged)]
+#[derive(Clone)]
 enum Num {
     Value(f64),
     Expr(String),
+}
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Num, D::Error> {
+        struct Visit;
+        impl serde::de::Visitor<'_> for Visit {
+            type Value = Num;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or a constant expression such as \"pi / 2\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Num, E> {
+                Ok(Num::Value(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Num, E> {
+                Ok(Num::Value(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Num, E> {
+                Ok(Num::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Num, E> {
+                Ok(Num::Expr(v.to_string()))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 #[derive(Deserialize)]
@@ -158,6 +231,7 @@ impl Ctx<'_> {
         match n {
             Num::Value(v) if v.is_finite() => Ok(*v),
             Num::Value(v) => Err(self.err(span, format!("{what} must be finite, got {v}"))),
+            Num::Expr(s) if s.len() > 1000 => Err(self.err(span, format!("{what}: a constant expression of at most 1000 characters"))),
             Num::Expr(s) => {
                 let c = Compiler::new(&Default::default());
                 let e = c.compile(s, Ty::Num).map_err(|e| self.err(span.clone(), format!("{what}: {}", e.message)))?;
@@ -177,10 +251,19 @@ impl Ctx<'_> {
         }
     }
 
-    /// Whole number of steps of `dt` in `seconds`.
+    /// Whole number of steps of `dt` in `seconds`, at most MAX_STAGE_SECONDS and MAX_STAGE_STEPS.
     fn steps(&self, v: &Spanned<f64>, dt: f64, what: &str) -> Result<usize, TumbleError> {
         let s = self.positive(v, what)?;
+        if s > MAX_STAGE_SECONDS {
+            return Err(self.err(v.span(), format!("{what} {s} s is longer than the limit of {MAX_STAGE_SECONDS} s")));
+        }
         let n = (s / dt).round();
+        if n > MAX_STAGE_STEPS as f64 {
+            return Err(self.err(
+                v.span(),
+                format!("{what} {s} s is {n} steps of {dt} s; the limit is {MAX_STAGE_STEPS} steps"),
+            ));
+        }
         if (n * dt - s).abs() > 1e-9 * s.max(1.0) || n < 1.0 {
             return Err(self.err(v.span(), format!("{what} {s} s is not a whole number of {dt} s steps")));
         }
@@ -191,7 +274,30 @@ impl Ctx<'_> {
 /// Parse and check a task. `file` names it in errors; `resolver` finds its figure and terrain.
 pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, TumbleError> {
     let ctx = Ctx { file, src };
+    TumbleError::check_source_size(ErrorKind::Task, file, src)?;
     let f: TaskFile = toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Task, file, src, &e))?;
+    // sizes first, before anything is built from them
+    if f.primitives.len() > MAX_PRIMITIVES {
+        return Err(ctx.err(
+            f.primitives[MAX_PRIMITIVES].span(),
+            format!("a task has at most {MAX_PRIMITIVES} primitives, got {}", f.primitives.len()),
+        ));
+    }
+    if let Some(p) = f.primitives.iter().find(|p| p.get_ref().phases.len() > MAX_PHASES) {
+        let ph = &p.get_ref().phases;
+        return Err(ctx.err(
+            ph[MAX_PHASES].span(),
+            format!("primitive '{}' has {} phases; the limit is {MAX_PHASES}", p.get_ref().name.get_ref(), ph.len()),
+        ));
+    }
+    if f.lets.len() > MAX_LETS {
+        let (name, v) = f.lets.get_index(MAX_LETS).expect("more than MAX_LETS");
+        return Err(ctx.err(v.span(), format!("let '{name}': a task has at most {MAX_LETS} lets, got {}", f.lets.len())));
+    }
+    if f.prune.len() > MAX_CLAUSES {
+        let (name, v) = f.prune.get_index(MAX_CLAUSES).expect("more than MAX_CLAUSES");
+        return Err(ctx.err(v.span(), format!("prune.{name}: a task has at most {MAX_CLAUSES} prune clauses, got {}", f.prune.len())));
+    }
 
     let (flabel, fsrc) = resolver
         .source("figure", f.figure.get_ref(), &resolver.figure)
@@ -210,7 +316,11 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     // simulation
     let mut params = Params::default();
     if let Some(dt) = &f.sim.dt {
-        params.dt = ctx.positive(dt, "sim.dt")?;
+        let v = ctx.positive(dt, "sim.dt")?;
+        if !(MIN_DT..=MAX_DT).contains(&v) {
+            return Err(ctx.err(dt.span(), format!("sim.dt must be from {MIN_DT} s to {MAX_DT} s, got {v}")));
+        }
+        params.dt = v;
     }
     if let Some(i) = &f.sim.integrator {
         params.integrator = Integrator::parse(i.get_ref()).map_err(|e| ctx.err(i.span(), format!("sim.integrator: {}", e.message)))?;
@@ -247,7 +357,13 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     let hold: Vec<f64> = figure.joint_angles(&q0).to_vec();
 
     // search settings
-    let depth_max = f.search.depth_max.as_ref().map(|v| *v.get_ref()).unwrap_or(20);
+    let depth_max = match &f.search.depth_max {
+        Some(v) if *v.get_ref() > MAX_DEPTH_MAX => {
+            return Err(ctx.err(v.span(), format!("search.depth_max must be at most {MAX_DEPTH_MAX}, got {}", v.get_ref())))
+        }
+        Some(v) => *v.get_ref(),
+        None => 20,
+    };
     let v_retry = match &f.search.v_retry {
         Some(v) if v.get_ref().is_finite() => *v.get_ref(),
         Some(v) => return Err(ctx.err(v.span(), "search.v_retry must be finite")),
@@ -272,9 +388,12 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             let (mut joints, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
             for (name, range) in inputs.get_ref() {
                 let j = joint_of(name, range.span())?;
-                let [a, b] = *range.get_ref();
+                let [a, b] = range.get_ref().0;
                 if !(a.is_finite() && b.is_finite() && a <= b) {
-                    return Err(ctx.err(range.span(), format!("inputs.{name} must be [low, high] with low <= high")));
+                    return Err(ctx.err(
+                        range.span(),
+                        format!("inputs.{name} must be [low, high], finite with low <= high, got [{a}, {b}]"),
+                    ));
                 }
                 joints.push(j);
                 lo.push(a);
@@ -310,6 +429,17 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                     }
                     phases.push(Phase { targets, duration: steps as f64 * dt, steps });
                 }
+                let total: usize = phases.iter().map(|ph| ph.steps).sum();
+                if total as f64 * dt > MAX_STAGE_SECONDS || total > MAX_STAGE_STEPS {
+                    return Err(ctx.err(
+                        sp.span(),
+                        format!(
+                            "primitive '{}' lasts {} s ({total} steps); the limit is {MAX_STAGE_SECONDS} s and {MAX_STAGE_STEPS} steps",
+                            p.name.get_ref(),
+                            total as f64 * dt
+                        ),
+                    ));
+                }
                 prims.push(Primitive { name: p.name.get_ref().clone(), phases });
             }
             let stage = prims.iter().map(|p| p.phases.iter().map(|ph| ph.duration).sum::<f64>()).fold(0.0, f64::max);
@@ -319,9 +449,22 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     };
 
     let duration = match &f.duration {
-        Some(d) => ctx.positive(d, "duration")?,
+        Some(d) => {
+            let v = ctx.positive(d, "duration")?;
+            if v > MAX_DURATION {
+                return Err(ctx.err(d.span(), format!("duration {v} s is longer than the limit of {MAX_DURATION} s")));
+            }
+            v
+        }
         None => 10.0,
     };
+    if duration / stage > MAX_STAGES as f64 {
+        let span = f.duration.as_ref().map_or(0..0, |d| d.span());
+        return Err(ctx.err(
+            span,
+            format!("duration {duration} s is {} stages of {stage} s; the limit is {MAX_STAGES} stages", (duration / stage).ceil()),
+        ));
+    }
 
     // expressions
     let vars = Vars::new(&figure);
@@ -351,7 +494,22 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         None => Commit::First,
         Some(c) => match c.get_ref().as_str() {
             "first" => Commit::First,
-            "best" if matches!(space, ControlSpace::Discrete { .. }) => Commit::Best,
+            "best" if matches!(space, ControlSpace::Discrete { .. }) => {
+                let count = match space {
+                    ControlSpace::Discrete { count } => count,
+                    ControlSpace::Continuous { .. } => 0,
+                };
+                let leaves = (count as f64).powi(depth_max as i32 + 1);
+                if leaves > MAX_WINDOW_LEAVES {
+                    return Err(ctx.err(
+                        c.span(),
+                        format!(
+                            "search.commit = \"best\" searches every path of the window: {count} primitives and depth_max {depth_max} make {leaves:e} leaves; the limit is {MAX_WINDOW_LEAVES:e}"
+                        ),
+                    ));
+                }
+                Commit::Best
+            }
             "best" => {
                 return Err(ctx.err(c.span(), "search.commit = \"best\" searches the whole window and needs [[primitive]]s: with continuous [inputs] a node never runs out of inputs"))
             }

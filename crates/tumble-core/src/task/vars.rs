@@ -149,9 +149,12 @@ impl Vars {
     pub fn new(fig: &Figure) -> Vars {
         let mut schema = Schema::new();
         let mut sources = Vec::new();
+        // A name the schema refuses (a figure built by hand with a reserved or repeated name;
+        // figure files refuse those) is left out rather than panicking.
         let mut add = |name: String, s: Source, ty: Ty| {
-            schema.add(&name, ty);
-            sources.push(s);
+            if schema.try_add(&name, ty).is_ok() {
+                sources.push(s);
+            }
         };
         for (i, p) in fig.points.iter().enumerate() {
             add(format!("{}.x", p.name), Source::PointX(i), Ty::Num);
