@@ -16,28 +16,33 @@ use crate::error::{suggest, ErrorKind, Location, TumbleError, MAX_SOURCE_BYTES};
 use crate::model::{parse_figure, Pair};
 use crate::search::{Commit, ControlSpace};
 
-/// Smallest and largest simulation time step, s.
-pub const MIN_DT: f64 = 1e-6;
-pub const MAX_DT: f64 = 0.1;
-/// Longest stage (continuous control) or primitive (the sum of its phases), s.
-pub const MAX_STAGE_SECONDS: f64 = 60.0;
-/// Most simulation steps in one stage or primitive.
-pub const MAX_STAGE_STEPS: usize = 1_000_000;
-/// Longest motion a task asks for (`duration`), s.
-pub const MAX_DURATION: f64 = 3600.0;
-/// Most stages in a motion: a task's duration and a plan's inputs.
-pub const MAX_STAGES: usize = 100_000;
-/// Most motion primitives in a task, and phases in one primitive.
-pub const MAX_PRIMITIVES: usize = 10_000;
-pub const MAX_PHASES: usize = 100;
-/// Largest `[search] depth_max`.
-pub const MAX_DEPTH_MAX: u32 = 10_000;
-/// With `commit = "best"` the whole window is searched: at most this many leaves,
-/// primitives ^ (depth_max + 1).
-pub const MAX_WINDOW_LEAVES: f64 = 1e6;
-/// Most `[let]` definitions and `[prune]` clauses in a task, each.
-pub const MAX_LETS: usize = 1_000;
-pub const MAX_CLAUSES: usize = 1_000;
+/// The limits of a task file (and of a plan's inputs), documented in docs/tasks.md. A file
+/// beyond one is refused with the limit, before anything is built from it.
+pub mod limits {
+    /// Smallest and largest simulation time step, s.
+    pub const MIN_DT: f64 = 1e-6;
+    pub const MAX_DT: f64 = 0.1;
+    /// Longest stage (continuous control) or primitive (the sum of its phases), s.
+    pub const MAX_STAGE_SECONDS: f64 = 60.0;
+    /// Most simulation steps in one stage or primitive.
+    pub const MAX_STAGE_STEPS: usize = 1_000_000;
+    /// Longest motion a task asks for (`duration`), s.
+    pub const MAX_DURATION: f64 = 3600.0;
+    /// Most stages in a motion: a task's duration and a plan's inputs.
+    pub const MAX_STAGES: usize = 100_000;
+    /// Most motion primitives in a task, and phases in one primitive.
+    pub const MAX_PRIMITIVES: usize = 10_000;
+    pub const MAX_PHASES: usize = 100;
+    /// Largest `[search] depth_max`.
+    pub const MAX_DEPTH_MAX: u32 = 10_000;
+    /// With `commit = "best"` the whole window is searched: at most this many leaves,
+    /// primitives ^ (depth_max + 1).
+    pub const MAX_WINDOW_LEAVES: f64 = 1e6;
+    /// Most `[let]` definitions and `[prune]` clauses in a task, each.
+    pub const MAX_LETS: usize = 1_000;
+    pub const MAX_CLAUSES: usize = 1_000;
+}
+use limits::*;
 
 /// Where a task's figure and terrain come from: built-in names, files beside the task, or
 /// sources given outright (a motion file carries them, so it never depends on files that may

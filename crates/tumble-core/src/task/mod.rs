@@ -5,12 +5,14 @@
 
 pub mod expr;
 mod file;
+mod inputs;
 mod problem;
 #[cfg(test)]
 mod tests;
 mod vars;
 
-pub use file::{parse_task, Resolver};
+pub use file::{limits, parse_task, Resolver};
+pub use inputs::parse_inputs;
 pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
 pub use vars::{Context, Needs, StageStart, Vars};
 
