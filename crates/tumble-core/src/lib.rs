@@ -6,6 +6,7 @@ pub mod builtin;
 pub mod contact;
 pub mod dynamics;
 pub mod error;
+pub mod fuzz;
 pub mod model;
 pub mod search;
 pub mod task;
