@@ -117,6 +117,17 @@ pub type Result<T, E = TumbleError> = std::result::Result<T, E>;
 /// is refused before it is parsed, so no file can make a loader allocate without bound.
 pub const MAX_SOURCE_BYTES: usize = 8 << 20;
 
+/// A number for a message: plain when of ordinary size (`0.2`, `-1`, `1000000000`), else in
+/// exponent form (`1e300`, `5e-324`), never hundreds of digits.
+pub fn show(v: f64) -> String {
+    let a = v.abs();
+    if !v.is_finite() || a == 0.0 || (1e-5..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A message on one line: inner newlines and runs of spaces become single spaces.
 fn one_line(m: &str) -> String {
     m.split_whitespace().collect::<Vec<_>>().join(" ")
@@ -225,6 +236,17 @@ mod tests {
         let far = "unknown field `gravity`, expected one of `name`, `link`";
         assert_eq!(with_suggestion(far), far);
         assert_eq!(with_suggestion("missing field `name`"), "missing field `name`");
+    }
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        assert_eq!(show(0.2), "0.2");
+        assert_eq!(show(-1.0), "-1");
+        assert_eq!(show(1e9), "1000000000");
+        assert_eq!(show(1e300), "1e300");
+        assert_eq!(show(-5e-324), "-5e-324");
+        assert_eq!(show(f64::NAN), "NaN");
+        assert_eq!(show(f64::NEG_INFINITY), "-inf");
     }
 
     #[test]

@@ -7,8 +7,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use tumble_core::{builtin, fuzz};
 
-/// Mutated cases per entry point.
-const CASES: usize = 10_000;
+/// Mutated cases per entry point (fewer in an unoptimised build, to keep it quick).
+const CASES: usize = if cfg!(debug_assertions) { 2_000 } else { 10_000 };
 
 /// Tokens that break careless loaders.
 const TOKENS: &[&str] = &[

@@ -6,7 +6,7 @@
 
 use serde::Deserialize;
 
-use crate::error::{ErrorKind, Location, TumbleError};
+use crate::error::{show, ErrorKind, Location, TumbleError};
 use crate::model::{Pair, V2};
 
 /// The penalty ground's material (DESIGN.md section 2).
@@ -109,19 +109,19 @@ fn check_points(points: &[V2]) -> Result<(), PointFault> {
     }
     for (i, p) in points.iter().enumerate() {
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err((i, format!("point {i} is not finite ([{}, {}])", p[0], p[1])));
+            return Err((i, format!("point {i} is not finite ([{}, {}])", show(p[0]), show(p[1]))));
         }
         if p[0].abs() > MAX_TERRAIN_COORD || p[1].abs() > MAX_TERRAIN_COORD {
-            return Err((i, format!("point {i} ([{}, {}]) is beyond {MAX_TERRAIN_COORD} m", p[0], p[1])));
+            return Err((i, format!("point {i} ([{}, {}]) is beyond {} m", show(p[0]), show(p[1]), show(MAX_TERRAIN_COORD))));
         }
         if i > 0 && p[0] < points[i - 1][0] {
             return Err((
                 i,
-                format!("point {i} goes back in x ({} after {}): x must never decrease", p[0], points[i - 1][0]),
+                format!("point {i} goes back in x ({} after {}): x must never decrease", show(p[0]), show(points[i - 1][0])),
             ));
         }
         if i > 1 && p[0] == points[i - 1][0] && p[0] == points[i - 2][0] {
-            return Err((i, format!("points {} to {i} share x = {}: a wall is two points", i - 2, p[0])));
+            return Err((i, format!("points {} to {i} share x = {}: a wall is two points", i - 2, show(p[0]))));
         }
     }
     Ok(())
@@ -137,7 +137,7 @@ fn check_ground(g: &Ground) -> Result<(), (&'static str, String)> {
         ("friction", g.friction),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err((what, format!("ground {what} must be zero or more and finite, got {v}")));
+            return Err((what, format!("ground {what} must be zero or more and finite, got {}", show(v))));
         }
     }
     Ok(())

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{Figure, Joint, LimitSpring, Link, Pair, Point, Root, Servo, MAX_LINKS, MAX_POINTS, V2};
-use crate::error::{ErrorKind, Location, TumbleError};
+use crate::error::{show, ErrorKind, Location, TumbleError};
 use crate::task::expr::{CONSTANTS, FUNCTIONS, KEYWORDS};
 
 #[derive(Deserialize)]
@@ -148,7 +148,7 @@ impl Ctx<'_> {
     fn positive(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
         let x = *v.get_ref();
         if !(x.is_finite() && x > 0.0) {
-            return Err(self.err(v.span(), format!("{owner}: {what} must be positive and finite, got {x}")));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be positive and finite, got {}", show(x))));
         }
         Ok(x)
     }
@@ -156,7 +156,7 @@ impl Ctx<'_> {
     fn non_negative(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
         let x = *v.get_ref();
         if !(x.is_finite() && x >= 0.0) {
-            return Err(self.err(v.span(), format!("{owner}: {what} must be zero or more and finite, got {x}")));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be zero or more and finite, got {}", show(x))));
         }
         Ok(x)
     }
@@ -164,7 +164,7 @@ impl Ctx<'_> {
     fn finite_pos(&self, v: &Spanned<Pos>, what: &str, owner: &str) -> Result<V2, TumbleError> {
         let p = v.get_ref().v2();
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err(self.err(v.span(), format!("{owner}: {what} must be finite, got [{}, {}]", p[0], p[1])));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be finite, got [{}, {}]", show(p[0]), show(p[1]))));
         }
         Ok(p)
     }
@@ -233,7 +233,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         if !(inertia.is_finite() && inertia > 0.0) {
             return Err(ctx.err(
                 sl.span(),
-                format!("{owner}: its default inertia m l^2 / 12 = {inertia} is not a positive finite number; give 'inertia'"),
+                format!("{owner}: its default inertia m l^2 / 12 = {} is not a positive finite number; give 'inertia'", show(inertia)),
             ));
         }
         file_links.push(Link {
@@ -271,7 +271,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
                     let at = rf.pin.as_ref().map_or([0.0, 0.0], |p| p.get_ref().0);
                     if !(at[0].is_finite() && at[1].is_finite()) {
                         let span = rf.pin.as_ref().map_or(r.span(), |p| p.span());
-                        return Err(ctx.err(span, format!("root: pin must be finite, got [{}, {}]", at[0], at[1])));
+                        return Err(ctx.err(span, format!("root: pin must be finite, got [{}, {}]", show(at[0]), show(at[1]))));
                     }
                     Root::Pinned { at }
                 }
@@ -341,7 +341,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
                 if !(lo.is_finite() && hi.is_finite() && lo < hi) {
                     return Err(ctx.err(
                         v.span(),
-                        format!("{owner}: limits must be [low, high], finite with low < high, got [{lo}, {hi}]"),
+                        format!("{owner}: limits must be [low, high], finite with low < high, got [{}, {}]", show(lo), show(hi)),
                     ));
                 }
                 Some((lo, hi))

@@ -12,7 +12,7 @@ use super::{Clause, Control, Phase, Primitive, Task, Vars};
 use crate::builtin;
 use crate::contact::Terrain;
 use crate::dynamics::{Integrator, Params};
-use crate::error::{suggest, ErrorKind, Location, TumbleError, MAX_SOURCE_BYTES};
+use crate::error::{show, suggest, ErrorKind, Location, TumbleError, MAX_SOURCE_BYTES};
 use crate::model::{parse_figure, Pair};
 use crate::search::{Commit, ControlSpace};
 
@@ -235,7 +235,7 @@ impl Ctx<'_> {
     fn num(&self, n: &Num, span: std::ops::Range<usize>, what: &str) -> Result<f64, TumbleError> {
         match n {
             Num::Value(v) if v.is_finite() => Ok(*v),
-            Num::Value(v) => Err(self.err(span, format!("{what} must be finite, got {v}"))),
+            Num::Value(v) => Err(self.err(span, format!("{what} must be finite, got {}", show(*v)))),
             Num::Expr(s) if s.len() > 1000 => Err(self.err(span, format!("{what}: a constant expression of at most 1000 characters"))),
             Num::Expr(s) => {
                 let c = Compiler::new(&Default::default());
@@ -252,7 +252,7 @@ impl Ctx<'_> {
         if x.is_finite() && x > 0.0 {
             Ok(x)
         } else {
-            Err(self.err(v.span(), format!("{what} must be positive, got {x}")))
+            Err(self.err(v.span(), format!("{what} must be positive, got {}", show(x))))
         }
     }
 
@@ -260,17 +260,17 @@ impl Ctx<'_> {
     fn steps(&self, v: &Spanned<f64>, dt: f64, what: &str) -> Result<usize, TumbleError> {
         let s = self.positive(v, what)?;
         if s > MAX_STAGE_SECONDS {
-            return Err(self.err(v.span(), format!("{what} {s} s is longer than the limit of {MAX_STAGE_SECONDS} s")));
+            return Err(self.err(v.span(), format!("{what} {} s is longer than the limit of {MAX_STAGE_SECONDS} s", show(s))));
         }
         let n = (s / dt).round();
         if n > MAX_STAGE_STEPS as f64 {
             return Err(self.err(
                 v.span(),
-                format!("{what} {s} s is {n} steps of {dt} s; the limit is {MAX_STAGE_STEPS} steps"),
+                format!("{what} {} s is {} steps of {} s; the limit is {MAX_STAGE_STEPS} steps", show(s), show(n), show(dt)),
             ));
         }
         if (n * dt - s).abs() > 1e-9 * s.max(1.0) || n < 1.0 {
-            return Err(self.err(v.span(), format!("{what} {s} s is not a whole number of {dt} s steps")));
+            return Err(self.err(v.span(), format!("{what} {} s is not a whole number of {} s steps", show(s), show(dt))));
         }
         Ok(n as usize)
     }
@@ -323,7 +323,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     if let Some(dt) = &f.sim.dt {
         let v = ctx.positive(dt, "sim.dt")?;
         if !(MIN_DT..=MAX_DT).contains(&v) {
-            return Err(ctx.err(dt.span(), format!("sim.dt must be from {MIN_DT} s to {MAX_DT} s, got {v}")));
+            return Err(ctx.err(dt.span(), format!("sim.dt must be from {} s to {MAX_DT} s, got {}", show(MIN_DT), show(v))));
         }
         params.dt = v;
     }
@@ -397,7 +397,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                 if !(a.is_finite() && b.is_finite() && a <= b) {
                     return Err(ctx.err(
                         range.span(),
-                        format!("inputs.{name} must be [low, high], finite with low <= high, got [{a}, {b}]"),
+                        format!("inputs.{name} must be [low, high], finite with low <= high, got [{}, {}]", show(a), show(b)),
                     ));
                 }
                 joints.push(j);
@@ -457,7 +457,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         Some(d) => {
             let v = ctx.positive(d, "duration")?;
             if v > MAX_DURATION {
-                return Err(ctx.err(d.span(), format!("duration {v} s is longer than the limit of {MAX_DURATION} s")));
+                return Err(ctx.err(d.span(), format!("duration {} s is longer than the limit of {MAX_DURATION} s", show(v))));
             }
             v
         }
@@ -467,7 +467,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         let span = f.duration.as_ref().map_or(0..0, |d| d.span());
         return Err(ctx.err(
             span,
-            format!("duration {duration} s is {} stages of {stage} s; the limit is {MAX_STAGES} stages", (duration / stage).ceil()),
+            format!("duration {} s is {} stages of {} s; the limit is {MAX_STAGES} stages", show(duration), show((duration / stage).ceil()), show(stage)),
         ));
     }
 
