@@ -196,7 +196,11 @@ pub fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Opt
             continue;
         }
         let d = if c.eq_ignore_ascii_case(name) { 0 } else { edit_distance(name, c) };
-        if d <= limit && best.map_or(true, |(bd, _)| d < bd) {
+        let better = match best {
+            None => true,
+            Some((bd, _)) => d < bd,
+        };
+        if d <= limit && better {
             best = Some((d, c));
         }
     }

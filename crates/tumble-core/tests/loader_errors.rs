@@ -35,13 +35,13 @@ fn assert_located(e: &TumbleError, file: &str, src: &str, needle: &str, words: &
 }
 
 fn figure_err(src: &str) -> TumbleError {
-    let e = parse_figure(src, "fig.toml").err().expect("the figure should be refused");
+    let e = parse_figure(src, "fig.toml").expect_err("the figure should be refused");
     assert_eq!(e.kind, ErrorKind::Figure);
     e
 }
 
 fn task_err(src: &str) -> TumbleError {
-    let e = parse_task(src, "task.toml", &Resolver::default()).err().expect("the task should be refused");
+    let e = parse_task(src, "task.toml", &Resolver::default()).expect_err("the task should be refused");
     assert_eq!(e.kind, ErrorKind::Task);
     e
 }
@@ -276,7 +276,7 @@ fn a_broken_builtin_figure_name_names_the_figure_file() {
 }
 
 fn inputs_err(t: &Task, json: &str) -> TumbleError {
-    let e = parse_inputs(t, json, "plan.json").err().expect("the inputs should be refused");
+    let e = parse_inputs(t, json, "plan.json").expect_err("the inputs should be refused");
     assert_eq!(e.kind, ErrorKind::Motion);
     assert!(!e.to_string().contains('\n'), "{e}");
     e

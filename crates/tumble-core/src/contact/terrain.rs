@@ -296,7 +296,7 @@ impl Terrain {
     fn penetration_of_profile(&self, pt: V2) -> Option<Penetration> {
         let h = self.height(pt[0]);
         // above or on the surface, or NaN anywhere: no contact
-        if !(pt[1] < h) {
+        if pt[1].is_nan() || h.is_nan() || pt[1] >= h {
             return None;
         }
         if !pt[0].is_finite() {
