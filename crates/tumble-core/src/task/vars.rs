@@ -338,4 +338,23 @@ mod tests {
         let com = values(&t, &[1.5, 0.2, 0.0, 0.0], &["com.x", "com.ground", "com.clearance", "com.slope"]);
         assert!((com[0] - 2.5).abs() < 1e-12 && (com[1] - 1.0).abs() < 1e-12 && (com[2] + 0.8).abs() < 1e-12 && com[3] == 0.0, "{com:?}");
     }
+
+    #[test]
+    fn a_hand_built_figure_with_a_clashing_joint_name_does_not_panic() {
+        // figure files refuse these names; a figure built in code may still carry one
+        let mut fig = parse_figure(crate::builtin::figure("acrobot").unwrap(), "acrobot").unwrap();
+        for name in ["KE", "sin", "true", "depth"] {
+            fig.joints[0].name = name.to_string();
+            let vars = Vars::new(&fig);
+            assert!(vars.schema.lookup("foot.slope").is_some());
+            assert_eq!(vars.schema.len(), vars.sources.len());
+        }
+    }
+
+    #[test]
+    fn slope_variables_of_a_nan_state_read_nan_not_a_panic() {
+        let t = Terrain::from_points("t", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
+        let v = values(&t, &[f64::NAN, 0.0, 0.0, 0.0], &["foot.slope", "foot.ground", "com.slope", "head.clearance"]);
+        assert!(v.iter().all(|x| x.is_nan()), "{v:?}");
+    }
 }
