@@ -9,8 +9,9 @@
 //!
 //! The terrain: `p.ground`, the height of the terrain below point p (m), `p.clearance =
 //! p.y - p.ground`, negative exactly when p is in contact (the contact rule is y < height(x)),
-//! and `p.slope`, the angle of the ground below p from +x (rad; 0 on the level extensions and
-//! exactly at a wall's x, where the ground is the wall's top); likewise `com.ground`,
+//! and `p.slope`, the angle of the ground below p from +x (rad; 0 on the level extensions; at a
+//! wall's x, the slope of the segment right of the wall; each segment's slope computed once when
+//! the terrain is built); on a profile both read NaN when p's x is NaN; likewise `com.ground`,
 //! `com.clearance` and `com.slope`; `terrain.start` and `terrain.end`, the x of the
 //! terrain's first and last vertex (m).
 //!
@@ -150,9 +151,12 @@ impl Vars {
     pub fn new(fig: &Figure) -> Vars {
         let mut schema = Schema::new();
         let mut sources = Vec::new();
+        // A name the schema refuses (a figure built by hand with a reserved or repeated name;
+        // figure files refuse those) is left out rather than panicking.
         let mut add = |name: String, s: Source, ty: Ty| {
-            schema.add(&name, ty);
-            sources.push(s);
+            if schema.try_add(&name, ty).is_ok() {
+                sources.push(s);
+            }
         };
         for (i, p) in fig.points.iter().enumerate() {
             add(format!("{}.x", p.name), Source::PointX(i), Ty::Num);
@@ -257,7 +261,7 @@ impl Vars {
                             let a = at(p);
                             a[1] - terrain.height(a[0])
                         }
-                        Source::PointSlope(p) => slope(terrain, at(p)[0]),
+                        Source::PointSlope(p) => terrain.slope(at(p)[0]),
                         Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
                         Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
                         Source::ComX
@@ -277,7 +281,7 @@ impl Vars {
                                 Source::ComVy => v[1],
                                 Source::ComGround => terrain.height(c[0]),
                                 Source::ComClearance => c[1] - terrain.height(c[0]),
-                                Source::ComSlope => slope(terrain, c[0]),
+                                Source::ComSlope => terrain.slope(c[0]),
                                 Source::ComDx => ctx.stage.map_or(0.0, |st| c[0] - st.com[0]),
                                 _ => ctx.stage.map_or(0.0, |st| c[1] - st.com[1]),
                             }
@@ -291,20 +295,6 @@ impl Vars {
             };
         }
     }
-}
-
-/// The angle from +x of the terrain segment below x (rad): 0 beyond the ends, where the ground
-/// is level, and exactly at a wall's x, where `Terrain::height` reads the wall's top.
-fn slope(terrain: &Terrain, x: f64) -> f64 {
-    let p = &terrain.points;
-    let n = p.len();
-    if n < 2 || x <= p[0][0] || x >= p[n - 1][0] {
-        return 0.0;
-    }
-    // the first vertex right of x; the segment below x runs from the one before it
-    let i = p.partition_point(|v| v[0] <= x);
-    let (a, b) = (p[i - 1], p[i]);
-    (b[1] - a[1]).atan2(b[0] - a[0])
 }
 
 #[cfg(test)]
@@ -349,5 +339,24 @@ mod tests {
         assert!(t.penetration([1.5, 0.2]).is_some());
         let com = values(&t, &[1.5, 0.2, 0.0, 0.0], &["com.x", "com.ground", "com.clearance", "com.slope"]);
         assert!((com[0] - 2.5).abs() < 1e-12 && (com[1] - 1.0).abs() < 1e-12 && (com[2] + 0.8).abs() < 1e-12 && com[3] == 0.0, "{com:?}");
+    }
+
+    #[test]
+    fn a_hand_built_figure_with_a_clashing_joint_name_does_not_panic() {
+        // figure files refuse these names; a figure built in code may still carry one
+        let mut fig = parse_figure(crate::builtin::figure("acrobot").unwrap(), "acrobot").unwrap();
+        for name in ["KE", "sin", "true", "depth"] {
+            fig.joints[0].name = name.to_string();
+            let vars = Vars::new(&fig);
+            assert!(vars.schema.lookup("foot.slope").is_some());
+            assert_eq!(vars.schema.len(), vars.sources.len());
+        }
+    }
+
+    #[test]
+    fn slope_variables_of_a_nan_state_read_nan_not_a_panic() {
+        let t = Terrain::from_points("t", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
+        let v = values(&t, &[f64::NAN, 0.0, 0.0, 0.0], &["foot.slope", "foot.ground", "com.slope", "head.clearance"]);
+        assert!(v.iter().all(|x| x.is_nan()), "{v:?}");
     }
 }
