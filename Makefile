@@ -10,10 +10,10 @@ VPY := $(VENV)/bin/python
 VPIP := $(VPY) -m pip
 # The package is rebuilt (a release build of the Rust core) only when its sources change.
 SOURCES := pyproject.toml Cargo.toml Cargo.lock $(shell find crates python figures tasks terrains -type f \
-	-not -path '*/target/*' -not -name '*.pyc' 2>/dev/null)
+	-not -path '*/target/*' -not -path '*/fuzz/*' -not -name '*.pyc' 2>/dev/null)
 STAMP := $(VENV)/.tumble-installed
 
-.PHONY: demo test install venv test-rust test-python bench package-check clean
+.PHONY: demo test install venv test-rust test-python bench fuzz package-check clean
 
 $(VPY):
 	$(PYTHON) -m venv $(VENV)
@@ -44,6 +44,13 @@ test-python: install
 bench: install
 	cargo bench -p tumble-core
 	$(VPY) -m tumble bench
+
+# A longer fuzz run by hand (nightly Rust and cargo-fuzz): FUZZ_SECONDS per loader.
+FUZZ_SECONDS ?= 120
+fuzz:
+	cargo install --quiet cargo-fuzz
+	cd crates/tumble-core/fuzz && ./seed.sh && for t in task figure terrain inputs; do \
+		cargo +nightly fuzz run $$t -- -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -timeout=10 -max_len=16384; done
 
 # The wheel (abi3, manylinux) and the sdist build, and the wheel alone runs the demo.
 package-check:

@@ -161,6 +161,7 @@ def replay(
     prune: Sequence[Callable[[Mapping[str, float]], bool]] | None = None,
     goal: Callable[[Mapping[str, float]], bool] | None = None,
     bound: Callable[[Mapping[str, float]], float] | None = None,
+    file: str = "<inputs>",
 ) -> dict[str, Any]: ...
 def _force_internal_error(message: str) -> None: ...
 def analyze(

@@ -133,7 +133,8 @@ class Simulator:
         if len(args) == 2 and isinstance(args[0], _core.State):
             state, targets = args
         elif len(args) == 3:
-            state, targets = self.start(args[0], args[1]), args[2]
+            state = self._sim.start(self._vec(args[0], "q0"), self._vec(args[1], "qd0"))
+            targets = args[2]
         else:
             raise InputError("rollout takes (state, targets) or (q0, qd0, targets)")
         tg = np.asarray(targets, dtype=np.float64)

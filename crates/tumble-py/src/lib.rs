@@ -736,8 +736,10 @@ impl Evaluator for PyEvaluator {
     }
 }
 
-fn inputs_from_json(s: &str) -> PyResult<Vec<Input>> {
-    serde_json::from_str(s).map_err(|e| MotionError::new_err(format!("inputs: {e}")))
+/// A plan's inputs from JSON, checked against the task (kind, count, finiteness, range);
+/// errors name `file`.
+fn inputs_from_json(task: &Task, s: &str, file: &str) -> PyResult<Vec<Input>> {
+    guard(|| task::parse_inputs(task, s, file))?.map_err(to_py)
 }
 
 /// Plan a task. Returns a dict: status, infeasible, inputs (JSON), stats (JSON), trace (JSON or
@@ -819,7 +821,8 @@ fn plan<'py>(
 /// Re-simulate a plan's inputs (JSON) from the task's start, every step; returns arrays and
 /// the first prune violation and fault, if any. The callables are those the plan was made with.
 #[pyfunction]
-#[pyo3(signature = (task, inputs, score=None, prune=None, goal=None, bound=None))]
+#[pyo3(signature = (task, inputs, score=None, prune=None, goal=None, bound=None, file="<inputs>"))]
+#[allow(clippy::too_many_arguments)]
 fn replay<'py>(
     py: Python<'py>,
     task: &PyTask,
@@ -828,9 +831,10 @@ fn replay<'py>(
     prune: Option<Vec<Py<PyAny>>>,
     goal: Option<Py<PyAny>>,
     bound: Option<Py<PyAny>>,
+    file: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
-    let inputs = inputs_from_json(inputs)?;
+    let inputs = inputs_from_json(t, inputs, file)?;
     let stop = Arc::new(AtomicBool::new(false));
     let mut eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop)?;
     let r = py.detach(|| guard(|| task::replay(t, &mut eval, &inputs)));

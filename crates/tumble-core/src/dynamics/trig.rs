@@ -71,8 +71,9 @@ fn exponent(x: f64) -> i32 {
 pub fn sin_cos(x: f64) -> (f64, f64) {
     let ix = (x.to_bits() >> 32) as u32 & 0x7fffffff;
     if ix >= 0x413921fb {
-        // |x| >= 2^20 pi/2, infinite or NaN: rare enough for the library
-        return x.sin_cos();
+        // |x| >= 2^20 pi/2, infinite or NaN: rare enough for libm (pure Rust, the same bits on
+        // every machine, like the rest of this kernel)
+        return libm::sincos(x);
     }
     // x = n pi/2 + (y0 + y1), |y0 + y1| <= pi/4 (musl __rem_pio2, medium arguments; to
     // nearest, so without its corrections for directed rounding); the low bits of t hold n

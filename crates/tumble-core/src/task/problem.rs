@@ -314,6 +314,9 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
     }
 }
 
+/// The most stages one plan may ask for (about 23 days of 0.2-s stages).
+pub const MAX_PLAN_STAGES: u64 = 10_000_000;
+
 /// How to plan a task.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanOptions {
@@ -339,6 +342,15 @@ impl PlanOptions {
 pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mut RunControl<'_>) -> Result<PlanResult, TumbleError> {
     if !(opts.seconds.is_finite() && opts.seconds > 0.0) {
         return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
+    }
+    // a target depth the search can count in u32 (a plan that long ends on its budgets anyway)
+    if opts.seconds / task.stage > MAX_PLAN_STAGES as f64 {
+        return Err(TumbleError::input(format!(
+            "seconds {} is {} stages of {} s, more than the {MAX_PLAN_STAGES} a plan may have",
+            opts.seconds,
+            (opts.seconds / task.stage).ceil(),
+            task.stage
+        )));
     }
     let settings = Settings {
         v_retry: task.v_retry,
