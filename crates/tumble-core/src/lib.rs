@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod builtin;
 pub mod contact;
 pub mod dynamics;
+pub mod engine;
 pub mod error;
 pub mod fuzz;
 pub mod model;

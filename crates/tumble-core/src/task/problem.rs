@@ -1,9 +1,10 @@
 //! A task as a search problem: one stage is the figure simulated under one input, pruned if any
 //! clause holds at any step, scored at its end. Also the replay of a plan's inputs.
 
-use super::vars::{Context, Needs, StageStart};
+use super::vars::Needs;
 use super::{Control, Task};
-use crate::dynamics::{EnergyGuard, Kinematics, Params, Simulator, State};
+use crate::dynamics::State;
+use crate::engine::{run_stage, Engine, Moment, NativeEngine, Quiet, Scratch, StageEnd, StageObserver};
 use crate::error::TumbleError;
 use crate::search::{BestFirstPlanner, Budget, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Planner, Problem, Settings};
 
@@ -132,13 +133,6 @@ impl Evaluator for ExprEvaluator {
     }
 }
 
-/// A simulator built for a task: its figure, terrain, integration settings and gains.
-pub fn simulator(task: &Task) -> Result<Simulator, TumbleError> {
-    let mut sim = Simulator::new(task.figure.clone(), task.terrain.clone(), Params { ..task.params })?;
-    sim.set_gains(task.kp, task.kd);
-    Ok(sim)
-}
-
 /// The stages of one input: (servo targets for every joint, steps) per phase.
 fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usize)>, String> {
     match (&task.control, input) {
@@ -161,83 +155,44 @@ fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usi
     }
 }
 
-/// The context of a state: inside a stage that began at `stage`, or not.
-fn context<'a>(sim: &'a Simulator, stage: &'a StageStart, depth: u32, in_stage: bool, last: bool) -> Context<'a> {
-    Context {
-        terrain: sim.terrain(),
-        gravity: sim.params().gravity,
-        dt: sim.params().dt,
-        depth,
-        remaining: 0.0,
-        stage: in_stage.then_some(stage),
-        last,
-    }
-}
-
-/// The search problem of a task.
-pub struct TaskProblem<'t, E: Evaluator> {
+/// The search problem of a task: its stages run by an engine (the native one unless given
+/// another), judged by the evaluator.
+pub struct TaskProblem<'t, E: Evaluator, G: Engine = NativeEngine<'t>> {
     task: &'t Task,
-    sim: Simulator,
+    engine: G,
     eval: E,
-    kin: Kinematics,
-    vals: Vec<f64>,
+    scratch: Scratch,
     hold: Vec<f64>,
-    /// The current stage's start (scratch).
-    stage: StageStart,
-    /// Servo torques and joint angles before a step, for the stage's energy guard (scratch).
-    torque: Vec<f64>,
-    angle: Vec<f64>,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
+    /// The problem of a task on the native engine.
     pub fn new(task: &'t Task, eval: E) -> Result<Self, TumbleError> {
-        let sim = simulator(task)?;
-        let nj = task.figure.joints.len();
-        Ok(TaskProblem {
-            stage: StageStart::default(),
-            torque: vec![0.0; nj],
-            angle: vec![0.0; nj],
-            kin: Kinematics::new(&task.figure),
-            vals: vec![0.0; task.vars.len()],
-            hold: task.hold_targets(),
-            task,
-            sim,
-            eval,
-        })
-    }
-
-    /// The first prune clause that holds at `s`; `in_stage` and `last` say where `s` is.
-    fn check(&mut self, s: &State, targets: &[f64], depth: u32, in_stage: bool, last: bool) -> Option<usize> {
-        let ctx = context(&self.sim, &self.stage, depth, in_stage, last);
-        self.task.vars.fill(self.eval.prune_needs(), &self.task.figure, &ctx, &mut self.kin, s, targets, &mut self.vals);
-        self.eval.prune(&self.vals)
-    }
-
-    /// The energy guard of a stage starting at `s`.
-    fn guard(&mut self, s: &State) -> EnergyGuard {
-        let energy = self.sim.energy(s);
-        let fig = &self.task.figure;
-        self.kin.update(fig, &s.q, &s.qd);
-        EnergyGuard::new(energy, self.kin.kinetic_energy(fig))
-    }
-
-    /// One step of a stage: the simulator's step, with its servo work added to the guard.
-    fn step(&mut self, s: &mut State, targets: &[f64], guard: &mut EnergyGuard) -> Result<(), crate::dynamics::Fault> {
-        self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
-        self.sim.step(s, targets)?;
-        guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
-        Ok(())
-    }
-
-    fn score(&mut self, s: &State, targets: &[f64], depth: u32, in_stage: bool) -> f64 {
-        let ctx = context(&self.sim, &self.stage, depth, in_stage, in_stage);
-        self.task.vars.fill(self.eval.score_needs(), &self.task.figure, &ctx, &mut self.kin, s, targets, &mut self.vals);
-        self.eval.score(&self.vals)
+        Ok(Self::with_engine(task, eval, NativeEngine::new(task)?))
     }
 }
 
-impl<E: Evaluator> Problem for TaskProblem<'_, E> {
-    type State = State;
+impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
+    /// The problem of a task on `engine`.
+    pub fn with_engine(task: &'t Task, eval: E, engine: G) -> Self {
+        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval }
+    }
+
+    /// The engine that runs the stages.
+    pub fn engine(&self) -> &G {
+        &self.engine
+    }
+
+    /// The first prune clause that holds at `s`, outside a stage (the start).
+    fn check_start(&mut self, s: &G::State) -> Option<usize> {
+        let vals = &mut self.scratch.vals;
+        self.engine.observe(s, self.eval.prune_needs(), Moment::at(0), &self.hold, vals);
+        self.eval.prune(vals)
+    }
+}
+
+impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
+    type State = G::State;
 
     fn control_space(&self) -> &ControlSpace {
         &self.task.space
@@ -247,46 +202,28 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
         self.task.clause_names()
     }
 
-    fn start(&mut self) -> Expansion<State> {
-        let s = match self.sim.state(&self.task.q0, &self.task.qd0) {
-            Ok(s) => s,
-            Err(_) => return Expansion::Failed { steps: 0 },
+    fn start(&mut self) -> Expansion<G::State> {
+        let Ok(s) = self.engine.start(&self.task.q0, &self.task.qd0) else {
+            return Expansion::Failed { steps: 0 };
         };
-        let hold = self.hold.clone();
-        if let Some(clause) = self.check(&s, &hold, 0, false, false) {
+        if let Some(clause) = self.check_start(&s) {
             return Expansion::Pruned { clause, steps: 0 };
         }
-        let score = self.score(&s, &hold, 0, false);
+        let vals = &mut self.scratch.vals;
+        self.engine.observe(&s, self.eval.score_needs(), Moment::at(0), &self.hold, vals);
+        let score = self.eval.score(vals);
         Expansion::Survived { state: s, score, steps: 0 }
     }
 
-    fn expand(&mut self, parent: &State, input: &Input, depth: u32) -> Expansion<State> {
-        let task = self.task;
-        let Ok(stages) = phases(task, &self.hold, input) else {
+    fn expand(&mut self, parent: &G::State, input: &Input, depth: u32) -> Expansion<G::State> {
+        let Ok(stages) = phases(self.task, &self.hold, input) else {
             return Expansion::Failed { steps: 0 };
         };
-        self.stage.set(&task.figure, &mut self.kin, parent);
-        let total: u64 = stages.iter().map(|(_, n)| *n as u64).sum();
-        let mut s = parent.clone();
-        let mut steps = 0u64;
-        let mut guard = self.guard(parent);
-        for (targets, n) in &stages {
-            for _ in 0..*n {
-                steps += 1;
-                if self.step(&mut s, targets, &mut guard).is_err() {
-                    return Expansion::Failed { steps };
-                }
-                if let Some(clause) = self.check(&s, targets, depth, true, steps == total) {
-                    return Expansion::Pruned { clause, steps };
-                }
-            }
+        match run_stage(&mut self.engine, &mut self.eval, parent, &stages, depth, true, &mut self.scratch, &mut Quiet) {
+            StageEnd::Survived { state, score, steps } => Expansion::Survived { state, score, steps },
+            StageEnd::Pruned { clause, steps } => Expansion::Pruned { clause, steps },
+            StageEnd::Failed { steps, .. } => Expansion::Failed { steps },
         }
-        if guard.check(self.sim.energy(&s)).is_err() {
-            return Expansion::Failed { steps };
-        }
-        let last = &stages.last().expect("an input has at least one phase").0;
-        let score = self.score(&s, last, depth, true);
-        Expansion::Survived { state: s, score, steps }
     }
 
     fn has_goal(&self) -> bool {
@@ -294,23 +231,24 @@ impl<E: Evaluator> Problem for TaskProblem<'_, E> {
     }
 
     /// The evaluator's goal, at the end of a stage (the servo targets read as the start's).
-    fn is_goal(&mut self, state: &State, depth: u32) -> bool {
+    fn is_goal(&mut self, state: &G::State, depth: u32) -> bool {
         if !self.eval.has_goal() {
             return false;
         }
-        let ctx = context(&self.sim, &self.stage, depth, false, false);
-        self.task.vars.fill(self.eval.goal_needs(), &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
-        self.eval.goal(&self.vals)
+        let vals = &mut self.scratch.vals;
+        self.engine.observe(state, self.eval.goal_needs(), Moment::at(depth), &self.hold, vals);
+        self.eval.goal(vals)
     }
 
     /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
-    fn bound(&mut self, state: &State, depth: u32, remaining: u32) -> Option<f64> {
+    fn bound(&mut self, state: &G::State, depth: u32, remaining: u32) -> Option<f64> {
         if !self.eval.has_bound() {
             return None;
         }
-        let ctx = Context { remaining: remaining as f64, ..context(&self.sim, &self.stage, depth, false, false) };
-        self.task.vars.fill(self.eval.bound_needs(), &self.task.figure, &ctx, &mut self.kin, state, &self.hold, &mut self.vals);
-        self.eval.bound(&self.vals)
+        let moment = Moment { remaining: remaining as f64, ..Moment::at(depth) };
+        let vals = &mut self.scratch.vals;
+        self.engine.observe(state, self.eval.bound_needs(), moment, &self.hold, vals);
+        self.eval.bound(vals)
     }
 }
 
@@ -381,55 +319,71 @@ pub struct Replay {
     pub stage_starts: Vec<usize>,
     /// the whole state (anchors and step count included) where each input's stage starts
     pub stage_states: Vec<State>,
+    /// each stage's score f(x) + g(depth) at its end, as the search scored it
+    pub stage_scores: Vec<f64>,
     /// the first row where a prune clause held, and the clause
     pub violation: Option<(usize, usize)>,
     /// the row where a step was rejected, and why
     pub fault: Option<(usize, String)>,
 }
 
-/// Re-simulate `inputs` from the task's start, checking the prune clauses at every step as the
-/// search does, and record every state.
+/// Records every state of a replay, and the first violation.
+struct Recorder<'r> {
+    r: &'r mut Replay,
+    nj: usize,
+    /// rows before this stage
+    base: usize,
+}
+
+impl StageObserver<State> for Recorder<'_> {
+    fn before_step(&mut self, s: &State, targets: &[f64]) {
+        self.r.t.push(s.t);
+        self.r.q.extend_from_slice(&s.q);
+        self.r.qd.extend_from_slice(&s.qd);
+        self.r.targets.extend_from_slice(&targets[..self.nj]);
+    }
+
+    fn after_step(&mut self, s: &State, _ok: bool) {
+        // the step's first force evaluation saw the recorded state: its anchors say which
+        // points were in the ground there
+        self.r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
+    }
+
+    fn violation(&mut self, clause: usize, steps: u64) {
+        if self.r.violation.is_none() {
+            self.r.violation = Some((self.base + steps as usize, clause));
+        }
+    }
+}
+
+/// Re-simulate `inputs` from the task's start with the search's own stage runner, checking the
+/// prune clauses at every step, and record every state.
 pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Replay, TumbleError> {
     let mut p = TaskProblem::new(task, eval)?;
-    let mut s = p.sim.state(&task.q0, &task.qd0)?;
+    let mut s = p.engine.start(&task.q0, &task.qd0)?;
     let mut r = Replay::default();
     let hold = p.hold.clone();
     let nj = task.figure.joints.len();
-    if let Some(c) = p.check(&s, &hold, 0, false, false) {
+    if let Some(c) = p.check_start(&s) {
         r.violation = Some((0, c));
     }
     for (i, input) in inputs.iter().enumerate() {
-        let depth = i as u32 + 1;
         let stages = phases(task, &hold, input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
         r.stage_starts.push(r.t.len());
         r.stage_states.push(s.clone());
-        p.stage.set(&task.figure, &mut p.kin, &s);
-        let total: usize = stages.iter().map(|(_, n)| *n).sum();
-        let mut step = 0;
-        let mut guard = p.guard(&s);
-        for (targets, n) in &stages {
-            for _ in 0..*n {
-                step += 1;
-                r.t.push(s.t);
-                r.q.extend_from_slice(&s.q);
-                r.qd.extend_from_slice(&s.qd);
-                r.targets.extend_from_slice(&targets[..nj]);
-                let res = p.step(&mut s, targets, &mut guard);
-                r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
-                if let Err(f) = res {
-                    r.fault = Some((r.t.len(), f.to_string()));
-                    return Ok(r);
-                }
-                if r.violation.is_none() {
-                    if let Some(c) = p.check(&s, targets, depth, true, step == total) {
-                        r.violation = Some((r.t.len(), c));
-                    }
-                }
+        let base = r.t.len();
+        let mut rec = Recorder { r: &mut r, nj, base };
+        let end = run_stage(&mut p.engine, &mut p.eval, &s, &stages, i as u32 + 1, false, &mut p.scratch, &mut rec);
+        match end {
+            StageEnd::Survived { state, score, .. } => {
+                r.stage_scores.push(score);
+                s = state;
             }
-        }
-        if let Err(f) = guard.check(p.sim.energy(&s)) {
-            r.fault = Some((r.t.len(), f.to_string()));
-            return Ok(r);
+            StageEnd::Pruned { .. } => unreachable!("a replay's stages run on past a prune"),
+            StageEnd::Failed { fault, steps } => {
+                r.fault = Some((base + steps as usize, fault.to_string()));
+                return Ok(r);
+            }
         }
     }
     r.t.push(s.t);
@@ -437,7 +391,7 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
     r.qd.extend_from_slice(&s.qd);
     let last = r.targets.len().checked_sub(nj).map(|k| r.targets[k..].to_vec()).unwrap_or(hold);
     r.targets.extend_from_slice(&last);
-    let flags = p.sim.in_contact(&s);
+    let flags = p.engine.simulator().in_contact(&s);
     r.contact.extend(flags.iter().map(|&b| b as u8));
     Ok(r)
 }

@@ -1,0 +1,150 @@
+//! Engines and the one stage runner: how a task's stage is simulated, checked and scored,
+//! whatever simulates it.
+//!
+//! An [`Engine`] starts a state, steps it holding servo targets, and observes it: it fills the
+//! task variables an expression needs (points, centre of mass, momentum, energies, contacts,
+//! terrain values, ...) into a value slice indexed by the task's variable ids. The native engine
+//! (`native.rs`: tumble's own dynamics and penalty contact) is the first; another engine (MuJoCo)
+//! is another file implementing the same trait.
+//!
+//! [`run_stage`] is the only loop that runs a stage: the search's expansions, the replay of a
+//! plan, and closed loop all call it, so a plan and its replay cannot diverge. A stage is its
+//! phases (targets held for a number of steps); after every step the prune clauses are checked
+//! (a fall mid-stage is a fall); at the end the engine's energy guard is checked and the state
+//! scored.
+
+mod native;
+
+pub use native::NativeEngine;
+
+use crate::dynamics::Fault;
+use crate::task::{Evaluator, Needs};
+
+/// Where a state is, for the variables that depend on it (`depth`, `stage.t`, `stage.last`,
+/// `remaining`, the stage's displacements).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moment {
+    /// stages from the start
+    pub depth: u32,
+    /// inside a stage (its start is the engine's `begin_stage` state)
+    pub in_stage: bool,
+    /// the stage's last step
+    pub last: bool,
+    /// the bound's look-ahead in stages (0 outside the bound)
+    pub remaining: f64,
+}
+
+impl Moment {
+    /// A state outside any stage (the start, a goal or bound check).
+    pub fn at(depth: u32) -> Moment {
+        Moment { depth, in_stage: false, last: false, remaining: 0.0 }
+    }
+}
+
+/// What simulates a task: start, step, observe.
+pub trait Engine {
+    /// The whole state a node holds and a stage starts from.
+    type State: Clone;
+
+    /// The state at step 0 from coordinates and velocities.
+    fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<Self::State, crate::error::TumbleError>;
+
+    /// One time step holding `targets` (one per joint). On a fault the state is part-way and
+    /// must be discarded.
+    fn step(&mut self, s: &mut Self::State, targets: &[f64]) -> Result<(), Fault>;
+
+    /// Note the start of a stage at `s` (what stage-relative variables measure from, and where
+    /// the energy guard starts).
+    fn begin_stage(&mut self, s: &Self::State);
+
+    /// The stage's energy check at its end state `s`: a fault when the stage gained more
+    /// energy than its actuators supplied (a blow-up under the speed limit).
+    fn end_stage(&mut self, s: &Self::State) -> Result<(), Fault>;
+
+    /// Fill `out[id]` for every variable id in `needs`, for state `s` at `moment` holding
+    /// `targets`.
+    fn observe(&mut self, s: &Self::State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]);
+}
+
+/// How a stage ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StageEnd<S> {
+    /// Every step passed the prune clauses (or, when not stopping at a prune, the stage ran
+    /// out): the end state and its score f(x) + g(depth).
+    Survived { state: S, score: f64, steps: u64 },
+    /// Prune clause `clause` held after step `steps`.
+    Pruned { clause: usize, steps: u64 },
+    /// Step `steps` was rejected (or the energy guard at the end).
+    Failed { fault: Fault, steps: u64 },
+}
+
+/// What `run_stage` tells the caller about each step, for recording (replay, closed loop).
+pub trait StageObserver<S> {
+    /// Before step `k` (1-based within the stage) from `s` holding `targets`.
+    fn before_step(&mut self, _s: &S, _targets: &[f64]) {}
+    /// After a step that succeeded, or failed (`ok` false: `s` is not valid).
+    fn after_step(&mut self, _s: &S, _ok: bool) {}
+    /// The first prune clause that held, after step `steps` (only when not stopping at it).
+    fn violation(&mut self, _clause: usize, _steps: u64) {}
+}
+
+/// An observer that records nothing: the search's expansions.
+pub struct Quiet;
+
+impl<S> StageObserver<S> for Quiet {}
+
+/// Scratch values of `run_stage`: one per task variable.
+pub struct Scratch {
+    pub vals: Vec<f64>,
+}
+
+/// Run one stage from `start`: `phases` are (targets for every joint, steps). With
+/// `stop_at_prune` (the search) the stage ends at the first step where a prune clause holds;
+/// without it (replay) the stage runs on and the observer hears of the first violation.
+#[allow(clippy::too_many_arguments)]
+pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
+    engine: &mut E,
+    eval: &mut V,
+    start: &E::State,
+    phases: &[(Vec<f64>, usize)],
+    depth: u32,
+    stop_at_prune: bool,
+    scratch: &mut Scratch,
+    observer: &mut O,
+) -> StageEnd<E::State> {
+    let total: u64 = phases.iter().map(|(_, n)| *n as u64).sum();
+    engine.begin_stage(start);
+    let mut s = start.clone();
+    let mut steps = 0u64;
+    let mut violated = false;
+    for (targets, n) in phases {
+        for _ in 0..*n {
+            steps += 1;
+            observer.before_step(&s, targets);
+            let res = engine.step(&mut s, targets);
+            observer.after_step(&s, res.is_ok());
+            if let Err(fault) = res {
+                return StageEnd::Failed { fault, steps };
+            }
+            if stop_at_prune || !violated {
+                let moment = Moment { depth, in_stage: true, last: steps == total, remaining: 0.0 };
+                engine.observe(&s, eval.prune_needs(), moment, targets, &mut scratch.vals);
+                if let Some(clause) = eval.prune(&scratch.vals) {
+                    if stop_at_prune {
+                        return StageEnd::Pruned { clause, steps };
+                    }
+                    violated = true;
+                    observer.violation(clause, steps);
+                }
+            }
+        }
+    }
+    if let Err(fault) = engine.end_stage(&s) {
+        return StageEnd::Failed { fault, steps };
+    }
+    let last = phases.last().map(|(t, _)| t.as_slice()).unwrap_or(&[]);
+    let moment = Moment { depth, in_stage: true, last: true, remaining: 0.0 };
+    engine.observe(&s, eval.score_needs(), moment, last, &mut scratch.vals);
+    let score = eval.score(&scratch.vals);
+    StageEnd::Survived { state: s, score, steps }
+}

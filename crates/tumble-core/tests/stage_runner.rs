@@ -1,0 +1,60 @@
+//! The stage runner is the one loop: the search's expansions and the replay of a plan run the
+//! same code, so a replayed stage ends with the score the search gave it, bit for bit; and an
+//! engine written outside the core plans through the same seam.
+
+mod engines;
+
+use engines::kinematic::Kinematic;
+use tumble_core::builtin;
+use tumble_core::search::{BestFirst, Control, Input, Settings, TrialOutcome};
+use tumble_core::task::{parse_task, plan, replay, ExprEvaluator, PlanOptions, Resolver, TaskProblem};
+
+fn task(name: &str) -> tumble_core::task::Task {
+    parse_task(builtin::task(name).unwrap(), name, &Resolver::default()).unwrap()
+}
+
+/// Every stage of a planned path, replayed, ends with the very score the search recorded for
+/// that node (a second copy of the stage loop could drift from the first; one cannot).
+#[test]
+fn replayed_stages_score_what_the_search_scored() {
+    for name in ["flip", "hop", "luxo-gaps"] {
+        let t = task(name);
+        let opts = PlanOptions { seconds: 4.0, seed: 3, trials: Some(200_000), time_limit: None, trace: true, max_nodes: None };
+        let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut Control::new()).unwrap();
+        let trace = r.trace.as_ref().unwrap();
+        let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
+        assert!(rep.fault.is_none() && rep.violation.is_none(), "{name}");
+        assert_eq!(rep.stage_scores.len(), r.inputs.len());
+        // walk the path through the trace: each stage's child and the score it was given
+        let mut node = 0u64;
+        for (i, input) in r.inputs.iter().enumerate() {
+            let (child, score) = trace
+                .trials
+                .iter()
+                .find_map(|tr| match &tr.outcome {
+                    TrialOutcome::Survived { child, score } if tr.parent == node && &tr.input == input => Some((*child, *score)),
+                    _ => None,
+                })
+                .unwrap_or_else(|| panic!("{name}: stage {i} of the path is not in the trace"));
+            assert_eq!(rep.stage_scores[i].to_bits(), score.to_bits(), "{name}: stage {i}");
+            node = child;
+        }
+    }
+}
+
+/// A toy engine (tests/engines/kinematic.rs) plugs into the search through `TaskProblem`
+/// without a change to `search/` or `task/`: the paper's search plans the flip task on it.
+#[test]
+fn a_toy_engine_plans_through_the_same_seam() {
+    let t = task("flip");
+    let problem = TaskProblem::with_engine(&t, ExprEvaluator::new(&t), Kinematic::new(&t));
+    let settings = Settings { target_depth: 5, seed: 1, ..Settings::default() };
+    let mut search = BestFirst::new(problem, settings).unwrap();
+    search.run(&mut Control::new());
+    let result = search.result();
+    assert_eq!(result.inputs.len(), 5, "{:?}", result.status);
+    assert!(result.inputs.iter().all(|i| matches!(i, Input::Targets(v) if v.len() == 1)));
+    // every simulated step the search counted was the toy engine's
+    assert!(result.stats.steps > 0);
+    assert_eq!(search.problem().engine().steps, result.stats.steps);
+}
