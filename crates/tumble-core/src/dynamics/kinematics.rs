@@ -85,6 +85,32 @@ impl Kinematics {
         }
     }
 
+    /// Recompute only the links' angles, frames and origins for q: what point positions need
+    /// (velocities, centres of mass and bias terms are left stale).
+    #[inline]
+    pub fn update_positions(&mut self, fig: &Figure, q: &[f64]) {
+        let th = fig.theta_index();
+        let o0 = match fig.root {
+            Root::Free => [q[0], q[1]],
+            Root::Pinned { at } => at,
+        };
+        self.set_frame(0, q[th], o0);
+        for j in &fig.joints {
+            let p = j.parent;
+            let r = rot(self.cs[p], j.at_parent);
+            let o = [self.origin[p][0] + r[0], self.origin[p][1] + r[1]];
+            self.set_frame(j.child, self.angle[p] + q[j.coord], o);
+        }
+    }
+
+    #[inline(always)]
+    fn set_frame(&mut self, i: usize, a: f64, o: V2) {
+        let (s, c) = super::trig::sin_cos(a);
+        self.angle[i] = a;
+        self.cs[i] = [c, s];
+        self.origin[i] = o;
+    }
+
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn set_link(&mut self, fig: &Figure, i: usize, a: f64, w: f64, o: V2, v: V2, b: V2) {

@@ -62,6 +62,20 @@ enum Source {
 }
 
 impl Source {
+    /// Whether the source reads the links' positions only (no velocities, no centre of mass).
+    fn positions_only(self) -> bool {
+        matches!(
+            self,
+            Source::PointX(_)
+                | Source::PointY(_)
+                | Source::PointGround(_)
+                | Source::PointClearance(_)
+                | Source::PointSlope(_)
+                | Source::PointDx(_)
+                | Source::PointDy(_)
+        )
+    }
+
     fn needs_kinematics(self) -> bool {
         !matches!(
             self,
@@ -138,7 +152,10 @@ pub struct Vars {
 #[derive(Debug, Clone, Default)]
 pub struct Needs {
     ids: Vec<usize>,
+    /// some variable reads the links' positions
     kinematics: bool,
+    /// some variable reads velocities, the centre of mass, momentum or energy
+    motion: bool,
 }
 
 impl Needs {
@@ -224,14 +241,17 @@ impl Vars {
         v.sort_unstable();
         v.dedup();
         let kinematics = v.iter().any(|&i| self.sources[i].needs_kinematics());
-        Needs { ids: v, kinematics }
+        let motion = v.iter().any(|&i| self.sources[i].needs_kinematics() && !self.sources[i].positions_only());
+        Needs { ids: v, kinematics, motion }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
     #[allow(clippy::too_many_arguments)]
     pub fn fill(&self, needs: &Needs, fig: &Figure, ctx: &Context<'_>, kin: &mut Kinematics, state: &State, targets: &[f64], out: &mut [f64]) {
-        if needs.kinematics {
+        if needs.motion {
             kin.update(fig, &state.q, &state.qd);
+        } else if needs.kinematics {
+            kin.update_positions(fig, &state.q);
         }
         let k = &*kin;
         let terrain = ctx.terrain;
