@@ -101,8 +101,8 @@ def _whole(name: str, value: object, least: int) -> None:
         raise InputError(f"{name} must be a whole number from {least} to {2**64 - 1}, got {value!r}")
 
 
-def _stats(raw: str, clause_names: list[str]) -> dict:
-    s = json.loads(raw)
+def _stats(raw: dict, clause_names: list[str]) -> dict:
+    s = dict(raw)
     by = s.pop("pruned_by_clause")
     s["pruned"] = {name: (by[i] if i < len(by) else 0) for i, name in enumerate(clause_names)}
     s["pruned_total"] = sum(by)
@@ -200,7 +200,7 @@ def plan(
         status = "interrupted"
     clause_names = [name for name, _ in tk.prune]
     stats = _stats(r["stats"], clause_names)
-    inputs = json.loads(r["inputs"])
+    inputs = r["inputs"]
     # the per-trial depths grow with the trial count: files keep them only for a traced plan
     dropped = TIMING_KEYS + ("sim_share",) + (() if trace else ("trial_depths",))
     saved_stats = {k: v for k, v in stats.items() if k not in dropped}
@@ -218,16 +218,16 @@ def plan(
             "time_limit": time_limit,
             "max_nodes": max_nodes,
             "status": status,
-            "infeasible": json.loads(r["infeasible"]) if r["infeasible"] else None,
+            "infeasible": r["infeasible"],
             "callables": _callables_meta(score, prune, goal, bound),
         },
         "inputs": inputs,
         "stats": saved_stats,
     }
-    tr = json.loads(r["trace"]) if r["trace"] else None
+    tr = r["trace"]
     if tr is not None:
         meta["trace"] = tr
-    motion = build_motion(tk, r["inputs"], meta, fps=fps)
+    motion = build_motion(tk, json.dumps(inputs), meta, fps=fps)
     return Plan(status=status, stats=stats, motion=motion, inputs=inputs, trace=tr,
                 infeasible=meta["plan"]["infeasible"], task=tk)
 

@@ -57,6 +57,42 @@ fn to_py(e: TumbleError) -> PyErr {
     }
 }
 
+/// A serde value (the core's statistics, inputs, traces) as plain Python objects: dicts, lists,
+/// floats, ints, strings, bools, None.
+fn to_object<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => pyo3::types::PyBool::new(py, *b).to_owned().into_any(),
+        Value::Number(n) => match (n.as_u64(), n.as_i64(), n.as_f64()) {
+            (Some(u), _, _) => u.into_pyobject(py)?.into_any(),
+            (None, Some(i), _) => i.into_pyobject(py)?.into_any(),
+            (_, _, f) => f.unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+        },
+        Value::String(s) => s.into_pyobject(py)?.into_any(),
+        Value::Array(a) => {
+            let l = PyList::empty(py);
+            for x in a {
+                l.append(to_object(py, x)?)?;
+            }
+            l.into_any()
+        }
+        Value::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, to_object(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// Anything the core can serialize, as plain Python objects.
+fn typed<'py, T: serde::Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, PyAny>> {
+    let v = serde_json::to_value(x).map_err(|e| InternalError::new_err(format!("internal error: {e}")))?;
+    to_object(py, &v)
+}
+
 fn input_err(msg: impl Into<String>) -> PyErr {
     InputError::new_err(msg.into())
 }
@@ -391,28 +427,11 @@ impl PySimulator {
             return Err(input_err(format!("q and qd must both have shape (rows, {n})")));
         }
         let rows = q.shape()[0];
-        let (qa, qda) = (q.as_array(), qd.as_array());
-        let fig = self.inner.figure().clone();
-        let g = self.inner.params().gravity;
-        let np = fig.points.len();
-        let mut points = Vec::with_capacity(rows * np * 4);
-        let mut com = Vec::with_capacity(rows * 4);
-        let (mut l, mut ke, mut pe) = (Vec::with_capacity(rows), Vec::with_capacity(rows), Vec::with_capacity(rows));
-        for r in 0..rows {
-            let qr: Vec<f64> = qa.row(r).to_vec();
-            let qdr: Vec<f64> = qda.row(r).to_vec();
-            let k = self.inner.measure(&qr, &qdr);
-            for p in &fig.points {
-                let x = k.point(p.link, p.at_local);
-                let v = k.point_vel(p.link, p.at_local);
-                points.extend_from_slice(&[x[0], x[1], v[0], v[1]]);
-            }
-            let (c, cv) = k.total_com(&fig);
-            com.extend_from_slice(&[c[0], c[1], cv[0], cv[1]]);
-            l.push(k.angular_momentum(&fig));
-            ke.push(k.kinetic_energy(&fig));
-            pe.push(k.potential_energy(&fig, g));
-        }
+        let np = self.inner.figure().points.len();
+        let (qv, qdv): (Vec<f64>, Vec<f64>) = (q.as_array().iter().copied().collect(), qd.as_array().iter().copied().collect());
+        let sim = &mut self.inner;
+        let m = py.detach(|| guard(|| sim.measure_batch(&qv, &qdv)))?;
+        let (points, com, l, ke, pe) = (m.points, m.com, m.angular_momentum, m.kinetic, m.potential);
         let d = PyDict::new(py);
         let pts: Bound<'py, PyArray3<f64>> = PyArray1::from_vec(py, points).reshape([rows, np, 4])?;
         d.set_item("points", pts)?;
@@ -742,8 +761,8 @@ fn inputs_from_json(task: &Task, s: &str, file: &str) -> PyResult<Vec<Input>> {
     guard(|| task::parse_inputs(task, s, file))?.map_err(to_py)
 }
 
-/// Plan a task. Returns a dict: status, infeasible, inputs (JSON), stats (JSON), trace (JSON or
-/// None), interrupted (Ctrl-C stopped it). Releases the GIL; `progress(dict) -> bool` is called
+/// Plan a task. Returns a dict: status, infeasible, inputs, stats, trace (plain Python values;
+/// trace None unless asked for), interrupted (Ctrl-C stopped it). Releases the GIL; `progress(dict) -> bool` is called
 /// about every 0.1 s (False stops). An exception raised by a callable, the progress callback
 /// included, is raised to the caller; only Ctrl-C counts as an interruption.
 #[pyfunction]
@@ -810,10 +829,10 @@ fn plan<'py>(
     let result = result?.map_err(to_py)?;
     let d = PyDict::new(py);
     d.set_item("status", result.status.as_str())?;
-    d.set_item("infeasible", result.infeasible.as_ref().map(|i| serde_json::to_string(i).unwrap_or_default()))?;
-    d.set_item("inputs", serde_json::to_string(&result.inputs).unwrap_or_default())?;
-    d.set_item("stats", serde_json::to_string(&result.stats).unwrap_or_default())?;
-    d.set_item("trace", result.trace.as_ref().map(|tr| serde_json::to_string(tr).unwrap_or_default()))?;
+    d.set_item("infeasible", result.infeasible.as_ref().map(|i| typed(py, i)).transpose()?)?;
+    d.set_item("inputs", typed(py, &result.inputs)?)?;
+    d.set_item("stats", typed(py, &result.stats)?)?;
+    d.set_item("trace", result.trace.as_ref().map(|tr| typed(py, tr)).transpose()?)?;
     d.set_item("interrupted", interrupted)?;
     Ok(d)
 }

@@ -80,6 +80,19 @@ pub struct Rollout {
     pub fault: Option<(usize, Fault)>,
 }
 
+/// Measurements of a batch of states (`Simulator::measure_batch`), row-major.
+#[derive(Debug, Clone, Default)]
+pub struct Measurements {
+    /// rows x named points x (x, y, vx, vy)
+    pub points: Vec<f64>,
+    /// rows x (x, y, vx, vy)
+    pub com: Vec<f64>,
+    /// about the centre of mass, counter-clockwise, kg m^2/s
+    pub angular_momentum: Vec<f64>,
+    pub kinetic: Vec<f64>,
+    pub potential: Vec<f64>,
+}
+
 /// Scratch space reused by every step, so stepping never allocates.
 #[derive(Debug, Clone)]
 struct Workspace {
@@ -382,6 +395,38 @@ impl Simulator {
     pub fn measure(&mut self, q: &[f64], qd: &[f64]) -> &Kinematics {
         self.meas.update(&self.model.figure, q, qd);
         &self.meas
+    }
+
+    /// Measurements of a batch of states (`q` and `qd` row-major, rows x nq): per row the named
+    /// points (x, y, vx, vy), the centre of mass (x, y, vx, vy), the angular momentum about it,
+    /// the kinetic and the potential energy.
+    pub fn measure_batch(&mut self, q: &[f64], qd: &[f64]) -> Measurements {
+        let n = self.nq();
+        let rows = if n == 0 { 0 } else { q.len() / n };
+        let np = self.model.figure.points.len();
+        let mut m = Measurements {
+            points: Vec::with_capacity(rows * np * 4),
+            com: Vec::with_capacity(rows * 4),
+            angular_momentum: Vec::with_capacity(rows),
+            kinetic: Vec::with_capacity(rows),
+            potential: Vec::with_capacity(rows),
+        };
+        let g = self.model.params.gravity;
+        for r in 0..rows {
+            self.meas.update(&self.model.figure, &q[r * n..(r + 1) * n], &qd[r * n..(r + 1) * n]);
+            let (fig, k) = (&self.model.figure, &self.meas);
+            for p in &fig.points {
+                let x = k.point(p.link, p.at_local);
+                let v = k.point_vel(p.link, p.at_local);
+                m.points.extend_from_slice(&[x[0], x[1], v[0], v[1]]);
+            }
+            let (c, cv) = k.total_com(fig);
+            m.com.extend_from_slice(&[c[0], c[1], cv[0], cv[1]]);
+            m.angular_momentum.push(k.angular_momentum(fig));
+            m.kinetic.push(k.kinetic_energy(fig));
+            m.potential.push(k.potential_energy(fig, g));
+        }
+        m
     }
 
     /// The mechanical energy of a state, J: kinetic, gravitational, and what the penalty
