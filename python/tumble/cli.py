@@ -104,16 +104,9 @@ def _sigint_deferred() -> Iterator[list]:
 
 def _writable(out: Path) -> None:
     """An InputError now if `out` cannot be written (a directory, or a folder not writable)."""
-    from tumble.errors import InputError
+    from tumble.resources import check_writable
 
-    if out.is_dir():
-        raise InputError(f"{out}: is a directory, not a file to write")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"{out}: cannot write: {e.strerror or e}") from None
-    if not os.access(out.parent, os.W_OK):
-        raise InputError(f"{out}: cannot write: the folder is not writable")
+    check_writable(out)
 
 
 def cmd_plan(a: argparse.Namespace) -> int:

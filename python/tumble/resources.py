@@ -147,6 +147,19 @@ def stale_temps(path: PathLike) -> list[Path]:
     return out
 
 
+def check_writable(p: Path) -> None:
+    """An InputError now if `p` cannot be written: a directory, or a folder that cannot be made
+    or written to (its parent folders are made)."""
+    if p.is_dir():
+        raise InputError(f"{p}: is a directory, not a file to write")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"{p}: cannot write: {e.strerror or e}") from None
+    if not os.access(p.parent, os.W_OK):
+        raise InputError(f"{p}: cannot write: the folder is not writable")
+
+
 @contextmanager
 def atomic_write(path: PathLike) -> Iterator[Path]:
     """Write a file atomically: yields a temporary path in the same folder to write; when the
@@ -162,12 +175,7 @@ def atomic_write(path: PathLike) -> Iterator[Path]:
     ...     _ = tmp.write_text("hello")
     """
     p = Path(path)
-    if p.is_dir():
-        raise InputError(f"{p}: is a directory, not a file to write")
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"{p}: cannot write: {e.strerror or e}") from None
+    check_writable(p)
     for f in stale_temps(p):
         try:
             f.unlink()
