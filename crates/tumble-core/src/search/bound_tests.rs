@@ -2,6 +2,7 @@
 //! bound (the rule is in the module documentation of `search`). Branch and bound must save
 //! trials and never turn a plan that completes without it into one that does not.
 
+use super::test_util::{open, plan as plan_config, Config};
 use super::*;
 
 fn splitmix(mut z: u64) -> u64 {
@@ -93,24 +94,43 @@ impl Problem for Hops {
     }
 }
 
-fn settings(seed: u64, bnb: bool) -> Settings {
-    Settings {
-        depth_max: 4,
-        target_depth: 1000,
-        seed,
-        branch_and_bound: bnb,
-        budget: Budget {
-            max_trials: Some(20_000),
-            ..Budget::default()
+fn settings(seed: u64, bnb: bool) -> Config {
+    Config {
+        common: Settings {
+            target_depth: 1000,
+            seed,
+            budget: Budget {
+                max_trials: Some(20_000),
+                ..Budget::default()
+            },
+            ..Settings::default()
         },
-        ..Settings::default()
+        own: BestFirstSettings {
+            depth_max: 4,
+            branch_and_bound: bnb,
+            ..BestFirstSettings::default()
+        },
     }
 }
 
 fn plan(problem: &mut Hops, seed: u64, bnb: bool) -> PlanResult {
-    BestFirstPlanner::new(settings(seed, bnb))
-        .plan(problem, &mut Control::new())
-        .unwrap()
+    plan_config(problem, settings(seed, bnb))
+}
+
+/// Settings for the scripted trees: `v_retry`, `depth_max`, `target_depth`, the commitment.
+fn scripted(v_retry: f64, depth_max: u32, target_depth: u32, commit: Commit) -> Config {
+    Config {
+        common: Settings {
+            target_depth,
+            ..Settings::default()
+        },
+        own: BestFirstSettings {
+            v_retry,
+            depth_max,
+            commit,
+            ..BestFirstSettings::default()
+        },
+    }
 }
 
 /// The position reached by a path, re-simulated; panics if a stage falls.
@@ -168,10 +188,8 @@ fn a_start_that_is_a_goal_is_complete_with_no_stages() {
 fn with_a_goal_the_target_depth_is_a_cap() {
     let mut problem = Hops::new(vec![], 100.0);
     let mut s = settings(1, true);
-    s.target_depth = 12;
-    let r = BestFirstPlanner::new(s)
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    s.common.target_depth = 12;
+    let r = plan_config(&mut problem, s);
     assert_eq!(r.status, Status::BudgetExhausted);
     assert!(!r.stats.goal_reached);
     assert_eq!(r.inputs.len(), 12);
@@ -182,10 +200,8 @@ fn without_a_goal_the_target_depth_ends_the_plan() {
     let mut problem = Hops::new(vec![], 3.0);
     problem.goal = false;
     let mut s = settings(1, true);
-    s.target_depth = 12;
-    let r = BestFirstPlanner::new(s)
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    s.common.target_depth = 12;
+    let r = plan_config(&mut problem, s);
     assert_eq!(r.status, Status::Complete);
     assert!(!r.stats.goal_reached);
     assert_eq!(r.inputs.len(), 12);
@@ -237,14 +253,10 @@ fn a_problem_without_a_bound_is_searched_as_before() {
     let mut a = Hops::new(pits.clone(), end);
     a.bound = false;
     let mut s = settings(7, true);
-    s.trace = true;
-    let with_flag = BestFirstPlanner::new(s.clone())
-        .plan(&mut a, &mut Control::new())
-        .unwrap();
-    s.branch_and_bound = false;
-    let without_flag = BestFirstPlanner::new(s)
-        .plan(&mut a, &mut Control::new())
-        .unwrap();
+    s.common.trace = true;
+    let with_flag = plan_config(&mut a, s.clone());
+    s.own.branch_and_bound = false;
+    let without_flag = plan_config(&mut a, s);
     assert_eq!(with_flag.trace, without_flag.trace);
     assert_eq!(with_flag.stats.bound_cuts, 0);
 }
@@ -301,13 +313,7 @@ fn a_node_that_cannot_reach_the_best_score_is_set_aside_and_revived_when_nothing
         made: 0,
         slack: 1.0,
     };
-    let s = Settings {
-        v_retry: 0.0,
-        depth_max: 10,
-        target_depth: 3,
-        ..Settings::default()
-    };
-    let mut search = BestFirst::new(&mut problem, s).unwrap();
+    let mut search = open(&mut problem, scripted(0.0, 10, 3, Commit::First));
     for _ in 0..4 {
         assert_eq!(search.step(), None);
     }
@@ -349,13 +355,7 @@ fn a_chosen_node_is_set_aside_and_returns_when_the_best_branch_dies() {
         made: 0,
         slack: 0.5,
     };
-    let s = Settings {
-        v_retry: -10.0,
-        depth_max: 10,
-        target_depth: 4,
-        ..Settings::default()
-    };
-    let mut search = BestFirst::new(&mut problem, s).unwrap();
+    let mut search = open(&mut problem, scripted(-10.0, 10, 4, Commit::First));
     for _ in 0..4 {
         assert_eq!(search.step(), None);
     }
@@ -384,13 +384,12 @@ fn a_chosen_node_is_set_aside_and_returns_when_the_best_branch_dies() {
 
 // The whole-window search (`Commit::Best`).
 
-fn best_settings(seed: u64, bnb: bool, depth_max: u32, target_depth: u32) -> Settings {
-    Settings {
-        commit: Commit::Best,
-        depth_max,
-        target_depth,
-        ..settings(seed, bnb)
-    }
+fn best_settings(seed: u64, bnb: bool, depth_max: u32, target_depth: u32) -> Config {
+    let mut config = settings(seed, bnb);
+    config.common.target_depth = target_depth;
+    config.own.commit = Commit::Best;
+    config.own.depth_max = depth_max;
+    config
 }
 
 /// The best position after `stages` more stages from `state` over every primitive sequence,
@@ -419,7 +418,7 @@ fn the_whole_window_search_tries_every_sequence_and_commits_towards_the_farthest
     // 1 and 2, 5 + 25 + 125 trials, then commits the first stage of the farthest 3-stage path.
     let mut problem = Hops::new(vec![], 100.0);
     problem.goal = false;
-    let mut search = BestFirst::new(&mut problem, best_settings(3, false, 2, 10)).unwrap();
+    let mut search = open(&mut problem, best_settings(3, false, 2, 10));
     for _ in 0..154 {
         assert_eq!(search.step(), None);
         assert!(search.committed().is_empty());
@@ -432,7 +431,7 @@ fn the_whole_window_search_tries_every_sequence_and_commits_towards_the_farthest
         panic!("start")
     };
     let (_, first) = best_sequence(&mut problem, &state, 3).unwrap();
-    let mut search = BestFirst::new(&mut problem, best_settings(3, false, 2, 10)).unwrap();
+    let mut search = open(&mut problem, best_settings(3, false, 2, 10));
     for _ in 0..155 {
         search.step();
     }
@@ -451,9 +450,7 @@ fn the_whole_window_search_tries_every_sequence_and_commits_towards_the_farthest
 fn the_whole_window_search_ends_at_the_target_depth_on_the_best_leaf() {
     let mut problem = Hops::new(vec![], 100.0);
     problem.goal = false;
-    let r = BestFirstPlanner::new(best_settings(1, false, 2, 3))
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    let r = plan_config(&mut problem, best_settings(1, false, 2, 3));
     assert_eq!(r.status, Status::Complete);
     assert_eq!(r.inputs.len(), 3);
     let Expansion::Survived { state, .. } = problem.start() else {
@@ -476,9 +473,7 @@ fn branch_and_bound_gives_the_whole_window_search_the_same_plan_for_fewer_trials
             let mut problem = Hops::new(pits.clone(), end);
             problem.goal = false;
             let run = |problem: &mut Hops, bnb| {
-                BestFirstPlanner::new(best_settings(seed, bnb, 3, 12))
-                    .plan(problem, &mut Control::new())
-                    .unwrap()
+                plan_config(problem, best_settings(seed, bnb, 3, 12))
             };
             let without = run(&mut problem, false);
             let with = run(&mut problem, true);
@@ -508,9 +503,7 @@ fn branch_and_bound_never_loses_a_crossing_of_the_whole_window_search() {
         for seed in 0..5 {
             let mut problem = Hops::new(pits.clone(), end);
             let run = |problem: &mut Hops, bnb| {
-                BestFirstPlanner::new(best_settings(seed, bnb, 3, 1000))
-                    .plan(problem, &mut Control::new())
-                    .unwrap()
+                plan_config(problem, best_settings(seed, bnb, 3, 1000))
             };
             let without = run(&mut problem, false);
             let with = run(&mut problem, true);
@@ -533,9 +526,7 @@ fn branch_and_bound_never_loses_a_crossing_of_the_whole_window_search() {
 #[test]
 fn a_goal_ends_the_whole_window_search_at_the_stage_that_reaches_it() {
     let mut problem = Hops::new(vec![], 3.0);
-    let r = BestFirstPlanner::new(best_settings(1, true, 3, 1000))
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    let r = plan_config(&mut problem, best_settings(1, true, 3, 1000));
     assert_eq!(r.status, Status::Complete);
     assert!(r.stats.goal_reached);
     assert!(replay(&mut problem, &r.inputs) >= 3.0);
@@ -551,15 +542,7 @@ fn a_window_no_path_crosses_is_infeasible() {
         made: 0,
         slack: 1.0,
     };
-    let s = Settings {
-        commit: Commit::Best,
-        depth_max: 1,
-        target_depth: 10,
-        ..Settings::default()
-    };
-    let r = BestFirstPlanner::new(s)
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    let r = plan_config(&mut problem, scripted(-4.0, 1, 10, Commit::Best));
     assert_eq!(r.status, Status::Infeasible);
     assert_eq!(r.infeasible, Some(Infeasibility::Exhausted));
     assert_eq!(r.stats.trials, 6);
@@ -576,12 +559,9 @@ fn the_whole_window_search_needs_a_discrete_control_space() {
         made: 0,
         slack: 1.0,
     };
-    let s = Settings {
-        commit: Commit::Best,
-        ..Settings::default()
-    };
+    let s = scripted(-4.0, 20, 50, Commit::Best);
     assert!(matches!(
-        BestFirst::new(&mut problem, s),
+        BestFirst::new(&mut problem, s.common, s.own).map(|_| ()),
         Err(SearchError::Settings(m)) if m.contains("discrete")
     ));
 }
@@ -592,9 +572,7 @@ fn a_bound_a_stage_beats_is_counted() {
     let mut problem = Hops::new(vec![], 100.0);
     problem.goal = false;
     problem.lengths = [0.1, 0.1, 0.1, 0.1, 0.75];
-    let honest = BestFirstPlanner::new(best_settings(1, true, 2, 6))
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    let honest = plan_config(&mut problem, best_settings(1, true, 2, 6));
     assert_eq!(honest.stats.bound_exceeded, 0);
     struct Tight<'a>(&'a mut Hops);
     impl Problem for Tight<'_> {
@@ -612,9 +590,7 @@ fn a_bound_a_stage_beats_is_counted() {
             Some(state.x + 0.3 * remaining as f64)
         }
     }
-    let r = BestFirstPlanner::new(best_settings(1, true, 2, 6))
-        .plan(Tight(&mut problem), &mut Control::new())
-        .unwrap();
+    let r = plan_config(Tight(&mut problem), best_settings(1, true, 2, 6));
     assert!(r.stats.bound_exceeded > 0);
 }
 
@@ -679,9 +655,7 @@ fn equal_leaves_are_chosen_by_their_primitives_not_by_the_search_order() {
     // branch and bound (which changes the order), the plan is the same
     for seed in 0..20 {
         let run = |bnb| {
-            BestFirstPlanner::new(best_settings(seed, bnb, 2, 8))
-                .plan(Line::new(&[3.0, 1.0, 3.0, 0.5], None), &mut Control::new())
-                .unwrap()
+            plan_config(Line::new(&[3.0, 1.0, 3.0, 0.5], None), best_settings(seed, bnb, 2, 8))
         };
         let (with, without) = (run(true), run(false));
         assert_eq!(with.inputs, without.inputs, "seed {seed}");
@@ -698,9 +672,7 @@ fn a_goal_node_that_branch_and_bound_sets_aside_still_ends_the_plan() {
     // is set aside (bound 1 < 2) as it is made; being a goal, it ends the plan all the same.
     let mut cut = 0;
     for seed in 0..20 {
-        let r = BestFirstPlanner::new(best_settings(seed, true, 1, 10))
-            .plan(Line::new(&[0.0, 1.0], Some((0.0, 1))), &mut Control::new())
-            .unwrap();
+        let r = plan_config(Line::new(&[0.0, 1.0], Some((0.0, 1))), best_settings(seed, true, 1, 10));
         assert_eq!(r.status, Status::Complete, "seed {seed}");
         assert!(r.stats.goal_reached);
         assert_eq!(r.inputs, [Input::Primitive(0)]);
@@ -711,9 +683,7 @@ fn a_goal_node_that_branch_and_bound_sets_aside_still_ends_the_plan() {
 
 #[test]
 fn set_aside_nodes_return_when_the_window_moves_on() {
-    let r = BestFirstPlanner::new(best_settings(1, true, 2, 8))
-        .plan(Line::new(&[0.1, 1.0], None), &mut Control::new())
-        .unwrap();
+    let r = plan_config(Line::new(&[0.1, 1.0], None), best_settings(1, true, 2, 8));
     assert!(r.stats.bound_cuts > 0 && r.stats.bound_revived > 0);
     assert_eq!(r.inputs, vec![Input::Primitive(1); 8]);
 }

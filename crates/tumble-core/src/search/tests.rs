@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use super::test_util::{open, plan, plan_with, Config};
 use super::*;
 
 fn continuous(n: usize) -> ControlSpace {
@@ -15,12 +16,17 @@ fn continuous(n: usize) -> ControlSpace {
     }
 }
 
-fn settings(target_depth: u32, depth_max: u32, seed: u64) -> Settings {
-    Settings {
-        target_depth,
-        depth_max,
-        seed,
-        ..Settings::default()
+fn settings(target_depth: u32, depth_max: u32, seed: u64) -> Config {
+    Config {
+        common: Settings {
+            target_depth,
+            seed,
+            ..Settings::default()
+        },
+        own: BestFirstSettings {
+            depth_max,
+            ..BestFirstSettings::default()
+        },
     }
 }
 
@@ -176,7 +182,7 @@ fn without_times(mut stats: Stats) -> Stats {
 #[test]
 fn figure_6_scores_and_expansion_order() {
     let mut problem = Scripted::new(10.0, &[9.0, 12.0, 5.0, 4.0, 8.0, 7.0, 13.0]);
-    let mut search = BestFirst::new(&mut problem, settings(100, 1000, 0)).unwrap();
+    let mut search = open(&mut problem, settings(100, 1000, 0));
     let rows: [&[f64]; 8] = [
         &[10.0],
         &[6.0, 9.0],
@@ -233,7 +239,7 @@ fn figure_6_scores_and_expansion_order() {
 fn equal_scores_go_to_the_newer_node() {
     // Start 10; its child scores 6 and the start drops to 10 - 4 = 6: the child (id 1) wins.
     let mut problem = Scripted::new(10.0, &[6.0, 0.0]);
-    let mut search = BestFirst::new(&mut problem, settings(100, 1000, 0)).unwrap();
+    let mut search = open(&mut problem, settings(100, 1000, 0));
     search.step();
     assert_eq!(search.scores(), [(0, 6.0), (1, 6.0)]);
     assert_eq!(search.next_node(), Some(1));
@@ -247,8 +253,8 @@ fn commitment_rerooting_discards_other_subtrees() {
     let depth_max = 5;
     let mut problem = Toy::new(continuous(1), 0.0, 20.0);
     let mut s = settings(40, depth_max, 3);
-    s.trace = true;
-    let mut search = BestFirst::new(&mut problem, s).unwrap();
+    s.common.trace = true;
+    let mut search = open(&mut problem, s);
     let mut discarded_some = false;
     let mut first_commit_seen = false;
     while search.status().is_none() {
@@ -274,7 +280,7 @@ fn commitment_rerooting_discards_other_subtrees() {
             discarded_some = true;
         }
         assert_eq!(stats.live_nodes as usize, after.len());
-        let root = search.root_id().unwrap();
+        let root = search.root_id();
         assert_eq!(after[&root].depth, stats.committed);
         assert_eq!(after[&root].parent, None);
         // Every survivor descends from the new root; the discarded are gone from the tree.
@@ -298,8 +304,8 @@ fn commitment_rerooting_discards_other_subtrees() {
     assert_eq!(path.len(), 40);
     assert_eq!(&path[..committed.len()], &committed[..]);
     assert_eq!(committed.len() as u32, search.stats().committed);
-    let root_state = search.root_state().unwrap().clone();
-    let end_state = search.end_state().unwrap().clone();
+    let root_state = search.root_state().clone();
+    let end_state = search.end_state().clone();
     drop(search);
     assert_eq!(replay(&mut problem, &committed), root_state);
     assert_eq!(replay(&mut problem, &path), end_state);
@@ -309,8 +315,8 @@ fn commitment_rerooting_discards_other_subtrees() {
 fn pruned_children_never_enter_the_tree_but_cost_a_retry() {
     let mut problem = Toy::new(continuous(2), 0.5, 1.0);
     let mut s = settings(30, 8, 11);
-    s.trace = true;
-    let mut search = BestFirst::new(&mut problem, s).unwrap();
+    s.common.trace = true;
+    let mut search = open(&mut problem, s);
     let mut pruned = 0;
     for _ in 0..300 {
         if search.status().is_some() {
@@ -367,10 +373,8 @@ fn pruned_children_never_enter_the_tree_but_cost_a_retry() {
 fn trace_resimulates_every_branch() {
     let mut problem = Toy::new(continuous(1), 0.3, 2.0);
     let mut s = settings(25, 6, 5);
-    s.trace = true;
-    let result = BestFirstPlanner::new(s)
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    s.common.trace = true;
+    let result = plan(&mut problem, s);
     assert_eq!(result.status, Status::Complete);
     let trace = result.trace.unwrap();
     assert_eq!(trace.trials.len() as u64, result.stats.trials);
@@ -407,9 +411,7 @@ fn trace_resimulates_every_branch() {
 fn same_seed_same_plan_other_seed_other_plan() {
     let run = |seed| {
         let s = settings(60, 10, seed);
-        BestFirstPlanner::new(s)
-            .plan(Toy::new(continuous(2), 0.4, 2.0), &mut Control::new())
-            .unwrap()
+        plan(Toy::new(continuous(2), 0.4, 2.0), s)
     };
     let (a, b, c) = (run(1), run(1), run(2));
     assert_eq!(a.status, Status::Complete);
@@ -426,10 +428,8 @@ fn continuous_inputs_lie_in_their_ranges() {
         hi: vec![2.5, 1.5, 3.0],
     };
     let mut s = settings(20, 5, 9);
-    s.trace = true;
-    let result = BestFirstPlanner::new(s)
-        .plan(Toy::new(space, 0.3, 1.0), &mut Control::new())
-        .unwrap();
+    s.common.trace = true;
+    let result = plan(Toy::new(space, 0.3, 1.0), s);
     let trace = result.trace.unwrap();
     assert!(trace.trials.len() > 20);
     for record in &trace.trials {
@@ -467,11 +467,7 @@ fn discrete_draws_without_replacement_and_exhausted_nodes_leave_the_heap() {
             }
         }
     }
-    let mut search = BestFirst::new(
-        Shallow(ControlSpace::Discrete { count: 5 }),
-        settings(3, 20, 4),
-    )
-    .unwrap();
+    let mut search = open(Shallow(ControlSpace::Discrete { count: 5 }), settings(3, 20, 4));
     for _ in 0..5 {
         assert_eq!(search.next_node(), Some(0));
         search.step();
@@ -556,10 +552,8 @@ fn all_pruned_discrete_is_infeasible() {
         deepest: 0,
     };
     let mut s = settings(10, 20, 0);
-    s.budget.max_trials = Some(1000);
-    let result = BestFirstPlanner::new(s)
-        .plan(problem, &mut Control::new())
-        .unwrap();
+    s.common.budget.max_trials = Some(1000);
+    let result = plan(problem, s);
     assert_eq!(result.status, Status::Infeasible);
     assert_eq!(result.infeasible, Some(Infeasibility::Exhausted));
     assert_eq!(result.stats.trials, 3);
@@ -574,9 +568,7 @@ fn dead_end_discrete_is_infeasible_with_the_deepest_partial_path() {
         space: ControlSpace::Discrete { count: 2 },
         deepest: 2,
     };
-    let result = BestFirstPlanner::new(settings(10, 20, 0))
-        .plan(problem, &mut Control::new())
-        .unwrap();
+    let result = plan(problem, settings(10, 20, 0));
     assert_eq!(result.status, Status::Infeasible);
     // 2 + 4 survivors, then 8 pruned tries from the 4 nodes at depth 2.
     assert_eq!(result.stats.trials, 2 + 4 + 8);
@@ -592,8 +584,8 @@ fn all_pruned_continuous_exhausts_the_trial_budget() {
         deepest: 0,
     };
     let mut s = settings(10, 20, 0);
-    s.budget.max_trials = Some(100);
-    let mut search = BestFirst::new(problem, s).unwrap();
+    s.common.budget.max_trials = Some(100);
+    let mut search = open(problem, s);
     assert_eq!(search.run(&mut Control::new()), Status::BudgetExhausted);
     assert_eq!(search.scores(), [(0, 1.0 - 4.0 * 100.0)]);
     let result = search.into_result();
@@ -606,9 +598,7 @@ fn all_pruned_continuous_exhausts_the_trial_budget() {
 #[test]
 fn peak_live_nodes_do_not_grow_with_plan_length() {
     let peak = |target_depth, depth_max, seed| {
-        let result = BestFirstPlanner::new(settings(target_depth, depth_max, seed))
-            .plan(Toy::new(continuous(1), 0.5, 2.0), &mut Control::new())
-            .unwrap();
+        let result = plan(Toy::new(continuous(1), 0.5, 2.0), settings(target_depth, depth_max, seed));
         assert_eq!(result.status, Status::Complete);
         assert!(result.stats.live_nodes <= result.stats.peak_live_nodes);
         result.stats.peak_live_nodes
@@ -694,7 +684,7 @@ fn discarded_states_are_dropped() {
         inner: Toy::new(continuous(1), 0.3, 20.0),
         alive: alive.clone(),
     };
-    let mut search = BestFirst::new(problem, settings(60, 5, 1)).unwrap();
+    let mut search = open(problem, settings(60, 5, 1));
     let mut peak = 0;
     while search.step().is_none() {
         assert_eq!(alive.get(), search.live_nodes());
@@ -712,9 +702,7 @@ fn discarded_states_are_dropped() {
 #[test]
 fn complete_plan_replays_unpruned_to_the_target() {
     let mut problem = Toy::new(continuous(1), 0.4, 2.0);
-    let result = BestFirstPlanner::new(settings(45, 20, 8))
-        .plan(&mut problem, &mut Control::new())
-        .unwrap();
+    let result = plan(&mut problem, settings(45, 20, 8));
     assert_eq!(result.status, Status::Complete);
     assert_eq!(result.inputs.len(), 45);
     assert_eq!(result.stats.committed, 45 - 20);
@@ -726,9 +714,7 @@ fn complete_plan_replays_unpruned_to_the_target() {
 
 #[test]
 fn target_depth_zero_is_complete_at_the_start() {
-    let result = BestFirstPlanner::new(settings(0, 20, 0))
-        .plan(Toy::new(continuous(1), 0.0, 0.0), &mut Control::new())
-        .unwrap();
+    let result = plan(Toy::new(continuous(1), 0.0, 0.0), settings(0, 20, 0));
     assert_eq!(result.status, Status::Complete);
     assert!(result.inputs.is_empty());
     assert_eq!(result.stats.trials, 0);
@@ -738,8 +724,8 @@ fn target_depth_zero_is_complete_at_the_start() {
 fn trial_budget_ends_with_the_partial_path() {
     let mut problem = Toy::new(continuous(1), 0.3, 1.0);
     let mut s = settings(1000, 20, 2);
-    s.budget.max_trials = Some(50);
-    let mut search = BestFirst::new(&mut problem, s).unwrap();
+    s.common.budget.max_trials = Some(50);
+    let mut search = open(&mut problem, s);
     assert_eq!(search.run(&mut Control::new()), Status::BudgetExhausted);
     let deepest = search.nodes().iter().map(|n| n.depth).max().unwrap();
     let result = search.into_result();
@@ -754,10 +740,8 @@ fn time_budget_ends_the_plan() {
     let mut problem = Toy::new(continuous(1), 0.3, 1.0);
     problem.sleep = Some(Duration::from_millis(2));
     let mut s = settings(100_000, 20, 2);
-    s.budget.max_seconds = Some(0.05);
-    let result = BestFirstPlanner::new(s)
-        .plan(problem, &mut Control::new())
-        .unwrap();
+    s.common.budget.max_seconds = Some(0.05);
+    let result = plan(problem, s);
     assert_eq!(result.status, Status::BudgetExhausted);
     assert!(result.stats.wall_seconds >= 0.05);
     assert!(result.stats.trials >= 1 && result.stats.trials <= 26);
@@ -775,9 +759,7 @@ fn interrupt_flag_set_before_run() {
     let mut control = Control::new()
         .with_interrupt(flag)
         .with_progress(&mut callback);
-    let result = BestFirstPlanner::new(settings(10, 20, 0))
-        .plan(Toy::new(continuous(1), 0.0, 1.0), &mut control)
-        .unwrap();
+    let result = plan_with(Toy::new(continuous(1), 0.0, 1.0), settings(10, 20, 0), &mut control);
     drop(control);
     assert_eq!(result.status, Status::Interrupted);
     assert_eq!(result.stats.trials, 0);
@@ -796,9 +778,7 @@ fn progress_callback_returning_false_interrupts() {
     let mut control = Control::new()
         .with_progress(&mut callback)
         .with_progress_interval(Duration::ZERO);
-    let result = BestFirstPlanner::new(settings(500, 20, 6))
-        .plan(&mut problem, &mut control)
-        .unwrap();
+    let result = plan_with(&mut problem, settings(500, 20, 6), &mut control);
     drop(control);
     assert_eq!(result.status, Status::Interrupted);
     assert_eq!(result.stats.trials, 10);
@@ -826,9 +806,7 @@ fn interrupt_flag_raised_mid_plan() {
         .with_interrupt(flag)
         .with_progress(&mut callback)
         .with_progress_interval(Duration::ZERO);
-    let result = BestFirstPlanner::new(settings(500, 20, 6))
-        .plan(Toy::new(continuous(1), 0.3, 1.0), &mut control)
-        .unwrap();
+    let result = plan_with(Toy::new(continuous(1), 0.3, 1.0), settings(500, 20, 6), &mut control);
     assert_eq!(result.status, Status::Interrupted);
     assert_eq!(result.stats.trials, 25);
 }
@@ -849,8 +827,10 @@ impl Problem for BadStart {
     }
 }
 
+/// A rejected start ends the plan before a tree exists: infeasible, with the reason, no trial
+/// and no node, and the progress callback called once at the end.
 #[test]
-fn infeasible_start() {
+fn a_rejected_start_is_infeasible_before_any_search() {
     for (start, reason) in [
         (
             Expansion::Pruned {
@@ -869,19 +849,31 @@ fn infeasible_start() {
             Infeasibility::StartFailed,
         ),
     ] {
-        let mut search = BestFirst::new(
-            BadStart(start, ControlSpace::Discrete { count: 2 }),
-            settings(10, 20, 0),
-        )
-        .unwrap();
-        assert_eq!(search.status(), Some(Status::Infeasible));
-        assert_eq!(search.step(), Some(Status::Infeasible));
-        assert_eq!(search.run(&mut Control::new()), Status::Infeasible);
-        let result = search.into_result();
-        assert_eq!(result.infeasible, Some(reason));
-        assert_eq!(result.stats.trials, 0);
-        assert_eq!(result.stats.live_nodes, 0);
-        assert!(result.inputs.is_empty());
+        let problem = BadStart(start.clone(), ControlSpace::Discrete { count: 2 });
+        let config = settings(10, 20, 0);
+        let opened = BestFirst::new(problem, config.common.clone(), config.own.clone()).unwrap();
+        let Opened::Rejected(result) = opened else {
+            panic!("a rejected start opens no search")
+        };
+        assert_eq!(result.status, Status::Infeasible);
+        assert_eq!(result.infeasible, Some(reason.clone()));
+        let mut calls = 0;
+        let mut callback = |_: &Progress| {
+            calls += 1;
+            true
+        };
+        let mut control = Control::new().with_progress(&mut callback);
+        let planned = plan_with(BadStart(start, ControlSpace::Discrete { count: 2 }), config, &mut control);
+        drop(control);
+        assert_eq!(calls, 1);
+        for result in [result, planned] {
+            assert_eq!(result.status, Status::Infeasible);
+            assert_eq!(result.infeasible, Some(reason.clone()));
+            assert_eq!(result.stats.trials, 0);
+            assert_eq!(result.stats.live_nodes, 0);
+            assert!(result.inputs.is_empty());
+            assert_eq!(result.planner.name, "best_first");
+        }
     }
 }
 
@@ -916,12 +908,7 @@ fn numerical_failures_are_counted_and_dropped() {
             }
         }
     }
-    let result = BestFirstPlanner::new(settings(4, 20, 1))
-        .plan(
-            Flaky(ControlSpace::Discrete { count: 3 }),
-            &mut Control::new(),
-        )
-        .unwrap();
+    let result = plan(Flaky(ControlSpace::Discrete { count: 3 }), settings(4, 20, 1));
     assert_eq!(result.status, Status::Complete);
     assert_eq!(result.inputs, vec![Input::Primitive(2); 4]);
     assert_eq!(result.stats.failed, result.stats.trials - 4);
@@ -944,25 +931,33 @@ fn invalid_control_spaces_and_settings_are_errors() {
             hi: vec![0.0],
         },
     ];
+    let fresh = Config::default;
     for space in bad {
-        let err = BestFirst::new(Toy::new(space, 0.0, 0.0), Settings::default()).err();
+        let err = BestFirst::new(Toy::new(space, 0.0, 0.0), fresh().common, fresh().own).err();
         assert!(matches!(err, Some(SearchError::ControlSpace(_))));
     }
-    let s = Settings {
+    let own = BestFirstSettings {
         v_retry: f64::NAN,
+        ..BestFirstSettings::default()
+    };
+    let err = BestFirst::new(Toy::new(continuous(1), 0.0, 0.0), fresh().common, own).err();
+    assert!(matches!(err, Some(SearchError::Settings(_))));
+    let common = Settings {
+        budget: Budget {
+            max_seconds: Some(-1.0),
+            ..Budget::default()
+        },
         ..Settings::default()
     };
-    let err = BestFirst::new(Toy::new(continuous(1), 0.0, 0.0), s).err();
-    assert!(matches!(err, Some(SearchError::Settings(_))));
+    let err = BestFirst::new(Toy::new(continuous(1), 0.0, 0.0), common, fresh().own).err();
+    assert!(matches!(err, Some(SearchError::Settings(m)) if m.contains("max_seconds")));
 }
 
 #[test]
 fn results_round_trip_through_json() {
     let mut s = settings(12, 4, 3);
-    s.trace = true;
-    let result = BestFirstPlanner::new(s)
-        .plan(Toy::new(continuous(2), 0.3, 1.0), &mut Control::new())
-        .unwrap();
+    s.common.trace = true;
+    let result = plan(Toy::new(continuous(2), 0.3, 1.0), s);
     let json = serde_json::to_string(&result).unwrap();
     assert!(json.contains("\"status\":\"complete\""));
     let back: PlanResult = serde_json::from_str(&json).unwrap();
@@ -973,24 +968,30 @@ fn results_round_trip_through_json() {
         back.trace.unwrap().trials.len(),
         result.trace.unwrap().trials.len()
     );
-    let settings: Settings = toml::from_str("v_retry = -2.0\n[budget]\nmax_trials = 5").unwrap();
-    assert_eq!(settings.v_retry, -2.0);
-    assert_eq!(settings.depth_max, 20);
+    let settings: Settings = toml::from_str("seed = 3\n[budget]\nmax_trials = 5").unwrap();
+    assert_eq!(settings.seed, 3);
+    assert_eq!(settings.target_depth, 50);
     assert_eq!(settings.budget.max_trials, Some(5));
+    let own: BestFirstSettings = toml::from_str("v_retry = -2.0").unwrap();
+    assert_eq!(own.v_retry, -2.0);
+    assert_eq!(own.depth_max, 20);
+    // the planner's record keeps both, and reads back
+    assert_eq!(back.planner, result.planner);
+    assert_eq!(back.planner.name, "best_first");
+    assert_eq!(back.planner.settings["depth_max"], 4);
+    assert_eq!(back.planner.common.target_depth, 12);
 }
 
 /// Pins the generator and the draw formula: a change to either changes every plan.
 #[test]
 fn golden_inputs_for_a_seed() {
     let mut s = settings(30, 8, 42);
-    s.trace = true;
+    s.common.trace = true;
     let space = ControlSpace::Continuous {
         lo: vec![-2.5],
         hi: vec![2.5],
     };
-    let result = BestFirstPlanner::new(s)
-        .plan(Toy::new(space, 0.4, 2.0), &mut Control::new())
-        .unwrap();
+    let result = plan(Toy::new(space, 0.4, 2.0), s);
     let trace = result.trace.unwrap();
     let first: Vec<f64> = trace.trials[..3].iter().map(|r| target(&r.input)).collect();
     let digest = trace
@@ -1003,15 +1004,9 @@ fn golden_inputs_for_a_seed() {
     );
     assert_eq!(digest, 0xc2e8_4bc4_1cf8_a556);
     assert_eq!(result.stats.trials, 46);
-    let discrete = BestFirstPlanner::new(Settings {
-        trace: true,
-        ..settings(30, 8, 42)
-    })
-    .plan(
-        Toy::new(ControlSpace::Discrete { count: 7 }, 0.4, 2.0),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let mut s = settings(30, 8, 42);
+    s.common.trace = true;
+    let discrete = plan(Toy::new(ControlSpace::Discrete { count: 7 }, 0.4, 2.0), s);
     let primitives: Vec<usize> = discrete.trace.unwrap().trials[..8]
         .iter()
         .map(|r| target(&r.input) as usize)

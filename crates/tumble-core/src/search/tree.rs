@@ -1,10 +1,7 @@
-//! The search tree: nodes in an arena with a free list, child lists, a max-heap of expandable
-//! nodes, the nodes branch and bound has set aside, and commitment (re-rooting with the other
-//! subtrees discarded).
+//! The search tree: nodes in an arena with a free list, child lists, and commitment (re-rooting
+//! with the other subtrees discarded). Which nodes are to be expanded is the frontier's.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
+use super::sampler::{NodeKey, NodeMemo, NodeView};
 use super::Input;
 
 /// Index of a node in the arena.
@@ -13,6 +10,8 @@ pub(crate) type Slot = u32;
 pub(crate) struct Node<S> {
     /// Unique over the whole plan, in creation order; the start is 0.
     pub id: u64,
+    /// The node's address in the tree, hashed: the seed of its expansions' random streams.
+    pub key: NodeKey,
     pub state: S,
     /// Stages from the start.
     pub depth: u32,
@@ -20,81 +19,55 @@ pub(crate) struct Node<S> {
     pub score: f64,
     /// f(x) + g(depth) as the problem scored it: the score without the retry term.
     pub value: f64,
-    /// Set aside by branch and bound: out of the heap, in the shelf, until revived.
+    /// Set aside by branch and bound: out of the heap, on the frontier's shelf, until revived.
     pub shelved: bool,
     /// Expansions of this node, survived or not.
     pub n_children: u32,
     pub parent: Option<Slot>,
-    /// The input that produced this node from its parent; `None` for the root.
+    /// The input that produced this node from its parent; `None` for the start.
     pub input: Option<Input>,
     /// Surviving children still in the tree.
     pub children: Vec<Slot>,
-    /// Discrete control spaces: primitives not yet tried; filled on the first expansion.
-    pub untried: Option<Vec<usize>>,
-    /// Every primitive tried: the node has left the heap for good.
+    /// The sampler's state for this node.
+    pub memo: NodeMemo,
+    /// The sampler has no input left for it: the node has left the heap for good.
     pub exhausted: bool,
     /// Exhausted, and every child in the tree dead too: nothing below it can ever be expanded.
     pub dead: bool,
 }
 
-/// Heap entry: max score first; equal scores go to the larger id (the newer node).
-#[derive(Clone, Copy, Debug)]
-struct Entry {
-    score: f64,
-    id: u64,
-    slot: Slot,
-}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.score
-            .total_cmp(&other.score)
-            .then(self.id.cmp(&other.id))
+impl<S> Node<S> {
+    /// What the sampler may read about the node.
+    pub fn view(&self) -> NodeView<'_> {
+        NodeView {
+            key: self.key,
+            depth: self.depth,
+            expansions: self.n_children,
+            value: self.value,
+            input: self.input.as_ref(),
+        }
     }
 }
 
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-
-impl Eq for Entry {}
-
-/// The heap holds exactly the live, unexhausted, unshelved nodes not currently being expanded
-/// (a node whose turn comes and that branch and bound sets aside moves to the shelf): a node is
-/// popped to be expanded and pushed back with its new score, and the heap is rebuilt on every
-/// commitment, so it never holds stale entries.
 pub(crate) struct Tree<S> {
     slots: Vec<Option<Node<S>>>,
     free: Vec<Slot>,
     live: usize,
     root: Slot,
     next_id: u64,
-    heap: BinaryHeap<Entry>,
-    /// Nodes set aside by branch and bound; their `shelved` flag is set.
-    shelf: Vec<Slot>,
 }
 
 impl<S> Tree<S> {
-    /// A tree of one node, the start, at depth 0 with id 0 (not yet in the heap).
-    pub fn new(state: S, score: f64) -> Self {
+    /// A tree of one node, the start, at depth 0 with id 0.
+    pub fn new(state: S, score: f64, key: NodeKey) -> Self {
         let mut tree = Tree {
             slots: Vec::new(),
             free: Vec::new(),
             live: 0,
             root: 0,
             next_id: 0,
-            heap: BinaryHeap::new(),
-            shelf: Vec::new(),
         };
-        tree.root = tree.alloc(state, 0, score, None, None);
+        tree.root = tree.alloc(state, 0, score, key, None, None);
         tree
     }
 
@@ -103,11 +76,13 @@ impl<S> Tree<S> {
         state: S,
         depth: u32,
         score: f64,
+        key: NodeKey,
         parent: Option<Slot>,
         input: Option<Input>,
     ) -> Slot {
         let node = Node {
             id: self.next_id,
+            key,
             state,
             depth,
             score,
@@ -117,7 +92,7 @@ impl<S> Tree<S> {
             parent,
             input,
             children: Vec::new(),
-            untried: None,
+            memo: NodeMemo::default(),
             exhausted: false,
             dead: false,
         };
@@ -135,10 +110,12 @@ impl<S> Tree<S> {
         }
     }
 
-    /// Adds a surviving child of `parent` (not yet in the heap).
+    /// Adds a surviving child of `parent`, made by its expansion number `parent.n_children`
+    /// (so call this before the expansion is counted).
     pub fn insert(&mut self, parent: Slot, state: S, score: f64, input: Input) -> Slot {
-        let depth = self.node(parent).depth + 1;
-        let slot = self.alloc(state, depth, score, Some(parent), Some(input));
+        let p = self.node(parent);
+        let (depth, key) = (p.depth + 1, p.key.child(p.n_children));
+        let slot = self.alloc(state, depth, score, key, Some(parent), Some(input));
         self.node_mut(parent).children.push(slot);
         slot
     }
@@ -155,16 +132,18 @@ impl<S> Tree<S> {
         self.root
     }
 
+    /// The root's node.
+    pub fn root_node(&self) -> &Node<S> {
+        self.node(self.root)
+    }
+
     pub fn live(&self) -> usize {
         self.live
     }
 
-    pub fn heap_len(&self) -> usize {
-        self.heap.len()
-    }
-
-    pub fn shelf_len(&self) -> usize {
-        self.shelf.len()
+    /// The id the next node will have.
+    pub fn next_id(&self) -> u64 {
+        self.next_id
     }
 
     /// Marks `slot` dead if it is exhausted and all its children are dead, and so on up the
@@ -192,24 +171,6 @@ impl<S> Tree<S> {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
-    /// Sets a node aside (out of the heap; it must not be in it).
-    pub fn shelve(&mut self, slot: Slot) {
-        let node = self.node_mut(slot);
-        debug_assert!(!node.shelved && !node.exhausted);
-        node.shelved = true;
-        self.shelf.push(slot);
-    }
-
-    /// Empties the shelf: the set-aside nodes, their flags cleared, for the caller to push back
-    /// or shelve again.
-    pub fn take_shelf(&mut self) -> Vec<Slot> {
-        let shelf = std::mem::take(&mut self.shelf);
-        for &slot in &shelf {
-            self.node_mut(slot).shelved = false;
-        }
-        shelf
-    }
-
     /// Live nodes, in arena order.
     pub fn iter(&self) -> impl Iterator<Item = (Slot, &Node<S>)> {
         self.slots
@@ -218,28 +179,9 @@ impl<S> Tree<S> {
             .filter_map(|(i, n)| n.as_ref().map(|n| (i as Slot, n)))
     }
 
-    pub fn push(&mut self, slot: Slot) {
-        let node = self.node(slot);
-        debug_assert!(!node.exhausted);
-        self.heap.push(Entry {
-            score: node.score,
-            id: node.id,
-            slot,
-        });
-    }
-
-    /// Removes and returns the node with the highest score (ties: the larger id).
-    pub fn pop_best(&mut self) -> Option<Slot> {
-        self.heap.pop().map(|e| e.slot)
-    }
-
-    /// The node `pop_best` would return.
-    pub fn peek_best(&self) -> Option<Slot> {
-        self.heap.peek().map(|e| e.slot)
-    }
-
     /// Makes the root's child on the path to `towards` the root, frees the old root and every
-    /// other subtree, rebuilds the heap, and returns the new root's input (the committed stage).
+    /// other subtree, and returns the new root's input (the committed stage). The new root
+    /// keeps its input, for its sampler's view.
     pub fn commit_towards(&mut self, towards: Slot) -> Input {
         let old_root = self.root;
         let mut next = towards;
@@ -257,12 +199,10 @@ impl<S> Tree<S> {
         }
         self.free_node(old_root);
 
+        self.root = next;
         let root = self.node_mut(next);
         root.parent = None;
-        let input = root.input.take().expect("a non-root node has an input");
-        self.root = next;
-        self.rebuild_heap();
-        input
+        root.input.clone().expect("a non-root node has an input")
     }
 
     fn free_node(&mut self, slot: Slot) -> Node<S> {
@@ -278,25 +218,6 @@ impl<S> Tree<S> {
             let node = self.free_node(slot);
             stack.extend(node.children);
         }
-    }
-
-    fn rebuild_heap(&mut self) {
-        // Shelved nodes of the discarded subtrees are gone; their slots are empty until the
-        // next allocation, which comes after this.
-        let slots = &self.slots;
-        self.shelf.retain(|&s| slots[s as usize].is_some());
-        let mut entries = std::mem::take(&mut self.heap).into_vec();
-        entries.clear();
-        entries.extend(
-            self.iter()
-                .filter(|(_, n)| !n.exhausted && !n.shelved)
-                .map(|(slot, n)| Entry {
-                    score: n.score,
-                    id: n.id,
-                    slot,
-                }),
-        );
-        self.heap = BinaryHeap::from(entries);
     }
 
     /// Whether `slot` holds a live node.

@@ -5,7 +5,7 @@ use super::vars::{Context, Needs, StageStart};
 use super::{Control, Task};
 use crate::dynamics::{Kinematics, Params, Simulator, State};
 use crate::error::TumbleError;
-use crate::search::{BestFirstPlanner, Budget, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Planner, Problem, Settings};
+use crate::search::{BestFirstPlanner, BestFirstSettings, Budget, Choice, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Problem, Registry, Settings};
 
 /// Scores states, checks prune clauses, and says when a goal is reached and how high a
 /// branch's score can go, reading variables from a value slice (indexed by the task's variable
@@ -315,17 +315,17 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
         return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
     }
     let settings = Settings {
-        v_retry: task.v_retry,
-        depth_max: task.depth_max,
         target_depth: task.stages_for(opts.seconds),
         seed: opts.seed,
         budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit, max_live_nodes: opts.max_nodes },
         trace: opts.trace,
-        branch_and_bound: true,
-        commit: task.commit,
     };
-    let problem = TaskProblem::new(task, eval)?;
-    BestFirstPlanner::new(settings).plan(problem, control).map_err(|e| TumbleError::input(e.to_string()))
+    let own = BestFirstSettings { v_retry: task.v_retry, depth_max: task.depth_max, commit: task.commit, branch_and_bound: true };
+    let planner = Choice::with_settings(BestFirstPlanner::NAME, serde_json::to_value(own).map_err(|e| TumbleError::input(e.to_string()))?);
+    let mut problem = TaskProblem::new(task, eval)?;
+    let registry = Registry::new();
+    let result = registry.planner(&planner, None, &settings).and_then(|mut p| p.plan(&mut problem, control));
+    result.map_err(|e| TumbleError::input(e.to_string()))
 }
 
 /// Every step of a plan's inputs re-simulated from the start: rows 0..=steps.
