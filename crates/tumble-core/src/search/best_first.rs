@@ -68,7 +68,6 @@ pub struct BestFirst<P: Problem> {
     started: Instant,
     /// The whole-window search ([`Commit::Best`]): the best leaf of the window so far.
     leader: Option<Slot>,
-    shared: super::NodeRng,
 }
 
 impl<P: Problem> BestFirst<P> {
@@ -126,7 +125,6 @@ impl<P: Problem> BestFirst<P> {
         stats.live_nodes = 1;
         stats.peak_live_nodes = 1;
         let goal = problem.is_goal(&state, 0);
-        let settings_seed = settings.seed;
         let horizon = (own.depth_max.saturating_add(1)).min(settings.target_depth);
         let mut search = BestFirst {
             tree: Tree::new(state, score, NodeKey::root(settings.seed)),
@@ -143,7 +141,6 @@ impl<P: Problem> BestFirst<P> {
             trace,
             started,
             leader: None,
-            shared: rand::SeedableRng::seed_from_u64(settings_seed),
         };
         search.open(goal);
         Ok(Opened::Search(search))
@@ -251,7 +248,8 @@ impl<P: Problem> BestFirst<P> {
     fn generate_input(&mut self, slot: Slot) -> Option<Input> {
         let node = self.tree.node_mut(slot);
         let mut memo = std::mem::take(&mut node.memo);
-        let input = self.sampler.sampler.draw(&mut memo, &node.view(), &mut self.shared);
+        let mut rng = node.key.child(node.n_children).rng();
+        let input = self.sampler.sampler.draw(&mut memo, &node.view(), &mut rng);
         node.memo = memo;
         input
     }

@@ -31,7 +31,7 @@ use super::{Input, TrialOutcome};
 
 /// The generator of one expansion's stream: xoshiro256++ (a named algorithm, so its output is
 /// fixed across rand versions), seeded from the expansion's key through splitmix64.
-pub type NodeRng = rand_chacha::ChaCha8Rng;
+pub type NodeRng = rand::rngs::Xoshiro256PlusPlus;
 
 /// A node's (or an expansion's) address in the tree, hashed: see the module documentation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

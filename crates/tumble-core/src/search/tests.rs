@@ -982,7 +982,8 @@ fn results_round_trip_through_json() {
     assert_eq!(back.planner.common.target_depth, 12);
 }
 
-/// Pins the generator and the draw formula: a change to either changes every plan.
+/// Pins the per-node streams, the generator and the draw formulas: a change to any changes every
+/// plan.
 #[test]
 fn golden_inputs_for_a_seed() {
     let mut s = settings(30, 8, 42);
@@ -998,12 +999,14 @@ fn golden_inputs_for_a_seed() {
         .trials
         .iter()
         .fold(0u64, |h, r| splitmix(h ^ target(&r.input).to_bits()));
+    // the first is the start's expansion 0: -2.5 + 5 u, u the first draw of key(42) . 0's
+    // stream (0.6339843599689836, pinned in stream_tests.rs)
     assert_eq!(
         first,
-        [0.9094809615333572, 2.2513770383624196, -0.3624179857174017]
+        [0.6699217998449178, -1.9927693934250035, -1.92250502419453]
     );
-    assert_eq!(digest, 0xc2e8_4bc4_1cf8_a556);
-    assert_eq!(result.stats.trials, 46);
+    assert_eq!(digest, 0xe715_a22d_ff6b_d1e0);
+    assert_eq!(result.stats.trials, 59);
     let mut s = settings(30, 8, 42);
     s.common.trace = true;
     let discrete = plan(Toy::new(ControlSpace::Discrete { count: 7 }, 0.4, 2.0), s);
@@ -1011,6 +1014,6 @@ fn golden_inputs_for_a_seed() {
         .iter()
         .map(|r| target(&r.input) as usize)
         .collect();
-    assert_eq!(primitives, [4, 5, 2, 4, 2, 1, 1, 4]);
-    assert_eq!(discrete.stats.trials, 56);
+    assert_eq!(primitives, [4, 0, 0, 2, 3, 6, 0, 2]);
+    assert_eq!(discrete.stats.trials, 73);
 }
