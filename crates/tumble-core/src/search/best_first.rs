@@ -72,12 +72,16 @@ pub struct BestFirst<P: Problem> {
 
 impl<P: Problem> BestFirst<P> {
     /// Checks the settings, builds the control space's default sampler and evaluates the start.
-    pub fn new(problem: P, settings: Settings, own: BestFirstSettings) -> Result<Opened<P>, SearchError> {
-        Self::with_sampler(problem, settings, own, &SamplerSpec::default())
+    pub fn open(
+        problem: P,
+        settings: Settings,
+        own: BestFirstSettings,
+    ) -> Result<Opened<P>, SearchError> {
+        Self::open_with_sampler(problem, settings, own, &SamplerSpec::default())
     }
 
     /// The same with a chosen sampler.
-    pub fn with_sampler(
+    pub fn open_with_sampler(
         mut problem: P,
         settings: Settings,
         own: BestFirstSettings,
@@ -142,13 +146,13 @@ impl<P: Problem> BestFirst<P> {
             started,
             leader: None,
         };
-        search.open(goal);
+        search.begin(goal);
         Ok(Opened::Search(search))
     }
 
     /// The start ends the plan at once when it is at the target depth or a goal, or when the
     /// sampler has nothing to draw; otherwise it is the first node to expand.
-    fn open(&mut self, goal: bool) {
+    fn begin(&mut self, goal: bool) {
         let root = self.tree.root();
         if self.settings.target_depth == 0 || goal {
             let status = self.end_at(root, goal);
@@ -172,7 +176,11 @@ impl<P: Problem> BestFirst<P> {
             return self.status;
         }
         let live = self.tree.live() as u64;
-        if let Some(limit) = self.settings.budget.spent(self.stats.trials, self.started, live) {
+        if let Some(limit) = self
+            .settings
+            .budget
+            .spent(self.stats.trials, self.started, live)
+        {
             self.stats.limit = Some(limit);
             return self.finish(Status::BudgetExhausted);
         }
@@ -233,7 +241,10 @@ impl<P: Problem> BestFirst<P> {
     /// whole-window search an empty heap means the window is searched.
     fn choose_node(&mut self) -> Option<Slot> {
         loop {
-            if let Some(best) = self.frontier.pop_undominated(&mut self.tree, &mut self.problem) {
+            if let Some(best) = self
+                .frontier
+                .pop_undominated(&mut self.tree, &mut self.problem)
+            {
                 return Some(best);
             }
             if self.own.commit == Commit::Best
@@ -246,11 +257,12 @@ impl<P: Problem> BestFirst<P> {
 
     /// Step 2: the sampler's input for the node's next expansion, from that expansion's stream.
     fn generate_input(&mut self, slot: Slot) -> Option<Input> {
-        let node = self.tree.node_mut(slot);
-        let mut memo = std::mem::take(&mut node.memo);
+        let mut memo = std::mem::take(&mut self.tree.node_mut(slot).memo);
+        let node = self.tree.node(slot);
         let mut rng = node.key.child(node.n_children).rng();
-        let input = self.sampler.sampler.draw(&mut memo, &node.view(), &mut rng);
-        node.memo = memo;
+        let view = node.view(self.committed_input(slot));
+        let input = self.sampler.sampler.draw(&mut memo, &view, &mut rng);
+        self.tree.node_mut(slot).memo = memo;
         input
     }
 
@@ -301,10 +313,15 @@ impl<P: Problem> BestFirst<P> {
 
     /// Hands the node's sampler the outcome of the expansion just simulated.
     fn observe(&mut self, best: Slot, input: &Input, outcome: &TrialOutcome) {
-        let node = self.tree.node_mut(best);
-        let mut memo = std::mem::take(&mut node.memo);
-        self.sampler.sampler.observe(&mut memo, &node.view(), input, outcome);
-        node.memo = memo;
+        let mut memo = std::mem::take(&mut self.tree.node_mut(best).memo);
+        let view = self.tree.node(best).view(self.committed_input(best));
+        self.sampler.sampler.observe(&mut memo, &view, input, outcome);
+        self.tree.node_mut(best).memo = memo;
+    }
+
+    /// The input that made the root, which the plan holds since its commitment.
+    fn committed_input(&self, slot: Slot) -> Option<&Input> {
+        (slot == self.tree.root()).then(|| self.committed.last()).flatten()
     }
 
     /// Where a new node goes. Figure 5's search: it raises V to its value and enters the heap
@@ -338,7 +355,8 @@ impl<P: Problem> BestFirst<P> {
         if self.sampler_exhausted(child) {
             self.exhaust(child, None);
         } else {
-            self.frontier.admit(&mut self.tree, &mut self.problem, child);
+            self.frontier
+                .admit(&mut self.tree, &mut self.problem, child);
         }
     }
 
@@ -360,7 +378,8 @@ impl<P: Problem> BestFirst<P> {
     fn exhaust(&mut self, slot: Slot, child: Option<Slot>) {
         self.tree.node_mut(slot).exhausted = true;
         if self.own.commit == Commit::First && child.is_none() {
-            self.frontier.branch_ended(&mut self.tree, &mut self.problem, slot);
+            self.frontier
+                .branch_ended(&mut self.tree, &mut self.problem, slot);
         }
     }
 
@@ -389,14 +408,11 @@ impl<P: Problem> BestFirst<P> {
         match self.own.commit {
             // the best node may have been in a discarded subtree
             Commit::First => {
-                self.frontier.rebuild(&mut self.tree, false);
+                self.frontier.discard(&self.tree);
                 self.frontier.reset(&mut self.tree, &mut self.problem);
             }
             // a new window: the set-aside nodes of the kept subtree return, no leaf leads yet
-            Commit::Best => {
-                self.frontier.rebuild(&mut self.tree, true);
-                self.frontier.set_reference(f64::NEG_INFINITY);
-            }
+            Commit::Best => self.frontier.new_window(&mut self.tree),
         }
     }
 
@@ -463,7 +479,8 @@ impl<P: Problem> BestFirst<P> {
 
     fn sampler_exhausted(&self, slot: Slot) -> bool {
         let node = self.tree.node(slot);
-        self.sampler.sampler.exhausted(&node.memo, &node.view())
+        let view = node.view(self.committed_input(slot));
+        self.sampler.sampler.exhausted(&node.memo, &view)
     }
 
     /// Marks the plan's end at `slot`, reached as a goal or at the target depth; returns the
@@ -668,6 +685,9 @@ fn record(settings: &Settings, own: &BestFirstSettings, sampler: &ChosenSampler)
         name: super::BestFirstPlanner::NAME.to_string(),
         settings: serde_json::to_value(own).unwrap_or_default(),
         common: settings.clone(),
-        sampler: Some(Choice::with_settings(sampler.name.clone(), sampler.sampler.settings())),
+        sampler: Some(Choice::with_settings(
+            sampler.name.clone(),
+            sampler.sampler.settings(),
+        )),
     }
 }

@@ -100,7 +100,8 @@ impl BestFirstPlanner {
 
     /// The registry's factory: own settings from the table, checked.
     pub fn build(setup: Setup) -> Result<Self, SearchError> {
-        let own: BestFirstSettings = own_settings(&format!("planner {:?}", Self::NAME), &setup.own)?;
+        let own: BestFirstSettings =
+            own_settings(&format!("planner {:?}", Self::NAME), &setup.own)?;
         setup.settings.validate()?;
         own.validate()?;
         Ok(BestFirstPlanner {
@@ -125,8 +126,12 @@ impl<S> Planner<S> for BestFirstPlanner {
         problem: &mut dyn Problem<State = S>,
         control: &mut Control<'_>,
     ) -> Result<PlanResult, SearchError> {
-        let opened =
-            BestFirst::with_sampler(problem, self.settings.clone(), self.own.clone(), &self.sampler)?;
+        let opened = BestFirst::open_with_sampler(
+            problem,
+            self.settings.clone(),
+            self.own.clone(),
+            &self.sampler,
+        )?;
         Ok(match opened {
             Opened::Search(mut search) => {
                 search.run(control);

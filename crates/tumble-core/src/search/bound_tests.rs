@@ -472,9 +472,8 @@ fn branch_and_bound_gives_the_whole_window_search_the_same_plan_for_fewer_trials
         for seed in 0..5 {
             let mut problem = Hops::new(pits.clone(), end);
             problem.goal = false;
-            let run = |problem: &mut Hops, bnb| {
-                plan_config(problem, best_settings(seed, bnb, 3, 12))
-            };
+            let run =
+                |problem: &mut Hops, bnb| plan_config(problem, best_settings(seed, bnb, 3, 12));
             let without = run(&mut problem, false);
             let with = run(&mut problem, true);
             assert_eq!(with.status, without.status, "course {c} seed {seed}");
@@ -502,9 +501,8 @@ fn branch_and_bound_never_loses_a_crossing_of_the_whole_window_search() {
         let (pits, end) = course(c);
         for seed in 0..5 {
             let mut problem = Hops::new(pits.clone(), end);
-            let run = |problem: &mut Hops, bnb| {
-                plan_config(problem, best_settings(seed, bnb, 3, 1000))
-            };
+            let run =
+                |problem: &mut Hops, bnb| plan_config(problem, best_settings(seed, bnb, 3, 1000));
             let without = run(&mut problem, false);
             let with = run(&mut problem, true);
             if without.status == Status::Complete {
@@ -561,7 +559,7 @@ fn the_whole_window_search_needs_a_discrete_control_space() {
     };
     let s = scripted(-4.0, 20, 50, Commit::Best);
     assert!(matches!(
-        BestFirst::new(&mut problem, s.common, s.own).map(|_| ()),
+        BestFirst::open(&mut problem, s.common, s.own).map(|_| ()),
         Err(SearchError::Settings(m)) if m.contains("discrete")
     ));
 }
@@ -655,7 +653,10 @@ fn equal_leaves_are_chosen_by_their_primitives_not_by_the_search_order() {
     // branch and bound (which changes the order), the plan is the same
     for seed in 0..20 {
         let run = |bnb| {
-            plan_config(Line::new(&[3.0, 1.0, 3.0, 0.5], None), best_settings(seed, bnb, 2, 8))
+            plan_config(
+                Line::new(&[3.0, 1.0, 3.0, 0.5], None),
+                best_settings(seed, bnb, 2, 8),
+            )
         };
         let (with, without) = (run(true), run(false));
         assert_eq!(with.inputs, without.inputs, "seed {seed}");
@@ -672,7 +673,10 @@ fn a_goal_node_that_branch_and_bound_sets_aside_still_ends_the_plan() {
     // is set aside (bound 1 < 2) as it is made; being a goal, it ends the plan all the same.
     let mut cut = 0;
     for seed in 0..20 {
-        let r = plan_config(Line::new(&[0.0, 1.0], Some((0.0, 1))), best_settings(seed, true, 1, 10));
+        let r = plan_config(
+            Line::new(&[0.0, 1.0], Some((0.0, 1))),
+            best_settings(seed, true, 1, 10),
+        );
         assert_eq!(r.status, Status::Complete, "seed {seed}");
         assert!(r.stats.goal_reached);
         assert_eq!(r.inputs, [Input::Primitive(0)]);

@@ -10,8 +10,8 @@
 //!
 //! A dominated node is set aside (on the shelf, out of the heap, kept in the tree) when it is
 //! admitted and whenever its turn comes; it returns to the heap when V falls below its bound
-//! (`recheck`), when nothing else is left (`revive`), or when the window moves on (`rebuild`
-//! with the shelf released).
+//! (`recheck`), when nothing else is left (`revive`), or when the window moves on (`reset` after
+//! a commitment of Figure 5's search, `new_window` in the whole-window search).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -50,8 +50,8 @@ impl PartialEq for Entry {
 impl Eq for Entry {}
 
 /// The heap holds exactly the live, unexhausted, unshelved nodes not being expanded: a node is
-/// popped to be expanded and pushed back with its new score, and the heap is rebuilt on every
-/// commitment, so it never holds stale entries.
+/// popped to be expanded and pushed back with its new score, and the discarded nodes' entries
+/// are dropped at every commitment, so it never holds stale entries.
 pub(crate) struct Frontier {
     heap: BinaryHeap<Entry>,
     /// Nodes set aside by branch and bound; their `shelved` flag is set.
@@ -120,7 +120,12 @@ impl Frontier {
     }
 
     /// A new node: into the heap, or on the shelf when it is dominated.
-    pub fn admit<P: Problem + ?Sized>(&mut self, tree: &mut Tree<P::State>, problem: &mut P, slot: Slot) {
+    pub fn admit<P: Problem + ?Sized>(
+        &mut self,
+        tree: &mut Tree<P::State>,
+        problem: &mut P,
+        slot: Slot,
+    ) {
         if self.dominated(tree, problem, slot) {
             self.shelve(tree, slot);
         } else {
@@ -148,7 +153,11 @@ impl Frontier {
     /// When the heap is empty (Figure 5's search): V becomes the best value on the shelf, and
     /// the node holding it and every node it does not dominate return to the heap. Whether any
     /// came back (at least one does when any were set aside).
-    pub fn revive<P: Problem + ?Sized>(&mut self, tree: &mut Tree<P::State>, problem: &mut P) -> bool {
+    pub fn revive<P: Problem + ?Sized>(
+        &mut self,
+        tree: &mut Tree<P::State>,
+        problem: &mut P,
+    ) -> bool {
         if self.shelf.is_empty() {
             return false;
         }
@@ -163,7 +172,12 @@ impl Frontier {
 
     /// After `slot` ran out of inputs (Figure 5's search): if its branch died and held V, V
     /// falls to the best value of a node that is not dead and the shelf is rechecked.
-    pub fn branch_ended<P: Problem + ?Sized>(&mut self, tree: &mut Tree<P::State>, problem: &mut P, slot: Slot) {
+    pub fn branch_ended<P: Problem + ?Sized>(
+        &mut self,
+        tree: &mut Tree<P::State>,
+        problem: &mut P,
+        slot: Slot,
+    ) {
         if self.bound && tree.settle_dead(slot) >= self.reference {
             self.reset(tree, problem);
         }
@@ -178,15 +192,22 @@ impl Frontier {
         }
     }
 
-    /// After a commitment: the heap holds the kept subtree's expandable nodes; the shelf keeps
-    /// its set-aside nodes, or (`release`, a new window of the whole-window search) returns
-    /// them all to the heap.
-    pub fn rebuild<S>(&mut self, tree: &mut Tree<S>, release: bool) {
+    /// After a commitment of Figure 5's search: the heap and the shelf keep the kept
+    /// subtree's nodes. Every expandable node of it is in the heap already (the expanded node
+    /// and the new child were placed before the commitment), so dropping the discarded entries
+    /// is enough.
+    pub fn discard<S>(&mut self, tree: &Tree<S>) {
         // Nodes of the discarded subtrees are gone; their slots stay empty until the next
         // allocation, which comes after this.
+        self.heap.retain(|e| tree.contains(e.slot));
         self.shelf.retain(|&s| tree.contains(s));
-        if release {
-            for slot in std::mem::take(&mut self.shelf) {
+    }
+
+    /// A new window of the whole-window search: every expandable node of the kept subtree
+    /// enters the heap, the old window's leaves and set-aside nodes included.
+    pub fn new_window<S>(&mut self, tree: &mut Tree<S>) {
+        for slot in std::mem::take(&mut self.shelf) {
+            if tree.contains(slot) {
                 tree.node_mut(slot).shelved = false;
                 self.revived += 1;
             }
@@ -195,7 +216,7 @@ impl Frontier {
         entries.clear();
         entries.extend(
             tree.iter()
-                .filter(|(_, n)| !n.exhausted && !n.shelved)
+                .filter(|(_, n)| !n.exhausted)
                 .map(|(slot, n)| Entry {
                     score: n.score,
                     id: n.id,
@@ -203,6 +224,7 @@ impl Frontier {
                 }),
         );
         self.heap = BinaryHeap::from(entries);
+        self.reference = f64::NEG_INFINITY;
     }
 
     /// Returns to the heap the set-aside nodes V no longer dominates.
@@ -230,7 +252,12 @@ impl Frontier {
     /// Whether the node cannot reach V by the horizon. A node whose own value is V is never
     /// dominated; neither is one without a bound or with a NaN bound, nor any node when branch
     /// and bound is off.
-    fn dominated<P: Problem + ?Sized>(&self, tree: &Tree<P::State>, problem: &mut P, slot: Slot) -> bool {
+    fn dominated<P: Problem + ?Sized>(
+        &self,
+        tree: &Tree<P::State>,
+        problem: &mut P,
+        slot: Slot,
+    ) -> bool {
         if !self.bound {
             return false;
         }

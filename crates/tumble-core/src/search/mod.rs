@@ -62,7 +62,6 @@
 //!   window moves on, or when nothing else is left; so there it changes the order of the search,
 //!   never which nodes of the window it can reach, and never makes a plan infeasible.
 
-
 mod best_first;
 mod best_first_planner;
 #[cfg(test)]
@@ -75,9 +74,9 @@ mod problem;
 mod registry;
 mod result;
 mod sampler;
+mod settings;
 #[cfg(test)]
 mod stream_tests;
-mod settings;
 #[cfg(test)]
 mod test_util;
 #[cfg(test)]

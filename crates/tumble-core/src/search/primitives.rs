@@ -53,7 +53,12 @@ impl Sampler for Primitives {
     /// The primitives not yet tried; `None` until the node's first draw.
     type NodeMemo = Option<Vec<u32>>;
 
-    fn draw(&self, memo: &mut Self::NodeMemo, _: &NodeView<'_>, rng: &mut NodeRng) -> Option<Input> {
+    fn draw(
+        &self,
+        memo: &mut Self::NodeMemo,
+        _: &NodeView<'_>,
+        rng: &mut NodeRng,
+    ) -> Option<Input> {
         let untried = memo.get_or_insert_with(|| (0..self.count).collect());
         if untried.is_empty() {
             return None;

@@ -8,10 +8,13 @@ use std::sync::Arc;
 use serde_json::Value;
 
 use super::sampler::AnySampler;
-use super::{BestFirstPlanner, Choice, ControlSpace, Planner, Primitives, SearchError, Settings, UniformBox};
+use super::{
+    BestFirstPlanner, Choice, ControlSpace, Planner, Primitives, SearchError, Settings, UniformBox,
+};
 
 /// Builds a planner from a [`Setup`].
-pub type PlannerFactory<S> = dyn Fn(Setup) -> Result<Box<dyn Planner<S>>, SearchError> + Send + Sync;
+pub type PlannerFactory<S> =
+    dyn Fn(Setup) -> Result<Box<dyn Planner<S>>, SearchError> + Send + Sync;
 
 /// Builds a sampler for a control space from its own settings table.
 pub type SamplerFactory =
@@ -50,7 +53,9 @@ impl Default for SamplerSpec {
 
 impl std::fmt::Debug for SamplerSpec {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SamplerSpec").field("choice", &self.choice).finish_non_exhaustive()
+        f.debug_struct("SamplerSpec")
+            .field("choice", &self.choice)
+            .finish_non_exhaustive()
     }
 }
 
@@ -73,7 +78,10 @@ impl SamplerSpec {
     /// Builds the sampler for the problem's control space.
     pub fn build(&self, space: &ControlSpace) -> Result<ChosenSampler, SearchError> {
         let name = self.name_for(space);
-        let factory = self.samplers.get(name).ok_or_else(|| unknown("sampler", name, self.samplers.keys()))?;
+        let factory = self
+            .samplers
+            .get(name)
+            .ok_or_else(|| unknown("sampler", name, self.samplers.keys()))?;
         let empty = Value::Object(Default::default());
         let settings = self.choice.as_ref().map_or(&empty, |c| &c.settings);
         Ok(ChosenSampler {
@@ -197,5 +205,8 @@ fn builtin_samplers() -> Samplers {
 
 fn unknown<'a>(kind: &str, name: &str, known: impl Iterator<Item = &'a String>) -> SearchError {
     let known: Vec<&str> = known.map(String::as_str).collect();
-    SearchError::Unknown(format!("no {kind} named {name:?} (known: {})", known.join(", ")))
+    SearchError::Unknown(format!(
+        "no {kind} named {name:?} (known: {})",
+        known.join(", ")
+    ))
 }

@@ -160,8 +160,13 @@ impl Stats {
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum TrialOutcome {
     /// The child entered the tree with id `child` and `score`, f(x) + g(depth).
-    Survived { child: u64, score: f64 },
-    Pruned { clause: usize },
+    Survived {
+        child: u64,
+        score: f64,
+    },
+    Pruned {
+        clause: usize,
+    },
     Failed,
 }
 

@@ -91,7 +91,12 @@ pub trait Sampler {
 
     /// The input of expansion `node.expansions` of the node, drawn from `rng`, that
     /// expansion's own stream; `None` when the node has no input left to try.
-    fn draw(&self, memo: &mut Self::NodeMemo, node: &NodeView<'_>, rng: &mut NodeRng) -> Option<Input>;
+    fn draw(
+        &self,
+        memo: &mut Self::NodeMemo,
+        node: &NodeView<'_>,
+        rng: &mut NodeRng,
+    ) -> Option<Input>;
 
     /// Whether the node has no input left, so that it leaves the heap at once; asked of a new
     /// node and after every expansion. Default: never (`draw` may still return `None`).
@@ -136,7 +141,13 @@ pub trait AnySampler: Send + Sync {
     fn settings(&self) -> Value;
     fn draw(&self, memo: &mut NodeMemo, node: &NodeView<'_>, rng: &mut NodeRng) -> Option<Input>;
     fn exhausted(&self, memo: &NodeMemo, node: &NodeView<'_>) -> bool;
-    fn observe(&self, memo: &mut NodeMemo, node: &NodeView<'_>, input: &Input, outcome: &TrialOutcome);
+    fn observe(
+        &self,
+        memo: &mut NodeMemo,
+        node: &NodeView<'_>,
+        input: &Input,
+        outcome: &TrialOutcome,
+    );
 }
 
 impl<T: Sampler + Send + Sync> AnySampler for T {
@@ -155,7 +166,13 @@ impl<T: Sampler + Send + Sync> AnySampler for T {
         }
     }
 
-    fn observe(&self, memo: &mut NodeMemo, node: &NodeView<'_>, input: &Input, outcome: &TrialOutcome) {
+    fn observe(
+        &self,
+        memo: &mut NodeMemo,
+        node: &NodeView<'_>,
+        input: &Input,
+        outcome: &TrialOutcome,
+    ) {
         Sampler::observe(self, memo.get_mut::<T::NodeMemo>(), node, input, outcome)
     }
 }

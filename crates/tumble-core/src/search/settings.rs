@@ -91,7 +91,10 @@ impl Settings {
 /// Reads a planner's or a sampler's own settings from a table (`null` reads as an empty one):
 /// missing keys take their defaults, and an unknown key is an error that names it (the types
 /// deny unknown fields).
-pub fn own_settings<T: DeserializeOwned>(owner: &str, table: &serde_json::Value) -> Result<T, SearchError> {
+pub fn own_settings<T: DeserializeOwned>(
+    owner: &str,
+    table: &serde_json::Value,
+) -> Result<T, SearchError> {
     let table = match table {
         serde_json::Value::Null => serde_json::Value::Object(Default::default()),
         other => other.clone(),

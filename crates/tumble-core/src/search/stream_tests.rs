@@ -63,7 +63,10 @@ impl Problem for Pits {
         let key = splitmix64(parent.key ^ splitmix64(bits));
         let x = parent.x + length * (0.8 + 0.4 * unit(key));
         if self.pits.iter().any(|&(a, b)| x > a && x < b) {
-            return Expansion::Pruned { clause: 0, steps: 1 };
+            return Expansion::Pruned {
+                clause: 0,
+                steps: 1,
+            };
         }
         Expansion::Survived {
             state: Spot { x, key },
@@ -148,7 +151,11 @@ fn compare(a: &PlanResult, b: &PlanResult) -> (usize, usize) {
         by_address(b.trace.as_ref().unwrap()),
     );
     let index = |x: &ByAddress| -> HashMap<Address, usize> {
-        x.order.iter().enumerate().map(|(i, a)| (a.clone(), i)).collect()
+        x.order
+            .iter()
+            .enumerate()
+            .map(|(i, a)| (a.clone(), i))
+            .collect()
     };
     let (at_a, at_b) = (index(&a), index(&b));
     let (mut common, mut moved) = (0, 0);
@@ -214,7 +221,10 @@ fn every_trial_draws_from_the_stream_of_its_address() {
         lo: vec![-2.5, 0.0],
         hi: vec![2.5, 1.0],
     };
-    let r = plan(Pits::new(space.clone()), traced(150, 4, 11, Commit::First, true));
+    let r = plan(
+        Pits::new(space.clone()),
+        traced(150, 4, 11, Commit::First, true),
+    );
     let uniform = UniformBox::new(&space).unwrap();
     let mut key: HashMap<u64, NodeKey> = HashMap::from([(0, NodeKey::root(11))]);
     let mut expansions: HashMap<u64, u32> = HashMap::new();
@@ -231,7 +241,12 @@ fn every_trial_draws_from_the_stream_of_its_address() {
             input: None,
         };
         let drawn = Sampler::draw(&uniform, &mut (), &view, &mut node.child(*k).rng());
-        assert_eq!(drawn.as_ref(), Some(&record.input), "trial {}", record.trial);
+        assert_eq!(
+            drawn.as_ref(),
+            Some(&record.input),
+            "trial {}",
+            record.trial
+        );
         if let TrialOutcome::Survived { child, .. } = record.outcome {
             key.insert(child, node.child(*k));
         }

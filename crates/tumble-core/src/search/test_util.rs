@@ -12,14 +12,18 @@ pub(crate) struct Config {
 
 /// The stepping search on an accepted start.
 pub(crate) fn open<P: Problem>(problem: P, config: Config) -> BestFirst<P> {
-    BestFirst::new(problem, config.common, config.own)
+    BestFirst::open(problem, config.common, config.own)
         .unwrap()
         .search()
         .expect("the start is accepted")
 }
 
 /// A whole plan through the planner seam.
-pub(crate) fn plan_with<P: Problem>(mut problem: P, config: Config, control: &mut Control<'_>) -> PlanResult {
+pub(crate) fn plan_with<P: Problem>(
+    mut problem: P,
+    config: Config,
+    control: &mut Control<'_>,
+) -> PlanResult {
     BestFirstPlanner::new(config.common, config.own)
         .plan(&mut problem, control)
         .unwrap()

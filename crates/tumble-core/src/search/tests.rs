@@ -467,7 +467,10 @@ fn discrete_draws_without_replacement_and_exhausted_nodes_leave_the_heap() {
             }
         }
     }
-    let mut search = open(Shallow(ControlSpace::Discrete { count: 5 }), settings(3, 20, 4));
+    let mut search = open(
+        Shallow(ControlSpace::Discrete { count: 5 }),
+        settings(3, 20, 4),
+    );
     for _ in 0..5 {
         assert_eq!(search.next_node(), Some(0));
         search.step();
@@ -598,7 +601,10 @@ fn all_pruned_continuous_exhausts_the_trial_budget() {
 #[test]
 fn peak_live_nodes_do_not_grow_with_plan_length() {
     let peak = |target_depth, depth_max, seed| {
-        let result = plan(Toy::new(continuous(1), 0.5, 2.0), settings(target_depth, depth_max, seed));
+        let result = plan(
+            Toy::new(continuous(1), 0.5, 2.0),
+            settings(target_depth, depth_max, seed),
+        );
         assert_eq!(result.status, Status::Complete);
         assert!(result.stats.live_nodes <= result.stats.peak_live_nodes);
         result.stats.peak_live_nodes
@@ -759,7 +765,11 @@ fn interrupt_flag_set_before_run() {
     let mut control = Control::new()
         .with_interrupt(flag)
         .with_progress(&mut callback);
-    let result = plan_with(Toy::new(continuous(1), 0.0, 1.0), settings(10, 20, 0), &mut control);
+    let result = plan_with(
+        Toy::new(continuous(1), 0.0, 1.0),
+        settings(10, 20, 0),
+        &mut control,
+    );
     drop(control);
     assert_eq!(result.status, Status::Interrupted);
     assert_eq!(result.stats.trials, 0);
@@ -806,7 +816,11 @@ fn interrupt_flag_raised_mid_plan() {
         .with_interrupt(flag)
         .with_progress(&mut callback)
         .with_progress_interval(Duration::ZERO);
-    let result = plan_with(Toy::new(continuous(1), 0.3, 1.0), settings(500, 20, 6), &mut control);
+    let result = plan_with(
+        Toy::new(continuous(1), 0.3, 1.0),
+        settings(500, 20, 6),
+        &mut control,
+    );
     assert_eq!(result.status, Status::Interrupted);
     assert_eq!(result.stats.trials, 25);
 }
@@ -851,7 +865,7 @@ fn a_rejected_start_is_infeasible_before_any_search() {
     ] {
         let problem = BadStart(start.clone(), ControlSpace::Discrete { count: 2 });
         let config = settings(10, 20, 0);
-        let opened = BestFirst::new(problem, config.common.clone(), config.own.clone()).unwrap();
+        let opened = BestFirst::open(problem, config.common.clone(), config.own.clone()).unwrap();
         let Opened::Rejected(result) = opened else {
             panic!("a rejected start opens no search")
         };
@@ -863,7 +877,11 @@ fn a_rejected_start_is_infeasible_before_any_search() {
             true
         };
         let mut control = Control::new().with_progress(&mut callback);
-        let planned = plan_with(BadStart(start, ControlSpace::Discrete { count: 2 }), config, &mut control);
+        let planned = plan_with(
+            BadStart(start, ControlSpace::Discrete { count: 2 }),
+            config,
+            &mut control,
+        );
         drop(control);
         assert_eq!(calls, 1);
         for result in [result, planned] {
@@ -908,7 +926,10 @@ fn numerical_failures_are_counted_and_dropped() {
             }
         }
     }
-    let result = plan(Flaky(ControlSpace::Discrete { count: 3 }), settings(4, 20, 1));
+    let result = plan(
+        Flaky(ControlSpace::Discrete { count: 3 }),
+        settings(4, 20, 1),
+    );
     assert_eq!(result.status, Status::Complete);
     assert_eq!(result.inputs, vec![Input::Primitive(2); 4]);
     assert_eq!(result.stats.failed, result.stats.trials - 4);
@@ -933,14 +954,14 @@ fn invalid_control_spaces_and_settings_are_errors() {
     ];
     let fresh = Config::default;
     for space in bad {
-        let err = BestFirst::new(Toy::new(space, 0.0, 0.0), fresh().common, fresh().own).err();
+        let err = BestFirst::open(Toy::new(space, 0.0, 0.0), fresh().common, fresh().own).err();
         assert!(matches!(err, Some(SearchError::ControlSpace(_))));
     }
     let own = BestFirstSettings {
         v_retry: f64::NAN,
         ..BestFirstSettings::default()
     };
-    let err = BestFirst::new(Toy::new(continuous(1), 0.0, 0.0), fresh().common, own).err();
+    let err = BestFirst::open(Toy::new(continuous(1), 0.0, 0.0), fresh().common, own).err();
     assert!(matches!(err, Some(SearchError::Settings(_))));
     let common = Settings {
         budget: Budget {
@@ -949,7 +970,7 @@ fn invalid_control_spaces_and_settings_are_errors() {
         },
         ..Settings::default()
     };
-    let err = BestFirst::new(Toy::new(continuous(1), 0.0, 0.0), common, fresh().own).err();
+    let err = BestFirst::open(Toy::new(continuous(1), 0.0, 0.0), common, fresh().own).err();
     assert!(matches!(err, Some(SearchError::Settings(m)) if m.contains("max_seconds")));
 }
 

@@ -24,7 +24,8 @@ pub(crate) struct Node<S> {
     /// Expansions of this node, survived or not.
     pub n_children: u32,
     pub parent: Option<Slot>,
-    /// The input that produced this node from its parent; `None` for the start.
+    /// The input that produced this node from its parent; `None` for the start, and for a
+    /// root after a commitment (the plan holds its input then).
     pub input: Option<Input>,
     /// Surviving children still in the tree.
     pub children: Vec<Slot>,
@@ -37,14 +38,15 @@ pub(crate) struct Node<S> {
 }
 
 impl<S> Node<S> {
-    /// What the sampler may read about the node.
-    pub fn view(&self) -> NodeView<'_> {
+    /// What the sampler may read about the node; `committed` is the input that made it when
+    /// the plan holds it (a root after a commitment).
+    pub fn view<'a>(&'a self, committed: Option<&'a Input>) -> NodeView<'a> {
         NodeView {
             key: self.key,
             depth: self.depth,
             expansions: self.n_children,
             value: self.value,
-            input: self.input.as_ref(),
+            input: self.input.as_ref().or(committed),
         }
     }
 }
@@ -180,8 +182,7 @@ impl<S> Tree<S> {
     }
 
     /// Makes the root's child on the path to `towards` the root, frees the old root and every
-    /// other subtree, and returns the new root's input (the committed stage). The new root
-    /// keeps its input, for its sampler's view.
+    /// other subtree, and returns the new root's input (the committed stage).
     pub fn commit_towards(&mut self, towards: Slot) -> Input {
         let old_root = self.root;
         let mut next = towards;
@@ -202,7 +203,7 @@ impl<S> Tree<S> {
         self.root = next;
         let root = self.node_mut(next);
         root.parent = None;
-        root.input.clone().expect("a non-root node has an input")
+        root.input.take().expect("a non-root node has an input")
     }
 
     fn free_node(&mut self, slot: Slot) -> Node<S> {
