@@ -6,7 +6,7 @@ mod engines;
 
 use engines::kinematic::Kinematic;
 use tumble_core::builtin;
-use tumble_core::search::{BestFirst, Control, Input, Settings, TrialOutcome};
+use tumble_core::search::{BestFirst, BestFirstSettings, Control, Input, Settings, TrialOutcome};
 use tumble_core::task::{parse_task, plan, replay, ExprEvaluator, PlanOptions, Resolver, TaskProblem};
 
 fn task(name: &str) -> tumble_core::task::Task {
@@ -49,7 +49,7 @@ fn a_toy_engine_plans_through_the_same_seam() {
     let t = task("flip");
     let problem = TaskProblem::with_engine(&t, ExprEvaluator::new(&t), Kinematic::new(&t));
     let settings = Settings { target_depth: 5, seed: 1, ..Settings::default() };
-    let mut search = BestFirst::new(problem, settings).unwrap();
+    let mut search = BestFirst::open(problem, settings, BestFirstSettings::default()).unwrap().search().expect("the start is accepted");
     search.run(&mut Control::new());
     let result = search.result();
     assert_eq!(result.inputs.len(), 5, "{:?}", result.status);
