@@ -315,13 +315,17 @@ impl<P: Problem> BestFirst<P> {
     fn observe(&mut self, best: Slot, input: &Input, outcome: &TrialOutcome) {
         let mut memo = std::mem::take(&mut self.tree.node_mut(best).memo);
         let view = self.tree.node(best).view(self.committed_input(best));
-        self.sampler.sampler.observe(&mut memo, &view, input, outcome);
+        self.sampler
+            .sampler
+            .observe(&mut memo, &view, input, outcome);
         self.tree.node_mut(best).memo = memo;
     }
 
     /// The input that made the root, which the plan holds since its commitment.
     fn committed_input(&self, slot: Slot) -> Option<&Input> {
-        (slot == self.tree.root()).then(|| self.committed.last()).flatten()
+        (slot == self.tree.root())
+            .then(|| self.committed.last())
+            .flatten()
     }
 
     /// Where a new node goes. Figure 5's search: it raises V to its value and enters the heap

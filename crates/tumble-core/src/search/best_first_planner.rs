@@ -6,7 +6,7 @@ use serde_json::Value;
 
 use super::best_first::{BestFirst, Opened};
 use super::registry::{SamplerSpec, Setup};
-use super::{own_settings, Control, PlanResult, Planner, Problem, SearchError, Settings};
+use super::{own_settings, Control, PlanResult, Planner, Problem, Progress, SearchError, Settings};
 
 /// Best-first search's own settings (paper, Figure 7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -73,7 +73,7 @@ impl Commit {
 }
 
 /// The paper's best-first search as a [`Planner`].
-#[derive(Clone, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct BestFirstPlanner {
     pub settings: Settings,
     pub own: BestFirstSettings,
@@ -138,7 +138,7 @@ impl<S> Planner<S> for BestFirstPlanner {
                 search.into_result()
             }
             Opened::Rejected(result) => {
-                control.end(&super::Progress {
+                control.end(&Progress {
                     trials: 0,
                     best_depth: 0,
                     target_depth: self.settings.target_depth,

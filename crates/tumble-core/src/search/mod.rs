@@ -18,7 +18,27 @@
 //! bound), `tree.rs` (the arena and commitment), `best_first_planner.rs` (its own settings and
 //! registry entry).
 //!
-//! Readings of the paper taken here (see `best_first.rs` for where each lives):
+//! The seams:
+//! - planners: [`Planner<S>`] is object-safe (`plan(&mut self, &mut dyn Problem<State = S>,
+//!   &mut Control)`). A [`Registry<S>`] maps names to factories that build a
+//!   `Box<dyn Planner<S>>` from a [`Setup`]: the common [`Settings`] (seed, budget with the
+//!   live-node limit, target depth, trace), the planner's own settings table (a JSON value,
+//!   read with [`own_settings`] into a type that denies unknown fields, so a misspelt key is
+//!   an error naming it) and the chosen sampler. Every result records the planner, its
+//!   resolved settings, the common settings and the sampler ([`PlannerRecord`]);
+//! - samplers: [`Sampler`] names the state it keeps per node as an associated type
+//!   (`NodeMemo`), which the tree stores in the node, type-erased ([`NodeMemo`]), and drops
+//!   with it: no side table to keep in step with commitments. A sampler sees a node's earlier
+//!   children through [`Sampler::observe`] (every expansion's input and outcome, the pruned
+//!   ones included) and says when a node is exhausted. The registry holds samplers by name
+//!   too; with none named, a continuous space gets `uniform` and a discrete one `primitives`;
+//! - statistics ([`Stats`]): the counters every planner keeps (trials, outcomes, depths,
+//!   steps, times, goal, limit), those of planners that hold states (committed, live nodes),
+//!   best-first search's own branch-and-bound counters, and `planner_stats` for any other
+//!   planner's own. The trace ([`Trace`]) is the tree search's; a planner without a tree
+//!   returns none.
+//!
+//! Readings of the paper taken here (`best_first.rs`, `frontier.rs` and the samplers hold them):
 //! - node choice: the highest score; equal scores go to the larger id, i.e. the newer node;
 //! - every expansion is charged v_retry, whether or not its child survives;
 //! - inputs: a continuous space draws every component uniformly in its range (`uniform`, the

@@ -1038,3 +1038,25 @@ fn golden_inputs_for_a_seed() {
     assert_eq!(primitives, [4, 0, 0, 2, 3, 6, 0, 2]);
     assert_eq!(discrete.stats.trials, 73);
 }
+
+#[test]
+fn a_sampler_for_the_other_kind_of_space_is_an_error_that_names_it() {
+    let registry = Registry::<ToyState>::new();
+    let common = Settings::default();
+    for (space, sampler) in [
+        (continuous(1), "primitives"),
+        (ControlSpace::Discrete { count: 3 }, "uniform"),
+    ] {
+        let mut planner = registry
+            .planner(
+                &Choice::new("best_first"),
+                Some(&Choice::new(sampler)),
+                &common,
+            )
+            .unwrap();
+        let err = planner
+            .plan(&mut Toy::new(space, 0.0, 0.0), &mut Control::new())
+            .unwrap_err();
+        assert!(err.to_string().contains(sampler), "{err}");
+    }
+}
