@@ -57,3 +57,13 @@ def line_of() -> Callable[[str, str], int]:
 def flight_start() -> tuple[np.ndarray, np.ndarray]:
     """(q0, qd0) of the free acrobot tumbling in the air: 2 m up, moving and spinning."""
     return np.array([0.3, 2.0, 1.2, 0.4]), np.array([1.5, 4.0, 3.0, -2.0])
+
+
+def traced_plan_with_a_pruned_trial(task: str, seconds: float) -> tumble.Plan:
+    """The traced plan of the first seed from 1 whose search pruned a trial: fixtures about
+    pruned branches need one, whichever seed's stream gives it."""
+    for seed in range(1, 50):
+        p = tumble.plan(task, seconds=seconds, seed=seed, trace=True)
+        if any(t["outcome"]["kind"] == "pruned" for t in p.trace["trials"]):
+            return p
+    raise AssertionError(f"no seed of 1-49 prunes a trial of {task} in {seconds} s")

@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import traced_plan_with_a_pruned_trial
 
 import tumble
 from tumble.motion import ARRAYS
@@ -21,7 +22,7 @@ from tumble.motion import ARRAYS
 def good(tmp_path_factory):
     """(JSON dict, path of the JSON file, path of the NPZ file) of a short traced flip."""
     folder = tmp_path_factory.mktemp("good")
-    m = tumble.plan("flip", seconds=1, seed=1, trace=True).motion
+    m = traced_plan_with_a_pruned_trial("flip", 1).motion
     m.save(folder / "m.json")
     m.save(folder / "m.npz")
     return json.loads((folder / "m.json").read_text()), folder / "m.json", folder / "m.npz"

@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from conftest import traced_plan_with_a_pruned_trial
 
 import tumble
 
@@ -28,8 +29,8 @@ SKY_RGB = np.array([247, 249, 252])
 
 @pytest.fixture(scope="module")
 def planned() -> tumble.Motion:
-    """A 2 s back-flip motion planned with a trace (seed 1)."""
-    return tumble.plan("flip", seconds=2, seed=1, trace=True).motion
+    """A 2 s back-flip motion planned with a trace (the first seed that prunes a trial)."""
+    return traced_plan_with_a_pruned_trial("flip", 2).motion
 
 
 def synthetic(planned: tumble.Motion, x, theta, seconds: float = 1.0, contact_foot: bool = True) -> tumble.Motion:
