@@ -264,3 +264,24 @@ def test_motion_files_keep_the_whole_state_at_each_stage_start(tmp_path):
     tg = np.tile(m.inputs[k]["targets"], (200, 1))
     r = sim.rollout(st, tg)
     assert r.final == m.stage_state(k + 1)
+
+
+# -- planners by name, typed settings --------------------------------------------------------
+
+def test_a_planner_by_name_with_typed_settings_is_recorded_in_the_motion(tmp_path):
+    p = tumble.plan("luxo-gaps", seconds=2, seed=1, planner="best_first", depth_max=2)
+    plan_meta = p.motion.meta["plan"]
+    assert plan_meta["planner"] == "best_first"
+    assert plan_meta["planner_settings"]["depth_max"] == 2 and plan_meta["planner_settings"]["commit"] == "best"
+    assert plan_meta["sampler"]["name"] == "primitives"
+    again = tumble.Motion.load(p.motion.save(tmp_path / "m.json"))
+    assert again.meta["plan"]["planner_settings"] == plan_meta["planner_settings"]
+    default = tumble.plan("luxo-gaps", seconds=2, seed=1)
+    assert default.motion.meta["plan"]["planner_settings"]["depth_max"] == tumble.load_task("luxo-gaps").depth_max
+
+
+def test_unknown_planners_and_misspelt_settings_are_input_errors():
+    with pytest.raises(tumble.InputError, match="no_such"):
+        tumble.plan("flip", seconds=1, planner="no_such")
+    with pytest.raises(tumble.InputError, match="v_retyr"):
+        tumble.plan("flip", seconds=1, v_retyr=-2.0)

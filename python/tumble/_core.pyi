@@ -153,6 +153,8 @@ def plan(
     goal: Callable[[Mapping[str, float]], bool] | None = None,
     bound: Callable[[Mapping[str, float]], float] | None = None,
     max_nodes: int | None = 2_000_000,
+    planner: str | None = None,
+    planner_settings: str | None = None,
 ) -> dict[str, Any]: ...
 def replay(
     task: Task,

@@ -125,7 +125,9 @@ def plan(
     bound: BoundFn | None = None,
     terrain: PathLike | _core.Terrain | None = None,
     max_nodes: int | None = MAX_NODES,
+    planner: str | None = None,
     fps: float = DEFAULT_FPS,
+    **planner_settings: object,
 ) -> Plan:
     """Plan a motion with the best-first search of Huang & van de Panne (1996).
 
@@ -151,6 +153,10 @@ def plan(
         max_nodes: the most nodes alive in the tree at once (each holds a simulator state);
             reaching it ends the plan ``"budget_exhausted"`` (``stats["limit"]`` says which
             budget ended a plan). None: no limit but memory.
+        planner: the planner by name (default ``"best_first"``, the paper's search).
+        **planner_settings: the planner's own settings over the task's, typed values by name:
+            for best-first ``v_retry``, ``depth_max``, ``commit`` ("first" or "best") and
+            ``branch_and_bound``; a name the planner does not take is an InputError.
         terrain: a course to plan on instead of the task's terrain: a Terrain, a built-in
             terrain name, a terrain ``.toml`` file or a text file of "x y" points.
         fps: frame rate of the motion's sampled states.
@@ -191,7 +197,8 @@ def plan(
         cb = progress
     prune = list(prune) if prune is not None else None
     try:
-        r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, prune, goal, bound, max_nodes)
+        r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, prune, goal, bound, max_nodes,
+                       planner, json.dumps(planner_settings) if planner_settings else None)
     finally:
         if bar is not None:
             bar.close()
@@ -211,7 +218,9 @@ def plan(
         "task": task_meta(tk),
         "figure": figure_meta(tk.figure),
         "plan": {
-            "planner": "best_first",
+            "planner": r["planner"]["name"],
+            "planner_settings": r["planner"]["settings"],
+            "sampler": r["planner"]["sampler"],
             "seed": seed,
             "seconds": secs,
             "trials_budget": trials,

@@ -766,7 +766,7 @@ fn inputs_from_json(task: &Task, s: &str, file: &str) -> PyResult<Vec<Input>> {
 /// about every 0.1 s (False stops). An exception raised by a callable, the progress callback
 /// included, is raised to the caller; only Ctrl-C counts as an interruption.
 #[pyfunction]
-#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES)))]
+#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES), planner=None, planner_settings=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -782,11 +782,17 @@ fn plan<'py>(
     goal: Option<Py<PyAny>>,
     bound: Option<Py<PyAny>>,
     max_nodes: Option<u64>,
+    planner: Option<String>,
+    planner_settings: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
+    let planner_settings = planner_settings
+        .map(serde_json::from_str::<serde_json::Value>)
+        .transpose()
+        .map_err(|e| input_err(format!("planner settings: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
     let eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop.clone())?;
-    let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes };
+    let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes, planner, planner_settings };
     let (result, err, interrupted) = py.detach(move || {
         // Ctrl-C (an interruption) and an exception of the callback (an error) are told apart
         let mut interrupted = false;
@@ -833,6 +839,7 @@ fn plan<'py>(
     d.set_item("inputs", typed(py, &result.inputs)?)?;
     d.set_item("stats", typed(py, &result.stats)?)?;
     d.set_item("trace", result.trace.as_ref().map(|tr| typed(py, tr)).transpose()?)?;
+    d.set_item("planner", typed(py, &result.planner)?)?;
     d.set_item("interrupted", interrupted)?;
     Ok(d)
 }

@@ -269,6 +269,10 @@ pub struct PlanOptions {
     pub trace: bool,
     /// most nodes alive at once (None: no limit)
     pub max_nodes: Option<u64>,
+    /// the planner by its registry name (None: the paper's best-first search)
+    pub planner: Option<String>,
+    /// the planner's own settings over the task's (a JSON object; misspelt keys are errors)
+    pub planner_settings: Option<serde_json::Value>,
 }
 
 impl PlanOptions {
@@ -296,8 +300,21 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
         budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit, max_live_nodes: opts.max_nodes },
         trace: opts.trace,
     };
-    let own = BestFirstSettings { v_retry: task.v_retry, depth_max: task.depth_max, commit: task.commit, branch_and_bound: true };
-    let planner = Choice::with_settings(BestFirstPlanner::NAME, serde_json::to_value(own).map_err(|e| TumbleError::input(e.to_string()))?);
+    let name = opts.planner.clone().unwrap_or_else(|| BestFirstPlanner::NAME.to_string());
+    // the task's [search] table gives best-first's settings; the caller's override them
+    let mut own = serde_json::Map::new();
+    if name == BestFirstPlanner::NAME {
+        let task_own = BestFirstSettings { v_retry: task.v_retry, depth_max: task.depth_max, commit: task.commit, branch_and_bound: true };
+        if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(task_own) {
+            own = m;
+        }
+    }
+    match &opts.planner_settings {
+        None | Some(serde_json::Value::Null) => {}
+        Some(serde_json::Value::Object(m)) => own.extend(m.clone()),
+        Some(other) => return Err(TumbleError::input(format!("planner settings must be a table of names and values, got {other}"))),
+    }
+    let planner = Choice::with_settings(name, serde_json::Value::Object(own));
     let mut problem = TaskProblem::new(task, eval)?;
     let registry = Registry::new();
     let result = registry.planner(&planner, None, &settings).and_then(|mut p| p.plan(&mut problem, control));
