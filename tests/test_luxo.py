@@ -192,7 +192,7 @@ def test_branch_and_bound_saves_trials_and_never_loses_a_crossing(course_plans):
     tasks += [(luxo.generated_task(g), f"rugged-{g}", 1) for g in range(1, 7)]
     for task, name, s in tasks:
         with_bound = course_plans.get((name, s)) or tumble.plan(task, seed=s, trials=luxo.TRIALS)
-        without = tumble.plan(luxo.with_search(task, bound=None), seed=s, trials=luxo.TRIALS)
+        without = tumble.plan(task, seed=s, trials=luxo.TRIALS, branch_and_bound=False)
         assert without.stats["bound_cuts"] == 0
         assert with_bound.stats["bound_exceeded"] == 0
         if without.stats["goal_reached"]:
@@ -216,14 +216,13 @@ def test_agree_until_goal_compares_all_but_the_last_window():
     assert luxo.agree_until_goal([1], [2], 4)
 
 
-def test_with_search_changes_only_the_search_settings():
+def test_typed_search_settings_change_only_the_search():
+    """Search settings are typed overrides of the plan, not edits of the task's text."""
     t = tumble.load_task("luxo-gap")
-    u = luxo.with_search(t, bound=None)
-    assert "bound =" in t.source and not re.search(r"(?m)^bound\s*=", u.source)
-    assert u.terrain.points == t.terrain.points and u.primitives == t.primitives
-    v = luxo.with_search(t, commit="first", depth_max=6, v_retry=-1.0)
-    assert (t.commit, v.commit, v.depth_max, v.v_retry) == ("best", "first", 6, -1.0)
-    assert v.score == t.score and v.prune == t.prune
+    p = tumble.plan(t, seed=1, trials=2000, commit="first", depth_max=6, v_retry=-1.0, branch_and_bound=False)
+    own = p.motion.meta["plan"]["planner_settings"]
+    assert (own["commit"], own["depth_max"], own["v_retry"], own["branch_and_bound"]) == ("first", 6, -1.0, False)
+    assert p.task.source == t.source and p.stats["bound_cuts"] == 0
 
 
 def test_figure_5s_rule_commits_to_the_first_path_through_the_window():
@@ -231,7 +230,7 @@ def test_figure_5s_rule_commits_to_the_first_path_through_the_window():
     # branch and bound has almost nothing to cut
     t = tumble.load_task("luxo-gap")
     best = tumble.plan(t, seed=1, trials=luxo.TRIALS)
-    first = tumble.plan(luxo.with_search(t, commit="first"), seed=1, trials=luxo.TRIALS)
+    first = tumble.plan(t, seed=1, trials=luxo.TRIALS, commit="first")
     assert first.stats["goal_reached"] and best.stats["goal_reached"]
     assert first.stats["trials"] * 5 < best.stats["trials"]
     assert len(first.inputs) > len(best.inputs)
@@ -240,7 +239,9 @@ def test_figure_5s_rule_commits_to_the_first_path_through_the_window():
 def test_commit_is_checked_when_a_task_is_read():
     t = tumble.load_task("luxo-gap")
     with pytest.raises(tumble.TaskError, match="first.*best"):
-        luxo.with_search(t, commit="last")
+        tumble.Task.from_toml(t.source.replace('commit = "best"', 'commit = "last"'), "<last>")
+    with pytest.raises(tumble.InputError, match="last"):
+        tumble.plan(t, seed=1, trials=10, commit="last")
     flip = tumble.load_task("flip")
     assert flip.commit == "first"
     src = flip.source.replace("[search]\n", '[search]\ncommit = "best"\n')
@@ -309,8 +310,9 @@ def test_terrain_command_and_plan_across_a_drawn_course(tmp_path):
 
 def test_a_bound_that_stages_beat_is_reported():
     # 0.2 m a stage is far below a leap: stages beat it, and the summary warns
-    t = luxo.with_search(tumble.load_task("luxo-gap"), bound="base_x + 0.2 * remaining")
-    p = tumble.plan(t, seed=1, trials=20_000)
+    t = tumble.load_task("luxo-gap")
+    p = tumble.plan(t, seed=1, trials=20_000, score=lambda v: (v["back.x"] + v["front.x"]) / 2,
+                    bound=lambda v: (v["back.x"] + v["front.x"]) / 2 + 0.2 * v["remaining"])
     assert p.stats["bound_exceeded"] > 0
     assert "WARNING" in p.summary() and "not conservative" in p.summary()
     ok = tumble.plan("luxo-gap", seed=1, trials=20_000)

@@ -228,17 +228,16 @@ def plan_text(out: dict) -> str:
 def luxo(seeds: int = 3) -> dict:
     """The whole-window search across the four built-in Luxo courses on seeds 1..`seeds`, with
     and without branch and bound: trials (totals, and the share saved) and trials per second."""
-    from tumble.luxo import COURSES, TRIALS, with_search
+    from tumble.luxo import COURSES, TRIALS
 
     if seeds < 1:
         raise tumble.InputError("seeds must be positive")
     rows = []
     for course, name in COURSES.items():
         tk = tumble.load_task(name)
-        plain = with_search(tk, bound=None)
         for seed in range(1, seeds + 1):
             a = tumble.plan(tk, seed=seed, trials=TRIALS).stats
-            b = tumble.plan(plain, seed=seed, trials=TRIALS).stats
+            b = tumble.plan(tk, seed=seed, trials=TRIALS, branch_and_bound=False).stats
             rows.append({"course": course, "seed": seed, "trials": a["trials"], "trials_without": b["trials"],
                          "trials_per_s": a["trials"] / a["wall_seconds"], "plan_wall": a["wall_seconds"],
                          "crossed": bool(a["goal_reached"]), "crossed_without": bool(b["goal_reached"])})

@@ -79,25 +79,6 @@ def measure_primitives(task: _core.Task | str = "luxo", rest: float = 1.5, terra
     return rows
 
 
-def with_search(task: _core.Task, **settings: object) -> _core.Task:
-    """The same task with its `[search]` settings changed: ``with_search(t, depth_max=6)`` (the
-    paper's remedy, a longer window), ``with_search(t, commit="first")`` (Figure 5's rule),
-    ``with_search(t, bound=None)`` (no branch and bound: a setting given as None is removed)."""
-    src = task.source
-    head, sep, rest = src.partition("\n[search]\n")
-    if not sep:
-        raise ValueError(f"task {task.name} has no [search] table")
-    body, nxt, tail = rest.partition("\n[")
-    for key, value in settings.items():
-        line = None if value is None else f"{key} = {json.dumps(value)}"
-        pat = re.compile(rf"(?m)^{re.escape(key)}\s*=.*$\n?")
-        if pat.search(body):
-            body = pat.sub("" if line is None else line + "\n", body, count=1)
-        elif line is not None:
-            body = line + "\n" + body
-    return rebuild(task, source=head + sep + body + nxt + tail)
-
-
 @dataclass
 class CourseRun:
     """One plan across a course."""
@@ -143,14 +124,17 @@ def largest_gain(trace: dict) -> float:
     return best
 
 
-def run(task: _core.Task, course: str, seed: int, *, replay: bool = True, gains: bool = False) -> CourseRun:
-    """Plan `task` on `seed`; crossed means the plan ended at the task's goal and, when
+def run(task: _core.Task, course: str, seed: int, *, replay: bool = True, gains: bool = False,
+        **search: object) -> CourseRun:
+    """Plan `task` on `seed` with the search settings `search` over the task's (typed:
+    ``depth_max=6``, the paper's remedy, a longer window; ``commit="first"``, Figure 5's rule;
+    ``branch_and_bound=False``); crossed means the plan ended at the task's goal and, when
     `replay`, that re-simulating it step by step reproduces it with no prune clause holding;
     `gains` records the search's longest stage (`CourseRun.largest_gain`)."""
     import tumble
 
     t0 = time.perf_counter()
-    p = tumble.plan(task, seed=seed, trials=TRIALS, trace=gains)
+    p = tumble.plan(task, seed=seed, trials=TRIALS, trace=gains, **search)
     secs = time.perf_counter() - t0
     ok = True
     if replay:
@@ -242,7 +226,7 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
         row = {"course": r.course, "crossed": r.crossed, "status": r.status, "trials": r.trials,
                "fall_share": r.fall_share, "seconds": r.seconds, "remedy": None}
         if not r.crossed:
-            row["remedy"] = run(with_search(tk, depth_max=6), r.course, 1).crossed
+            row["remedy"] = run(tk, r.course, 1, depth_max=6).crossed
         out["generated"].append(row)
 
     def compare(rule: str | None) -> dict:
@@ -252,9 +236,9 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
                "largest_gain": float("-inf"), "stages": []}
         for tk, course, seed, r in plans:
             if rule is not None:
-                r = run(with_search(tk, commit=rule), course, seed, replay=False)
-            change = {"bound": None} if rule is None else {"bound": None, "commit": rule}
-            plain = run(with_search(tk, **change), course, seed, replay=False, gains=rule is None)
+                r = run(tk, course, seed, replay=False, commit=rule)
+            change = {"branch_and_bound": False} if rule is None else {"branch_and_bound": False, "commit": rule}
+            plain = run(tk, course, seed, replay=False, gains=rule is None, **change)
             row["trials_with"] += r.trials
             row["trials_without"] += plain.trials
             row["nodes_set_aside"] += r.bound_cuts
@@ -282,5 +266,5 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
     return out
 
 
-__all__ = ["COURSES", "FALLS", "measure_primitives", "primitive_phases", "run", "experiment", "with_search",
+__all__ = ["COURSES", "FALLS", "measure_primitives", "primitive_phases", "run", "experiment",
            "generated_task", "takeoff_jump", "agree_until_goal", "CourseRun"]
