@@ -285,3 +285,17 @@ def test_unknown_planners_and_misspelt_settings_are_input_errors():
         tumble.plan("flip", seconds=1, planner="no_such")
     with pytest.raises(tumble.InputError, match="v_retyr"):
         tumble.plan("flip", seconds=1, v_retyr=-2.0)
+
+
+def test_a_guarded_panic_prints_nothing_but_the_error():
+    """The panic hook is silent inside a guarded call (its message is the InternalError's), so
+    the command line shows one line, never a Rust panic report."""
+    import subprocess
+    import sys
+
+    code = ("from tumble import _core\n"
+            "try:\n    _core._force_internal_error('quiet please')\n"
+            "except Exception as e:\n    print(type(e).__name__, e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr == ""
+    assert r.stdout.startswith("InternalError") and "quiet please" in r.stdout

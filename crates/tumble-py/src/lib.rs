@@ -26,10 +26,19 @@ create_exception!(_core, MotionError, TumbleErrorPy, "A motion file is invalid o
 create_exception!(_core, InputError, TumbleErrorPy, "An argument is invalid.");
 create_exception!(_core, InternalError, TumbleErrorPy, "A bug in tumble: an internal check failed. Please report it with its message.");
 
+thread_local! {
+    /// Set while a guarded call runs: its panic becomes an InternalError, so the panic hook
+    /// need not print it.
+    static GUARDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// Run `f`, turning a panic in the core into an `InternalError` with the panic's message, so
 /// that no panic crosses into Python (PyO3 would raise a `PanicException`, a BaseException).
 fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|payload| {
+    let outer = GUARDED.with(|g| g.replace(true));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(outer));
+    r.map_err(|payload| {
         let msg = payload
             .downcast_ref::<&str>()
             .map(|s| s.to_string())
@@ -37,6 +46,17 @@ fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
             .unwrap_or_else(|| "unknown panic".into());
         InternalError::new_err(format!("internal error (a bug in tumble, please report it): {msg}"))
     })
+}
+
+/// The panic hook: silent inside a guarded call (the message travels in the InternalError),
+/// the previous hook's everywhere else (other code in the process keeps its reports).
+fn install_panic_hook() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !GUARDED.with(|g| g.get()) {
+            previous(info);
+        }
+    }));
 }
 
 /// Panics inside the core, through the same guard as every entry point: the test of the guard.
@@ -906,8 +926,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MotionError", py.get_type::<MotionError>())?;
     m.add("InputError", py.get_type::<InputError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
-    // a panic's message travels in the InternalError; the default hook would also print it
-    std::panic::set_hook(Box::new(|_| {}));
+    install_panic_hook();
     m.add_class::<PyFigure>()?;
     m.add_class::<PyTerrain>()?;
     m.add_class::<PySimulator>()?;
