@@ -204,7 +204,8 @@ def test_sigkill_at_any_moment_leaves_the_old_motion_or_the_whole_new_one(tmp_pa
 
 def test_ctrl_c_while_planning_writes_the_partial_motion_and_exits_130(tmp_path):
     out = tmp_path / "long.json"
-    p = subprocess.Popen([sys.executable, "-m", "tumble", "plan", "flip", "--seconds", "600", "--progress",
+    # an hour of flips: far longer than the second before the Ctrl-C (600 s now plan in 2 s)
+    p = subprocess.Popen([sys.executable, "-m", "tumble", "plan", "flip", "--seconds", "3600", "--progress",
                           "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     wait_for(p, b"flip")  # the progress bar: the search is running
     time.sleep(1.0)
@@ -213,7 +214,7 @@ def test_ctrl_c_while_planning_writes_the_partial_motion_and_exits_130(tmp_path)
     assert p.returncode == 130, stderr.decode()
     assert b"interrupted" in stdout and b"Traceback" not in stderr
     m = tumble.Motion.load(out)
-    assert m.status == "interrupted" and 0 < m.duration < 600
+    assert m.status == "interrupted" and 0 < m.duration < 3600
     assert temps(tmp_path) == []
 
 

@@ -299,3 +299,13 @@ def test_a_guarded_panic_prints_nothing_but_the_error():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0 and r.stderr == ""
     assert r.stdout.startswith("InternalError") and "quiet please" in r.stdout
+
+
+def test_ctrl_c_inside_a_progress_callback_is_an_interruption_not_an_error():
+    """Only Ctrl-C means interrupted: a KeyboardInterrupt that lands while the callback runs
+    ends the plan "interrupted", with its partial motion, as one between callbacks does."""
+    def progress(p):
+        raise KeyboardInterrupt
+
+    p = tumble.plan("flip", seconds=3000, seed=0, progress=progress)
+    assert p.status == "interrupted" and len(p.inputs) > 0

@@ -86,20 +86,7 @@ def positive(x: str) -> float:
 _positive = positive  # the old name
 
 
-@contextlib.contextmanager
-def _sigint_deferred() -> Iterator[list]:
-    """Hold Ctrl-C while the block runs (the block's work, a file being written, is not lost);
-    the list it yields is non-empty when one arrived."""
-    got: list = []
-    try:
-        old = signal.signal(signal.SIGINT, lambda *_: got.append(True))
-    except ValueError:  # not the main thread: nothing to hold
-        yield got
-        return
-    try:
-        yield got
-    finally:
-        signal.signal(signal.SIGINT, old)
+from tumble.resources import sigint_deferred as _sigint_deferred  # noqa: E402
 
 
 def _writable(out: Path) -> None:
@@ -125,7 +112,7 @@ def cmd_plan(a: argparse.Namespace) -> int:
         p.motion.save(out)
         print(p.summary())
         print(f"wrote {out}")
-    if interrupted:
+    if interrupted or p.ctrl_c:
         return EXIT_INTERRUPTED
     if p.status == "complete":
         return EXIT_OK

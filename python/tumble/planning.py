@@ -12,7 +12,7 @@ import numpy as np
 from tumble import _core
 from tumble.errors import InputError
 from tumble.motion import DEFAULT_FPS, Motion, build_motion, figure_meta, task_meta
-from tumble.resources import PathLike
+from tumble.resources import PathLike, sigint_deferred
 from tumble.task import load_task
 
 #: Keys of the statistics that vary with the machine and are kept out of motion files, so the
@@ -69,6 +69,9 @@ class Plan:
     trace: dict | None = None
     infeasible: dict | None = None
     task: _core.Task | None = field(default=None, repr=False)
+    #: Ctrl-C came after the search ended, while its motion was being built: the plan is whole,
+    #: and the command line still exits 130.
+    ctrl_c: bool = False
 
     @property
     def complete(self) -> bool:
@@ -202,6 +205,12 @@ def plan(
     finally:
         if bar is not None:
             bar.close()
+    with sigint_deferred() as ctrl_c:
+        return _finish(tk, r, secs, seed, trials, time_limit, max_nodes, trace, score, prune, goal, bound, fps, ctrl_c)
+
+
+def _finish(tk, r, secs, seed, trials, time_limit, max_nodes, trace, score, prune, goal, bound, fps, ctrl_c) -> Plan:
+    """The Plan of the core's result: statistics, metadata and the motion (a full replay)."""
     status = r["status"]
     if r["interrupted"] and status != "complete":
         status = "interrupted"
@@ -238,7 +247,7 @@ def plan(
         meta["trace"] = tr
     motion = build_motion(tk, json.dumps(inputs), meta, fps=fps)
     return Plan(status=status, stats=stats, motion=motion, inputs=inputs, trace=tr,
-                infeasible=meta["plan"]["infeasible"], task=tk)
+                infeasible=meta["plan"]["infeasible"], task=tk, ctrl_c=bool(ctrl_c))
 
 
 def replay(

@@ -9,6 +9,7 @@ import importlib
 import itertools
 import os
 import re
+import signal
 from contextlib import contextmanager
 from pathlib import Path
 from types import ModuleType
@@ -145,6 +146,23 @@ def stale_temps(path: PathLike) -> list[Path]:
         if m and m["name"] == p.name and int(m["pid"]) != os.getpid() and not _alive(int(m["pid"])):
             out.append(f)
     return out
+
+
+@contextmanager
+def sigint_deferred() -> Iterator[list]:
+    """Hold Ctrl-C while the block runs (the block's work, a motion being built or a file being
+    written, is not lost); the list it yields is non-empty when one arrived. Outside the main
+    thread there is nothing to hold."""
+    got: list = []
+    try:
+        old = signal.signal(signal.SIGINT, lambda *_: got.append(True))
+    except ValueError:
+        yield got
+        return
+    try:
+        yield got
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def check_writable(p: Path) -> None:

@@ -835,6 +835,11 @@ fn plan<'py>(
                 let _ = d.set_item("elapsed", p.elapsed_seconds);
                 match f.call1(py, (d,)) {
                     Ok(r) => !matches!(r.bind(py).extract::<bool>(), Ok(false)),
+                    // Ctrl-C while the callback ran is still Ctrl-C: an interruption
+                    Err(e) if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) => {
+                        interrupted = true;
+                        false
+                    }
                     Err(e) => {
                         callback_error = Some(e);
                         false
