@@ -309,3 +309,13 @@ def test_ctrl_c_inside_a_progress_callback_is_an_interruption_not_an_error():
 
     p = tumble.plan("flip", seconds=3000, seed=0, progress=progress)
     assert p.status == "interrupted" and len(p.inputs) > 0
+
+
+def test_a_task_names_its_planner_and_a_misspelt_one_is_located():
+    src = tumble.load_task("flip").source.replace("[search]\n", '[search]\nplanner = "best_first"\n', 1)
+    tk = tumble.Task.from_toml(src, "named.toml")
+    assert tk.planner == "best_first" and tumble.load_task("flip").planner == "best_first"
+    assert tumble.plan(tk, seconds=1, seed=1).motion.meta["plan"]["planner"] == "best_first"
+    bad = src.replace('planner = "best_first"', 'planner = "best_frist"')
+    with pytest.raises(tumble.TaskError, match=r"named\.toml:\d+:\d+: .*best_frist.*did you mean 'best_first'"):
+        tumble.Task.from_toml(bad, "named.toml")

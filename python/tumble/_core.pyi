@@ -125,6 +125,7 @@ class Task:
     stage: float
     depth_max: int
     commit: str
+    planner: str
     v_retry: float
     duration: float
     score: str

@@ -568,6 +568,11 @@ impl PyTask {
     fn v_retry(&self) -> f64 {
         self.inner.v_retry
     }
+    /// The planner the task names (`[search] planner`, default "best_first").
+    #[getter]
+    fn planner(&self) -> &str {
+        &self.inner.planner
+    }
     /// When a window ends: "first" (the paper's Figure 5) or "best" (the whole window searched).
     #[getter]
     fn commit(&self) -> &'static str {

@@ -194,6 +194,7 @@ struct SearchFile {
     v_retry: Option<Spanned<f64>>,
     bound: Option<Spanned<String>>,
     commit: Option<Spanned<String>>,
+    planner: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -495,6 +496,21 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         Some(g) => Some(compiler.compile(g.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(g.span(), "goal", &e))?),
         None => None,
     };
+    // the planner by its registry name (the built-in ones; a plan may name another)
+    let planner = match &f.search.planner {
+        None => crate::search::BestFirstPlanner::NAME.to_string(),
+        Some(p) => {
+            let registry = crate::search::Registry::<crate::dynamics::State>::new();
+            let known: Vec<&str> = registry.planner_names().collect();
+            if !known.contains(&p.get_ref().as_str()) {
+                let hint = crate::error::suggest(p.get_ref(), known.iter().copied())
+                    .map(|k| format!("; did you mean '{k}'?"))
+                    .unwrap_or_default();
+                return Err(ctx.err(p.span(), format!("search.planner: no planner named '{}' (known: {}){hint}", p.get_ref(), known.join(", "))));
+            }
+            p.get_ref().clone()
+        }
+    };
     let commit = match &f.search.commit {
         None => Commit::First,
         Some(c) => match c.get_ref().as_str() {
@@ -565,6 +581,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         goal,
         bound,
         commit,
+        planner,
         lets,
         vars,
     })

@@ -88,6 +88,8 @@ pub struct Task {
     pub bound: Option<Expr>,
     /// When a window ends (`[search] commit`: "first", the paper's Figure 5, or "best").
     pub commit: Commit,
+    /// The planner by its registry name (`[search] planner`; default "best_first").
+    pub planner: String,
     /// the `let` definitions, in order (name, source)
     pub lets: Vec<(String, String)>,
     pub vars: Vars,

@@ -300,7 +300,7 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
         budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit, max_live_nodes: opts.max_nodes },
         trace: opts.trace,
     };
-    let name = opts.planner.clone().unwrap_or_else(|| BestFirstPlanner::NAME.to_string());
+    let name = opts.planner.clone().unwrap_or_else(|| task.planner.clone());
     // the task's [search] table gives best-first's settings; the caller's override them
     let mut own = serde_json::Map::new();
     if name == BestFirstPlanner::NAME {
