@@ -86,9 +86,6 @@ def positive(x: str) -> float:
 _positive = positive  # the old name
 
 
-from tumble.resources import sigint_deferred as _sigint_deferred  # noqa: E402
-
-
 def _writable(out: Path) -> None:
     """An InputError now if `out` cannot be written (a directory, or a folder not writable)."""
     from tumble.resources import check_writable
@@ -108,7 +105,9 @@ def cmd_plan(a: argparse.Namespace) -> int:
                     trace=a.trace, max_nodes=a.max_nodes,
                     progress=not a.quiet and sys.stderr.isatty() or a.progress)
     # What was planned is written even if Ctrl-C comes again while it is written.
-    with _sigint_deferred() as interrupted:
+    from tumble.resources import sigint_deferred
+
+    with sigint_deferred() as interrupted:
         p.motion.save(out)
         print(p.summary())
         print(f"wrote {out}")

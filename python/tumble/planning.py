@@ -205,12 +205,6 @@ def plan(
     finally:
         if bar is not None:
             bar.close()
-    with sigint_deferred() as ctrl_c:
-        return _finish(tk, r, secs, seed, trials, time_limit, max_nodes, trace, score, prune, goal, bound, fps, ctrl_c)
-
-
-def _finish(tk, r, secs, seed, trials, time_limit, max_nodes, trace, score, prune, goal, bound, fps, ctrl_c) -> Plan:
-    """The Plan of the core's result: statistics, metadata and the motion (a full replay)."""
     status = r["status"]
     if r["interrupted"] and status != "complete":
         status = "interrupted"
@@ -245,7 +239,9 @@ def _finish(tk, r, secs, seed, trials, time_limit, max_nodes, trace, score, prun
     tr = r["trace"]
     if tr is not None:
         meta["trace"] = tr
-    motion = build_motion(tk, json.dumps(inputs), meta, fps=fps)
+    # the search is over: Ctrl-C while its motion is built (a full replay) is held, not lost
+    with sigint_deferred() as ctrl_c:
+        motion = build_motion(tk, json.dumps(inputs), meta, fps=fps)
     return Plan(status=status, stats=stats, motion=motion, inputs=inputs, trace=tr,
                 infeasible=meta["plan"]["infeasible"], task=tk, ctrl_c=bool(ctrl_c))
 

@@ -719,10 +719,9 @@ impl PyEvaluator {
         })
     }
 
-    /// Call the callable `f` (cloned out of self) and extract a `T`.
+    /// Call the callable `f` (cloned out of self by the caller) and extract a `T`.
     fn ask<T: for<'a, 'py> pyo3::FromPyObject<'a, 'py>>(&mut self, f: &Py<PyAny>, vals: &[f64], what: &str) -> Option<T> {
-        let f = Python::attach(|py| f.clone_ref(py));
-        let r = self.call(&f, vals)?;
+        let r = self.call(f, vals)?;
         self.extract::<T>(r, what)
     }
 }

@@ -433,11 +433,17 @@ impl Simulator {
     /// springs hold (the ground's normal and tangential springs at the contact points, the
     /// joint-limit springs). Without servo work and numerical error it can only fall.
     pub fn energy(&mut self, s: &State) -> f64 {
+        self.energy_and_kinetic(s).0
+    }
+
+    /// `energy` and, from the same kinematics, the kinetic energy alone, J.
+    pub fn energy_and_kinetic(&mut self, s: &State) -> (f64, f64) {
         self.meas.update(&self.model.figure, &s.q, &s.qd);
         let Simulator { model, meas, .. } = self;
         let fig = &model.figure;
         let g = &model.terrain.ground;
-        let mut e = meas.kinetic_energy(fig) + meas.potential_energy(fig, model.params.gravity);
+        let kinetic = meas.kinetic_energy(fig);
+        let mut e = kinetic + meas.potential_energy(fig, model.params.gravity);
         for (&(link, local), a) in model.contacts.iter().zip(&s.anchors) {
             let p = meas.point(link, local);
             if let Some(pen) = model.terrain.penetration(p) {
@@ -455,7 +461,7 @@ impl Simulator {
                 e += 0.5 * fig.limit_spring.stiffness * over * over;
             }
         }
-        e
+        (e, kinetic)
     }
 
     /// Each joint's servo torque at `s` holding `targets` (N m), and its angle (rad), into

@@ -58,10 +58,9 @@ impl Engine for NativeEngine<'_> {
     }
 
     fn begin_stage(&mut self, s: &State) {
-        let fig = &self.task.figure;
-        self.stage.set(fig, &mut self.kin, s);
-        let kinetic = self.kin.kinetic_energy(fig);
-        self.guard = EnergyGuard::new(self.sim.energy(s), kinetic);
+        self.stage.set(&self.task.figure, &mut self.kin, s);
+        let (energy, kinetic) = self.sim.energy_and_kinetic(s);
+        self.guard = EnergyGuard::new(energy, kinetic);
     }
 
     fn end_stage(&mut self, s: &State) -> Result<(), Fault> {
