@@ -5,6 +5,7 @@ pub const FIGURES: &[(&str, &str)] = &[
     ("acrobot", include_str!("../../../figures/acrobot.toml")),
     ("acrobot-pinned", include_str!("../../../figures/acrobot-pinned.toml")),
     ("luxo", include_str!("../../../figures/luxo.toml")),
+    ("gymnast", include_str!("../../../figures/gymnast.toml")),
 ];
 
 /// (name, TOML source) of every built-in terrain.
