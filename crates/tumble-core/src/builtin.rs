@@ -30,6 +30,7 @@ pub const TASKS: &[(&str, &str)] = &[
     ("luxo-slopes", include_str!("../../../tasks/luxo-slopes.toml")),
     ("luxo-gap", include_str!("../../../tasks/luxo-gap.toml")),
     ("luxo-gaps", include_str!("../../../tasks/luxo-gaps.toml")),
+    ("gymnast-back-tuck", include_str!("../../../tasks/gymnast-back-tuck.toml")),
 ];
 
 pub fn task(name: &str) -> Option<&'static str> {

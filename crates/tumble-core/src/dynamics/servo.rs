@@ -2,25 +2,56 @@
 
 use crate::model::{Joint, LimitSpring, Servo};
 
-/// Servo torque, N m: `tau = kp (target - phi) - kd phidot`, clamped to the torque limit.
+/// The servo's torque bound for a torque `tau` at joint speed `phid`, N m, and how fast the
+/// bound falls with the speed, N m s/rad: `torque_limit` while the joint stands still or turns
+/// against the torque; with `max_speed` and the joint turning the way the torque pushes,
+/// `torque_limit (1 - |phid| / max_speed)`, floored at 0 (a linear torque-velocity relation).
+#[inline(always)]
+fn torque_bound(lim: f64, max_speed: Option<f64>, tau: f64, phid: f64) -> (f64, f64) {
+    match max_speed {
+        Some(v) if tau * phid > 0.0 => {
+            let b = lim * (1.0 - phid.abs() / v);
+            if b > 0.0 {
+                (b, lim / v)
+            } else {
+                (0.0, 0.0)
+            }
+        }
+        _ => (lim, 0.0),
+    }
+}
+
+/// Servo torque, N m: `tau = kp (target - phi) - kd phidot`, clamped to the torque bound
+/// (the torque limit, lowered with the speed when the joint has a `max_speed`).
 #[inline(always)]
 pub fn servo_torque(s: &Servo, target: f64, phi: f64, phid: f64) -> f64 {
     let tau = s.kp * (target - phi) - s.kd * phid;
     match s.torque_limit {
-        Some(lim) => tau.clamp(-lim, lim),
+        Some(lim) => {
+            let (b, _) = torque_bound(lim, s.max_speed, tau, phid);
+            tau.clamp(-b, b)
+        }
         None => tau,
     }
 }
 
 /// Servo torque, N m, and its damping for the implicit step, N m s/rad: `-d tau / d phidot`,
-/// which is kd while the servo is within its torque limit and 0 once it saturates (a
-/// saturated servo's torque does not change with the speed).
+/// which is kd while the servo is within its torque bound; once it saturates, the torque is
+/// the bound, which does not change with the speed (0) or falls with it (`torque_limit /
+/// max_speed` while the joint turns the way the torque pushes).
 #[inline(always)]
 pub fn servo_torque_damping(s: &Servo, target: f64, phi: f64, phid: f64) -> (f64, f64) {
     let tau = s.kp * (target - phi) - s.kd * phid;
     match s.torque_limit {
-        Some(lim) if tau.abs() > lim => (tau.clamp(-lim, lim), 0.0),
-        _ => (tau, s.kd),
+        Some(lim) => {
+            let (b, slope) = torque_bound(lim, s.max_speed, tau, phid);
+            if tau.abs() > b {
+                (tau.clamp(-b, b), slope)
+            } else {
+                (tau, s.kd)
+            }
+        }
+        None => (tau, s.kd),
     }
 }
 
@@ -48,7 +79,7 @@ mod tests {
 
     #[test]
     fn pd_law_and_limit() {
-        let s = Servo { kp: 50.0, kd: 5.0, torque_limit: None };
+        let s = Servo { kp: 50.0, kd: 5.0, torque_limit: None, max_speed: None };
         assert_eq!(servo_torque(&s, 1.0, 0.5, 2.0), 50.0 * 0.5 - 10.0);
         let s = Servo { torque_limit: Some(3.0), ..s };
         assert_eq!(servo_torque(&s, 1.0, 0.0, 0.0), 3.0);
@@ -57,11 +88,27 @@ mod tests {
 
     #[test]
     fn damping_is_kd_until_the_servo_saturates() {
-        let s = Servo { kp: 50.0, kd: 5.0, torque_limit: Some(3.0) };
+        let s = Servo { kp: 50.0, kd: 5.0, torque_limit: Some(3.0), max_speed: None };
         assert_eq!(servo_torque_damping(&s, 0.01, 0.0, 0.0), (0.5, 5.0));
         assert_eq!(servo_torque_damping(&s, 1.0, 0.0, 0.0), (3.0, 0.0));
         let free = Servo { torque_limit: None, ..s };
         assert_eq!(servo_torque_damping(&free, 1.0, 0.0, 0.0), (50.0, 5.0));
+    }
+
+    #[test]
+    fn the_limit_falls_with_speed_in_the_direction_of_push() {
+        let s = Servo { kp: 1000.0, kd: 0.0, torque_limit: Some(100.0), max_speed: Some(10.0) };
+        // at rest, and turning against the torque: the whole limit
+        assert_eq!(servo_torque(&s, 1.0, 0.0, 0.0), 100.0);
+        assert_eq!(servo_torque(&s, 1.0, 0.0, -5.0), 100.0);
+        // turning the way it pushes at half the top speed: half the limit, falling at lim / v
+        assert_eq!(servo_torque_damping(&s, 1.0, 0.0, 5.0), (50.0, 10.0));
+        assert_eq!(servo_torque(&s, -1.0, 0.0, -5.0), -50.0);
+        // at and past the top speed it cannot push at all
+        assert_eq!(servo_torque_damping(&s, 1.0, 0.0, 12.0), (0.0, 0.0));
+        // within the bound, the PD law and its damping as before
+        let s = Servo { kd: 2.0, ..s };
+        assert_eq!(servo_torque_damping(&s, 0.01, 0.0, 1.0), (8.0, 2.0));
     }
 
     #[test]
@@ -71,7 +118,7 @@ mod tests {
             parent: 0,
             child: 1,
             at_parent: [1.0, 0.0],
-            servo: Servo { kp: 0.0, kd: 0.0, torque_limit: None },
+            servo: Servo { kp: 0.0, kd: 0.0, torque_limit: None, max_speed: None },
             limits: Some((-1.0, 1.0)),
             coord: 3,
         };

@@ -113,6 +113,7 @@ struct JointFile {
     #[serde(default)]
     kd: Option<Spanned<f64>>,
     torque_limit: Option<Spanned<f64>>,
+    max_speed: Option<Spanned<f64>>,
     limits: Option<Spanned<Pair>>,
 }
 
@@ -335,6 +336,13 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             Some(v) => Some(ctx.positive(v, "torque_limit", &owner)?),
             None => None,
         };
+        let max_speed = match &j.max_speed {
+            Some(v) if torque_limit.is_none() => {
+                return Err(ctx.err(v.span(), format!("{owner}: max_speed needs a torque_limit (it scales the limit)")))
+            }
+            Some(v) => Some(ctx.positive(v, "max_speed", &owner)?),
+            None => None,
+        };
         let limits = match &j.limits {
             Some(v) => {
                 let [lo, hi] = v.get_ref().0;
@@ -348,7 +356,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             }
             None => None,
         };
-        js.push(J { name: j.name.get_ref().clone(), parent, child, at, servo: Servo { kp, kd, torque_limit }, limits });
+        js.push(J { name: j.name.get_ref().clone(), parent, child, at, servo: Servo { kp, kd, torque_limit, max_speed }, limits });
     }
     for (i, p) in parent_of.iter().enumerate() {
         if i != root_link && p.is_none() {

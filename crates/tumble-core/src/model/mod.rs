@@ -76,6 +76,11 @@ pub struct Servo {
     pub kd: f64,
     /// magnitude limit of the servo torque, N m
     pub torque_limit: Option<f64>,
+    /// the joint speed at which the servo can no longer push in the direction it turns, rad/s:
+    /// with a torque limit, the limit falls linearly from `torque_limit` at rest to 0 at this
+    /// speed whenever the torque and the motion agree (a muscle's torque-velocity relation, in
+    /// its simplest form); `None`: the limit does not depend on the speed
+    pub max_speed: Option<f64>,
 }
 
 /// A hinge between a parent link and a child link.
