@@ -133,7 +133,7 @@ fn query_terrain(t: &Terrain) {
 #[allow(clippy::too_many_arguments)]
 fn fill_all(vars: &Vars, needs: &Needs, fig: &Figure, terrain: &Terrain, kin: &mut Kinematics, state: &State, stage: &StageStart, targets: &[f64], out: &mut [f64]) {
     for (in_stage, last) in [(false, false), (true, true)] {
-        let ctx = Context { terrain, gravity: 9.81, dt: 0.001, depth: 1, remaining: 3.0, stage: in_stage.then_some(stage), last };
+        let ctx = Context { terrain, gravity: 9.81, dt: 0.001, depth: 1, remaining: 3.0, stage: in_stage.then_some(stage), last, servos: None };
         vars.fill(needs, fig, &ctx, kin, state, targets, out);
     }
 }

@@ -319,7 +319,7 @@ impl PyState {
             return Err(input_err("a state's anchors must be finite"));
         }
         let anchors = anchors.into_iter().map(|(active, x, y)| Anchor { active, at: [x, y] }).collect();
-        Ok(PyState { inner: State { step, t, q, qd, anchors } })
+        Ok(PyState { inner: State { step, t, q, qd, anchors, targets: Vec::new() } })
     }
     #[getter]
     fn step(&self) -> u64 {
@@ -904,6 +904,7 @@ fn replay<'py>(
     d.set_item("q", PyArray1::from_vec(py, r.q).reshape([rows, n])?)?;
     d.set_item("qd", PyArray1::from_vec(py, r.qd).reshape([rows, n])?)?;
     d.set_item("targets", PyArray1::from_vec(py, r.targets).reshape([rows, nj])?)?;
+    d.set_item("torque", PyArray1::from_vec(py, r.torque).reshape([rows, nj])?)?;
     let contact: Vec<bool> = r.contact.into_iter().map(|c| c != 0).collect();
     d.set_item("contact", PyArray1::from_vec(py, contact).reshape([rows, nc])?)?;
     d.set_item("stage_starts", r.stage_starts)?;

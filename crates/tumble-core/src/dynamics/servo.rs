@@ -24,6 +24,24 @@ pub fn servo_torque_damping(s: &Servo, target: f64, phi: f64, phid: f64) -> (f64
     }
 }
 
+/// The servo torque a step applied, N m, from the joint's angle and rate at the step's start
+/// (`phi`, `phid`) and its rate at the step's end (`phid_end`). The step evaluates
+/// `servo_torque_damping` at its start and, with implicit damping, takes the damping d at its
+/// end (kernel.rs: `tau - h d qddot`, h = dt), so what it applied is
+/// `tau - d (phid_end - phid)`: `kp (target - phi) - kd phid_end` within the torque limit, and
+/// the limit itself when the servo is saturated at the step's start (then d = 0). A step that
+/// starts just inside the limit can so end slightly past it (by `kd |phid_end - phid|`).
+/// Without implicit damping it is `tau`. The joint-limit spring is not included.
+#[inline(always)]
+pub fn applied_servo_torque(s: &Servo, target: f64, phi: f64, phid: f64, phid_end: f64, implicit: bool) -> f64 {
+    let (tau, d) = servo_torque_damping(s, target, phi, phid);
+    if implicit {
+        tau - d * (phid_end - phid)
+    } else {
+        tau
+    }
+}
+
 /// Joint-limit torque, N m, and its damping for the implicit step: the limit spring's damping
 /// while it pushes, else 0.
 #[inline(always)]

@@ -266,7 +266,7 @@ impl Simulator {
         if q.iter().chain(qd).any(|x| !x.is_finite()) {
             return Err(TumbleError::input("q and qd must be finite"));
         }
-        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()] })
+        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()], targets: Vec::new() })
     }
 
     /// Advance `s` by one time step holding the servo targets (one per joint). On a fault the
@@ -473,6 +473,17 @@ impl Simulator {
             let c = j.coord;
             torque[k] = super::servo::servo_torque(servo, targets[k], s.q[c], s.qd[c]);
             angle[k] = s.q[c];
+        }
+    }
+
+    /// The servo torques a step applied (N m, `servo::applied_servo_torque`) into `torque`,
+    /// from each joint's angle and rate before it (`angle`, `rate`) and the state after it.
+    /// Exact for semi-implicit Euler; for RK4 it is the torque of the step's first evaluation
+    /// with the damping taken at the step's end rate.
+    pub fn applied_servo_torques(&self, targets: &[f64], angle: &[f64], rate: &[f64], after: &State, torque: &mut [f64]) {
+        let implicit = self.model.params.implicit;
+        for (k, (j, servo)) in self.model.figure.joints.iter().zip(&self.model.servos).enumerate() {
+            torque[k] = super::servo::applied_servo_torque(servo, targets[k], angle[k], rate[k], after.qd[j.coord], implicit);
         }
     }
 

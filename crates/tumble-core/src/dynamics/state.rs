@@ -4,7 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::contact::Anchor;
 
-/// Time, generalized coordinates and velocities, and the contact anchors.
+/// Time, generalized coordinates and velocities, the contact anchors, and the servo targets in
+/// force.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
     /// steps taken since time 0
@@ -15,6 +16,11 @@ pub struct State {
     pub qd: Vec<f64>,
     /// one per contact point, in the figure's contact-point order
     pub anchors: Vec<Anchor>,
+    /// the servo targets held over the step that led here, one per joint, rad; empty for a
+    /// state that no step led to (a start) and for engines that do not keep them (the native
+    /// engine keeps them only for a task that reads `j.dtarget`: they are the parent stage's
+    /// targets when a child stage begins here)
+    pub targets: Vec<f64>,
 }
 
 /// Why a step was rejected.

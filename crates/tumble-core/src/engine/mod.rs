@@ -64,6 +64,16 @@ pub trait Engine {
     /// Fill `out[id]` for every variable id in `needs`, for state `s` at `moment` holding
     /// `targets`.
     fn observe(&mut self, s: &Self::State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]);
+
+    /// Keep, from now on, what the variables in `needs` read beyond the state (the servos'
+    /// torques and sums over a stage, the targets a state was reached with), and the applied
+    /// servo torques when `torques`. Kept or not, the states are the same. Default: nothing.
+    fn track(&mut self, _needs: &Needs, _torques: bool) {}
+
+    /// The servo torques the last step applied (one per joint, N m), if the engine keeps them.
+    fn servo_torques(&self) -> Option<&[f64]> {
+        None
+    }
 }
 
 /// How a stage ended.
@@ -84,6 +94,8 @@ pub trait StageObserver<S> {
     fn before_step(&mut self, _s: &S, _targets: &[f64]) {}
     /// After a step that succeeded, or failed (`ok` false: `s` is not valid).
     fn after_step(&mut self, _s: &S, _ok: bool) {}
+    /// After a step that succeeded, the servo torques it applied (when the engine keeps them).
+    fn servo_torques(&mut self, _torque: &[f64]) {}
     /// The first prune clause that held, after step `steps` (only when not stopping at it).
     fn violation(&mut self, _clause: usize, _steps: u64) {}
 }
@@ -125,6 +137,9 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
             observer.after_step(&s, res.is_ok());
             if let Err(fault) = res {
                 return StageEnd::Failed { fault, steps };
+            }
+            if let Some(torque) = engine.servo_torques() {
+                observer.servo_torques(torque);
             }
             if stop_at_prune || !violated {
                 let moment = Moment { depth, in_stage: true, last: steps == total, remaining: 0.0 };

@@ -4,7 +4,7 @@
 use super::{Engine, Moment};
 use crate::dynamics::{EnergyGuard, Fault, Kinematics, Params, Simulator, State};
 use crate::error::TumbleError;
-use crate::task::{Context, Needs, StageStart, Task};
+use crate::task::{Context, Needs, StageServos, StageStart, Task};
 
 /// A task's figure on its terrain, simulated by tumble's own engine.
 pub struct NativeEngine<'t> {
@@ -18,6 +18,17 @@ pub struct NativeEngine<'t> {
     /// servo torques and joint angles before a step, for the guard's work (scratch)
     torque: Vec<f64>,
     angle: Vec<f64>,
+    /// joint rates before a step (scratch, kept only with `servos`)
+    rate: Vec<f64>,
+    /// keep the applied servo torques and the stage's sums (`j.torque`, `stage.work`, ...)
+    track_servos: bool,
+    /// the stage's sums are read (not only the torques, for a replay)
+    track_sums: bool,
+    /// keep the targets in each state (`j.dtarget`)
+    track_targets: bool,
+    servos: StageServos,
+    /// the start's targets: its joint angles
+    hold: Vec<f64>,
 }
 
 impl<'t> NativeEngine<'t> {
@@ -33,12 +44,31 @@ impl<'t> NativeEngine<'t> {
             guard: EnergyGuard::default(),
             torque: vec![0.0; nj],
             angle: vec![0.0; nj],
+            rate: vec![0.0; nj],
+            track_servos: false,
+            track_sums: false,
+            track_targets: false,
+            servos: StageServos { torque: vec![0.0; nj], rate: vec![0.0; nj], start_targets: task.hold_targets(), ..Default::default() },
+            hold: task.hold_targets(),
             sim,
         })
     }
 
     pub fn simulator(&mut self) -> &mut Simulator {
         &mut self.sim
+    }
+
+    /// The torques the step just taken (to `s`) applied, its end rates, and the stage's sums.
+    #[inline]
+    fn observe_servos(&mut self, s: &State, targets: &[f64]) {
+        let sv = &mut self.servos;
+        self.sim.applied_servo_torques(targets, &self.angle, &self.rate, s, &mut sv.torque);
+        for (r, j) in sv.rate.iter_mut().zip(&self.task.figure.joints) {
+            *r = s.qd[j.coord];
+        }
+        if self.track_sums {
+            sv.add_step(self.sim.servos().iter().map(|v| v.torque_limit), self.sim.params().dt);
+        }
     }
 }
 
@@ -52,12 +82,39 @@ impl Engine for NativeEngine<'_> {
     #[inline]
     fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
         self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
+        if self.track_servos {
+            for (r, j) in self.rate.iter_mut().zip(&self.task.figure.joints) {
+                *r = s.qd[j.coord];
+            }
+        }
         self.sim.step(s, targets)?;
         self.guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
+        if self.track_servos {
+            self.observe_servos(s, targets);
+        }
+        if self.track_targets {
+            s.targets.clear();
+            s.targets.extend_from_slice(targets);
+        }
         Ok(())
     }
 
+    fn track(&mut self, needs: &Needs, torques: bool) {
+        self.track_servos = needs.servos() || torques;
+        self.track_sums = needs.servos();
+        self.track_targets = needs.dtarget();
+    }
+
+    fn servo_torques(&self) -> Option<&[f64]> {
+        self.track_servos.then_some(&self.servos.torque[..])
+    }
+
     fn begin_stage(&mut self, s: &State) {
+        if self.track_servos || self.track_targets {
+            // the targets in force here: the parent stage's, or the start's
+            let parent = if s.targets.is_empty() { &self.hold } else { &s.targets };
+            self.servos.begin(parent);
+        }
         self.stage.set(&self.task.figure, &mut self.kin, s);
         let (energy, kinetic) = self.sim.energy_and_kinetic(s);
         self.guard = EnergyGuard::new(energy, kinetic);
@@ -77,6 +134,7 @@ impl Engine for NativeEngine<'_> {
             remaining: moment.remaining,
             stage: moment.in_stage.then_some(&self.stage),
             last: moment.last,
+            servos: moment.in_stage.then_some(&self.servos),
         };
         self.task.vars.fill(needs, &self.task.figure, &ctx, &mut self.kin, s, targets, out);
     }

@@ -14,7 +14,7 @@ mod vars;
 pub use file::{limits, parse_task, Resolver};
 pub use inputs::parse_inputs;
 pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
-pub use vars::{Context, Needs, StageStart, Vars};
+pub use vars::{Context, Needs, StageServos, StageStart, Vars};
 
 use crate::contact::Terrain;
 use crate::dynamics::Params;

@@ -163,6 +163,8 @@ pub struct TaskProblem<'t, E: Evaluator, G: Engine = NativeEngine<'t>> {
     eval: E,
     scratch: Scratch,
     hold: Vec<f64>,
+    /// everything the evaluator reads
+    needs: Needs,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
@@ -174,8 +176,10 @@ impl<'t, E: Evaluator> TaskProblem<'t, E> {
 
 impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     /// The problem of a task on `engine`.
-    pub fn with_engine(task: &'t Task, eval: E, engine: G) -> Self {
-        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval }
+    pub fn with_engine(task: &'t Task, eval: E, mut engine: G) -> Self {
+        let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
+        engine.track(&needs, false);
+        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs }
     }
 
     /// The engine that runs the stages.
@@ -330,6 +334,11 @@ pub struct Replay {
     pub qd: Vec<f64>,
     /// rows x joints: the commanded servo targets in force from each row to the next
     pub targets: Vec<f64>,
+    /// rows x joints: the servo torques each row's step applied, N m (`j.torque`: after
+    /// saturation, with the implicit damping, without the joint-limit spring); the last row
+    /// repeats the one before it (no step follows it; zeros when there was no step), and the
+    /// row of a rejected step is NaN
+    pub torque: Vec<f64>,
     /// rows x contact points
     pub contact: Vec<u8>,
     /// the row each input's stage starts at
@@ -366,6 +375,10 @@ impl StageObserver<State> for Recorder<'_> {
         self.r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
     }
 
+    fn servo_torques(&mut self, torque: &[f64]) {
+        self.r.torque.extend_from_slice(&torque[..self.nj]);
+    }
+
     fn violation(&mut self, clause: usize, steps: u64) {
         if self.r.violation.is_none() {
             self.r.violation = Some((self.base + steps as usize, clause));
@@ -377,6 +390,8 @@ impl StageObserver<State> for Recorder<'_> {
 /// prune clauses at every step, and record every state.
 pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Replay, TumbleError> {
     let mut p = TaskProblem::new(task, eval)?;
+    // the engine keeps the applied torques too, for the record (the states are the same)
+    p.engine.track(&p.needs, true);
     let mut s = p.engine.start(&task.q0, &task.qd0)?;
     let mut r = Replay::default();
     let hold = p.hold.clone();
@@ -399,6 +414,7 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
             StageEnd::Pruned { .. } => unreachable!("a replay's stages run on past a prune"),
             StageEnd::Failed { fault, steps } => {
                 r.fault = Some((base + steps as usize, fault.to_string()));
+                r.torque.resize(r.targets.len(), f64::NAN);
                 return Ok(r);
             }
         }
@@ -408,6 +424,8 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
     r.qd.extend_from_slice(&s.qd);
     let last = r.targets.len().checked_sub(nj).map(|k| r.targets[k..].to_vec()).unwrap_or(hold);
     r.targets.extend_from_slice(&last);
+    let last = r.torque.len().checked_sub(nj).map(|k| r.torque[k..].to_vec()).unwrap_or_else(|| vec![0.0; nj]);
+    r.torque.extend_from_slice(&last);
     let flags = p.engine.simulator().in_contact(&s);
     r.contact.extend(flags.iter().map(|&b| b as u8));
     Ok(r)

@@ -18,7 +18,28 @@
 //! The stage: `stage.t`, the time since the stage began (s); `stage.last`, a boolean true at the
 //! stage's last step; `p.dx p.dy` and `com.dx com.dy`, how far a point or the centre of mass has
 //! moved since the stage began (m). In the goal and the bound, which read a node's state alone,
-//! these are 0 and false. `remaining` is the number of stages a bound looks ahead (see `search`
+//! these are 0 and false.
+//!
+//! The servos (effort and smoothness), read only inside a stage; in the start's checks, the
+//! goal and the bound, which read a node's state alone, all of them are 0, as `stage.t` is:
+//! - `j.torque`, joint j's servo torque applied over the step that led to this state (N m):
+//!   what the integrator used, after saturation at the joint's `torque_limit`, with the implicit
+//!   damping at the step's end rate (`dynamics::servo::applied_servo_torque`); the joint-limit
+//!   spring is not part of it;
+//! - `j.power = j.torque * j.v` (W, j.v the rate at the step's end) and `stage.power`, their
+//!   sum over the joints;
+//! - `stage.work`, the servos' positive work since the stage began (J): every step adds
+//!   `dt * sum_j max(0, tau_j phidot_j)` (rectangle rule on the step's torque and end rate; for
+//!   semi-implicit Euler `dt phidot_j` is the step's change of angle, so this is the work along
+//!   the angles the step moved); power a servo absorbs (braking) is not credited;
+//! - `stage.effort`, `dt * sum_j (tau_j / torque_limit_j)^2` summed the same way (s), over the
+//!   joints that have a torque limit (others add nothing): 1 per second of one servo saturated;
+//! - `j.dtarget`, the target j holds at this step minus the target in force where the stage
+//!   began (rad): the parent stage's last target, at the first stage the start's (its joint
+//!   angle). Constant over a one-phase stage (continuous inputs); a primitive's later phases
+//!   read their own targets against the same stage start.
+//!
+//! `remaining` is the number of stages a bound looks ahead (see `search`
 //! and the task's `[search] bound`); it is 0 in every other expression.
 
 use super::expr::{Schema, Ty, VarId};
@@ -59,6 +80,12 @@ enum Source {
     Target(usize),
     Depth,
     Time,
+    Torque(usize),
+    Power(usize),
+    Dtarget(usize),
+    StagePower,
+    StageWork,
+    StageEffort,
 }
 
 impl Source {
@@ -89,7 +116,18 @@ impl Source {
                 | Source::Remaining
                 | Source::StageT
                 | Source::StageLast
+                | Source::Torque(_)
+                | Source::Power(_)
+                | Source::Dtarget(_)
+                | Source::StagePower
+                | Source::StageWork
+                | Source::StageEffort
         )
+    }
+
+    /// Whether the source reads the servos' torques over the stage (`StageServos`).
+    fn reads_servos(self) -> bool {
+        matches!(self, Source::Torque(_) | Source::Power(_) | Source::StagePower | Source::StageWork | Source::StageEffort)
     }
 }
 
@@ -109,6 +147,60 @@ pub struct Context<'a> {
     pub stage: Option<&'a StageStart>,
     /// the state is the stage's last step
     pub last: bool,
+    /// the servos over the stage so far, if the state is inside one and the engine keeps them
+    pub servos: Option<&'a StageServos>,
+}
+
+/// The servos over a stage so far, kept by an engine for a task that reads them (see the
+/// module header for the variables' definitions).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StageServos {
+    /// the targets in force where the stage began, one per joint, rad
+    pub start_targets: Vec<f64>,
+    /// the servo torques the last step applied, one per joint, N m
+    pub torque: Vec<f64>,
+    /// the joint rates at the last step's end, rad/s
+    pub rate: Vec<f64>,
+    /// positive work since the stage began, J
+    pub work: f64,
+    /// `sum dt (tau / torque_limit)^2` since the stage began, s
+    pub effort: f64,
+}
+
+impl StageServos {
+    /// Begin a stage whose parent's targets are `targets` (one per joint).
+    pub fn begin(&mut self, targets: &[f64]) {
+        let nj = targets.len();
+        self.start_targets.clear();
+        self.start_targets.extend_from_slice(targets);
+        self.torque.clear();
+        self.torque.resize(nj, 0.0);
+        self.rate.clear();
+        self.rate.resize(nj, 0.0);
+        self.work = 0.0;
+        self.effort = 0.0;
+    }
+
+    /// Add a step of `dt` seconds whose torques and end rates are in `torque` and `rate`;
+    /// `limits` are the joints' torque limits.
+    pub fn add_step(&mut self, limits: impl Iterator<Item = Option<f64>>, dt: f64) {
+        let mut positive = 0.0;
+        let mut effort = 0.0;
+        for ((&tau, &rate), limit) in self.torque.iter().zip(&self.rate).zip(limits) {
+            positive += (tau * rate).max(0.0);
+            if let Some(lim) = limit {
+                let u = tau / lim;
+                effort += u * u;
+            }
+        }
+        self.work += dt * positive;
+        self.effort += dt * effort;
+    }
+
+    /// The servos' power at the last step, W.
+    pub fn power(&self) -> f64 {
+        self.torque.iter().zip(&self.rate).map(|(t, r)| t * r).sum()
+    }
 }
 
 /// A stage's starting point: its time, and where the named points and the centre of mass were.
@@ -156,11 +248,39 @@ pub struct Needs {
     kinematics: bool,
     /// some variable reads velocities, the centre of mass, momentum or energy
     motion: bool,
+    /// some variable reads the servos' torques over the stage (`StageServos`)
+    servos: bool,
+    /// some variable reads `j.dtarget` (the stage's start targets)
+    dtarget: bool,
 }
 
 impl Needs {
     pub fn all(vars: &Vars) -> Needs {
         vars.needs((0..vars.sources.len()).map(VarId))
+    }
+
+    /// Some variable reads the servos' torques: an engine must keep `StageServos` every step.
+    pub fn servos(&self) -> bool {
+        self.servos
+    }
+
+    /// Some variable reads `j.dtarget`: states must carry the targets they were reached with.
+    pub fn dtarget(&self) -> bool {
+        self.dtarget
+    }
+
+    /// What either of two needs reads.
+    pub fn union(&self, other: &Needs) -> Needs {
+        let mut ids: Vec<usize> = self.ids.iter().chain(&other.ids).copied().collect();
+        ids.sort_unstable();
+        ids.dedup();
+        Needs {
+            ids,
+            kinematics: self.kinematics || other.kinematics,
+            motion: self.motion || other.motion,
+            servos: self.servos || other.servos,
+            dtarget: self.dtarget || other.dtarget,
+        }
     }
 }
 
@@ -206,11 +326,17 @@ impl Vars {
         }
         for (j, joint) in fig.joints.iter().enumerate() {
             add(format!("{}.target", joint.name), Source::Target(j), Ty::Num);
+            add(format!("{}.dtarget", joint.name), Source::Dtarget(j), Ty::Num);
+            add(format!("{}.torque", joint.name), Source::Torque(j), Ty::Num);
+            add(format!("{}.power", joint.name), Source::Power(j), Ty::Num);
         }
         add("depth".into(), Source::Depth, Ty::Num);
         add("t".into(), Source::Time, Ty::Num);
         add("stage.t".into(), Source::StageT, Ty::Num);
         add("stage.last".into(), Source::StageLast, Ty::Bool);
+        add("stage.power".into(), Source::StagePower, Ty::Num);
+        add("stage.work".into(), Source::StageWork, Ty::Num);
+        add("stage.effort".into(), Source::StageEffort, Ty::Num);
         // `remaining` is not reserved in figure files: a joint of that name keeps it.
         let remaining = schema.try_add("remaining", Ty::Num).ok();
         if remaining.is_some() {
@@ -242,7 +368,9 @@ impl Vars {
         v.dedup();
         let kinematics = v.iter().any(|&i| self.sources[i].needs_kinematics());
         let motion = v.iter().any(|&i| self.sources[i].needs_kinematics() && !self.sources[i].positions_only());
-        Needs { ids: v, kinematics, motion }
+        let servos = v.iter().any(|&i| self.sources[i].reads_servos());
+        let dtarget = v.iter().any(|&i| matches!(self.sources[i], Source::Dtarget(_)));
+        Needs { ids: v, kinematics, motion, servos, dtarget }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
@@ -269,6 +397,12 @@ impl Vars {
                 Source::Remaining => ctx.remaining,
                 Source::StageT => ctx.stage.map_or(0.0, |st| state.step.saturating_sub(st.step) as f64 * ctx.dt),
                 Source::StageLast => (ctx.last && ctx.stage.is_some()) as u8 as f64,
+                Source::Torque(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j]),
+                Source::Power(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j] * sv.rate[j]),
+                Source::StagePower => ctx.servos.map_or(0.0, |sv| sv.power()),
+                Source::StageWork => ctx.servos.map_or(0.0, |sv| sv.work),
+                Source::StageEffort => ctx.servos.map_or(0.0, |sv| sv.effort),
+                Source::Dtarget(j) => ctx.servos.map_or(0.0, |sv| targets[j] - sv.start_targets[j]),
                 _ => {
                     let at = |p: usize| k.point(fig.points[p].link, fig.points[p].at_local);
                     match s {
@@ -329,9 +463,9 @@ mod tests {
         let ids: Vec<VarId> = names.iter().map(|n| vars.schema.lookup(n).unwrap().0).collect();
         let needs = vars.needs(ids.iter().copied());
         let mut kin = Kinematics::new(&fig);
-        let state = State { step: 0, t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![] };
+        let state = State { step: 0, t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![], targets: vec![] };
         let mut out = vec![f64::NAN; vars.len()];
-        let ctx = Context { terrain, gravity: 9.81, dt: 0.001, depth: 3, remaining: 2.0, stage: None, last: false };
+        let ctx = Context { terrain, gravity: 9.81, dt: 0.001, depth: 3, remaining: 2.0, stage: None, last: false, servos: None };
         vars.fill(&needs, &fig, &ctx, &mut kin, &state, &[0.0], &mut out);
         ids.iter().map(|id| out[id.0]).collect()
     }

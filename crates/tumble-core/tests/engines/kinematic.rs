@@ -26,7 +26,7 @@ impl Engine for Kinematic<'_> {
     type State = State;
 
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
-        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![] })
+        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![], targets: vec![] })
     }
 
     fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
@@ -59,6 +59,7 @@ impl Engine for Kinematic<'_> {
             remaining: moment.remaining,
             stage: moment.in_stage.then_some(&self.stage),
             last: moment.last,
+            servos: None,
         };
         self.task.vars.fill(needs, &self.task.figure, &ctx, &mut self.kin, s, targets, out);
     }
