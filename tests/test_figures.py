@@ -24,7 +24,7 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 def test_builtin_figure_names():
-    assert tumble.builtin_names("figures") == ["acrobot", "acrobot-pinned", "luxo"]
+    assert tumble.builtin_names("figures") == ["acrobot", "acrobot-pinned", "luxo", "gymnast"]
 
 
 def test_acrobot_names(acrobot):
