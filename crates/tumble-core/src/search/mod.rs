@@ -13,10 +13,10 @@
 //! Files: `problem.rs` (the problem and its spaces), `settings.rs` (common settings, budget),
 //! `control.rs` (interrupt and progress), `result.rs` (status, statistics, trace),
 //! `planner.rs` (the planner trait, choices and records), `registry.rs`, `sampler.rs` (the
-//! sampler trait and the per-node streams), `uniform_box.rs` and `primitives.rs` (the two
-//! built-in samplers), `best_first.rs` (Figure 5's loop), `frontier.rs` (heap, shelf and
-//! bound), `tree.rs` (the arena and commitment), `best_first_planner.rs` (its own settings and
-//! registry entry).
+//! sampler trait and the per-node streams), `uniform_box.rs` and `primitives.rs` (the paper's
+//! draws), `local.rs`, `poses.rs` and `adaptive.rs` (its variants for many servos),
+//! `best_first.rs` (Figure 5's loop), `frontier.rs` (heap, shelf and bound), `tree.rs` (the
+//! arena and commitment), `best_first_planner.rs` (its own settings and registry entry).
 //!
 //! The seams:
 //! - planners: [`Planner<S>`] is object-safe (`plan(&mut self, &mut dyn Problem<State = S>,
@@ -45,7 +45,9 @@
 //!   paper's); a discrete space draws primitives without replacement per node (`primitives`):
 //!   the simulation is deterministic, so drawing a primitive twice from one node would only
 //!   duplicate a child; a node whose primitives are all tried leaves the heap (it stays in the
-//!   tree);
+//!   tree). Three variants of the continuous draw for many servos, chosen by name: `local`
+//!   (normal around the node's stage targets), `poses` (a blend of two named key poses) and
+//!   `adaptive` (a per-node normal that follows the node's best children, cross-entropy style);
 //! - random numbers: each expansion draws from its own stream, seeded from the plan's seed and
 //!   the expansion's address in the tree (the expansion numbers from the start; `sampler.rs`
 //!   has the derivation), never from a stream the whole search shares. A tree position draws
@@ -82,19 +84,24 @@
 //!   window moves on, or when nothing else is left; so there it changes the order of the search,
 //!   never which nodes of the window it can reach, and never makes a plan infeasible.
 
+mod adaptive;
 mod best_first;
 mod best_first_planner;
 #[cfg(test)]
 mod bound_tests;
 mod control;
 mod frontier;
+mod local;
 mod planner;
+mod poses;
 mod primitives;
 mod problem;
 mod registry;
 mod result;
 mod sampler;
 mod settings;
+#[cfg(test)]
+mod sampler_tests;
 #[cfg(test)]
 mod stream_tests;
 #[cfg(test)]
@@ -104,11 +111,14 @@ mod tests;
 mod tree;
 mod uniform_box;
 
+pub use adaptive::{Adaptive, AdaptiveMemo};
 pub use best_first::{BestFirst, NodeInfo, Opened};
 pub use best_first_planner::{BestFirstPlanner, BestFirstSettings, Commit};
 pub use control::{Control, ProgressFn};
+pub use local::Local;
 pub use planner::{Choice, Planner, PlannerRecord};
 pub use primitives::Primitives;
+pub use poses::Poses;
 pub use problem::{ControlSpace, Expansion, Input, Problem};
 pub use registry::{ChosenSampler, PlannerFactory, Registry, SamplerFactory, SamplerSpec, Setup};
 pub use result::{

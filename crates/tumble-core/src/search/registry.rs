@@ -9,7 +9,8 @@ use serde_json::Value;
 
 use super::sampler::AnySampler;
 use super::{
-    BestFirstPlanner, Choice, ControlSpace, Planner, Primitives, SearchError, Settings, UniformBox,
+    Adaptive, BestFirstPlanner, Choice, ControlSpace, Local, Planner, Poses, Primitives,
+    SearchError, Settings, UniformBox,
 };
 
 /// Builds a planner from a [`Setup`].
@@ -104,7 +105,8 @@ impl<S: 'static> Default for Registry<S> {
 }
 
 impl<S: 'static> Registry<S> {
-    /// The built-in planner (`best_first`) and samplers (`uniform`, `primitives`).
+    /// The built-in planner (`best_first`) and samplers (`uniform`, `primitives`, `local`,
+    /// `poses`, `adaptive`).
     pub fn new() -> Self {
         let mut registry = Self::empty();
         registry.register(BestFirstPlanner::NAME, |setup| {
@@ -187,20 +189,20 @@ impl<S: 'static> Registry<S> {
 }
 
 fn builtin_samplers() -> Samplers {
-    let mut samplers: Samplers = BTreeMap::new();
-    samplers.insert(
-        UniformBox::NAME.to_string(),
-        Arc::new(|space: &ControlSpace, settings: &Value| {
-            Ok(Box::new(UniformBox::build(space, settings)?) as Box<dyn AnySampler>)
-        }),
-    );
-    samplers.insert(
-        Primitives::NAME.to_string(),
-        Arc::new(|space: &ControlSpace, settings: &Value| {
-            Ok(Box::new(Primitives::build(space, settings)?) as Box<dyn AnySampler>)
-        }),
-    );
-    samplers
+    fn entry<T: super::Sampler + Send + Sync + 'static>(
+        build: fn(&ControlSpace, &Value) -> Result<T, SearchError>,
+    ) -> Arc<SamplerFactory> {
+        Arc::new(move |space: &ControlSpace, settings: &Value| {
+            Ok(Box::new(build(space, settings)?) as Box<dyn AnySampler>)
+        })
+    }
+    BTreeMap::from([
+        (UniformBox::NAME.to_string(), entry(UniformBox::build)),
+        (Primitives::NAME.to_string(), entry(Primitives::build)),
+        (Local::NAME.to_string(), entry(Local::build)),
+        (Poses::NAME.to_string(), entry(Poses::build)),
+        (Adaptive::NAME.to_string(), entry(Adaptive::build)),
+    ])
 }
 
 fn unknown<'a>(kind: &str, name: &str, known: impl Iterator<Item = &'a String>) -> SearchError {

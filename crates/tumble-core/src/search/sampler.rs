@@ -130,7 +130,8 @@ impl NodeMemo {
             .unwrap_or_else(|| unreachable!("the memo was just made an M"))
     }
 
-    fn get<M: 'static>(&self) -> Option<&M> {
+    /// The memo as the sampler's own type, once the sampler has touched the node.
+    pub fn get<M: 'static>(&self) -> Option<&M> {
         self.0.as_ref().and_then(|m| m.downcast_ref::<M>())
     }
 }

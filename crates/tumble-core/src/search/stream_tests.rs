@@ -12,7 +12,7 @@ fn unit(key: u64) -> f64 {
 }
 
 #[derive(Clone, Debug, PartialEq)]
-struct Spot {
+pub(super) struct Spot {
     x: f64,
     key: u64,
 }
@@ -21,7 +21,7 @@ struct Spot {
 /// primitives) times a state-dependent factor in [0.8, 1.2); a landing in a pit is pruned. The
 /// score is the distance; the bound is the distance plus the longest stage for every stage
 /// left, so branch and bound sets nodes aside and changes the order of the search.
-struct Pits {
+pub(super) struct Pits {
     space: ControlSpace,
     pits: Vec<(f64, f64)>,
 }
@@ -29,7 +29,7 @@ struct Pits {
 const LENGTHS: [f64; 5] = [0.1, 0.25, 0.4, 0.55, 0.7];
 
 impl Pits {
-    fn new(space: ControlSpace) -> Self {
+    pub(super) fn new(space: ControlSpace) -> Self {
         let pits = (0..40)
             .map(|i| {
                 let a = 0.9 + 1.3 * i as f64 + 0.4 * unit(splitmix64(i));
@@ -121,7 +121,7 @@ fn by_address(trace: &Trace) -> ByAddress {
     ByAddress { drawn, order }
 }
 
-fn traced(target_depth: u32, depth_max: u32, seed: u64, commit: Commit, bnb: bool) -> Config {
+pub(super) fn traced(target_depth: u32, depth_max: u32, seed: u64, commit: Commit, bnb: bool) -> Config {
     Config {
         common: Settings {
             target_depth,
@@ -145,7 +145,7 @@ fn traced(target_depth: u32, depth_max: u32, seed: u64, commit: Commit, bnb: boo
 /// same input and had the same outcome. Returns the expansions in common and how many of them
 /// came at a different trial index in the two plans (a stream shared by the whole search would
 /// have dealt those different inputs).
-fn compare(a: &PlanResult, b: &PlanResult) -> (usize, usize) {
+pub(super) fn compare(a: &PlanResult, b: &PlanResult) -> (usize, usize) {
     let (a, b) = (
         by_address(a.trace.as_ref().unwrap()),
         by_address(b.trace.as_ref().unwrap()),
