@@ -19,7 +19,7 @@ fn task(name: &str) -> tumble_core::task::Task {
 fn replayed_stages_score_what_the_search_scored() {
     for name in ["flip", "hop", "luxo-gaps"] {
         let t = task(name);
-        let opts = PlanOptions { seconds: 4.0, seed: 3, trials: Some(200_000), time_limit: None, trace: true, max_nodes: None, planner: None, planner_settings: None };
+        let opts = PlanOptions { seconds: 4.0, seed: 3, trials: Some(200_000), time_limit: None, trace: true, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
         let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut Control::new()).unwrap();
         let trace = r.trace.as_ref().unwrap();
         let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();

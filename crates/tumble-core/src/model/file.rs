@@ -5,8 +5,10 @@ use std::collections::HashMap;
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{Figure, Joint, LimitSpring, Link, Pair, Point, Root, Servo, MAX_LINKS, MAX_POINTS, V2};
-use crate::error::{show, ErrorKind, Location, TumbleError};
+use indexmap::IndexMap;
+
+use super::{Figure, Joint, LimitSpring, Link, Pair, Point, Pose, Root, Servo, MAX_LINKS, MAX_POINTS, V2};
+use crate::error::{show, suggest, ErrorKind, Location, TumbleError};
 use crate::task::expr::{CONSTANTS, FUNCTIONS, KEYWORDS};
 
 #[derive(Deserialize)]
@@ -25,6 +27,9 @@ struct FigureFile {
     joints: Vec<Spanned<JointFile>>,
     #[serde(rename = "point", default)]
     points: Vec<Spanned<PointFile>>,
+    /// named key poses: joint name to target angle (a number or a constant expression)
+    #[serde(default)]
+    poses: IndexMap<String, IndexMap<String, Spanned<crate::task::Num>>>,
 }
 
 #[derive(Deserialize)]
@@ -422,7 +427,9 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         }
         None => LimitSpring { stiffness: 2000.0, damping: 50.0 },
     };
+    let poses = read_poses(&ctx, &f.poses, &joints)?;
     Ok(Figure {
+        poses,
         name: f.name,
         description: f.description,
         links,
@@ -432,4 +439,37 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         limit_spring,
         source: src.to_string(),
     })
+}
+
+/// The `[poses]` table: every joint named is a joint of the figure, every angle finite and
+/// inside the joint's limits.
+fn read_poses(
+    ctx: &Ctx<'_>,
+    poses: &IndexMap<String, IndexMap<String, Spanned<crate::task::Num>>>,
+    joints: &[Joint],
+) -> Result<Vec<Pose>, TumbleError> {
+    let mut out = Vec::new();
+    for (name, table) in poses {
+        let mut angles = Vec::new();
+        for (joint, v) in table {
+            let Some(j) = joints.iter().position(|jt| &jt.name == joint) else {
+                let hint = suggest(joint, joints.iter().map(|jt| jt.name.as_str()))
+                    .map(|n| format!(" (did you mean '{n}'?)"))
+                    .unwrap_or_default();
+                return Err(ctx.err(v.span(), format!("poses.{name}: '{joint}' is not a joint of this figure{hint}")));
+            };
+            let x = v.get_ref().value().map_err(|m| ctx.err(v.span(), format!("poses.{name}.{joint}: {m}")))?;
+            if let Some((lo, hi)) = joints[j].limits {
+                if !(lo..=hi).contains(&x) {
+                    return Err(ctx.err(
+                        v.span(),
+                        format!("poses.{name}.{joint} = {} is outside the joint's limits [{}, {}]", show(x), show(lo), show(hi)),
+                    ));
+                }
+            }
+            angles.push((j, x));
+        }
+        out.push(Pose { name: name.clone(), angles });
+    }
+    Ok(out)
 }

@@ -95,6 +95,14 @@ pub struct Joint {
     pub coord: usize,
 }
 
+/// A named key pose: target angles for some of the joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pose {
+    pub name: String,
+    /// (joint index, target angle, rad), in the file's order
+    pub angles: Vec<(usize, f64)>,
+}
+
 /// A named point on a link, optionally a contact point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
@@ -132,6 +140,8 @@ pub struct Figure {
     pub points: Vec<Point>,
     pub root: Root,
     pub limit_spring: LimitSpring,
+    /// named key poses (`[poses]`), for tasks whose inputs are drawn from poses
+    pub poses: Vec<Pose>,
     /// the TOML source the figure was read from (carried into motion files)
     pub source: String,
 }

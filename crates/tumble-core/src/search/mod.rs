@@ -111,11 +111,11 @@ mod tests;
 mod tree;
 mod uniform_box;
 
-pub use adaptive::{Adaptive, AdaptiveMemo};
+pub use adaptive::{Adaptive, AdaptiveMemo, DEFAULT_MIN_SPREAD};
 pub use best_first::{BestFirst, NodeInfo, Opened};
 pub use best_first_planner::{BestFirstPlanner, BestFirstSettings, Commit};
 pub use control::{Control, ProgressFn};
-pub use local::Local;
+pub use local::{Local, DEFAULT_SPREAD};
 pub use planner::{Choice, Planner, PlannerRecord};
 pub use primitives::Primitives;
 pub use poses::Poses;

@@ -207,8 +207,11 @@ fn builtin_samplers() -> Samplers {
 
 fn unknown<'a>(kind: &str, name: &str, known: impl Iterator<Item = &'a String>) -> SearchError {
     let known: Vec<&str> = known.map(String::as_str).collect();
+    let hint = crate::error::suggest(name, known.iter().copied())
+        .map(|k| format!("; did you mean {k:?}?"))
+        .unwrap_or_default();
     SearchError::Unknown(format!(
-        "no {kind} named {name:?} (known: {})",
+        "no {kind} named {name:?} (known: {}){hint}",
         known.join(", ")
     ))
 }

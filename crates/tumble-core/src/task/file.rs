@@ -8,13 +8,14 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::expr::{Compiler, ExprError, Ty};
+use super::space::{self, InputJoints, InputValue, PosesFile, SPACE_KEYS};
 use super::{Clause, Control, Phase, Primitive, Task, Vars};
 use crate::builtin;
 use crate::contact::Terrain;
 use crate::dynamics::{Integrator, Params};
 use crate::error::{show, suggest, ErrorKind, Location, TumbleError, MAX_SOURCE_BYTES};
-use crate::model::{parse_figure, Pair};
-use crate::search::{Commit, ControlSpace};
+use crate::model::parse_figure;
+use crate::search::{Choice, Commit, ControlSpace};
 
 /// The limits of a task file (and of a plan's inputs), documented in docs/tasks.md. A file
 /// beyond one is refused with the limit, before anything is built from it.
@@ -124,7 +125,9 @@ struct TaskFile {
     start: Spanned<StartFile>,
     #[serde(default)]
     search: SearchFile,
-    inputs: Option<Spanned<IndexMap<String, Spanned<Pair>>>>,
+    inputs: Option<Spanned<IndexMap<String, Spanned<InputValue>>>>,
+    #[serde(default)]
+    poses: PosesFile,
     #[serde(rename = "primitive", default)]
     primitives: Vec<Spanned<PrimitiveFile>>,
     #[serde(rename = "let", default)]
@@ -149,7 +152,7 @@ struct ServoFile {
 
 /// A number, or a string holding a constant expression such as "pi / 2".
 #[derive(Clone)]
-enum Num {
+pub(crate) enum Num {
     Value(f64),
     Expr(String),
 }
@@ -176,6 +179,22 @@ impl<'de> Deserialize<'de> for Num {
             }
         }
         d.deserialize_any(Visit)
+    }
+}
+
+impl Num {
+    /// The finite number it gives, or why not (without the position).
+    pub(crate) fn value(&self) -> Result<f64, String> {
+        match self {
+            Num::Value(v) if v.is_finite() => Ok(*v),
+            Num::Value(v) => Err(format!("must be finite, got {}", show(*v))),
+            Num::Expr(s) if s.len() > 1000 => Err("a constant expression of at most 1000 characters".into()),
+            Num::Expr(s) => {
+                let c = Compiler::new(&Default::default());
+                let e = c.compile(s, Ty::Num).map_err(|e| e.message)?;
+                e.constant().filter(|v| v.is_finite()).ok_or_else(|| "expected a constant number such as \"pi / 2\"".to_string())
+            }
+        }
     }
 }
 
@@ -211,13 +230,13 @@ struct PhaseFile {
     targets: IndexMap<String, Spanned<Num>>,
 }
 
-struct Ctx<'a> {
+pub(super) struct Ctx<'a> {
     file: &'a str,
     src: &'a str,
 }
 
 impl Ctx<'_> {
-    fn err(&self, span: std::ops::Range<usize>, msg: impl Into<String>) -> TumbleError {
+    pub(super) fn err(&self, span: std::ops::Range<usize>, msg: impl Into<String>) -> TumbleError {
         TumbleError::new(ErrorKind::Task, msg).at(Some(self.file), Some(Location::of_offset(self.src, span.start)))
     }
 
@@ -233,19 +252,11 @@ impl Ctx<'_> {
             .at(Some(self.file), Some(Location::of_offset(self.src, at)))
     }
 
-    fn num(&self, n: &Num, span: std::ops::Range<usize>, what: &str) -> Result<f64, TumbleError> {
-        match n {
-            Num::Value(v) if v.is_finite() => Ok(*v),
-            Num::Value(v) => Err(self.err(span, format!("{what} must be finite, got {}", show(*v)))),
-            Num::Expr(s) if s.len() > 1000 => Err(self.err(span, format!("{what}: a constant expression of at most 1000 characters"))),
-            Num::Expr(s) => {
-                let c = Compiler::new(&Default::default());
-                let e = c.compile(s, Ty::Num).map_err(|e| self.err(span.clone(), format!("{what}: {}", e.message)))?;
-                e.constant()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| self.err(span, format!("{what}: expected a constant number such as \"pi / 2\"")))
-            }
-        }
+    pub(super) fn num(&self, n: &Num, span: std::ops::Range<usize>, what: &str) -> Result<f64, TumbleError> {
+        n.value().map_err(|m| {
+            let sep = if matches!(n, Num::Value(_)) { " " } else { ": " };
+            self.err(span, format!("{what}{sep}{m}"))
+        })
     }
 
     fn positive(&self, v: &Spanned<f64>, what: &str) -> Result<f64, TumbleError> {
@@ -383,6 +394,8 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             ctx.err(span, format!("'{name}' is not a joint of figure '{}' (joints: {})", figure.name, known.join(", ")))
         })
     };
+    let mut input_space = Choice::new(crate::search::Primitives::NAME);
+    let mut poses = Vec::new();
     let (control, space, stage) = match (&f.inputs, f.primitives.is_empty()) {
         (Some(_), false) => {
             return Err(ctx.err(f.primitives[0].span(), "a task has either [inputs] (continuous) or [[primitive]] (discrete), not both"))
@@ -392,12 +405,27 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             let stage_v = f.search.stage.clone().unwrap_or_else(|| Spanned::new(0..0, 0.2));
             let steps = ctx.steps(&stage_v, dt, "search.stage")?;
             let (mut joints, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
-            for (name, range) in inputs.get_ref() {
-                let j = joint_of(name, range.span())?;
-                let [a, b] = range.get_ref().0;
+            for (name, value) in inputs.get_ref() {
+                if SPACE_KEYS.contains(&name.as_str()) {
+                    continue;
+                }
+                let j = figure.joint_index(name).ok_or_else(|| {
+                    let known: Vec<&str> = figure.joints.iter().map(|j| j.name.as_str()).collect();
+                    let hint = suggest(name, known.iter().chain(SPACE_KEYS).copied())
+                        .map(|k| format!("; did you mean '{k}'?"))
+                        .unwrap_or_default();
+                    ctx.err(
+                        value.span(),
+                        format!("inputs.{name}: '{name}' is neither a joint of figure '{}' (joints: {}) nor a setting ({}){hint}", figure.name, known.join(", "), SPACE_KEYS.join(", ")),
+                    )
+                })?;
+                let InputValue::Range(range) = value.get_ref() else {
+                    return Err(ctx.err(value.span(), format!("inputs.{name} must be a range [low, high]")));
+                };
+                let [a, b] = range.0;
                 if !(a.is_finite() && b.is_finite() && a <= b) {
                     return Err(ctx.err(
-                        range.span(),
+                        value.span(),
                         format!("inputs.{name} must be [low, high], finite with low <= high, got [{}, {}]", show(a), show(b)),
                     ));
                 }
@@ -408,10 +436,17 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             if joints.is_empty() {
                 return Err(ctx.err(inputs.span(), "[inputs] must give a range for at least one joint"));
             }
+            let names: Vec<&str> = joints.iter().map(|&j| figure.joints[j].name.as_str()).collect();
+            let start = joints.iter().zip(lo.iter().zip(&hi)).map(|(&j, (&a, &b))| hold[j].clamp(a, b)).collect();
+            let input_joints = InputJoints { names, lo: &lo, hi: &hi, start };
+            (input_space, poses) = space::read(&ctx, inputs, &input_joints, &figure, &f.poses)?;
             let space = ControlSpace::Continuous { lo: lo.clone(), hi: hi.clone() };
             (Control::Continuous { joints, lo, hi, steps }, space, steps as f64 * dt)
         }
         (None, false) => {
+            if let Some((name, p)) = f.poses.first() {
+                return Err(ctx.err(p.span(), format!("poses.{name}: poses are for continuous [inputs]; this task has [[primitive]]s")));
+            }
             if let Some(s) = &f.search.stage {
                 return Err(ctx.err(s.span(), "search.stage is for continuous inputs; a primitive's phases set its duration"));
             }
@@ -558,7 +593,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         }
     }
 
-    Ok(Task {
+    let task = Task {
         name: f.name,
         description: f.description,
         file: file.to_string(),
@@ -584,5 +619,16 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         planner,
         lets,
         vars,
-    })
+        input_space,
+        poses,
+    };
+    // the space's settings, resolved and built as a plan will
+    let registry = crate::search::Registry::<crate::dynamics::State>::new();
+    let space_at = f.inputs.as_ref().map_or(0..0, |i| i.get_ref().get("space").map_or(i.span(), |v| v.span()));
+    let choice = task.sampler_choice(None, None).map_err(|m| ctx.err(space_at.clone(), format!("inputs: {m}")))?;
+    registry
+        .sampler(Some(&choice))
+        .and_then(|s| s.build(&task.space))
+        .map_err(|e| ctx.err(space_at, format!("inputs: {e}")))?;
+    Ok(task)
 }

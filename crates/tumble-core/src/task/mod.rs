@@ -7,10 +7,14 @@ pub mod expr;
 mod file;
 mod inputs;
 mod problem;
+mod space;
+#[cfg(test)]
+mod space_tests;
 #[cfg(test)]
 mod tests;
 mod vars;
 
+pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
 pub use inputs::parse_inputs;
 pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
@@ -19,7 +23,7 @@ pub use vars::{Context, Needs, StageStart, Vars};
 use crate::contact::Terrain;
 use crate::dynamics::Params;
 use crate::model::Figure;
-use crate::search::{Commit, ControlSpace};
+use crate::search::{Choice, Commit, ControlSpace};
 use expr::Expr;
 
 /// One phase of a motion primitive: servo targets for every joint, held for `steps` steps.
@@ -79,6 +83,14 @@ pub struct Task {
     pub duration: f64,
     pub control: Control,
     pub space: ControlSpace,
+    /// The input space: the sampler stages' inputs are drawn with (`[inputs] space`, default
+    /// "uniform", the paper's; "primitives" for a discrete task) and its settings from
+    /// `[inputs]`, per-joint values as vectors in `[inputs]` order. A plan resolves it with
+    /// [`Task::sampler_choice`].
+    pub input_space: Choice,
+    /// Named key poses (the figure's `[poses]`, then the task's, which replace the figure's of
+    /// the same name): one target per input joint, a joint a pose leaves out at its start angle.
+    pub poses: Vec<(String, Vec<f64>)>,
     pub score: Expr,
     pub prune: Vec<Clause>,
     /// A boolean: a stage that ends where it holds completes the plan (`goal` in the file).

@@ -273,6 +273,11 @@ pub struct PlanOptions {
     pub planner: Option<String>,
     /// the planner's own settings over the task's (a JSON object; misspelt keys are errors)
     pub planner_settings: Option<serde_json::Value>,
+    /// the input space (sampler) by its registry name (None: the task's `[inputs] space`)
+    pub space: Option<String>,
+    /// the space's settings over the task's when it is the task's space (a JSON object;
+    /// per-joint values as tables by joint name or vectors in `[inputs]` order)
+    pub space_settings: Option<serde_json::Value>,
 }
 
 impl PlanOptions {
@@ -280,7 +285,8 @@ impl PlanOptions {
     pub const DEFAULT_MAX_NODES: u64 = 2_000_000;
 }
 
-/// Plan a task with the paper's best-first search.
+/// Plan a task: the task's planner (default the paper's best-first search) drawing with the
+/// task's input space, either replaced by `opts`.
 pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mut RunControl<'_>) -> Result<PlanResult, TumbleError> {
     if !(opts.seconds.is_finite() && opts.seconds > 0.0) {
         return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
@@ -315,9 +321,10 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
         Some(other) => return Err(TumbleError::input(format!("planner settings must be a table of names and values, got {other}"))),
     }
     let planner = Choice::with_settings(name, serde_json::Value::Object(own));
+    let sampler = task.sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref()).map_err(TumbleError::input)?;
     let mut problem = TaskProblem::new(task, eval)?;
     let registry = Registry::new();
-    let result = registry.planner(&planner, None, &settings).and_then(|mut p| p.plan(&mut problem, control));
+    let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(&mut problem, control));
     result.map_err(|e| TumbleError::input(e.to_string()))
 }
 
