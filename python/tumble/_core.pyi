@@ -126,6 +126,9 @@ class Task:
     depth_max: int
     commit: str
     planner: str
+    space: str
+    space_settings: str
+    poses: list[tuple[str, list[float]]]
     v_retry: float
     duration: float
     score: str
@@ -156,6 +159,8 @@ def plan(
     max_nodes: int | None = 2_000_000,
     planner: str | None = None,
     planner_settings: str | None = None,
+    space: str | None = None,
+    space_settings: str | None = None,
 ) -> dict[str, Any]: ...
 def replay(
     task: Task,

@@ -101,8 +101,16 @@ def cmd_plan(a: argparse.Namespace) -> int:
         task = tumble.task.on_terrain(task, a.terrain)  # a broken course fails here, before planning
     out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
     _writable(out)  # before the planning, not after
+    space_settings = None
+    if a.space_settings is not None:
+        from tumble.errors import InputError
+
+        try:
+            space_settings = json.loads(a.space_settings)
+        except json.JSONDecodeError as e:
+            raise InputError(f"--space-settings must be a JSON object: {e}") from None
     p = tumble.plan(task, seconds=a.seconds, seed=a.seed, trials=a.trials, time_limit=a.time_limit,
-                    trace=a.trace, max_nodes=a.max_nodes,
+                    trace=a.trace, max_nodes=a.max_nodes, space=a.space, space_settings=space_settings,
                     progress=not a.quiet and sys.stderr.isatty() or a.progress)
     # What was planned is written even if Ctrl-C comes again while it is written.
     from tumble.resources import sigint_deferred
@@ -145,7 +153,10 @@ def cmd_tasks(a: argparse.Namespace) -> int:
     rows = tumble.tasks()
     width = max(len(n) for n, _ in rows)
     for name, desc in rows:
-        print(f"{name:<{width}}  {desc}")
+        # the input space, where it is not the paper's draw
+        space = tumble.load_task(name).space
+        note = f"  [inputs: {space}]" if space not in ("uniform", "primitives") else ""
+        print(f"{name:<{width}}  {desc}{note}")
     return EXIT_OK
 
 
@@ -200,6 +211,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"most nodes alive in the search tree at once, a memory bound (default {MAX_NODES:,})")
     p.add_argument("--terrain", metavar="COURSE", default=None,
                    help="replace the task's terrain: a built-in terrain, a .toml file or a text file of 'x y' points")
+    p.add_argument("--space", metavar="NAME", default=None,
+                   help="the input space instead of the task's: uniform (the paper's), local, poses or adaptive")
+    p.add_argument("--space-settings", metavar="JSON", default=None,
+                   help='the space\'s settings as a JSON object, e.g. \'{"spread": 0.3}\'')
     p.add_argument("--trace", action="store_true", help="record every trial (for the viewer)")
     p.add_argument("-o", "--output", help="motion file to write (.json or .npz)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

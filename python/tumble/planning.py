@@ -129,6 +129,8 @@ def plan(
     terrain: PathLike | _core.Terrain | None = None,
     max_nodes: int | None = MAX_NODES,
     planner: str | None = None,
+    space: str | None = None,
+    space_settings: Mapping[str, object] | None = None,
     fps: float = DEFAULT_FPS,
     **planner_settings: object,
 ) -> Plan:
@@ -160,6 +162,13 @@ def plan(
         **planner_settings: the planner's own settings over the task's, typed values by name:
             for best-first ``v_retry``, ``depth_max``, ``commit`` ("first" or "best") and
             ``branch_and_bound``; a name the planner does not take is an InputError.
+        space: the input space by name instead of the task's ``[inputs] space``: ``"uniform"``
+            (the paper's draw), ``"local"``, ``"poses"`` or ``"adaptive"`` (docs/tasks.md).
+        space_settings: the space's settings (over the task's, when it is the task's space), a
+            dict by name: ``spread`` and ``min_spread`` as a number, a list (input order) or a
+            dict by joint; ``poses`` as a dict of name to a dict by joint (a joint left out
+            takes its start angle) or a list; ``elite``, ``batch``, ``smoothing``. A name the
+            space does not take is an InputError.
         terrain: a course to plan on instead of the task's terrain: a Terrain, a built-in
             terrain name, a terrain ``.toml`` file or a text file of "x y" points.
         fps: frame rate of the motion's sampled states.
@@ -198,10 +207,13 @@ def plan(
             return True
     elif callable(progress):
         cb = progress
+    if space_settings is not None and not isinstance(space_settings, Mapping):
+        raise InputError(f"space_settings must be a dict of settings by name, got {space_settings!r}")
     prune = list(prune) if prune is not None else None
     try:
         r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, prune, goal, bound, max_nodes,
-                       planner, json.dumps(planner_settings) if planner_settings else None)
+                       planner, json.dumps(planner_settings) if planner_settings else None,
+                       space, json.dumps(dict(space_settings)) if space_settings is not None else None)
     finally:
         if bar is not None:
             bar.close()

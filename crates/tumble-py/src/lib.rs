@@ -573,6 +573,22 @@ impl PyTask {
     fn planner(&self) -> &str {
         &self.inner.planner
     }
+    /// The input space the task's inputs are drawn from (`[inputs] space`: "uniform", the
+    /// paper's and the default, "local", "poses", "adaptive"; "primitives" for a discrete task).
+    #[getter]
+    fn space(&self) -> &str {
+        &self.inner.input_space.name
+    }
+    /// The space's settings from the task file, as JSON (per-joint values in input order).
+    #[getter]
+    fn space_settings(&self) -> String {
+        self.inner.input_space.settings.to_string()
+    }
+    /// The named key poses (the figure's, then the task's): (name, one target per input joint).
+    #[getter]
+    fn poses(&self) -> Vec<(String, Vec<f64>)> {
+        self.inner.poses.clone()
+    }
     /// When a window ends: "first" (the paper's Figure 5) or "best" (the whole window searched).
     #[getter]
     fn commit(&self) -> &'static str {
@@ -790,7 +806,7 @@ fn inputs_from_json(task: &Task, s: &str, file: &str) -> PyResult<Vec<Input>> {
 /// about every 0.1 s (False stops). An exception raised by a callable, the progress callback
 /// included, is raised to the caller; only Ctrl-C counts as an interruption.
 #[pyfunction]
-#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES), planner=None, planner_settings=None))]
+#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES), planner=None, planner_settings=None, space=None, space_settings=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -808,15 +824,21 @@ fn plan<'py>(
     max_nodes: Option<u64>,
     planner: Option<String>,
     planner_settings: Option<&str>,
+    space: Option<String>,
+    space_settings: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
     let planner_settings = planner_settings
         .map(serde_json::from_str::<serde_json::Value>)
         .transpose()
         .map_err(|e| input_err(format!("planner settings: {e}")))?;
+    let space_settings = space_settings
+        .map(serde_json::from_str::<serde_json::Value>)
+        .transpose()
+        .map_err(|e| input_err(format!("space settings: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
     let eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop.clone())?;
-    let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes, planner, planner_settings };
+    let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes, planner, planner_settings, space, space_settings };
     let (result, err, interrupted) = py.detach(move || {
         // Ctrl-C (an interruption) and an exception of the callback (an error) are told apart
         let mut interrupted = false;
