@@ -102,7 +102,7 @@ def test_a_bad_space_name_gives_a_did_you_mean():
 
 
 def test_a_bad_space_in_a_task_file_is_located(tmp_path):
-    src = (DATA / "flip-poses.toml").read_text().replace('space = "poses"', 'space = "pozes"')
+    src = (DATA / "flip-poses.toml").read_text().replace('\nspace = "poses"', '\nspace = "pozes"')
     f = tmp_path / "bad.toml"
     f.write_text(src)
     line = src[: src.index('space = "pozes"')].count("\n") + 1
