@@ -416,7 +416,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                         .unwrap_or_default();
                     ctx.err(
                         value.span(),
-                        format!("inputs.{name}: '{name}' is neither a joint of figure '{}' (joints: {}) nor a setting ({}){hint}", figure.name, known.join(", "), SPACE_KEYS.join(", ")),
+                        format!("'{name}' is not a joint of figure '{}' (joints: {}) nor an [inputs] setting ({}){hint}", figure.name, known.join(", "), SPACE_KEYS.join(", ")),
                     )
                 })?;
                 let InputValue::Range(range) = value.get_ref() else {

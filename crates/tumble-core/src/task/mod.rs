@@ -45,8 +45,9 @@ pub struct Primitive {
 /// The control space of a task and how an input becomes servo targets.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Control {
-    /// Targets drawn uniformly for `joints` (indices into the figure's joints), held for one
-    /// stage of `steps` steps; the other joints hold their start angles.
+    /// Targets for `joints` (indices into the figure's joints), drawn in `[lo, hi]` by the
+    /// task's input space and held for one stage of `steps` steps; the other joints hold their
+    /// start angles.
     Continuous { joints: Vec<usize>, lo: Vec<f64>, hi: Vec<f64>, steps: usize },
     /// Named primitives.
     Discrete { primitives: Vec<Primitive> },
