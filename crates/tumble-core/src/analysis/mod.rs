@@ -186,7 +186,7 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
         duration,
         samples: n,
         dt: s.median_dt(),
-        orientation: format!("theta: the absolute angle of the root link '{}'", figure.links[0].name),
+        orientation: orientation(figure),
         rotation: s.turns(0, n - 1),
         travel,
         facing,
@@ -202,6 +202,16 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
         joints,
         settings: settings.clone(),
     })
+}
+
+/// What the orientation measures, in words.
+fn orientation(figure: &Figure) -> String {
+    let body = &figure.links[figure.body].name;
+    if figure.body == 0 {
+        return format!("theta: the absolute angle of the root link '{body}'");
+    }
+    let chain: Vec<&str> = figure.angle_coords(figure.body)[1..].iter().map(|&c| figure.joints[c - figure.base_dofs()].name.as_str()).collect();
+    format!("the absolute angle of the body link '{body}': theta + {}", chain.join(" + "))
 }
 
 fn check_settings(s: &Settings) -> Result<(), TumbleError> {

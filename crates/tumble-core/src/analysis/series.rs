@@ -1,5 +1,6 @@
 //! The per-sample quantities every analysis reads, computed once from the samples: the
-//! orientation, the centre of mass, each contact point's position and clearance, contact sets.
+//! orientation (the body link's absolute angle), the centre of mass and its speed, each contact
+//! point's position and clearance, contact sets.
 
 use std::f64::consts::TAU;
 
@@ -15,10 +16,12 @@ pub(super) type Mask = u64;
 pub(super) struct Series {
     pub nq: usize,
     pub t: Vec<f64>,
-    /// root link angle, rad
+    /// the body link's absolute angle (theta plus the joint angles down the chain to it), rad
     pub theta: Vec<f64>,
     /// centre of mass x, m
     pub com_x: Vec<f64>,
+    /// centre of mass speed, m/s
+    pub com_speed: Vec<f64>,
     /// contact point names, in the figure's contact order
     pub names: Vec<String>,
     /// per contact point: world x of every row, m
@@ -53,13 +56,14 @@ impl Series {
             return Err(TumbleError::input(format!("t must never decrease (row {i}: {} after {})", s.t[i], s.t[i - 1])));
         }
 
-        let th = fig.theta_index();
+        let body = fig.angle_coords(fig.body);
         let mut kin = Kinematics::new(fig);
         let mut series = Series {
             nq,
             t: s.t.to_vec(),
             theta: Vec::with_capacity(n),
             com_x: Vec::with_capacity(n),
+            com_speed: Vec::with_capacity(n),
             names: cps.iter().map(|&p| fig.points[p].name.clone()).collect(),
             px: vec![Vec::with_capacity(n); nc],
             clearance: vec![Vec::with_capacity(n); nc],
@@ -68,8 +72,10 @@ impl Series {
         for i in 0..n {
             let (q, qd) = (&s.q[i * nq..(i + 1) * nq], &s.qd[i * nq..(i + 1) * nq]);
             kin.update(fig, q, qd);
-            series.theta.push(q[th]);
-            series.com_x.push(kin.total_com(fig).0[0]);
+            series.theta.push(body.iter().map(|&c| q[c]).sum());
+            let (com, com_vel) = kin.total_com(fig);
+            series.com_x.push(com[0]);
+            series.com_speed.push(com_vel[0].hypot(com_vel[1]));
             let mut m: Mask = 0;
             for (k, &p) in cps.iter().enumerate() {
                 let at = kin.point(fig.points[p].link, fig.points[p].at_local);

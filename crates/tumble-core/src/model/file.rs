@@ -15,6 +15,9 @@ struct FigureFile {
     name: String,
     #[serde(default)]
     description: String,
+    /// the link whose absolute angle is the body's orientation in analysis (default: the root link)
+    #[serde(default)]
+    body: Option<Spanned<String>>,
     #[serde(default)]
     root: Option<Spanned<RootFile>>,
     #[serde(default)]
@@ -422,6 +425,10 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         }
         None => LimitSpring { stiffness: 2000.0, damping: 50.0 },
     };
+    let body = match &f.body {
+        Some(b) => new_index[link_of(b, "body")?],
+        None => 0,
+    };
     Ok(Figure {
         name: f.name,
         description: f.description,
@@ -429,6 +436,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         joints,
         points,
         root,
+        body,
         limit_spring,
         source: src.to_string(),
     })

@@ -131,6 +131,9 @@ pub struct Figure {
     pub joints: Vec<Joint>,
     pub points: Vec<Point>,
     pub root: Root,
+    /// the link whose absolute angle is the body's orientation in analysis (`body` in the
+    /// file; default the root link, index 0)
+    pub body: usize,
     pub limit_spring: LimitSpring,
     /// the TOML source the figure was read from (carried into motion files)
     pub source: String,
@@ -180,6 +183,26 @@ impl Figure {
     /// Indices (into `points`) of the contact points, in order.
     pub fn contact_points(&self) -> Vec<usize> {
         (0..self.points.len()).filter(|&i| self.points[i].contact).collect()
+    }
+
+    /// The coordinates whose sum is link `link`'s absolute angle: theta, then the joint angles
+    /// along the chain from the root down to the link (absolute angle = theta + sum of phi).
+    pub fn angle_coords(&self, link: usize) -> Vec<usize> {
+        let mut coords = Vec::new();
+        let mut l = link;
+        while let Some(j) = self.links[l].parent_joint {
+            coords.push(self.joints[j].coord);
+            l = self.joints[j].parent;
+        }
+        coords.push(self.theta_index());
+        coords.reverse();
+        coords
+    }
+
+    /// Link `link`'s absolute angle in state `q`, rad (counter-clockwise from +x; continuous
+    /// as q is, never wrapped).
+    pub fn link_angle(&self, link: usize, q: &[f64]) -> f64 {
+        self.angle_coords(link).iter().map(|&c| q[c]).sum()
     }
 
     pub fn total_mass(&self) -> f64 {
