@@ -951,10 +951,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
 }
 
 /// Analyse a sampled motion of a task's figure on its terrain: `t` (rows,), `q` and `qd`
-/// (rows, nq), `contact` (rows, contact points) flags; `settings` is a JSON object of analysis
-/// settings (defaults for what it leaves out). Returns the analysis as JSON. Releases the GIL.
+/// (rows, nq), `contact` (rows, contact points) flags, optionally `targets` (rows, joints), the
+/// servo targets in force from each row to the next (for the servo torques); `settings` is a
+/// JSON object of analysis settings (defaults for what it leaves out). Returns the analysis as
+/// JSON. Releases the GIL.
 #[pyfunction]
-#[pyo3(signature = (task, t, q, qd, contact, settings=None))]
+#[pyo3(signature = (task, t, q, qd, contact, settings=None, targets=None))]
+#[allow(clippy::too_many_arguments)]
 fn analyze<'py>(
     py: Python<'py>,
     task: &PyTask,
@@ -963,6 +966,7 @@ fn analyze<'py>(
     qd: PyReadonlyArray2<'py, f64>,
     contact: PyReadonlyArray2<'py, bool>,
     settings: Option<&str>,
+    targets: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<String> {
     use tumble_core::analysis::{self, Samples, Settings};
     let settings: Settings = match settings {
@@ -971,10 +975,11 @@ fn analyze<'py>(
     };
     let (t, q, qd) = (vec_of(&t)?, q.as_array().iter().copied().collect::<Vec<f64>>(), qd.as_array().iter().copied().collect::<Vec<f64>>());
     let contact: Vec<u8> = contact.as_array().iter().map(|&c| c as u8).collect();
+    let targets: Option<Vec<f64>> = targets.map(|a| a.as_array().iter().copied().collect());
     let tk = &task.inner;
     let r = py.detach(|| guard(|| {
-        let samples = Samples { t: &t, q: &q, qd: &qd, contact: &contact };
-        analysis::analyze(&tk.figure, &tk.terrain, &samples, &settings)
+        let samples = Samples { t: &t, q: &q, qd: &qd, contact: &contact, targets: targets.as_deref() };
+        analysis::analyze(&tk.figure_in_force(), &tk.terrain, &samples, &settings)
     }));
     let a = r?.map_err(to_py)?;
     serde_json::to_string(&a).map_err(|e| input_err(format!("analysis: {e}")))

@@ -21,11 +21,17 @@
 //!   each somersault also gives its direction read from its own travel (`by_travel`);
 //! - a cartwheel: support alternating between two ends (foot and head), the other contact points
 //!   (the joint) never touching;
-//! - a hop: a flight between two stances on the hop point (the foot) alone.
+//! - a hop: a flight between two stances on the hop point (the foot) alone;
+//! - gymnastics (figures with heel, toe and hand contact points): a standing back tuck, a back
+//!   handspring, a kip-up and back tucks in a row judged, each with the numbers that decided it
+//!   (gymnastics.rs);
+//! - limits reached: joints beyond their limits, servos at their torque limits (limits.rs).
 
 mod cartwheel;
 mod contact;
+mod gymnastics;
 mod hop;
+mod limits;
 mod rotation;
 mod series;
 #[cfg(test)]
@@ -39,7 +45,9 @@ use crate::model::Figure;
 
 pub use cartwheel::Cartwheel;
 pub use contact::{Flight, PointContact, Stance};
+pub use gymnastics::{BackHandspring, BackTuck, Flips, Gymnastics, KipUp, Standing, Touch};
 pub use hop::{Hop, Hops};
+pub use limits::{AngleLimit, Limits, TorqueLimit};
 pub use rotation::{Direction, Somersault, Somersaults};
 
 use series::Series;
@@ -55,12 +63,15 @@ pub struct Samples<'a> {
     pub qd: &'a [f64],
     /// rows x contact points (the figure's contact-point order), non-zero = in contact
     pub contact: &'a [u8],
+    /// rows x joints: the servo targets in force from each row to the next, rad (None: not
+    /// known, and no servo torques are reported)
+    pub targets: Option<&'a [f64]>,
 }
 
 impl<'a> Samples<'a> {
     /// The samples of a replay: every simulation step.
     pub fn of_replay(r: &'a crate::task::Replay) -> Samples<'a> {
-        Samples { t: &r.t, q: &r.q, qd: &r.qd, contact: &r.contact }
+        Samples { t: &r.t, q: &r.q, qd: &r.qd, contact: &r.contact, targets: Some(&r.targets) }
     }
 }
 
@@ -85,11 +96,40 @@ pub struct Settings {
     /// the two ends a cartwheel alternates between (default: `foot` and `head` if the figure has
     /// them, else the first and last contact points)
     pub ends: Option<[String; 2]>,
+    /// least backward rotation of a gymnast's somersault (back tuck, handspring, flips), turns
+    pub back_turns: f64,
+    /// largest distance of the body angle from upright (modulo whole turns) that stands, rad
+    pub upright_tolerance: f64,
+    /// fastest centre-of-mass speed that stands still, m/s
+    pub still_speed: f64,
+    /// least time standing still upright that ends a gymnast's motion, s
+    pub stand_time: f64,
+    /// largest distance of the first sample's body angle from face up that lies on the back, rad
+    pub lying_tolerance: f64,
+    /// least back somersaults landed on the feet for `flips` to succeed
+    pub min_flips: usize,
+    /// the duration `flips` must last, s (None: not checked); `tumble.analyze` sets the plan's
+    pub planned_duration: Option<f64>,
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { min_flight: 0.02, somersault_turns: 0.5, facing: Facing::PlusX, min_speed: 0.1, follow_within: 3.0, hop_point: None, ends: None }
+        Settings {
+            min_flight: 0.02,
+            somersault_turns: 0.5,
+            facing: Facing::PlusX,
+            min_speed: 0.1,
+            follow_within: 3.0,
+            hop_point: None,
+            ends: None,
+            back_turns: 0.9,
+            upright_tolerance: 0.35,
+            still_speed: 0.2,
+            stand_time: 1.0,
+            lying_tolerance: 0.5,
+            min_flips: 3,
+            planned_duration: None,
+        }
     }
 }
 
@@ -146,10 +186,15 @@ pub struct Analysis {
     /// None when the figure has no contact point
     pub hops: Option<Hops>,
     pub joints: Vec<JointRange>,
+    /// None unless the figure has heel, toe and hand contact points
+    pub gymnastics: Option<Gymnastics>,
+    pub limits: Limits,
     pub settings: Settings,
 }
 
-/// Analyse a sampled motion of `figure` on `terrain`.
+/// Analyse a sampled motion of `figure` on `terrain`; servo torques are recomputed with the
+/// figure's gains, so give the figure with any task's gain overrides applied
+/// (`Task::figure_in_force`).
 pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settings: &Settings) -> Result<Analysis, TumbleError> {
     check_settings(settings)?;
     let s = Series::new(figure, terrain, samples)?;
@@ -172,6 +217,9 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
 
     let cartwheel = cartwheel::ends(&s, settings)?.map(|ends| cartwheel::analyze(&s, ends));
     let hops = hop::point(&s, settings)?.map(|p| hop::analyze(&s, p, &flights, &stances));
+
+    let gymnastics = gymnastics::analyze(&s, &flights, facing, settings);
+    let limits = limits::analyze(figure, &s, samples);
 
     let joints = figure
         .joints
@@ -200,6 +248,8 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
         cartwheel,
         hops,
         joints,
+        gymnastics,
+        limits,
         settings: settings.clone(),
     })
 }
@@ -215,7 +265,19 @@ fn orientation(figure: &Figure) -> String {
 }
 
 fn check_settings(s: &Settings) -> Result<(), TumbleError> {
-    for (name, v) in [("min_flight", s.min_flight), ("somersault_turns", s.somersault_turns), ("min_speed", s.min_speed), ("follow_within", s.follow_within)] {
+    let named = [
+        ("min_flight", s.min_flight),
+        ("somersault_turns", s.somersault_turns),
+        ("min_speed", s.min_speed),
+        ("follow_within", s.follow_within),
+        ("back_turns", s.back_turns),
+        ("upright_tolerance", s.upright_tolerance),
+        ("still_speed", s.still_speed),
+        ("stand_time", s.stand_time),
+        ("lying_tolerance", s.lying_tolerance),
+        ("planned_duration", s.planned_duration.unwrap_or(0.0)),
+    ];
+    for (name, v) in named {
         if !(v.is_finite() && v >= 0.0) {
             return Err(TumbleError::input(format!("analysis setting {name} must be a number >= 0, got {v}")));
         }

@@ -49,8 +49,14 @@ impl Series {
                 return Err(TumbleError::input(format!("{what} must have {n} rows of {} values ({want} in all), got {len}", want / n)));
             }
         }
-        if s.t.iter().chain(s.q).chain(s.qd).any(|v| !v.is_finite()) {
-            return Err(TumbleError::input("t, q and qd must be finite"));
+        if let Some(targets) = s.targets {
+            let nj = fig.joints.len();
+            if targets.len() != n * nj {
+                return Err(TumbleError::input(format!("targets must have {n} rows of {nj} values ({} in all), got {}", n * nj, targets.len())));
+            }
+        }
+        if s.t.iter().chain(s.q).chain(s.qd).chain(s.targets.unwrap_or(&[])).any(|v| !v.is_finite()) {
+            return Err(TumbleError::input("t, q, qd and targets must be finite"));
         }
         if let Some(i) = (1..n).find(|&i| s.t[i] < s.t[i - 1]) {
             return Err(TumbleError::input(format!("t must never decrease (row {i}: {} after {})", s.t[i], s.t[i - 1])));

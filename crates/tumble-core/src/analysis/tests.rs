@@ -36,7 +36,7 @@ fn build(seconds: f64, at: impl Fn(f64) -> ([f64; 4], [u8; 3])) -> Built {
 }
 
 fn run(b: &Built, settings: &Settings) -> Analysis {
-    let s = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact };
+    let s = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: None };
     analyze(&acrobot(), &Terrain::flat(0.0), &s, settings).unwrap()
 }
 
@@ -258,19 +258,19 @@ fn bad_samples_and_settings_are_refused_with_a_reason() {
     let b = hops(2, false);
     let fig = acrobot();
     let flat = Terrain::flat(0.0);
-    let short = Samples { t: &b.t, q: &b.q[4..], qd: &b.qd, contact: &b.contact };
+    let short = Samples { t: &b.t, q: &b.q[4..], qd: &b.qd, contact: &b.contact, targets: None };
     let e = analyze(&fig, &flat, &short, &Settings::default()).unwrap_err();
     assert!(e.message.contains("q must have"), "{e}");
     let mut t = b.t.clone();
     t[5] = 0.0;
-    let back = Samples { t: &t, q: &b.q, qd: &b.qd, contact: &b.contact };
+    let back = Samples { t: &t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: None };
     assert!(analyze(&fig, &flat, &back, &Settings::default()).unwrap_err().message.contains("never decrease"));
-    let ok = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact };
+    let ok = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: None };
     let s = Settings { hop_point: Some("hand".into()), ..Settings::default() };
     assert!(analyze(&fig, &flat, &ok, &s).unwrap_err().message.contains("'hand' is not a contact point"));
     let s = Settings { min_flight: f64::NAN, ..Settings::default() };
     assert!(analyze(&fig, &flat, &ok, &s).is_err());
-    let none = Samples { t: &[], q: &[], qd: &[], contact: &[] };
+    let none = Samples { t: &[], q: &[], qd: &[], contact: &[], targets: None };
     assert!(analyze(&fig, &flat, &none, &Settings::default()).is_err());
 }
 
@@ -291,7 +291,7 @@ fn a_simulated_drop_is_one_flight_of_the_free_fall_time() {
     let mut st = sim.state(&[0.0, 1.0, FRAC_PI_2, 0.0], &[0.0; 4]).unwrap();
     let r = sim.rollout(&mut st, &vec![0.0; 700]);
     assert!(r.fault.is_none());
-    let s = Samples { t: &r.t, q: &r.q, qd: &r.qd, contact: &r.contact };
+    let s = Samples { t: &r.t, q: &r.q, qd: &r.qd, contact: &r.contact, targets: None };
     let a = analyze(&fig, &Terrain::flat(0.0), &s, &Settings::default()).unwrap();
     let f = &a.flights[0];
     assert!(f.takeoff.is_none() && f.landing.as_deref() == Some(&["foot".to_string()][..]));
@@ -310,7 +310,7 @@ fn a_figure_without_contact_points_has_only_its_rotation() {
     let t: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.001).collect();
     let q: Vec<f64> = t.iter().flat_map(|&x| [FRAC_PI_2 + TAU * x, 0.3]).collect();
     let qd = vec![0.0; q.len()];
-    let s = Samples { t: &t, q: &q, qd: &qd, contact: &[] };
+    let s = Samples { t: &t, q: &q, qd: &qd, contact: &[], targets: None };
     let a = analyze(&fig, &Terrain::flat(0.0), &s, &Settings::default()).unwrap();
     assert!(a.flights.is_empty() && a.stances.is_empty() && a.contacts.is_empty());
     assert!(a.cartwheel.is_none() && a.hops.is_none());

@@ -96,6 +96,16 @@ pub struct Task {
 }
 
 impl Task {
+    /// The figure with the servo gains in force: the task's `[servo]` overrides applied.
+    pub fn figure_in_force(&self) -> Figure {
+        let mut fig = self.figure.clone();
+        for j in &mut fig.joints {
+            j.servo.kp = self.kp.unwrap_or(j.servo.kp);
+            j.servo.kd = self.kd.unwrap_or(j.servo.kd);
+        }
+        fig
+    }
+
     /// The servo targets that hold the start state's joint angles.
     pub fn hold_targets(&self) -> Vec<f64> {
         self.figure.joint_angles(&self.q0).to_vec()
