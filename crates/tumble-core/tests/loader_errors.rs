@@ -154,6 +154,15 @@ fn figure_with_absurd_numbers_of_links_or_points_is_refused_with_the_limit() {
 }
 
 #[test]
+fn figure_body_must_name_a_link() {
+    let src = edit(ACROBOT, "[root]", "body = \"torso\"\n\n[root]");
+    assert_located(&figure_err(&src), "fig.toml", &src, "body = \"torso\"", &["body", "'torso' is not a link"]);
+    let fig = parse_figure(&edit(ACROBOT, "[root]", "body = \"body\"\n\n[root]"), "fig.toml").unwrap();
+    assert_eq!(fig.links[fig.body].name, "body");
+    assert_eq!(parse_figure(ACROBOT, "fig.toml").unwrap().body, 0, "the root link by default");
+}
+
+#[test]
 fn figure_names_of_task_language_functions_and_variables_are_reserved() {
     for name in ["sin", "true", "KE", "PE", "and", "L"] {
         let src = edit(ACROBOT, "name = \"waist\"", &format!("name = \"{name}\""));

@@ -36,6 +36,8 @@ mod rotation;
 mod series;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod gymnastics_tests;
 
 use serde::{Deserialize, Serialize};
 
