@@ -174,4 +174,5 @@ def analyze(
     qd: npt.NDArray[np.float64],
     contact: npt.NDArray[np.bool_],
     settings: str | None = None,
+    targets: npt.NDArray[np.float64] | None = None,
 ) -> str: ...

@@ -1,6 +1,6 @@
-"""Motion analysis: contact timelines, flights, somersaults (direction and turns), cartwheels
-and hops, computed in the Rust core (``tumble._core.analyze``). docs/analysis.md defines every
-quantity.
+"""Motion analysis: contact timelines, flights, somersaults (direction and turns), cartwheels,
+hops, gymnastics judged (back tuck, back handspring, kip-up, flips) and limits reached, computed
+in the Rust core (``tumble._core.analyze``). docs/analysis.md defines every quantity.
 
 A motion is analysed on its full-rate replay (every 1 ms simulation step, re-simulated from the
 motion's inputs), so no short contact or flight falls between two frames; when the replay
@@ -32,13 +32,20 @@ DEFAULTS: dict[str, Any] = {
     "follow_within": 3.0,
     "hop_point": None,
     "ends": None,
+    "back_turns": 0.9,
+    "upright_tolerance": 0.35,
+    "still_speed": 0.2,
+    "stand_time": 1.0,
+    "lying_tolerance": 0.5,
+    "min_flips": 3,
+    "planned_duration": None,
 }
 
 
 def samples(motion: Motion, full_rate: bool = True) -> tuple[dict[str, np.ndarray], str]:
-    """The samples to analyse: ``({"t", "q", "qd", "contact"}, source)`` where source is
-    ``"replay"`` (every simulation step) or ``"frames"`` (the motion's stored frames)."""
-    frames = {"t": motion.t, "q": motion.q, "qd": motion.qd, "contact": motion.contact}
+    """The samples to analyse: ``({"t", "q", "qd", "contact", "targets"}, source)`` where source
+    is ``"replay"`` (every simulation step) or ``"frames"`` (the motion's stored frames)."""
+    frames = {"t": motion.t, "q": motion.q, "qd": motion.qd, "contact": motion.contact, "targets": motion.targets}
     if not full_rate or not motion.inputs:
         return frames, "frames"
     r = _core.replay(motion.task, json.dumps(motion.inputs))
@@ -48,7 +55,7 @@ def samples(motion: Motion, full_rate: bool = True) -> tuple[dict[str, np.ndarra
     rows = frame_rows(len(r["t"]) - 1, every)
     if len(rows) != len(motion.t) or not np.array_equal(r["q"][rows], motion.q):
         return frames, "frames"
-    return {"t": r["t"], "q": r["q"], "qd": r["qd"], "contact": r["contact"]}, "replay"
+    return {"t": r["t"], "q": r["q"], "qd": r["qd"], "contact": r["contact"], "targets": r["targets"]}, "replay"
 
 
 def analyze_samples(
@@ -57,11 +64,14 @@ def analyze_samples(
     q: np.ndarray,
     qd: np.ndarray,
     contact: np.ndarray,
+    targets: np.ndarray | None = None,
     **settings: Any,
 ) -> dict:
     """Analyse samples of ``task``'s figure on its terrain: ``t`` (rows,), ``q`` and ``qd``
-    (rows, nq), ``contact`` (rows, contact points) flags. ``settings`` override
-    :data:`DEFAULTS`. Returns the core's analysis as a dict (see :func:`analyze`)."""
+    (rows, nq), ``contact`` (rows, contact points) flags and, for the servo torques in
+    ``limits``, ``targets`` (rows, joints): the servo targets in force from each row to the next
+    (None: torques not reported). ``settings`` override :data:`DEFAULTS`. Returns the core's
+    analysis as a dict (see :func:`analyze`)."""
     unknown = set(settings) - set(DEFAULTS)
     if unknown:
         raise InputError(f"unknown analysis settings: {', '.join(sorted(unknown))} (known: {', '.join(DEFAULTS)})")
@@ -70,6 +80,8 @@ def analyze_samples(
         raise InputError(f"analysis setting facing must be '+x', '-x' or 'travel', got {given['facing']!r}")
     if "ends" in given:
         given["ends"] = list(given["ends"])
+    if targets is not None:
+        targets = np.ascontiguousarray(np.asarray(targets, dtype=np.float64).reshape(len(t), -1))
     raw = _core.analyze(
         task,
         np.ascontiguousarray(t, dtype=np.float64),
@@ -77,6 +89,7 @@ def analyze_samples(
         np.ascontiguousarray(qd, dtype=np.float64),
         np.ascontiguousarray(contact, dtype=bool),
         json.dumps(given),
+        targets,
     )
     a = json.loads(raw)
     a["somersaults"]["by_turns"] = {int(k): v for k, v in a["somersaults"]["by_turns"].items()}
@@ -94,17 +107,27 @@ def analyze(motion: Motion, *, full_rate: bool = True, **settings: Any) -> dict:
     ``somersaults`` (count, back, forward, by_turns, max_rotation, back_then_forward, list),
     ``cartwheel`` (alternations, full_turns, direction, both_ends_down, middle_contact,
     min_middle_clearance), ``hops`` (count, distance, progress, max_rotation, list) and
-    ``joints`` (angle ranges).
+    ``joints`` (angle ranges), ``gymnastics`` (for figures with heel, toe and hand: ``standing``,
+    ``back_tuck``, ``back_handspring``, ``kip_up`` and ``flips``, each with ``success``, the
+    numbers that decided it and a ``reason`` when it fails; else None) and ``limits``
+    (``angles``: per joint with limits ``max_excess`` and ``time_beyond``; ``torques``: per
+    joint with a torque limit ``max_torque``, ``max_demand`` before clamping and
+    ``time_saturated``; ``reached``: the joints that reached either).
 
     Args:
         motion: the motion.
         full_rate: analyse the full-rate replay (default) rather than the stored frames.
         settings: ``min_flight`` (s), ``somersault_turns`` (turns), ``facing`` ("+x", "-x" or
             "travel"), ``min_speed`` (m/s), ``follow_within`` (s), ``hop_point`` (a contact
-            point name), ``ends`` (two names).
+            point name), ``ends`` (two names), ``back_turns`` (turns), ``upright_tolerance``
+            (rad), ``still_speed`` (m/s), ``stand_time`` (s), ``lying_tolerance`` (rad),
+            ``min_flips``, ``planned_duration`` (s; default the seconds the motion was planned
+            for, from its file).
     """
     data, source = samples(motion, full_rate)
-    a = analyze_samples(motion.task, data["t"], data["q"], data["qd"], data["contact"], **settings)
+    if settings.get("planned_duration") is None:
+        settings["planned_duration"] = (motion.meta.get("plan") or {}).get("seconds")
+    a = analyze_samples(motion.task, data["t"], data["q"], data["qd"], data["contact"], data["targets"], **settings)
     com_x = motion.point("com")[:, 0]
     a.update(
         name=motion.name,
@@ -138,7 +161,7 @@ def describe(a: dict, somersault_lines: int = 12) -> str:
     lines = [
         f"{a['name']} ({a['status']}): {a['duration']:.2f} s, {a['stages']} stages, analysed at {rate} ({source})",
         f"  travel (centre of mass, x): {a['travel']:+.2f} m; facing {face} ({why}); "
-        f"rotation (root link) {a['rotation']:+.2f} turns",
+        f"rotation ({a['body']}) {a['rotation']:+.2f} turns",
     ]
     parts = []
     for c in a["contacts"]:
@@ -177,7 +200,47 @@ def describe(a: dict, somersault_lines: int = 12) -> str:
             f"  hops ({h['point']}): {h['count']}, {h['distance']:+.2f} m in the air, progress {h['progress']:+.2f} m, "
             f"largest rotation in a hop {h['max_rotation']:.2f} turns"
         )
+    if a.get("gymnastics") is not None:
+        lines.extend(describe_gymnastics(a["gymnastics"]))
+    lines.append(describe_limits(a["limits"]))
     return "\n".join(lines)
 
 
-__all__ = ["analyze", "analyze_samples", "summary", "describe", "samples", "DEFAULTS"]
+def _verdict(j: dict, detail: str) -> str:
+    return f"yes ({detail})" if j["success"] else f"no: {j['reason']}"
+
+
+def describe_gymnastics(g: dict) -> list[str]:
+    """Lines for people: the gymnastics judgments (docs/analysis.md)."""
+    st, bt, hs, k, f = g["standing"], g["back_tuck"], g["back_handspring"], g["kip_up"], g["flips"]
+    turns = "no" if bt["back_turns"] is None else f"{bt['back_turns']:.2f}"
+    planned = "" if f["planned_duration"] is None else f" of {f['planned_duration']:.2f} s planned"
+    details = [
+        ("ends standing still upright", st, f"for {st['duration']:.2f} s"),
+        ("back tuck", bt, f"{turns} backward turns in its flight, then standing {bt['standing']:.2f} s"),
+        ("back handspring", hs, f"{', '.join(hs['sequence'])}, {hs['back_turns']:.2f} backward turns, {hs['hands_time']:.2f} s on the hands"),
+        ("kip-up", k, f"risen at {k['rise']:.2f} s, then standing {k['standing']:.2f} s" if k["rise"] is not None else ""),
+        ("flips", f, f"{f['landed']} back somersaults landed on the feet in {f['duration']:.2f} s{planned}"),
+    ]
+    return ["  gymnastics:"] + [f"    {name}: {_verdict(j, d)}" for name, j, d in details]
+
+
+def describe_limits(lim: dict) -> str:
+    """One line for people: the joint limits and torque limits reached."""
+    parts = []
+    for x in lim["angles"]:
+        if x["first"] is not None:
+            parts.append(f"{x['joint']} beyond its {x['side']} limit by up to {x['max_excess']:.3f} rad for {x['time_beyond']:.3f} s")
+    for x in lim["torques"] or []:
+        if x["first"] is not None:
+            parts.append(
+                f"{x['joint']} servo saturated {x['time_saturated']:.3f} s (limit {x['limit']:g} N m, asked up to {x['max_demand']:.0f})"
+            )
+    if lim["torques"] is None:
+        checked = f"{len(lim['angles'])} joint limits checked; no servo targets, so torques unknown"
+    else:
+        checked = f"{len(lim['angles'])} joint limits and {len(lim['torques'])} torque limits checked"
+    return f"  limits reached: {'; '.join(parts) if parts else 'none'} ({checked} checked)"
+
+
+__all__ = ["analyze", "analyze_samples", "summary", "describe", "describe_gymnastics", "describe_limits", "samples", "DEFAULTS"]

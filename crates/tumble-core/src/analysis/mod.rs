@@ -164,6 +164,8 @@ pub struct Analysis {
     pub samples: usize,
     /// the median time between samples
     pub dt: f64,
+    /// the body link: the link whose absolute angle is the orientation (the figure's `body`)
+    pub body: String,
     /// the orientation the rotations measure
     pub orientation: String,
     /// net rotation of the orientation, first sample to last
@@ -236,6 +238,7 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
         duration,
         samples: n,
         dt: s.median_dt(),
+        body: figure.links[figure.body].name.clone(),
         orientation: orientation(figure),
         rotation: s.turns(0, n - 1),
         travel,
