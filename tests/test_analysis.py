@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import tumble
-from tumble.analysis import analyze, analyze_samples, describe
+from tumble.analysis import analyze, analyze_samples, describe, describe_limits
 
 TAU = 2 * np.pi
 FOOT, HEAD, AIR = (True, False, False), (False, False, True), (False, False, False)
@@ -166,6 +166,119 @@ def test_a_motion_is_analysed_on_its_full_rate_replay(tmp_path):
     assert json.loads(r.stdout)["somersaults"]["count"] == a["somersaults"]["count"]
     r = subprocess.run([sys.executable, "-m", "tumble", "analyze", str(path)], capture_output=True, text=True)
     assert r.returncode == 0 and "full-rate replay" in r.stdout and "somersaults:" in r.stdout
+
+
+# -- the gymnast: gymnastics judged and limits reached ----------------------------------------------
+
+#: The gymnast standing, knees and elbows a little bent (off their limits), arms hanging, leaning
+#: 0.03 rad forward at the ankle: upright at pi / 2 the centre of mass is 4 cm in front of the heel,
+#: and with fixed targets the figure tips slowly back onto its head within 2 s.
+GYM_STAND = [0.0, 0.0, 0.0, np.pi / 2 - 0.03, 0.05, -0.05, -np.pi, 0.2]
+
+GYM_TASK = """
+name = "gymnast-stand"
+description = "The gymnast, standing"
+figure = "gymnast"
+duration = 0.4
+score = "0"
+
+[start]
+q = [0.0, 0.0, 0.0, "pi / 2 - 0.03", 0.05, -0.05, "-pi", 0.2]
+
+[search]
+stage = 0.1
+
+[inputs]
+knee = [0.0, 0.1]
+"""
+
+
+@pytest.fixture(scope="module")
+def gym_task(tmp_path_factory):
+    path = tmp_path_factory.mktemp("gym") / "gymnast-stand.toml"
+    path.write_text(GYM_TASK)
+    return tumble.load_task(str(path))
+
+
+def gym_rollout(task, targets, seconds=2.0):
+    """The gymnast rolled out from standing with fixed servo targets; the samples to analyse."""
+    sim = tumble.Simulator(task.figure)
+    steps = round(seconds / sim.dt)
+    r = sim.rollout(np.array(GYM_STAND), np.zeros(8), np.tile(targets, (steps, 1)))
+    assert r.fault is None
+    rows = len(r.t)
+    return r.t, r.q, r.qd, r.contact, np.tile(targets, (rows, 1))
+
+
+def test_the_gymnast_standing_still_is_judged_standing_and_no_tuck(gym_task):
+    a = analyze_samples(gym_task, *gym_rollout(gym_task, GYM_STAND[3:]))
+    assert a["body"] == "trunk" and "ankle + knee + hip" in a["orientation"]
+    g = a["gymnastics"]
+    st = g["standing"]
+    assert st["success"] and st["reason"] is None, st
+    assert st["duration"] > 1.9 and st["upright_error"] < 0.1 and st["com_speed"] < 0.05
+    assert set(st["support"]) <= {"heel", "toe"} and st["support"]
+    bt = g["back_tuck"]
+    assert not bt["success"] and bt["flights"] == 0 and bt["reason"] == "0 flights; a back tuck has exactly one"
+    assert not g["back_handspring"]["success"] and g["back_handspring"]["sequence"] == ["feet"]
+    assert not g["kip_up"]["success"] and not g["kip_up"]["starts_lying"]
+    assert g["flips"]["landed"] == 0 and g["flips"]["clean"] and not g["flips"]["success"]
+    lim = a["limits"]
+    assert [x["joint"] for x in lim["angles"]] == ["ankle", "knee", "hip", "shoulder", "elbow"]
+    assert [x["joint"] for x in lim["torques"]] == ["ankle", "knee", "hip", "shoulder", "elbow"]
+    assert lim["reached"] == [] and all(x["time_saturated"] == 0 for x in lim["torques"])
+    assert all(x["max_torque"] == pytest.approx(x["max_demand"]) for x in lim["torques"])
+    # the ankle holds the body up: a few N m at least, far under its 300
+    assert 0.5 < lim["torques"][0]["max_torque"] < 300
+    text = describe({**a, "name": "stand", "status": "complete", "stages": 0, "source": "replay"})
+    assert "standing at the end: yes (for 2.00 s)" in text
+    assert "back tuck: no: 0 flights; a back tuck has exactly one" in text
+    assert "limits reached: none (5 joint limits and 5 torque limits checked)" in text
+    # without targets, no torques
+    t, q, qd, c, _ = gym_rollout(gym_task, GYM_STAND[3:], seconds=0.5)
+    assert analyze_samples(gym_task, t, q, qd, c)["limits"]["torques"] is None
+
+
+def test_the_gymnast_reports_the_limits_it_reaches(gym_task):
+    # knees asked to over-straighten (-0.2 rad, limit 0) and elbows to bend past 2.6 rad:
+    # the servos push into the limit springs; the elbow's 100 N m saturates on the way
+    targets = np.array(GYM_STAND[3:])
+    targets[1], targets[4] = -0.2, 3.5
+    a = analyze_samples(gym_task, *gym_rollout(gym_task, targets))
+    lim = a["limits"]
+    knee, elbow = lim["angles"][1], lim["angles"][4]
+    assert knee["side"] == "low" and 0.02 < knee["max_excess"] < 0.2 and knee["time_beyond"] > 1.0
+    assert elbow["side"] == "high" and elbow["max_excess"] > 0.0
+    e = lim["torques"][4]
+    assert e["limit"] == 100.0 and e["max_torque"] == pytest.approx(100.0) and e["max_demand"] > 100.0
+    assert e["time_saturated"] > 0.0 and e["first"] == 0.0
+    assert {"knee", "elbow"} <= set(lim["reached"])
+    text = describe_limits(lim)
+    assert "knee beyond its low limit by up to" in text and "elbow servo saturated" in text
+
+
+def test_a_gymnast_motion_is_judged_by_the_cli(gym_task, tmp_path):
+    p = tumble.plan(gym_task, seconds=0.4, seed=1)
+    a = analyze(p.motion)
+    assert a["source"] == "replay" and a["limits"]["torques"] is not None
+    assert a["gymnastics"]["flips"]["planned_duration"] == pytest.approx(0.4)
+    path = p.motion.save(tmp_path / "stand.json")
+    r = subprocess.run([sys.executable, "-m", "tumble", "analyze", str(path), "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    j = json.loads(r.stdout)
+    assert set(j["gymnastics"]) == {"standing", "back_tuck", "back_handspring", "kip_up", "flips"}
+    assert set(j["limits"]) == {"angles", "torques", "reached"}
+    r = subprocess.run([sys.executable, "-m", "tumble", "analyze", str(path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "gymnastics:" in r.stdout and "back tuck: no:" in r.stdout and "limits reached:" in r.stdout
+    # the 0.4 s motion is too short to end standing a second
+    assert "standing at the end: no: ends standing still upright for" in r.stdout
+
+
+def test_the_acrobot_has_no_gymnastics(flat_task):
+    a = analyze_samples(flat_task, *flips([1.0]))
+    assert a["gymnastics"] is None and a["body"] == "leg"
+    assert "gymnastics" not in describe({**a, "name": "f", "status": "complete", "stages": 0, "source": "frames"})
 
 
 # -- the reproduction's floors on a few seeds and shorter motions ----------------------------------

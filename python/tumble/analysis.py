@@ -216,7 +216,7 @@ def describe_gymnastics(g: dict) -> list[str]:
     turns = "no" if bt["back_turns"] is None else f"{bt['back_turns']:.2f}"
     planned = "" if f["planned_duration"] is None else f" of {f['planned_duration']:.2f} s planned"
     details = [
-        ("ends standing still upright", st, f"for {st['duration']:.2f} s"),
+        ("standing at the end", st, f"for {st['duration']:.2f} s"),
         ("back tuck", bt, f"{turns} backward turns in its flight, then standing {bt['standing']:.2f} s"),
         ("back handspring", hs, f"{', '.join(hs['sequence'])}, {hs['back_turns']:.2f} backward turns, {hs['hands_time']:.2f} s on the hands"),
         ("kip-up", k, f"risen at {k['rise']:.2f} s, then standing {k['standing']:.2f} s" if k["rise"] is not None else ""),
@@ -240,7 +240,7 @@ def describe_limits(lim: dict) -> str:
         checked = f"{len(lim['angles'])} joint limits checked; no servo targets, so torques unknown"
     else:
         checked = f"{len(lim['angles'])} joint limits and {len(lim['torques'])} torque limits checked"
-    return f"  limits reached: {'; '.join(parts) if parts else 'none'} ({checked} checked)"
+    return f"  limits reached: {'; '.join(parts) if parts else 'none'} ({checked})"
 
 
 __all__ = ["analyze", "analyze_samples", "summary", "describe", "describe_gymnastics", "describe_limits", "samples", "DEFAULTS"]
