@@ -42,6 +42,8 @@ def test_acrobot_to_dict_is_the_papers_figure_7(acrobot):
     assert d["name"] == "acrobot"
     assert d["coord_names"] == ["x", "y", "theta", "waist"]
     assert d["pinned"] is None
+    assert d["body"] == "leg", "the body link is the root link unless the file names one"
+    assert tumble.load_figure("gymnast").to_dict()["body"] == "trunk"
     assert [link["name"] for link in d["links"]] == ["leg", "body"]
     for link in d["links"]:
         assert link["mass"] == 10.0

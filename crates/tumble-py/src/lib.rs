@@ -187,6 +187,7 @@ impl PyFigure {
         d.set_item("description", &f.description)?;
         d.set_item("coord_names", f.coord_names())?;
         d.set_item("pinned", self.pinned())?;
+        d.set_item("body", &f.links[f.body].name)?;
         let links = PyList::empty(py);
         for l in &f.links {
             let x = PyDict::new(py);
