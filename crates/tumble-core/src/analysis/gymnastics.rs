@@ -7,7 +7,7 @@
 //!   contact, the body angle within `upright_tolerance` of upright (pi/2, modulo whole turns)
 //!   and the centre of mass slower than `still_speed`; a motion *ends standing* when the run of
 //!   such samples that ends it lasts at least `stand_time`;
-//! - back tuck: exactly one flight, turning at least `back_turns` backwards (and under 1.5), only
+//! - back tuck: exactly one flight taking off within the motion, turning at least `back_turns` backwards (and under 1.5), only
 //!   the feet ever touching, ending standing;
 //! - back handspring: supports feet, hands (a hand down, the feet off), feet in that order and no
 //!   other (airborne samples and samples with feet and hand both down are transitions), net
@@ -67,7 +67,7 @@ pub struct Standing {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BackTuck {
     pub success: bool,
-    /// flights in the motion
+    /// flights that take off within the motion (a drop from the start state is not a jump)
     pub flights: usize,
     /// the flight turning furthest backwards (index into the flights; None: no flight)
     pub flight: Option<usize>,
@@ -308,20 +308,22 @@ impl Judge<'_> {
 
     fn back_tuck(&self, standing: &Standing) -> BackTuck {
         let other_contact = self.touches(self.all() & !self.feet);
-        let flight = (0..self.flights.len()).max_by(|&a, &b| self.backwards(self.flights[a].rotation).total_cmp(&self.backwards(self.flights[b].rotation)));
+        // jumps: flights that take off within the motion (a drop from the start state is none)
+        let jumps: Vec<usize> = (0..self.flights.len()).filter(|&i| self.flights[i].takeoff_mask.is_some()).collect();
+        let flight = jumps.iter().copied().max_by(|&a, &b| self.backwards(self.flights[a].rotation).total_cmp(&self.backwards(self.flights[b].rotation)));
         let back_turns = flight.map(|f| self.backwards(self.flights[f].rotation));
         let reason = if !other_contact.is_empty() {
             Some(Self::touched(&other_contact))
-        } else if self.flights.len() != 1 {
-            Some(format!("{} flights; a back tuck has exactly one", self.flights.len()))
-        } else if !self.flights[0].complete() {
-            Some("the flight does not both take off and land within the motion".to_string())
+        } else if jumps.len() != 1 {
+            Some(format!("{} flights; a back tuck has exactly one", jumps.len()))
+        } else if !self.flights[jumps[0]].complete() {
+            Some("the flight does not land within the motion".to_string())
         } else if let Some(r) = self.not_one_turn("the flight", back_turns.unwrap()) {
             Some(r)
         } else {
             standing.reason.clone()
         };
-        BackTuck { success: reason.is_none(), flights: self.flights.len(), flight, back_turns, other_contact, standing: standing.duration, reason }
+        BackTuck { success: reason.is_none(), flights: jumps.len(), flight, back_turns, other_contact, standing: standing.duration, reason }
     }
 
     fn back_handspring(&self, standing: &Standing) -> BackHandspring {

@@ -166,6 +166,11 @@ fn standing_still_for_nine_tenths_of_a_second_is_not_enough() {
     let why = g.back_tuck.reason.unwrap();
     assert!(why.contains("ends standing still upright for 0.900 s, under 1 s: at 1.299 s it was in the air"), "{why}");
     let shorter = Settings { stand_time: 0.8, ..Settings::default() };
+    // a start 0.1 s above the ground drops before it jumps: the drop is no flight of the tuck
+    let mut b = tuck(1.0, 0.5, 1.3, 2.8, FEET);
+    b.contact[..100 * 9].fill(0);
+    let bt = judge(&b).back_tuck;
+    assert!(bt.success && bt.flights == 1 && bt.flight == Some(1), "{:?}", bt.reason);
     assert!(run(&tuck(1.0, 0.5, 1.3, 2.2, FEET), &shorter).gymnastics.unwrap().back_tuck.success);
 }
 
