@@ -31,7 +31,7 @@ from tumble.experiments.registry import (
 )
 
 #: Modules that register experiments, in report order.
-MODULES: list[str] = ["tumble.experiments.acrobot", "tumble.experiments.luxo"]
+MODULES: list[str] = ["tumble.experiments.acrobot", "tumble.experiments.luxo", "tumble.experiments.gymnast"]
 
 __all__ = [
     "MODULES",

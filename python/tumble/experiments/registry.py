@@ -71,6 +71,8 @@ class Run:
     motion: object
     analysis: dict
     replay: dict
+    #: the input space the plan drew from (None: the task's own)
+    space: str | None = None
 
     @property
     def complete(self) -> bool:
@@ -96,11 +98,12 @@ class Context:
         """The motion length to plan: `full` for the report, `quick` with --quick."""
         return quick if self.quick else full
 
-    def runs(self, task: str, seconds: float) -> list[Run]:
-        """`task` planned for `seconds` on every seed (planned once, then shared)."""
-        key = (task, float(seconds))
+    def runs(self, task: str, seconds: float, space: str | None = None, trials: int = TRIAL_BUDGET) -> list[Run]:
+        """`task` planned for `seconds` on every seed (planned once, then shared), drawing from
+        the input space `space` (None: the task's own) within `trials` trials."""
+        key = (task, float(seconds), space, trials)
         if key not in self._runs:
-            self._runs[key] = [self._plan(task, float(seconds), seed) for seed in self.seeds]
+            self._runs[key] = [self._plan(task, float(seconds), seed, space, trials) for seed in self.seeds]
         return self._runs[key]
 
     def all_runs(self) -> list[Run]:
@@ -111,17 +114,18 @@ class Context:
         self.out.mkdir(parents=True, exist_ok=True)
         return self.out / f"{name}.png"
 
-    def _plan(self, task: str, seconds: float, seed: int) -> Run:
+    def _plan(self, task: str, seconds: float, seed: int, space: str | None = None, trials: int = TRIAL_BUDGET) -> Run:
         import tumble
         from tumble.analysis import analyze
 
-        p = tumble.plan(task, seconds=seconds, seed=seed, trials=TRIAL_BUDGET)
+        kw = {"space": space} if space else {}
+        p = tumble.plan(task, seconds=seconds, seed=seed, trials=trials, **kw)
         a = analyze(p.motion)
         r = tumble.replay(p.motion)
-        self.log(f"  {task} {seconds:g} s seed {seed}: {p.status}, {p.stats['trials']:,} trials, "
-                 f"{p.stats['wall_seconds']:.2f} s; {a['somersaults']['count']} somersaults, "
-                 f"{a['hops']['count'] if a['hops'] else 0} hops")
-        return Run(task, seed, seconds, p.status, p.stats, p.motion, a, r)
+        self.log(f"  {task}{f' ({space})' if space else ''} {seconds:g} s seed {seed}: {p.status}, "
+                 f"{p.stats['trials']:,} trials, {p.stats['wall_seconds']:.2f} s; "
+                 f"{a['somersaults']['count']} somersaults, {a['hops']['count'] if a['hops'] else 0} hops")
+        return Run(task, seed, seconds, p.status, p.stats, p.motion, a, r, space)
 
 
 @dataclass

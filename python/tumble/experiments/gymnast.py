@@ -1,0 +1,153 @@
+"""Many servos (issue 13): the input spaces side by side, on the planar gymnast and on the
+acrobot.
+
+Every gymnast task is planned with every input space (``uniform``, the paper's draw, ``local``,
+``poses`` and ``adaptive``) on every seed, within a fixed trial budget (deterministic: a
+wall-clock budget would depend on the machine), and judged by the motion analysis
+(docs/analysis.md, "Gymnastics"). The acrobot tasks are planned the same way, so that the new
+spaces can be compared with the paper's on the tasks the paper solved. docs/gymnast.md says what
+each column means and why.
+
+Smoothness is the mean absolute change of the servo targets from one stage to the next (rad per
+stage, over every joint and stage): the paper's uniform draw re-deals every target at every
+stage, so it is the most restless.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tumble.experiments.registry import Claim, Context, Outcome, Run, Table, experiment
+
+#: The input spaces compared, the paper's first.
+SPACES = ("uniform", "local", "poses", "adaptive")
+
+#: gymnast task -> (the analysis judgment that decides success, full length s, quick length s)
+GYMNAST_TASKS = {
+    "gymnast-back-tuck": ("back_tuck", 3.2, 3.2),
+}
+
+#: Gymnast tasks issue 13 asks for that are not built yet (reported as missing, not hidden).
+MISSING_TASKS = ("gymnast-back-handspring", "gymnast-kip-up", "gymnast-flips")
+
+#: acrobot task -> (full length s, quick length s)
+ACROBOT_TASKS = {
+    "flip": (20.0, 10.0),
+    "double-flip": (20.0, 10.0),
+    "cartwheel": (20.0, 10.0),
+    "hop": (20.0, 10.0),
+}
+
+#: Trials per gymnast plan: (full, quick).
+GYMNAST_TRIALS = (300_000, 60_000)
+
+
+def smoothness(run: Run) -> float:
+    """Mean absolute change of the targets from one stage to the next, rad."""
+    x = np.asarray(run.motion.input_array, dtype=float)
+    if x.ndim != 2 or len(x) < 2:
+        return float("nan")
+    return float(np.mean(np.abs(np.diff(x, axis=0))))
+
+
+def judged(run: Run, key: str) -> bool:
+    g = run.analysis.get("gymnastics") or {}
+    return bool((g.get(key) or {}).get("success"))
+
+
+def worst_limits(runs: list[Run]) -> tuple[float, float]:
+    """The largest joint-limit excess (rad) and the largest applied torque over its limit (N m)
+    in any of the runs' motions."""
+    excess, over = 0.0, 0.0
+    for r in runs:
+        lim = r.analysis.get("limits") or {}
+        for a in lim.get("angles") or []:
+            excess = max(excess, float(a.get("max_excess") or 0.0))
+        for t in lim.get("torques") or []:
+            over = max(over, float(t.get("max_torque") or 0.0) - float(t["limit"]))
+    return excess, over
+
+
+def _median(values) -> float:
+    v = [x for x in values if np.isfinite(x)]
+    return float(np.median(v)) if v else float("nan")
+
+
+def _fmt(x: float, f: str = "{:.2f}") -> str:
+    return "-" if not np.isfinite(x) else f.format(x)
+
+
+@experiment("gymnast", "Many servos: the input spaces side by side on the planar gymnast and the acrobot")
+def gymnast(ctx: Context) -> Outcome:
+    out = Outcome()
+    trials = GYMNAST_TRIALS[1] if ctx.quick else GYMNAST_TRIALS[0]
+    n = len(ctx.seeds)
+    rows = []
+    best: dict[str, tuple[int, str, float, float]] = {}
+    smooth: dict[tuple[str, str], float] = {}
+    every: list[Run] = []
+    for task, (key, full, quick) in GYMNAST_TASKS.items():
+        for space in SPACES:
+            runs = ctx.runs(task, ctx.length(full, quick), space, trials)
+            every += runs
+            ok = [judged(r, key) for r in runs]
+            wall = _median(r.stats["wall_seconds"] for r in runs)
+            sm = _median(smoothness(r) for r in runs)
+            smooth[(task, space)] = sm
+            rows.append([task, space, f"{sum(ok)}/{n}", f"{sum(r.complete for r in runs)}/{n}",
+                         f"{_median(r.stats['trials'] for r in runs):,.0f}", _fmt(wall), _fmt(sm, "{:.3f}")])
+            if task not in best or (sum(ok), -wall) > (best[task][0], -best[task][2]):
+                best[task] = (sum(ok), space, wall, sm)
+    out.tables.append(Table(
+        "The gymnast: every input space on every seed",
+        ["task", "space", "judged success", "plan complete", "median trials", "median planning s", "smoothness rad/stage"],
+        rows,
+        f"{trials:,} trials per plan; success is the analysis's judgment of the task (docs/analysis.md); "
+        "complete means the search reached the planned length."))
+
+    for task, (key, _, _) in GYMNAST_TASKS.items():
+        ok, space, wall, sm = best[task]
+        floor = 10 if task == "gymnast-back-tuck" else 8
+        out.claims.append(Claim(
+            "13", f"{task} is judged successful in at least {floor} of 10 seeds with the best input space",
+            f"{ok}/{n} with {space}, median planning {_fmt(wall)} s",
+            ok >= int(np.ceil(floor * n / 10 - 1e-9)), f">= {floor} of 10 seeds"))
+        uni = smooth.get((task, "uniform"), float("nan"))
+        out.claims.append(Claim(
+            "13", f"{task}: the chosen space's smoothness is at most half of uniform's",
+            f"{space} {_fmt(sm, '{:.3f}')} rad/stage, uniform {_fmt(uni, '{:.3f}')}",
+            bool(np.isfinite(sm) and np.isfinite(uni) and sm <= 0.5 * uni), "<= 0.5 x uniform"))
+    for task in MISSING_TASKS:
+        out.claims.append(Claim("13", f"{task} is judged successful in at least 8 of 10 seeds",
+                                "not built yet: no such task", False, ">= 8 of 10 seeds"))
+    excess, over = worst_limits(every)
+    out.claims.append(Claim(
+        "13", "No joint limit is exceeded by more than 0.05 rad and no servo torque exceeds its limit, in any "
+              "planned gymnast motion",
+        f"largest excess {excess:.3f} rad; largest torque over its limit {over:.3g} N m ({len(every)} motions)",
+        excess <= 0.05 and over <= 1e-9, "<= 0.05 rad, no torque over its limit"))
+
+    arows = []
+    worse = []
+    for task, (full, quick) in ACROBOT_TASKS.items():
+        done = {}
+        for space in SPACES:
+            runs = ctx.runs(task, ctx.length(full, quick), space)
+            done[space] = sum(r.complete for r in runs)
+            som = _median(r.analysis["somersaults"]["count"] for r in runs)
+            arows.append([task, space, f"{done[space]}/{n}", _fmt(som, "{:.0f}"),
+                          f"{_median(r.stats['trials'] for r in runs):,.0f}",
+                          _fmt(_median(r.stats["wall_seconds"] for r in runs)),
+                          _fmt(_median(smoothness(r) for r in runs), "{:.3f}")])
+        worse += [f"{task} {s} {done[s]}/{n} < uniform {done['uniform']}/{n}"
+                  for s in SPACES[1:] if done[s] < done["uniform"]]
+    out.tables.append(Table(
+        "The acrobot: every input space on the paper's tasks",
+        ["task", "space", "plan complete", "median somersaults", "median trials", "median planning s",
+         "smoothness rad/stage"],
+        arows, "The acrobot's poses are the figure's fold, straight and arch (figures/acrobot.toml)."))
+    out.claims.append(Claim(
+        "13", "On the acrobot's tasks the new spaces are no worse than uniform (plans complete on as many seeds)",
+        "; ".join(worse) if worse else f"every space completes as many seeds as uniform on {', '.join(ACROBOT_TASKS)}",
+        not worse, "complete seeds >= uniform's"))
+    return out
