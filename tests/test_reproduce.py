@@ -65,7 +65,10 @@ def test_quick_draws_figures_9_and_11(quick):
 def test_quick_keeps_every_run_and_the_first_seeds_motions(quick):
     _, out = quick
     runs = json.loads((out / "results.json").read_text())["runs"]
-    assert {r["task"] for r in runs} == set(TASKS)
+    assert {r["task"] for r in runs} == set(TASKS) | {"gymnast-back-tuck"}
+    # the gymnast section plans every gymnast and acrobot task with every input space
+    spaces = {r["space"] for r in runs if r["task"] == "gymnast-back-tuck"}
+    assert spaces == {"uniform", "local", "poses", "adaptive"}
     assert {r["seed"] for r in runs} == {1, 2, 3}
     assert all(r["trials"] > 0 and r["steps"] > 0 for r in runs)
     motions = sorted((out / "motions").glob("*.json"))

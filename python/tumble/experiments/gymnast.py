@@ -30,12 +30,13 @@ GYMNAST_TASKS = {
 #: Gymnast tasks issue 13 asks for that are not built yet (reported as missing, not hidden).
 MISSING_TASKS = ("gymnast-back-handspring", "gymnast-kip-up", "gymnast-flips")
 
-#: acrobot task -> (full length s, quick length s)
+#: acrobot task -> (full length s, quick length s, what the task is for, read from the analysis)
 ACROBOT_TASKS = {
-    "flip": (20.0, 10.0),
-    "double-flip": (20.0, 10.0),
-    "cartwheel": (20.0, 10.0),
-    "hop": (20.0, 10.0),
+    "flip": (20.0, 10.0, "somersaults", lambda a: a["somersaults"]["count"]),
+    "double-flip": (20.0, 10.0, "double somersaults",
+                    lambda a: sum(abs(s["turns"]) >= 2 for s in a["somersaults"]["list"])),
+    "cartwheel": (20.0, 10.0, "cartwheel turns", lambda a: abs(a["cartwheel"]["full_turns"]) if a["cartwheel"] else 0),
+    "hop": (20.0, 10.0, "hops", lambda a: a["hops"]["count"] if a["hops"] else 0),
 }
 
 #: Trials per gymnast plan: (full, quick).
@@ -119,7 +120,7 @@ def gymnast(ctx: Context) -> Outcome:
             bool(np.isfinite(sm) and np.isfinite(uni) and sm <= 0.5 * uni), "<= 0.5 x uniform"))
     for task in MISSING_TASKS:
         out.claims.append(Claim("13", f"{task} is judged successful in at least 8 of 10 seeds",
-                                "not built yet: no such task", False, ">= 8 of 10 seeds"))
+                                f"0/{n}: not built yet (no such task)", False, ">= 8 of 10 seeds"))
     excess, over = worst_limits(every)
     out.claims.append(Claim(
         "13", "No joint limit is exceeded by more than 0.05 rad and no servo torque exceeds its limit, in any "
@@ -129,25 +130,27 @@ def gymnast(ctx: Context) -> Outcome:
 
     arows = []
     worse = []
-    for task, (full, quick) in ACROBOT_TASKS.items():
-        done = {}
+    for task, (full, quick, what, measure) in ACROBOT_TASKS.items():
+        done, got = {}, {}
         for space in SPACES:
             runs = ctx.runs(task, ctx.length(full, quick), space)
             done[space] = sum(r.complete for r in runs)
-            som = _median(r.analysis["somersaults"]["count"] for r in runs)
-            arows.append([task, space, f"{done[space]}/{n}", _fmt(som, "{:.0f}"),
+            got[space] = _median(measure(r.analysis) for r in runs)
+            arows.append([task, space, f"{done[space]}/{n}", f"{_fmt(got[space], '{:.1f}')} {what}",
                           f"{_median(r.stats['trials'] for r in runs):,.0f}",
                           _fmt(_median(r.stats["wall_seconds"] for r in runs)),
                           _fmt(_median(smoothness(r) for r in runs), "{:.3f}")])
-        worse += [f"{task} {s} {done[s]}/{n} < uniform {done['uniform']}/{n}"
-                  for s in SPACES[1:] if done[s] < done["uniform"]]
+        worse += [f"{task} {s}: {done[s]}/{n} complete, median {got[s]:.1f} {what} against uniform's "
+                  f"{done['uniform']}/{n}, {got['uniform']:.1f}"
+                  for s in SPACES[1:] if done[s] < done["uniform"] or got[s] < got["uniform"]]
     out.tables.append(Table(
         "The acrobot: every input space on the paper's tasks",
-        ["task", "space", "plan complete", "median somersaults", "median trials", "median planning s",
+        ["task", "space", "plan complete", "median of what the task is for", "median trials", "median planning s",
          "smoothness rad/stage"],
         arows, "The acrobot's poses are the figure's fold, straight and arch (figures/acrobot.toml)."))
     out.claims.append(Claim(
-        "13", "On the acrobot's tasks the new spaces are no worse than uniform (plans complete on as many seeds)",
+        "13", "On the acrobot's tasks the new spaces are no worse than uniform (as many seeds complete, and as "
+              "many somersaults, cartwheel turns or hops)",
         "; ".join(worse) if worse else f"every space completes as many seeds as uniform on {', '.join(ACROBOT_TASKS)}",
-        not worse, "complete seeds >= uniform's"))
+        not worse, "complete seeds and median measure >= uniform's"))
     return out

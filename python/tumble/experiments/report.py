@@ -143,7 +143,7 @@ def results(ctx: Context, done) -> dict:
     for r in ctx.all_runs():
         a = r.analysis
         runs.append({
-            "task": r.task, "seed": r.seed, "seconds": r.seconds, "status": r.status,
+            "task": r.task, "space": r.space, "seed": r.seed, "seconds": r.seconds, "status": r.status,
             "trials": r.stats["trials"], "steps": r.stats["steps"], "wall_seconds": r.stats["wall_seconds"],
             "pruned": r.stats["pruned"], "travel": a["travel"], "rotation": a["rotation"], "facing": a["facing"],
             "somersaults": {k: a["somersaults"][k] for k in ("count", "back", "forward", "by_turns", "max_rotation")},
@@ -152,6 +152,8 @@ def results(ctx: Context, done) -> dict:
             "cartwheel": {k: v for k, v in (a["cartwheel"] or {}).items()},
             "hops": {k: v for k, v in (a["hops"] or {}).items() if k != "list"},
             "replay": {"identical": r.replay["identical"], "violation": r.replay["violation"]},
+            "gymnastics": {k: v["success"] for k, v in (a.get("gymnastics") or {}).items()
+                           if isinstance(v, dict) and "success" in v} or None,
         })
     claims = [{"section": c.section, "claim": c.claim, "measured": c.measured, "test": c.floor, "holds": c.holds,
                "note": c.note} for c in claims_of(done)]
@@ -172,6 +174,7 @@ def write(ctx: Context, done, command: str, seconds: float) -> dict[str, Path]:
     first = ctx.seeds[0]
     for r in ctx.all_runs():
         if r.seed == first:
-            r.motion.save(motions / f"{r.task}-{r.seconds:g}s-seed{r.seed}.json")
+            space = f"-{r.space}" if r.space else ""
+            r.motion.save(motions / f"{r.task}{space}-{r.seconds:g}s-seed{r.seed}.json")
     paths["motions"] = motions
     return paths

@@ -1,0 +1,92 @@
+"""The planar gymnast (issue 13): its anthropometry, its servos' speed-dependent limits, standing
+still, and its back-tuck task."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tumble
+from tumble.analysis import analyze_samples
+
+STAND = np.array([0.0, -0.002, 0.0, 1.54, 0.0, 0.0, -np.pi, 0.0])
+CROUCH = np.array([1.1, 1.6, -1.4, -np.pi, 0.0])
+EXTEND = np.array([2.3, 0.0, 0.0, -np.pi, 0.0])
+
+
+@pytest.fixture(scope="module")
+def gymnast():
+    return tumble.load_figure("gymnast")
+
+
+def test_a_155_kg_human_of_1_60_m(gymnast):
+    d = gymnast.to_dict()
+    masses = {link["name"]: link["mass"] for link in d["links"]}
+    assert list(masses) == ["foot", "shank", "thigh", "trunk", "upper_arm", "forearm"]
+    assert sum(masses.values()) == pytest.approx(55.0, abs=0.05)
+    # de Leva's (1996) women: the trunk with the head is about half the body, the thighs 30 %
+    assert masses["trunk"] / 55.0 == pytest.approx(0.4925, abs=0.005)
+    assert masses["thigh"] / 55.0 == pytest.approx(0.2956, abs=0.005)
+    assert gymnast.joint_names == ["ankle", "knee", "hip", "shoulder", "elbow"]
+    for p in ("toe", "heel", "pelvis", "head", "hand", "kneecap", "shoulder_pt", "elbow_pt"):
+        assert p in gymnast.point_names
+    assert d["body"] == "trunk"
+    sim = tumble.Simulator("gymnast")
+    m = sim.measure(STAND, np.zeros(8))
+    assert m.points["head"][0, 1] == pytest.approx(1.60, abs=0.02)
+
+
+def test_it_stands_still_on_its_feet(gymnast):
+    sim = tumble.Simulator("gymnast")
+    r = sim.rollout(STAND, np.zeros(8), np.tile(STAND[3:], (2500, 1)))
+    assert r.ok
+    a = analyze_samples(tumble.load_task("gymnast-back-tuck"), r.t, r.q, r.qd, r.contact)
+    g = a["gymnastics"]
+    assert g["standing"]["success"], g["standing"]["reason"]
+    assert not g["back_tuck"]["success"]
+    m = sim.measure(r.q, r.qd)
+    assert m.points["head"][:, 1].min() > 1.5
+
+
+def takeoff_speed(figure) -> float:
+    """Upward speed of the centre of mass when the feet leave the ground in a squat jump."""
+    sim = tumble.Simulator(figure)
+    targets = np.vstack([np.tile(CROUCH, (600, 1)), np.tile(EXTEND, (600, 1))])
+    r = sim.rollout(STAND, np.zeros(8), targets)
+    m = sim.measure(r.q, r.qd)
+    off = np.flatnonzero(~r.contact.any(axis=1) & (np.arange(len(r.t)) > 600))
+    assert off.size, "the jump never left the ground"
+    return float(m.com[off[0], 3])
+
+
+def test_servos_push_less_the_faster_they_turn(tmp_path):
+    # the same jump with the speed dependence removed: a servo's power is then unbounded
+    src = (Path(__file__).resolve().parents[1] / "figures" / "gymnast.toml").read_text()
+    unbounded = "\n".join(line for line in src.splitlines() if not line.startswith("max_speed"))
+    path = tmp_path / "unbounded.toml"
+    path.write_text(unbounded)
+    bounded, free = takeoff_speed("gymnast"), takeoff_speed(str(path))
+    # a strong human's squat jump leaves the ground at 2 to 3 m/s
+    assert 2.0 < bounded < 3.0
+    assert free > bounded + 0.2
+
+
+def test_the_back_tuck_task_draws_from_poses():
+    task = tumble.load_task("gymnast-back-tuck")
+    assert task.space == "poses"
+    names = [name for name, _ in task.poses]
+    for pose in ("stand", "crouch", "tuck", "pike", "layout", "arch", "reach_up", "reach_forward", "takeoff"):
+        assert pose in names
+
+
+def test_a_back_tuck_plan_is_deterministic_and_keeps_within_the_limits():
+    a = tumble.plan("gymnast-back-tuck", seed=3, trials=3000)
+    b = tumble.plan("gymnast-back-tuck", seed=3, trials=3000)
+    assert a.inputs == b.inputs and a.stats["trials"] == b.stats["trials"]
+    from tumble.analysis import analyze
+
+    lim = analyze(a.motion)["limits"]
+    assert all(x["max_excess"] <= 0.05 for x in lim["angles"])
+    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in lim["torques"])
