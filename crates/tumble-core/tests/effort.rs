@@ -92,7 +92,8 @@ fn targets(v: f64) -> Input {
 
 /// Every step of a replay on the gymnast: `|j.torque|` stays within the joint's torque limit
 /// (up to the documented implicit-damping carry-over of a step that starts unsaturated,
-/// `kd |phidot' - phidot|`), and a servo saturated at a step's start applies exactly its limit.
+/// `kd |phidot' - phidot|`), and a servo saturated at a step's start applies its bound: the limit,
+/// or with `max_speed` the limit lowered by the speed, taken at the step's end rate.
 #[test]
 fn a_torque_limited_servo_reads_its_limit_when_saturated_and_never_beyond() {
     let t = gymnast("depth");
@@ -110,9 +111,20 @@ fn a_torque_limited_servo_reads_its_limit_when_saturated_and_never_beyond() {
             let (phi, phid, phid_end) = (r.q[k * nq + joint.coord], r.qd[k * nq + joint.coord], r.qd[(k + 1) * nq + joint.coord]);
             let raw = s.kp * (r.targets[k * nj + j] - phi) - s.kd * phid;
             let tau = r.torque[k * nj + j];
-            if raw.abs() > lim {
+            // the bound falls with the speed while the joint turns the way the servo pushes
+            let (bound, slope) = match s.max_speed {
+                Some(v) if raw * phid > 0.0 => {
+                    let b = lim * (1.0 - phid.abs() / v);
+                    if b > 0.0 { (b, lim / v) } else { (0.0, 0.0) }
+                }
+                _ => (lim, 0.0),
+            };
+            if raw.abs() > bound {
                 saturated += 1;
-                assert_eq!(tau, lim.copysign(raw), "row {k} joint {j}");
+                let applied = bound.copysign(raw) - slope * (phid_end - phid);
+                assert!((tau - applied).abs() < 1e-9, "row {k} joint {j}: {tau} against {applied}");
+                // the same carry-over as kd's: the falling bound is taken at the step's end rate
+                assert!(tau.abs() <= lim + slope * (phid_end - phid).abs() + 1e-9, "row {k} joint {j}: {tau} of {lim}");
             } else {
                 assert!(tau.abs() <= lim + s.kd * (phid_end - phid).abs() + 1e-9, "row {k} joint {j}: {tau} of {lim}");
                 if tau.abs() > lim {

@@ -281,7 +281,7 @@ fn task_figure_and_terrain_files_that_are_not_regular_files_are_refused() {
 fn a_broken_builtin_figure_name_names_the_figure_file() {
     let r = Resolver { figure: Some(("mine.toml".into(), edit(ACROBOT, "mass = 10.0", "mass = -1.0"))), ..Resolver::default() };
     let e = parse_task(FLIP, "task.toml", &r).unwrap_err();
-    assert!(e.to_string().starts_with("mine.toml:24:8: link 'leg': mass must be positive"), "{e}");
+    assert!(e.to_string().starts_with("mine.toml:30:8: link 'leg': mass must be positive"), "{e}");
 }
 
 fn inputs_err(t: &Task, json: &str) -> TumbleError {

@@ -349,7 +349,7 @@ fn limits_reached_report_the_excess_and_the_saturation() {
         }
         row(q, FEET)
     });
-    // and the hip servo asked for 1.0 rad of extension from 0.5 s to 0.6 s: 1500 N m, limit 450
+    // and the hip servo asked for 1.0 rad of extension from 0.5 s to 0.6 s: 1500 N m, limit 600
     for i in 500..600 {
         b.targets[i * 5 + 2] = 1.0;
     }
@@ -362,8 +362,8 @@ fn limits_reached_report_the_excess_and_the_saturation() {
     assert!((knee.time_beyond - 0.2).abs() < 1e-9 && (knee.first.unwrap() - 1.0).abs() < 1e-9);
     let torques = l.torques.as_ref().unwrap();
     let hip = &torques[2];
-    assert_eq!((hip.joint.as_str(), hip.limit), ("hip", 450.0));
-    assert!((hip.max_demand - 1500.0).abs() < 1e-9 && hip.max_torque == 450.0);
+    assert_eq!((hip.joint.as_str(), hip.limit), ("hip", 600.0));
+    assert!((hip.max_demand - 1500.0).abs() < 1e-9 && hip.max_torque == 600.0);
     assert!((hip.time_saturated - 0.1).abs() < 1e-9 && (hip.first.unwrap() - 0.5).abs() < 1e-9);
     // the knee servo pushes back against the over-straightening: 1500 x 0.1 = 150 N m, unsaturated
     let knee_servo = &torques[1];

@@ -140,13 +140,15 @@ pub(super) fn read(
         settings.insert(key.clone(), value);
     }
 
-    // poses: the figure's (its input joints), then the task's
+    // poses: the figure's (its input joints, clipped to the task's ranges: a figure's key poses
+    // are the figure's whole range of motion, a task may narrow it), then the task's (which must
+    // fit: they are the task's own)
     let mut out: Vec<(String, Vec<f64>)> = Vec::new();
     for p in &figure.poses {
         let mut targets = joints.start.clone();
         for &(j, x) in &p.angles {
             if let Some(i) = joints.names.iter().position(|n| *n == figure.joints[j].name) {
-                targets[i] = x;
+                targets[i] = x.clamp(joints.lo[i], joints.hi[i]);
             }
         }
         out.push((p.name.clone(), targets));
@@ -176,18 +178,6 @@ pub(super) fn read(
         let at = entries.get("space").map_or(inputs.span(), |v| v.span());
         if out.len() < 2 {
             return Err(ctx.err(at, format!("inputs.space = \"poses\" blends two poses and needs at least 2 in [poses] (or the figure's), got {}", out.len())));
-        }
-        // a figure's pose must fit the task's ranges too (a task's own were checked above)
-        for (pose, targets) in &out {
-            if let Some(i) = (0..targets.len()).find(|&i| !(joints.lo[i]..=joints.hi[i]).contains(&targets[i])) {
-                return Err(ctx.err(
-                    at,
-                    format!(
-                        "pose '{pose}' (from the figure) sets {} = {}, outside inputs.{} [{}, {}]; give the pose in the task's [poses] to replace it",
-                        joints.names[i], show(targets[i]), joints.names[i], show(joints.lo[i]), show(joints.hi[i])
-                    ),
-                ));
-            }
         }
     }
     Ok((Choice::with_settings(name, Value::Object(settings)), out))

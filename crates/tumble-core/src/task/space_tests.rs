@@ -15,8 +15,16 @@ fn gymnast(inputs: &str, poses: &str) -> String {
     )
 }
 
+/// The built-in gymnast without its key poses, so that a test's poses are the only ones.
+fn bare_gymnast() -> String {
+    let src = builtin::figure("gymnast").unwrap();
+    let start = src.find("\n[poses]\n").expect("the gymnast has poses");
+    let end = start + src[start + 1..].find("\n\n").expect("a blank line after the poses") + 1;
+    format!("{}{}", &src[..start], &src[end..])
+}
+
 fn read(src: &str) -> Result<Task, TumbleError> {
-    parse_task(src, "t.toml", &Resolver::default())
+    parse_task(src, "t.toml", &Resolver { figure: Some(("g.toml".into(), bare_gymnast())), ..Resolver::default() })
 }
 
 /// The error names the line holding `needle` and contains every word.
@@ -73,7 +81,7 @@ fn poses_leave_out_joints_at_their_start_angles_and_override_the_figures() {
     assert_eq!(c.settings["poses"]["half"], json!([1.0, -0.2]));
 
     // a figure's poses, in joint-name terms; the task's of the same name wins
-    let fig = builtin::figure("gymnast").unwrap().to_string()
+    let fig = bare_gymnast()
         + "\n[poses]\npike = { hip = -2.0, elbow = 1.0 }\ntuck = { knee = 2.0, hip = -2.0 }\n";
     let resolver = Resolver { figure: Some(("g.toml".into(), fig)), ..Resolver::default() };
     let src = gymnast("space = \"poses\"", "tuck = { knee = 2.3 }");
@@ -101,25 +109,25 @@ fn a_bad_pose_is_refused_where_it_stands() {
     refused(&gymnast("", "a = { knee = 0.0 }\nb = { elbow = 1.0 }"), "elbow", &["'elbow' is not an input joint", "knee, hip"]);
     refused(&gymnast("", "a = { knee = 2.6 }"), "knee = 2.6", &["poses.a.knee = 2.6 is outside its input range [0, 2.5]"]);
     refused(&gymnast("", "a = { knee = \"pie\" }"), "pie", &["poses.a.knee"]);
-    // a figure's pose outside the task's range, with space = "poses"
-    let fig = builtin::figure("gymnast").unwrap().to_string() + "\n[poses]\ndeep = { knee = 2.55 }\n";
+    // a figure's pose outside the task's range is clipped to it (a task may narrow the range)
+    let fig = bare_gymnast() + "\n[poses]\ndeep = { knee = 2.55 }\n";
     let resolver = Resolver { figure: Some(("g.toml".into(), fig.clone())), ..Resolver::default() };
     let src = gymnast("space = \"poses\"", "a = { knee = 0.0 }");
-    let e = parse_task(&src, "t.toml", &resolver).unwrap_err();
-    assert!(e.message.contains("pose 'deep' (from the figure)") && e.message.contains("knee = 2.55"), "{e}");
+    let t = parse_task(&src, "t.toml", &resolver).unwrap();
+    assert_eq!(t.poses[0], ("deep".to_string(), vec![2.5, -0.2]));
     // the task may replace it
-    let src = gymnast("space = \"poses\"", "a = { knee = 0.0 }\ndeep = { knee = 2.5 }");
-    assert!(parse_task(&src, "t.toml", &resolver).is_ok());
+    let src = gymnast("space = \"poses\"", "a = { knee = 0.0 }\ndeep = { knee = 2.4 }");
+    assert_eq!(parse_task(&src, "t.toml", &resolver).unwrap().poses[0].1, vec![2.4, -0.2]);
     // a figure's pose is checked against the figure
-    let bad = builtin::figure("gymnast").unwrap().to_string() + "\n[poses]\nx = { kne = 1.0 }\n";
+    let bad = bare_gymnast() + "\n[poses]\nx = { kne = 1.0 }\n";
     let e = crate::model::parse_figure(&bad, "g.toml").unwrap_err();
     assert!(e.message.contains("'kne' is not a joint") && e.message.contains("did you mean 'knee'?"), "{e}");
-    let bad = builtin::figure("gymnast").unwrap().to_string() + "\n[poses]\nx = { knee = 3.0 }\n";
+    let bad = bare_gymnast() + "\n[poses]\nx = { knee = 3.0 }\n";
     let e = crate::model::parse_figure(&bad, "g.toml").unwrap_err();
     assert!(e.message.contains("outside the joint's limits"), "{e}");
     // a discrete task has no poses
     let luxo = builtin::task("luxo").unwrap().to_string() + "\n[poses]\na = { a = 1.0 }\n";
-    assert!(read(&luxo).unwrap_err().message.contains("continuous"));
+    assert!(parse_task(&luxo, "t.toml", &Resolver::default()).unwrap_err().message.contains("continuous"));
 }
 
 #[test]
