@@ -96,7 +96,7 @@ def test_a_bad_space_name_gives_a_did_you_mean():
     with pytest.raises(InputError, match="'neck' is not an input joint"):
         tumble.plan("flip", seconds=1, space="local", space_settings={"spread": {"neck": 0.3}})
     with pytest.raises(InputError, match="at least two poses"):
-        tumble.plan("flip", seconds=1, space="poses")
+        tumble.plan("flip", seconds=1, space="poses", space_settings={"poses": {"only": {"waist": 0.0}}})
     with pytest.raises(InputError, match="continuous"):
         tumble.plan("luxo", seconds=1, space="local")
 

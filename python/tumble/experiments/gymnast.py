@@ -56,17 +56,16 @@ def judged(run: Run, key: str) -> bool:
     return bool((g.get(key) or {}).get("success"))
 
 
-def worst_limits(runs: list[Run]) -> tuple[float, float]:
-    """The largest joint-limit excess (rad) and the largest applied torque over its limit (N m)
-    in any of the runs' motions."""
-    excess, over = 0.0, 0.0
+def worst_limits(runs: list[Run]) -> tuple[float, float, int]:
+    """The largest joint-limit excess (rad), the largest servo torque over its limit (N m) in
+    any of the runs' motions, and how many motions break the floor (0.05 rad, no torque over)."""
+    excess, over, bad = 0.0, 0.0, 0
     for r in runs:
         lim = r.analysis.get("limits") or {}
-        for a in lim.get("angles") or []:
-            excess = max(excess, float(a.get("max_excess") or 0.0))
-        for t in lim.get("torques") or []:
-            over = max(over, float(t.get("max_torque") or 0.0) - float(t["limit"]))
-    return excess, over
+        e = max([float(a.get("max_excess") or 0.0) for a in lim.get("angles") or []], default=0.0)
+        o = max([float(t.get("max_torque") or 0.0) - float(t["limit"]) for t in lim.get("torques") or []], default=0.0)
+        excess, over, bad = max(excess, e), max(over, o), bad + (e > 0.05 or o > 1e-9)
+    return excess, over, bad
 
 
 def _median(values) -> float:
@@ -121,11 +120,12 @@ def gymnast(ctx: Context) -> Outcome:
     for task in MISSING_TASKS:
         out.claims.append(Claim("13", f"{task} is judged successful in at least 8 of 10 seeds",
                                 f"0/{n}: not built yet (no such task)", False, ">= 8 of 10 seeds"))
-    excess, over = worst_limits(every)
+    excess, over, bad = worst_limits(every)
     out.claims.append(Claim(
         "13", "No joint limit is exceeded by more than 0.05 rad and no servo torque exceeds its limit, in any "
               "planned gymnast motion",
-        f"largest excess {excess:.3f} rad; largest torque over its limit {over:.3g} N m ({len(every)} motions)",
+        f"{bad}/{len(every)} motions past the floor; largest excess {excess:.3f} rad, largest torque over its "
+        f"limit {max(over, 0.0):.3g} N m",
         excess <= 0.05 and over <= 1e-9, "<= 0.05 rad, no torque over its limit"))
 
     arows = []
