@@ -90,3 +90,26 @@ def test_a_back_tuck_plan_is_deterministic_and_keeps_within_the_limits():
     lim = analyze(a.motion)["limits"]
     assert all(x["max_excess"] <= 0.05 for x in lim["angles"])
     assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in lim["torques"])
+
+
+def test_a_prune_clause_reads_how_far_a_joint_is_past_its_limits(tmp_path):
+    # the knee's limits are [0, 2.6]: started 0.1 rad over-straightened, j.beyond reads 0.1
+    def task(knee: float):
+        path = tmp_path / f"knee{knee}.toml"
+        path.write_text(f"""
+name = "knee-beyond"
+figure = "gymnast"
+score = "depth"
+duration = 0.2
+[start]
+q = [0.0, 0.5, 0.0, 1.54, {knee}, 0.0, "-pi", 0.0]
+[search]
+stage = 0.1
+[inputs]
+hip = [-0.1, 0.1]
+[prune]
+over = "knee.beyond > 0.05 or hip.beyond > 0"
+""")
+        return tumble.plan(str(path), seed=1, trials=50)
+    assert task(-0.1).infeasible is not None
+    assert task(-0.03).infeasible is None

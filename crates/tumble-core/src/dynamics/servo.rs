@@ -25,14 +25,7 @@ fn torque_bound(lim: f64, max_speed: Option<f64>, tau: f64, phid: f64) -> (f64, 
 /// (the torque limit, lowered with the speed when the joint has a `max_speed`).
 #[inline(always)]
 pub fn servo_torque(s: &Servo, target: f64, phi: f64, phid: f64) -> f64 {
-    let tau = s.kp * (target - phi) - s.kd * phid;
-    match s.torque_limit {
-        Some(lim) => {
-            let (b, _) = torque_bound(lim, s.max_speed, tau, phid);
-            tau.clamp(-b, b)
-        }
-        None => tau,
-    }
+    servo_torque_damping(s, target, phi, phid).0
 }
 
 /// Servo torque, N m, and its damping for the implicit step, N m s/rad: `-d tau / d phidot`,

@@ -8,6 +8,7 @@
 use rand::RngExt;
 use serde::Deserialize;
 
+use super::local::continuous_box;
 use super::sampler::{NodeRng, NodeView, Sampler};
 use super::{own_settings, ControlSpace, Input, SearchError};
 
@@ -28,17 +29,8 @@ impl UniformBox {
     pub const NAME: &'static str = "uniform";
 
     pub fn new(space: &ControlSpace) -> Result<Self, SearchError> {
-        space.validate()?;
-        match space {
-            ControlSpace::Continuous { lo, hi } => Ok(UniformBox {
-                lo: lo.clone(),
-                hi: hi.clone(),
-            }),
-            ControlSpace::Discrete { .. } => Err(SearchError::Settings(format!(
-                "sampler {:?} needs a continuous control space, not primitives",
-                Self::NAME
-            ))),
-        }
+        let (lo, hi) = continuous_box(space, Self::NAME)?;
+        Ok(UniformBox { lo, hi })
     }
 
     /// The registry's factory: no settings.

@@ -5,7 +5,8 @@
 //! (counter-clockwise, kg m^2/s); `KE` and `PE`, kinetic and gravitational potential energy
 //! (J); each generalized coordinate by name (`x`, `y`, `theta` and the joint names, m or rad)
 //! and its rate with `.v` (`theta.v`, `waist.v`); each joint's commanded servo target with
-//! `.target`; `depth` (stages from the start) and `t` (s).
+//! `.target`; how far each joint is past its limits with `.beyond` (rad, 0 within them or for a
+//! joint without limits); `depth` (stages from the start) and `t` (s).
 //!
 //! The terrain: `p.ground`, the height of the terrain below point p (m), `p.clearance =
 //! p.y - p.ground`, negative exactly when p is in contact (the contact rule is y < height(x)),
@@ -78,6 +79,7 @@ enum Source {
     Coord(usize),
     Rate(usize),
     Target(usize),
+    Beyond(usize),
     Depth,
     Time,
     Torque(usize),
@@ -109,6 +111,7 @@ impl Source {
             Source::Coord(_)
                 | Source::Rate(_)
                 | Source::Target(_)
+                | Source::Beyond(_)
                 | Source::Depth
                 | Source::Time
                 | Source::TerrainStart
@@ -326,6 +329,7 @@ impl Vars {
         }
         for (j, joint) in fig.joints.iter().enumerate() {
             add(format!("{}.target", joint.name), Source::Target(j), Ty::Num);
+            add(format!("{}.beyond", joint.name), Source::Beyond(j), Ty::Num);
             add(format!("{}.dtarget", joint.name), Source::Dtarget(j), Ty::Num);
             add(format!("{}.torque", joint.name), Source::Torque(j), Ty::Num);
             add(format!("{}.power", joint.name), Source::Power(j), Ty::Num);
@@ -390,6 +394,11 @@ impl Vars {
                 Source::Coord(k) => state.q[k],
                 Source::Rate(k) => state.qd[k],
                 Source::Target(j) => targets[j],
+                Source::Beyond(j) => {
+                    let joint = &fig.joints[j];
+                    let phi = state.q[joint.coord];
+                    joint.limits.map_or(0.0, |(lo, hi)| (lo - phi).max(phi - hi).max(0.0))
+                }
                 Source::Depth => ctx.depth as f64,
                 Source::Time => state.t,
                 Source::TerrainStart => terrain.points[0][0],
