@@ -111,6 +111,28 @@ def test_bench_reports_rates_and_ratios_as_json():
     assert plan["python_callables"]["slowdown"] > 1
 
 
+def test_bench_measures_the_prune_clauses_on_the_same_steps():
+    r = run("bench", "--quick", "--only", "clauses", "--json")
+    assert r.returncode == 0, r.stderr
+    runs = json.loads(r.stdout)["clauses"]["runs"]
+    assert [x["task"] for x in runs] == ["flip", "luxo-gaps", "hop"]
+    for x in runs:
+        assert x["steps"] > 0 and x["with_clauses"] > 0 and x["without_clauses"] > 0
+        assert x["ratio"] == pytest.approx(x["with_clauses"] / x["without_clauses"])
+
+
+def test_clause_cost_refuses_inputs_that_are_not_a_plan_of_the_task():
+    from tumble import _core
+
+    tk = tumble.load_task("flip")
+    # the waist held at its limit folds the acrobot onto its head: a clause holds
+    with pytest.raises(tumble.InputError, match="pruned by clause"):
+        _core.clause_cost(tk, json.dumps([{"targets": [2.5]}] * 20), 1)
+    p = tumble.plan(tk, seconds=2.0, seed=1)
+    c = _core.clause_cost(tk, json.dumps(p.inputs), 2)
+    assert c["steps"] == 2000 and c["repeat"] == 2
+
+
 def test_bench_text_names_each_benchmark():
     r = run("bench", "--quick", "--only", "luxo")
     assert r.returncode == 0, r.stderr

@@ -9,7 +9,10 @@ and `benches/bench_plan.py` are the same programs with more options.
   outside stage simulation (search overhead), and what Python callables cost against
   expressions;
 - ``luxo``: the whole-window search across the built-in Luxo courses with and without branch and
-  bound: trials, the share saved, and trials per second.
+  bound: trials, the share saved, and trials per second;
+- ``clauses``: what checking the prune clauses at every step costs: the flip, luxo-gaps and hop
+  plans' stages run again through the search's stage runner with and without their clauses;
+  steps per second of each and the ratio.
 
 The rollout scenario (both simulators): the acrobot (two 10 kg, 1 m links, centres of mass at
 0.5 m, I = 0.8333 kg m^2 about them) standing on flat ground at theta = pi/2 + 0.05, its waist
@@ -32,6 +35,7 @@ import time
 import numpy as np
 
 import tumble
+from tumble import _core
 
 KP, KD = 200.0, 20.0
 DT = 0.001
@@ -261,12 +265,41 @@ def luxo_text(out: dict) -> str:
     ])
 
 
+#: tasks whose prune clauses the clause benchmark measures, and the motion planned for each (s)
+CLAUSE_TASKS = {"flip": 10.0, "luxo-gaps": 30.0, "hop": 10.0}
+
+
+def clauses(repeat: int = 50, seed: int = 1) -> dict:
+    """What checking the prune clauses at every step costs: each task is planned (seed `seed`),
+    then the plan's stages run again through the search's own stage runner with the task's
+    clauses and without them, `repeat` times each, alternating (fastest pass of each). The
+    ratio is the share of the clause-free step rate kept with the clauses."""
+    if repeat < 1:
+        raise tumble.InputError("repeat must be positive")
+    rows = []
+    for name, seconds in CLAUSE_TASKS.items():
+        tk = tumble.load_task(name)
+        p = tumble.plan(tk, seconds=seconds, seed=seed, trials=500_000)
+        c = _core.clause_cost(tk, json.dumps(p.inputs), repeat)
+        rows.append({"task": name, "stages": len(p.inputs), "clauses": len(tk.prune), **c})
+    return {"seed": seed, "repeat": repeat, "runs": rows}
+
+
+def clauses_text(out: dict) -> str:
+    lines = [f"prune clauses checked at every step, a plan's stages run again ({out['repeat']} passes each, fastest):"]
+    for r in out["runs"]:
+        lines.append(f"  {r['task']:<10} {r['clauses']} clauses: {r['with_clauses'] / 1e6:6.2f} M steps/s with them, "
+                     f"{r['without_clauses'] / 1e6:6.2f} M without: {100 * r['ratio']:.0f}%  ({r['steps']:,} steps a pass)")
+    return "\n".join(lines)
+
+
 #: name -> (run(quick) -> dict, text(dict) -> str)
 BENCHES = {
     "rollout": (lambda quick: rollout(200_000 if quick else 2_000_000, 50_000 if quick else None, 3 if quick else 5),
                 rollout_text),
     "plan": (lambda quick: plan("flip", 5.0 if quick else 30.0, 2 if quick else 5), plan_text),
     "luxo": (lambda quick: luxo(1 if quick else 3), luxo_text),
+    "clauses": (lambda quick: clauses(5 if quick else 50), clauses_text),
 }
 
 
@@ -287,10 +320,10 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="how fast tumble simulates and plans: medians and ratios (MuJoCo if installed)",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--only", action="append", choices=list(BENCHES),
-                   help="one benchmark (repeatable): rollout, plan or luxo; default all")
+                   help="one benchmark (repeatable): rollout, plan, luxo or clauses; default all")
     p.add_argument("--quick", action="store_true", help="smaller runs (seconds), for a look")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=cmd_bench)
 
 
-__all__ = ["rollout", "plan", "luxo", "BENCHES", "MJCF"]
+__all__ = ["rollout", "plan", "luxo", "clauses", "BENCHES", "MJCF"]

@@ -198,3 +198,41 @@ fn rollout_records_the_states_that_step_goes_through() {
     }
     assert_eq!(st, st2);
 }
+
+/// `digest_steps` with link frames handed to every step: the frames of the state being stepped
+/// (as an observation measures them), of the state before it (stale), or none at all.
+fn digest_steps_with_frames(s: &mut Simulator, steps: usize, integrator_frames: &str) -> String {
+    use tumble_core::dynamics::Kinematics;
+    let fig = s.figure().clone();
+    let mut kin = Kinematics::new(&fig);
+    let targets = schedule(steps);
+    let mut st = start(s);
+    let mut h = Sha256::new();
+    hash_state(&mut h, &st);
+    for (k, tg) in targets.iter().enumerate() {
+        let frames = match integrator_frames {
+            "current" => {
+                kin.update_positions(&fig, &st.q);
+                Some(&kin)
+            }
+            // the last step's state: never the one stepped, so never used
+            "stale" => Some(&kin),
+            _ => None,
+        };
+        s.step_with_frames(&mut st, std::slice::from_ref(tg), frames).unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
+        if integrator_frames == "stale" {
+            kin.update_positions(&fig, &st.q);
+            kin.angle.iter_mut().for_each(|a| *a = f64::from_bits(a.to_bits() ^ 1));
+        }
+        hash_state(&mut h, &st);
+    }
+    hex(h.finalize())
+}
+
+#[test]
+fn frames_handed_to_a_step_change_no_bit() {
+    for frames in ["current", "stale", "none"] {
+        check(&format!("rough, {frames} frames"), digest_steps_with_frames(&mut simulator(rough(), Integrator::Euler), STEPS, frames), GOLDEN_TERRAIN);
+    }
+    check("flat rk4, current frames", digest_steps_with_frames(&mut simulator(Terrain::flat(0.0), Integrator::Rk4), 5_000, "current"), GOLDEN_FLAT_RK4);
+}

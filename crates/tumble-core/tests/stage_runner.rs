@@ -58,3 +58,30 @@ fn a_toy_engine_plans_through_the_same_seam() {
     assert!(result.stats.steps > 0);
     assert_eq!(search.problem().engine().steps, result.stats.steps);
 }
+
+/// `Simulator::rollout` (a row of targets per step, no clauses, the Python `rollout`) steps
+/// with the same kernel as the stage runner: rolling a replay's targets from the task's start
+/// gives the replay's states and contact flags bit for bit.
+#[test]
+fn a_rollout_of_a_plans_targets_is_its_replay() {
+    use tumble_core::dynamics::Simulator;
+    for name in ["flip", "hop", "luxo-gaps", "gymnast-back-tuck"] {
+        let t = task(name);
+        let opts = PlanOptions { seconds: 2.0, seed: 2, trials: Some(20_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
+        let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut Control::new()).unwrap();
+        assert!(!r.inputs.is_empty(), "{name}");
+        let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
+        assert!(rep.fault.is_none(), "{name}");
+        let mut sim = Simulator::new(t.figure.clone(), t.terrain.clone(), t.params).unwrap();
+        sim.set_gains(t.kp, t.kd);
+        let mut s = sim.state(&t.q0, &t.qd0).unwrap();
+        let nj = t.figure.joints.len();
+        let steps = rep.t.len() - 1;
+        let ro = sim.rollout(&mut s, &rep.targets[..steps * nj]);
+        assert!(ro.fault.is_none(), "{name}");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&ro.q), bits(&rep.q), "{name}: q");
+        assert_eq!(bits(&ro.qd), bits(&rep.qd), "{name}: qd");
+        assert_eq!(ro.contact, rep.contact, "{name}: contact");
+    }
+}

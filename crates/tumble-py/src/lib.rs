@@ -938,6 +938,25 @@ fn replay<'py>(
     Ok(d)
 }
 
+/// What a task's prune clauses cost: a plan's inputs (JSON) run again through the search's
+/// stage runner `repeat` times with the task's clauses and as many times without (fastest of
+/// each). Returns a dict: steps (one pass), repeat, with_clauses and without_clauses (steps
+/// per second), ratio. Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (task, inputs, repeat=20, file="<inputs>"))]
+fn clause_cost<'py>(py: Python<'py>, task: &PyTask, inputs: &str, repeat: usize, file: &str) -> PyResult<Bound<'py, PyDict>> {
+    let t = &task.inner;
+    let inputs = inputs_from_json(t, inputs, file)?;
+    let c = py.detach(|| guard(|| task::clause_cost(t, &inputs, repeat)))?.map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("steps", c.steps)?;
+    d.set_item("repeat", c.repeat)?;
+    d.set_item("with_clauses", c.with_clauses)?;
+    d.set_item("without_clauses", c.without_clauses)?;
+    d.set_item("ratio", c.ratio())?;
+    Ok(d)
+}
+
 /// (name, TOML source) pairs of the built-in figures, terrains and tasks.
 #[pyfunction]
 fn builtins(kind: &str) -> PyResult<Vec<(&'static str, &'static str)>> {
@@ -968,6 +987,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(replay, m)?)?;
+    m.add_function(wrap_pyfunction!(clause_cost, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(_force_internal_error, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

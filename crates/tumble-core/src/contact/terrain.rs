@@ -63,6 +63,51 @@ pub struct Terrain {
     flat: Option<f64>,
     /// the angle from +x of each segment, points[k] to points[k + 1], rad (libm's atan2)
     slopes: Vec<f64>,
+    /// where to look for the segment below x: equal cells over the vertices' x range
+    index: SegmentIndex,
+}
+
+/// Equal cells over [x0, x0 + cells / inv): `first[c]`, the number of vertices with x at or left
+/// of cell c's left edge (as computed here), so that the segment below an x in cell c is among
+/// the vertices `first[c] ..= first[c + 1]`. Only a place to start: `Terrain::segment_at`
+/// checks what it finds against the vertices and falls back to a search of them all, so the
+/// index changes no result, however x rounds at a cell's edge.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct SegmentIndex {
+    x0: f64,
+    inv: f64,
+    first: Vec<u32>,
+}
+
+impl SegmentIndex {
+    fn new(points: &[V2]) -> SegmentIndex {
+        let n = points.len();
+        let (x0, x1) = (points[0][0], points[n - 1][0]);
+        if n < 8 || !(x1 > x0) {
+            // a binary search of a few vertices is as quick
+            return SegmentIndex::default();
+        }
+        let cells = n;
+        let inv = cells as f64 / (x1 - x0);
+        let first = (0..=cells)
+            .map(|c| {
+                let edge = x0 + c as f64 / inv;
+                points.partition_point(|v| v[0] <= edge) as u32
+            })
+            .collect();
+        SegmentIndex { x0, inv, first }
+    }
+
+    /// Vertices `lo..hi` among which the first with vx > x lies, if the index knows.
+    #[inline(always)]
+    fn window(&self, x: f64) -> Option<(usize, usize)> {
+        if self.first.len() < 2 {
+            return None;
+        }
+        let c = ((x - self.x0) * self.inv) as usize;
+        let c = c.min(self.first.len() - 2);
+        Some((self.first[c] as usize, self.first[c + 1] as usize + 1))
+    }
 }
 
 impl Default for Terrain {
@@ -154,6 +199,7 @@ impl Terrain {
             source: String::new(),
             flat: Some(y),
             slopes: Vec::new(),
+            index: SegmentIndex::default(),
         }
     }
 
@@ -170,7 +216,9 @@ impl Terrain {
     fn new_checked(name: &str, points: Vec<V2>, ground: Ground) -> Terrain {
         let flat = if points.iter().all(|p| p[1] == points[0][1]) { Some(points[0][1]) } else { None };
         let slopes = points.windows(2).map(|w| libm::atan2(w[1][1] - w[0][1], w[1][0] - w[0][0])).collect();
+        let index = SegmentIndex::new(&points);
         Terrain {
+            index,
             name: name.to_string(),
             description: String::new(),
             points,
@@ -232,7 +280,17 @@ impl Terrain {
         if !(x > p[0][0] && x < p[n - 1][0]) {
             return None;
         }
-        // the first vertex with vx > x: 1 ..= n - 1, as p[0].x < x < p[n - 1].x
+        // the first vertex with vx > x: 1 ..= n - 1, as p[0].x < x < p[n - 1].x; the index
+        // gives a window to look in, whose answer is kept only if the vertices confirm it
+        if let Some((lo, hi)) = self.index.window(x) {
+            let hi = hi.min(n);
+            if lo < hi {
+                let i = lo + p[lo..hi].partition_point(|v| v[0] <= x);
+                if i >= 1 && i < n && p[i - 1][0] <= x && p[i][0] > x {
+                    return Some(i - 1);
+                }
+            }
+        }
         Some(p.partition_point(|v| v[0] <= x) - 1)
     }
 
@@ -348,6 +406,35 @@ mod tests {
 
     fn step() -> Terrain {
         Terrain::from_points("step", vec![[0.0, 0.0], [1.0, 0.0], [1.0, 0.5], [3.0, 0.5]], Ground::default()).unwrap()
+    }
+
+    #[test]
+    fn the_segment_index_finds_what_a_search_of_every_vertex_finds() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for case in 0..40 {
+            // uneven spacing, walls (two vertices at one x), long flat stretches
+            let mut x = 0.0;
+            let mut pts = vec![];
+            for k in 0..(8 + case * 7) {
+                let wall = k > 0 && rng.random::<f64>() < 0.15 && pts.last().map_or(true, |p: &V2| p[0] != x);
+                if !wall {
+                    x += if rng.random::<f64>() < 0.2 { 5.0 * rng.random::<f64>() } else { 0.01 + 0.3 * rng.random::<f64>() };
+                }
+                pts.push([x, rng.random::<f64>() - 0.5]);
+            }
+            let t = Terrain::from_points("t", pts.clone(), Ground::default()).unwrap();
+            let (a, b) = (pts[0][0], pts[pts.len() - 1][0]);
+            let mut queries: Vec<f64> = (0..2000).map(|_| a - 1.0 + (b - a + 2.0) * rng.random::<f64>()).collect();
+            // every vertex's x, and the floats either side of it
+            for p in &pts {
+                queries.extend([p[0], f64::from_bits(p[0].to_bits() + 1), f64::from_bits(p[0].to_bits().saturating_sub(1))]);
+            }
+            for x in queries {
+                let want = if x > a && x < b { Some(pts.partition_point(|v| v[0] <= x) - 1) } else { None };
+                assert_eq!(t.segment_at(x), want, "case {case} at x = {x}");
+            }
+        }
     }
 
     #[test]

@@ -40,7 +40,7 @@
 //! form when it is 1 x 1 or 2 x 2 (Cramer's rule: one division), else by the square-root-free
 //! Cholesky factorization S = G D G^T through the reciprocals of D.
 
-use super::kinematics::{cross, perp, rot};
+use super::kinematics::{cross, perp, rot, Kinematics};
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::simulator::{Integrator, Params, Rollout};
 use super::state::{Fault, State};
@@ -173,6 +173,10 @@ pub(super) struct Ctx<'a> {
     pub servos: &'a [Servo],
     pub terrain: &'a Terrain,
     pub gravity: f64,
+    /// link frames measured at some state (an observation's): where a link angle is bit for
+    /// bit the one a force evaluation needs, its sine and cosine are taken from here rather
+    /// than computed again (the same function of the same bits, so the same values)
+    pub frames: Option<&'a Kinematics>,
 }
 
 /// Link frames of one (q, qdot): the quantities of `Kinematics` that the dynamics read (by the
@@ -192,7 +196,7 @@ struct Kin<const L: usize> {
 
 impl<const L: usize> Kin<L> {
     #[inline(always)]
-    fn new<const N: usize, const C: bool>(plan: &Plan, q: &[f64; N], qd: &[f64; N]) -> Self {
+    fn new<const N: usize, const C: bool>(plan: &Plan, q: &[f64; N], qd: &[f64; N], frames: Option<&Kinematics>) -> Self {
         let th = N - L;
         // every link angle first, so that the sines and cosines are independent of each other
         let mut angle = [0.0; L];
@@ -200,10 +204,17 @@ impl<const L: usize> Kin<L> {
         for i in 1..L {
             angle[i] = angle[plan.parent::<C>(i)] + q[th + i];
         }
-        let sc = super::trig::sin_cos_lanes(angle);
         let mut cs = [[1.0, 0.0]; L];
-        for i in 0..L {
-            cs[i] = [sc[i].1, sc[i].0];
+        match frames {
+            Some(f) if f.angle.len() == L && (0..L).all(|i| f.angle[i].to_bits() == angle[i].to_bits()) => {
+                cs.copy_from_slice(&f.cs);
+            }
+            _ => {
+                let sc = super::trig::sin_cos_lanes(angle);
+                for i in 0..L {
+                    cs[i] = [sc[i].1, sc[i].0];
+                }
+            }
         }
         let mut k = Kin {
             cs,
@@ -262,7 +273,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     let free = N == L + 2;
     let th = N - L;
     let plan = cx.plan;
-    let kin = Kin::<L>::new::<N, C>(plan, q, qd);
+    let kin = Kin::<L>::new::<N, C>(plan, q, qd, cx.frames);
 
     // the generalized forces Q - h of the servos, joint limits, gravity and velocity terms
     // (t: x and y of a free root, r: the rotational coordinates, r[k] turning link k)

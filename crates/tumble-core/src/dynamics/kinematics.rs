@@ -85,6 +85,30 @@ impl Kinematics {
         }
     }
 
+    /// Recompute the links' angles, frames, origins and their velocities for (q, qdot): what
+    /// point positions and velocities need (centres of mass and bias terms are left stale).
+    /// The same arithmetic as `update` for what it computes.
+    #[inline]
+    pub fn update_velocities(&mut self, fig: &Figure, q: &[f64], qd: &[f64]) {
+        let th = fig.theta_index();
+        let (o0, v0) = match fig.root {
+            Root::Free => ([q[0], q[1]], [qd[0], qd[1]]),
+            Root::Pinned { at } => (at, [0.0, 0.0]),
+        };
+        self.set_frame(0, q[th], o0);
+        self.omega[0] = qd[th];
+        self.origin_vel[0] = v0;
+        for j in &fig.joints {
+            let p = j.parent;
+            let r = rot(self.cs[p], j.at_parent);
+            let wp = self.omega[p];
+            let o = [self.origin[p][0] + r[0], self.origin[p][1] + r[1]];
+            self.origin_vel[j.child] = [self.origin_vel[p][0] - wp * r[1], self.origin_vel[p][1] + wp * r[0]];
+            self.omega[j.child] = wp + qd[j.coord];
+            self.set_frame(j.child, self.angle[p] + q[j.coord], o);
+        }
+    }
+
     /// Recompute only the links' angles, frames and origins for q: what point positions need
     /// (velocities, centres of mass and bias terms are left stale).
     #[inline]

@@ -129,6 +129,7 @@ impl Model {
             servos: &self.servos,
             terrain: &self.terrain,
             gravity: self.params.gravity,
+            frames: None,
         }
     }
 }
@@ -273,8 +274,17 @@ impl Simulator {
     /// state is left part-way and must be discarded.
     #[inline]
     pub fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
+        self.step_with_frames(s, targets, None)
+    }
+
+    /// `step`, told of link frames already measured at some state (`frames`, an observation's
+    /// kinematics): where its link angles are bit for bit those of `s`, the step takes their
+    /// sines and cosines from there instead of computing them again. The same state results,
+    /// bit for bit, whatever `frames` holds.
+    #[inline]
+    pub fn step_with_frames(&mut self, s: &mut State, targets: &[f64], frames: Option<&Kinematics>) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
-            let cx = self.model.ctx(plan);
+            let cx = Ctx { frames, ..self.model.ctx(plan) };
             let params = &self.model.params;
             return sized!(plan, step_state(&cx, params, s, targets), self.step_general(s, targets));
         }

@@ -87,7 +87,8 @@ impl Engine for NativeEngine<'_> {
                 *r = s.qd[j.coord];
             }
         }
-        self.sim.step(s, targets)?;
+        // the observation of `s` (after the last step) measured its link frames: reuse them
+        self.sim.step_with_frames(s, targets, Some(&self.kin))?;
         self.guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
         if self.track_servos {
             self.observe_servos(s, targets);

@@ -3,6 +3,7 @@
 //! optionally a goal that ends the plan and a bound for branch and bound.
 //! Parsed and type-checked once (`file.rs`), then searched (`problem.rs`).
 
+mod clause_cost;
 pub mod expr;
 mod file;
 mod inputs;
@@ -16,6 +17,7 @@ mod vars;
 
 pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
+pub use clause_cost::{clause_cost, ClauseCost};
 pub use inputs::parse_inputs;
 pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
 pub use vars::{Context, Needs, StageServos, StageStart, Vars};

@@ -91,6 +91,12 @@ enum Source {
 }
 
 impl Source {
+    /// Whether the source reads a point's velocity (the links' frames and velocities, no
+    /// centre of mass).
+    fn point_velocity(self) -> bool {
+        matches!(self, Source::PointVx(_) | Source::PointVy(_))
+    }
+
     /// Whether the source reads the links' positions only (no velocities, no centre of mass).
     fn positions_only(self) -> bool {
         matches!(
@@ -249,7 +255,9 @@ pub struct Needs {
     ids: Vec<usize>,
     /// some variable reads the links' positions
     kinematics: bool,
-    /// some variable reads velocities, the centre of mass, momentum or energy
+    /// some variable reads points' velocities (and none the centre of mass, momentum or energy)
+    velocities: bool,
+    /// some variable reads the centre of mass, momentum or energy
     motion: bool,
     /// some variable reads the servos' torques over the stage (`StageServos`)
     servos: bool,
@@ -280,6 +288,7 @@ impl Needs {
         Needs {
             ids,
             kinematics: self.kinematics || other.kinematics,
+            velocities: self.velocities || other.velocities,
             motion: self.motion || other.motion,
             servos: self.servos || other.servos,
             dtarget: self.dtarget || other.dtarget,
@@ -371,10 +380,14 @@ impl Vars {
         v.sort_unstable();
         v.dedup();
         let kinematics = v.iter().any(|&i| self.sources[i].needs_kinematics());
-        let motion = v.iter().any(|&i| self.sources[i].needs_kinematics() && !self.sources[i].positions_only());
+        let motion = v.iter().any(|&i| {
+            let s = self.sources[i];
+            s.needs_kinematics() && !s.positions_only() && !s.point_velocity()
+        });
+        let velocities = v.iter().any(|&i| self.sources[i].point_velocity());
         let servos = v.iter().any(|&i| self.sources[i].reads_servos());
         let dtarget = v.iter().any(|&i| matches!(self.sources[i], Source::Dtarget(_)));
-        Needs { ids: v, kinematics, motion, servos, dtarget }
+        Needs { ids: v, kinematics, velocities, motion, servos, dtarget }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
@@ -382,12 +395,18 @@ impl Vars {
     pub fn fill(&self, needs: &Needs, fig: &Figure, ctx: &Context<'_>, kin: &mut Kinematics, state: &State, targets: &[f64], out: &mut [f64]) {
         if needs.motion {
             kin.update(fig, &state.q, &state.qd);
+        } else if needs.velocities {
+            kin.update_velocities(fig, &state.q, &state.qd);
         } else if needs.kinematics {
             kin.update_positions(fig, &state.q);
         }
         let k = &*kin;
         let terrain = ctx.terrain;
         let mut com: Option<([f64; 2], [f64; 2])> = None;
+        // a point's variables have consecutive ids: its position (and the ground below it) is
+        // computed once for all of them
+        let mut last: (usize, [f64; 2]) = (usize::MAX, [0.0; 2]);
+        let mut ground: (usize, f64) = (usize::MAX, 0.0);
         for &i in &needs.ids {
             let s = self.sources[i];
             out[i] = match s {
@@ -413,16 +432,28 @@ impl Vars {
                 Source::StageEffort => ctx.servos.map_or(0.0, |sv| sv.effort),
                 Source::Dtarget(j) => ctx.servos.map_or(0.0, |sv| targets[j] - sv.start_targets[j]),
                 _ => {
-                    let at = |p: usize| k.point(fig.points[p].link, fig.points[p].at_local);
+                    let mut at = |p: usize| {
+                        if last.0 != p {
+                            let pt = &fig.points[p];
+                            last = (p, k.point(pt.link, pt.at_local));
+                        }
+                        last.1
+                    };
+                    let mut below = |p: usize, x: f64| {
+                        if ground.0 != p {
+                            ground = (p, terrain.height(x));
+                        }
+                        ground.1
+                    };
                     match s {
                         Source::PointX(p) => at(p)[0],
                         Source::PointY(p) => at(p)[1],
                         Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
                         Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
-                        Source::PointGround(p) => terrain.height(at(p)[0]),
+                        Source::PointGround(p) => below(p, at(p)[0]),
                         Source::PointClearance(p) => {
                             let a = at(p);
-                            a[1] - terrain.height(a[0])
+                            a[1] - below(p, a[0])
                         }
                         Source::PointSlope(p) => terrain.slope(at(p)[0]),
                         Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
