@@ -120,6 +120,8 @@ def line_col(text, needle):
         ("duration = 3.0", "duraton = 3.0", "duraton", "unknown field"),
         # a figure that does not exist
         ('figure = "acrobot"', 'figure = "acrobat"', '"acrobat"', "no built-in figure"),
+        # a default budget of no trials
+        ("stage = 0.2", "stage = 0.2\ntrials = 0  # none", "0  # none", "at least 1"),
     ],
 )
 def test_a_broken_task_is_refused_with_file_line_and_column(tmp_path, old, new, needle, words):
@@ -135,6 +137,22 @@ def test_a_broken_task_is_refused_with_file_line_and_column(tmp_path, old, new, 
     if needle not in ("[-2.5, 2.5]", "[0.0, 0.0]", "duraton", '"acrobat"', "0.2005"):
         assert msg.startswith(f"{p}:{line}:{col}:"), msg
     assert words in msg, msg
+
+
+def test_a_task_can_carry_the_budget_of_a_plan_that_names_none(tmp_path):
+    p = write(tmp_path, GOOD.replace("stage = 0.2", "stage = 0.2\ntrials = 700"))
+    tk = tumble.load_task(p)
+    assert tk.trials == 700 and tumble.load_task("flip").trials is None
+    # a 60 s flip needs far more than 700 trials: the task's budget ends it
+    plan = tumble.plan(tk, seconds=60.0, seed=1)
+    assert plan.status == "budget_exhausted" and plan.stats["trials"] == 700 and plan.stats["limit"] == "trials"
+    assert plan.motion.meta["plan"]["trials_budget"] == 700
+    # the caller's budget replaces it
+    assert tumble.plan(tk, seconds=60.0, seed=1, trials=300).stats["trials"] == 300
+    # a caller's time limit alone replaces it too
+    timed = tumble.plan(tk, seconds=3000.0, seed=1, time_limit=0.2)
+    assert timed.stats["limit"] == "seconds" and timed.stats["trials"] > 700
+    assert tumble.load_task("gymnast-back-tuck").trials == 300_000
 
 
 def test_an_unknown_task_name_lists_the_builtins():

@@ -124,6 +124,7 @@ class Task:
     qd0: list[float]
     stage: float
     depth_max: int
+    trials: int | None
     commit: str
     planner: str
     space: str

@@ -205,7 +205,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("task", help="a built-in task name (see `tumble tasks`) or a task .toml file")
     p.add_argument("--seconds", type=positive, default=None, help="motion length to plan, s (default: the task's)")
     p.add_argument("--seed", type=seed, default=0, help=f"random seed, 0 to {U64_MAX} (default 0)")
-    p.add_argument("--trials", type=trials, default=None, help="trial budget")
+    p.add_argument("--trials", type=trials, default=None,
+                   help="trial budget (default: the task's [search] trials, if it names one and no --time-limit is given)")
     p.add_argument("--time-limit", type=positive, default=None, help="wall-clock budget, s")
     p.add_argument("--max-nodes", type=whole_at_least_1, default=MAX_NODES,
                    help=f"most nodes alive in the search tree at once, a memory bound (default {MAX_NODES:,})")

@@ -141,7 +141,9 @@ def plan(
         seconds: motion length to plan, s (default: the task's ``duration``).
         seed: the random seed; a plan is a pure function of (task, seed, trials).
         trials: a trial budget; ``time_limit``: a wall-clock budget, s. Either ends the plan
-            early with status ``"budget_exhausted"`` and the best partial motion.
+            early with status ``"budget_exhausted"`` and the best partial motion. With
+            neither, the task's own budget holds (``[search] trials``, ``Task.trials``), if it
+            has one.
         trace: record every trial (for the viewer's ghost branches).
         progress: True for a progress bar on stderr, or a callable given a dict (trials,
             best_depth, target_depth, committed, live_nodes, elapsed) about every 0.1 s;
@@ -238,7 +240,8 @@ def plan(
             "sampler": r["planner"]["sampler"],
             "seed": seed,
             "seconds": secs,
-            "trials_budget": trials,
+            # the budget in force: the caller's, or the task's when the caller named none
+            "trials_budget": trials if trials is not None or time_limit is not None else tk.trials,
             "time_limit": time_limit,
             "max_nodes": max_nodes,
             "status": status,

@@ -565,6 +565,12 @@ impl PyTask {
     fn depth_max(&self) -> u32 {
         self.inner.depth_max
     }
+    /// The trial budget of a plan that names neither trials nor a time limit (`[search]
+    /// trials`), or None: such a plan runs until it completes or reaches the live-node limit.
+    #[getter]
+    fn trials(&self) -> Option<u64> {
+        self.inner.trials
+    }
     #[getter]
     fn v_retry(&self) -> f64 {
         self.inner.v_retry

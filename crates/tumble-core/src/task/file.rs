@@ -214,6 +214,7 @@ struct SearchFile {
     bound: Option<Spanned<String>>,
     commit: Option<Spanned<String>>,
     planner: Option<Spanned<String>>,
+    trials: Option<Spanned<u64>>,
 }
 
 #[derive(Deserialize)]
@@ -380,6 +381,11 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         }
         Some(v) => *v.get_ref(),
         None => 20,
+    };
+    let trials = match &f.search.trials {
+        Some(v) if *v.get_ref() == 0 => return Err(ctx.err(v.span(), "search.trials must be at least 1")),
+        Some(v) => Some(*v.get_ref()),
+        None => None,
     };
     let v_retry = match &f.search.v_retry {
         Some(v) if v.get_ref().is_finite() => *v.get_ref(),
@@ -608,6 +614,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         stage,
         depth_max,
         v_retry,
+        trials,
         duration,
         control,
         space,

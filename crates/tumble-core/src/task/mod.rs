@@ -82,6 +82,9 @@ pub struct Task {
     pub stage: f64,
     pub depth_max: u32,
     pub v_retry: f64,
+    /// the trial budget of a plan that names no budget of its own (`[search] trials`): a task
+    /// that may not be solved ends in bounded time by default
+    pub trials: Option<u64>,
     /// the motion length planned by default, s
     pub duration: f64,
     pub control: Control,

@@ -307,7 +307,12 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
     let settings = Settings {
         target_depth: task.stages_for(opts.seconds),
         seed: opts.seed,
-        budget: Budget { max_trials: opts.trials, max_seconds: opts.time_limit, max_live_nodes: opts.max_nodes },
+        // the task's default budget holds when the caller names neither trials nor a time limit
+        budget: Budget {
+            max_trials: if opts.trials.is_none() && opts.time_limit.is_none() { task.trials } else { opts.trials },
+            max_seconds: opts.time_limit,
+            max_live_nodes: opts.max_nodes,
+        },
         trace: opts.trace,
     };
     let name = opts.planner.clone().unwrap_or_else(|| task.planner.clone());
