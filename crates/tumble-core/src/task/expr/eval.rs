@@ -256,6 +256,11 @@ impl Program {
 
     #[inline]
     pub(crate) fn run(&self, vars: &[f64]) -> f64 {
+        // the commonest clause, `p.y < 0.2`, without the interpreter's set-up (the same
+        // arithmetic as its VarConst instruction)
+        if let [Instr::VarConst(op, i, c)] = *self.code {
+            return op.apply(load(vars, i, &mut NoTrace), c);
+        }
         self.run_traced(vars, &mut NoTrace)
     }
 
