@@ -113,3 +113,23 @@ over = "knee.beyond > 0.05 or hip.beyond > 0"
         return tumble.plan(str(path), seed=1, trials=50)
     assert task(-0.1).infeasible is not None
     assert task(-0.03).infeasible is None
+
+
+def test_the_kip_up_starts_lying_still_with_the_hands_off_the_floor():
+    tk = tumble.load_task("gymnast-kip-up")
+    sim = tumble.Simulator("gymnast")
+    q0 = np.asarray(tk.q0)
+    r = sim.rollout(q0, np.zeros(len(q0)), np.tile(q0[3:], (1000, 1)))
+    down = {n for n, c in zip(tk.figure.contact_names, r.contact[-1]) if c}
+    assert {"pelvis", "back", "head"} <= down and not down & {"hand", "elbow_pt", "kneecap"}
+    # it stays where it lies
+    assert np.abs(r.q[-1] - q0).max() < 0.02 and np.abs(r.qd[-1]).max() < 1e-3
+
+
+def test_a_kip_up_plan_gets_up_without_the_hands():
+    # one seed (a plan is a pure function of task, seed and budget); the rate over seeds is in
+    # docs/gymnast.md (tumble reproduce --only gymnast)
+    p = tumble.plan("gymnast-kip-up", seed=1)
+    k = tumble.analyze(p.motion)["gymnastics"]["kip_up"]
+    assert p.status == "complete" and k["success"], k["reason"]
+    assert k["starts_lying"] and k["hand_contact"] is None and k["standing"] >= 1.0

@@ -25,10 +25,11 @@ SPACES = ("uniform", "local", "poses", "adaptive")
 #: gymnast task -> (the analysis judgment that decides success, full length s, quick length s)
 GYMNAST_TASKS = {
     "gymnast-back-tuck": ("back_tuck", 3.2, 3.2),
+    "gymnast-kip-up": ("kip_up", 3.6, 3.6),
 }
 
 #: Gymnast tasks issue 13 asks for that are not built yet (reported as missing, not hidden).
-MISSING_TASKS = ("gymnast-back-handspring", "gymnast-kip-up", "gymnast-flips")
+MISSING_TASKS = ("gymnast-back-handspring", "gymnast-flips")
 
 #: acrobot task -> (full length s, quick length s, what the task is for, read from the analysis)
 ACROBOT_TASKS = {
