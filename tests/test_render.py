@@ -445,3 +445,24 @@ def test_a_figure_that_cannot_touch_the_ground_is_drawn_without_it(write_toml, t
     pin = rgb_at(img, *lay.to_pixel(0, 0.0, 0.0))
     assert np.abs(pin - np.array([107, 90, 72])).max() < 40, "the pivot is marked"
     assert player.player_data(m, ghosts=0)["terrain"] is None
+
+
+def test_the_gymnast_is_drawn_with_a_head_and_the_others_without():
+    from tumble.render.scene import HEAD, cosmetic_head
+
+    g = tumble.plan("gymnast-kip-up", seed=1, trials=200)
+    sc = Scene.of(g.motion)
+    assert sc.head is not None and sc.head.shape == (len(g.motion.t), 3)
+    d = g.motion.figure.to_dict()
+    trunk = next(link for link in d["links"] if link["name"] == "trunk")
+    r = HEAD * trunk["length"]
+    assert np.allclose(sc.head[:, 2], r)
+    # the circle sits just inside the top of the head: its centre is r from the point `head`
+    top = g.motion.point("head")
+    assert np.allclose(np.hypot(*(sc.head[:, :2] - top).T), r, atol=1e-9)
+    for name in ("flip", "luxo-gaps"):
+        m = tumble.plan(name, seconds=0.4, seed=1).motion
+        assert cosmetic_head(Skeleton.from_figure(m.figure), m.figure, m.q) is None
+    # the player carries it for its canvas, and none for Luxo
+    assert len(player.player_data(g.motion)["head"]) == 3 * len(g.motion.t)
+    assert player.player_data(m)["head"] is None

@@ -178,6 +178,11 @@ class _Painter:
             d.line([pa, pb], fill=col, width=lw)
             for p in (pa, pb):
                 d.ellipse([p[0] - lw / 2, p[1] - lw / 2, p[0] + lw / 2, p[1] + lw / 2], fill=col)
+        if sc.head is not None:
+            cx, cy, rh = sc.head[f]
+            (u, v), (u2, _) = px(cx, cy), px(cx + rh, cy)
+            r = abs(u2 - u)
+            d.ellipse([u - r, v - r, u + r, v + r], fill=rgb("sky"), outline=col, width=3 * SS)
         for i, n in enumerate(sc.skeleton.contact_nodes):
             if sc.contact.shape[1] and sc.contact[f, i]:
                 u, v = px(*nodes[n])

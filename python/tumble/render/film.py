@@ -169,6 +169,10 @@ def _draw_pose(ax, scene: Scene, frame: int, color: str, lw_px: float, z: float,
     if scene.foot is not None and segments is None:
         heel, toe = scene.foot[frame]
         ax.plot([heel[0], toe[0]], [heel[1], toe[1]], color=color, lw=_px(lw_px), solid_capstyle="round", zorder=z)
+    if scene.head is not None and segments is None:
+        cx, cy, r = scene.head[frame]
+        Circle = require("matplotlib.patches", purpose="drawing").Circle
+        ax.add_patch(Circle((cx, cy), r, facecolor=PALETTE["sky"], edgecolor=color, lw=_px(lw_px * 0.75), zorder=z + 0.005))
     if joints:
         used = sorted({n for seg in segs for n in seg})
         ax.scatter(nodes[used, 0], nodes[used, 1], s=_px(lw_px * 1.6) ** 2, color=color, zorder=z + 0.01, lw=0)

@@ -220,6 +220,13 @@
       ctx.strokeStyle = COLOR.figure; ctx.lineWidth = 4; ctx.lineCap = "round";
       ctx.beginPath(); ctx.moveTo(ua, va); ctx.lineTo(ub, vb); ctx.stroke();
     }
+    if (D.head) {  // the cosmetic head: centre and radius per frame
+      const i = 3 * f;
+      const [hu, hv] = toCanvas(D.head[i], D.head[i + 1]), [hu2] = toCanvas(D.head[i] + D.head[i + 2], D.head[i + 1]);
+      ctx.beginPath(); ctx.arc(hu, hv, Math.abs(hu2 - hu), 0, 2 * Math.PI);
+      ctx.fillStyle = COLOR.sky; ctx.fill();
+      ctx.strokeStyle = COLOR.figure; ctx.lineWidth = 3; ctx.stroke();
+    }
     ctx.fillStyle = COLOR.figure;
     for (let k = 0; k < N; k++) {
       const [u, v] = toCanvas(...node(f, k));

@@ -109,6 +109,7 @@ def player_data(motion, *, ghosts: int = 12) -> dict:
         "com": _r(scene.com),
         "contact": scene.contact.astype(int).ravel().tolist(),
         "foot": _r(scene.foot) if scene.foot is not None else None,
+        "head": _r(scene.head) if scene.head is not None else None,
         "inputs": {
             "names": list(input_joints),
             "targets": [_r(motion.targets[:, joints.index(j)]) for j in input_joints],

@@ -209,6 +209,33 @@ def cosmetic_foot(sk: Skeleton, q) -> np.ndarray | None:
     return np.stack([heel, toe], axis=1)
 
 
+#: Radius of the cosmetic head, a share of the body link's length (the gymnast's trunk carries
+#: the head and neck: de Leva's head is about an eighth of that length in radius).
+HEAD = 0.125
+
+
+def cosmetic_head(sk: Skeleton, figure, q) -> np.ndarray | None:
+    """A circle for the head, per frame (frames, 3: centre x, y and radius), when the figure's body
+    link (the figure key ``body``) carries a named point ``head`` on its axis, as the gymnast's
+    trunk does: the circle of radius ``HEAD`` x the link's length just inside the link's end at
+    that point. Cosmetic, like the foot: what touches the ground is the point ``head``. None for
+    other figures (the acrobot's and Luxo's body links carry no head)."""
+    d = figure.to_dict() if hasattr(figure, "to_dict") else figure
+    names = [link["name"] for link in d["links"]]
+    if d.get("body") not in names:
+        return None
+    body = names.index(d["body"])
+    head = next((p for p in d["points"] if p["name"] == "head" and p["link"] == body), None)
+    if head is None or abs(head["at"][1]) > 1e-12 or not head["at"][0] > 0:
+        return None
+    r = HEAD * float(d["links"][body]["length"])
+    origin, angle = sk.link_frames(q)
+    a = angle[:, body]
+    along = float(head["at"][0]) - r
+    centre = origin[:, body] + along * np.stack([np.cos(a), np.sin(a)], axis=1)
+    return np.column_stack([centre, np.full(len(a), r)])
+
+
 def terrain_outline(terrain, x0: float, x1: float) -> np.ndarray:
     """The terrain's surface over [x0, x1] as a polyline (n, 2): the vertices inside the window
     and the surface heights at its two ends (walls keep both of their vertices)."""
@@ -270,6 +297,7 @@ class Scene:
     terrain: object
     foot: np.ndarray | None = None  # (frames, 2, 2): the cosmetic foot's heel and toe, m
     stage_starts: tuple[float, ...] = ()  # s: when each planned stage began
+    head: np.ndarray | None = None  # (frames, 3): the cosmetic head's centre and radius, m
 
     @classmethod
     def of(cls, motion) -> "Scene":
@@ -277,7 +305,7 @@ class Scene:
         contact = np.asarray(motion.contact, dtype=bool).reshape(len(motion.t), -1)
         starts = tuple(float(x) for x in (motion.meta or {}).get("stage_starts", ()))
         return cls(motion.name, np.asarray(motion.t), sk, sk.nodes_at(motion.q), motion.point("com"), contact,
-                   motion.terrain, cosmetic_foot(sk, motion.q), starts)
+                   motion.terrain, cosmetic_foot(sk, motion.q), starts, cosmetic_head(sk, motion.figure, motion.q))
 
     @property
     def grounded(self) -> bool:
