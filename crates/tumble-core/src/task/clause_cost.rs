@@ -1,17 +1,17 @@
 //! What checking the prune clauses at every step costs: a plan's stages run again through the
 //! search's own stage runner, once with the task's clauses and once without, timed.
 //!
-//! Both runs make the same steps (a planned path survives every clause), the same engine
+//! Each stage is expanded as the search expands a node (`TaskProblem::expand`). Both runs
+//! make the same steps (a planned path survives every clause), the same engine
 //! observations for the score and the same end-of-stage checks; they differ only in the
 //! per-step observation and evaluation of the clauses. `tumble bench --only clauses` reports
 //! the ratio of the two step rates.
 
-use super::problem::{phases, Evaluator, ExprEvaluator};
+use super::problem::{Evaluator, ExprEvaluator, TaskProblem};
 use super::vars::Needs;
 use super::Task;
-use crate::engine::{run_stage, Engine, NativeEngine, Quiet, Scratch, StageEnd};
 use crate::error::TumbleError;
-use crate::search::Input;
+use crate::search::{Expansion, Input, Problem};
 use std::time::Instant;
 
 /// The task's expressions with no prune clauses.
@@ -73,35 +73,29 @@ impl ClauseCost {
     }
 }
 
-/// One pass: every stage of `inputs` from the last one's end; the steps made, and the seconds.
+/// One pass: every stage of `inputs` from the last one's end, each expanded as the search
+/// expands a node; the steps made, and the seconds.
 #[inline(never)]
-fn pass<E: Evaluator>(task: &Task, eval: &mut E, inputs: &[Input]) -> Result<(u64, f64), TumbleError> {
-    let hold = task.hold_targets();
-    let stages: Vec<_> = inputs
-        .iter()
-        .enumerate()
-        .map(|(i, input)| phases(task, &hold, input).map_err(|m| TumbleError::input(format!("input {i}: {m}"))))
-        .collect::<Result<_, _>>()?;
-    let mut engine = NativeEngine::new(task)?;
-    let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
-    engine.track(&needs, false);
-    let mut scratch = Scratch { vals: vec![0.0; task.vars.len()] };
-    let mut s = engine.start(&task.q0, &task.qd0)?;
+fn pass<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<(u64, f64), TumbleError> {
+    let mut problem = TaskProblem::new(task, eval)?;
+    let Expansion::Survived { state: mut s, .. } = problem.start() else {
+        return Err(TumbleError::input("the task's start is pruned or fails: no stage to run"));
+    };
     let mut steps = 0u64;
     let t0 = Instant::now();
-    for (i, st) in stages.iter().enumerate() {
-        match run_stage(&mut engine, eval, &s, st, i as u32 + 1, true, &mut scratch, &mut Quiet) {
-            StageEnd::Survived { state, steps: n, .. } => {
+    for (i, input) in inputs.iter().enumerate() {
+        match problem.expand(&s, input, i as u32 + 1) {
+            Expansion::Survived { state, steps: n, .. } => {
                 steps += n;
                 s = state;
             }
-            StageEnd::Pruned { clause, steps: n } => {
+            Expansion::Pruned { clause, steps: n } => {
                 return Err(TumbleError::input(format!(
                     "stage {i} is pruned by clause '{}' after {n} steps: not a plan of this task",
                     task.prune[clause].name
                 )))
             }
-            StageEnd::Failed { fault, steps: n } => return Err(TumbleError::input(format!("stage {i} failed after {n} steps: {fault}"))),
+            Expansion::Failed { steps: n } => return Err(TumbleError::input(format!("stage {i} failed after {n} steps"))),
         }
     }
     Ok((steps, t0.elapsed().as_secs_f64()))

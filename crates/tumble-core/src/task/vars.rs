@@ -403,10 +403,8 @@ impl Vars {
         let k = &*kin;
         let terrain = ctx.terrain;
         let mut com: Option<([f64; 2], [f64; 2])> = None;
-        // a point's variables have consecutive ids: its position (and the ground below it) is
-        // computed once for all of them
+        // a point's variables have consecutive ids: its position is computed once for all of them
         let mut last: (usize, [f64; 2]) = (usize::MAX, [0.0; 2]);
-        let mut ground: (usize, f64) = (usize::MAX, 0.0);
         for &i in &needs.ids {
             let s = self.sources[i];
             out[i] = match s {
@@ -439,21 +437,15 @@ impl Vars {
                         }
                         last.1
                     };
-                    let mut below = |p: usize, x: f64| {
-                        if ground.0 != p {
-                            ground = (p, terrain.height(x));
-                        }
-                        ground.1
-                    };
                     match s {
                         Source::PointX(p) => at(p)[0],
                         Source::PointY(p) => at(p)[1],
                         Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
                         Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
-                        Source::PointGround(p) => below(p, at(p)[0]),
+                        Source::PointGround(p) => terrain.height(at(p)[0]),
                         Source::PointClearance(p) => {
                             let a = at(p);
-                            a[1] - below(p, a[0])
+                            a[1] - terrain.height(a[0])
                         }
                         Source::PointSlope(p) => terrain.slope(at(p)[0]),
                         Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
