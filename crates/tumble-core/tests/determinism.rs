@@ -21,7 +21,7 @@ mod common;
 
 use common::figure;
 use sha2::{Digest, Sha256};
-use tumble_core::contact::{Ground, Terrain};
+use tumble_core::contact::{Below, Ground, Terrain};
 use tumble_core::dynamics::{Integrator, Params, Simulator, State};
 
 const STEPS: usize = 20_000;
@@ -199,30 +199,47 @@ fn rollout_records_the_states_that_step_goes_through() {
     assert_eq!(st, st2);
 }
 
-/// `digest_steps` with link frames handed to every step: the frames of the state being stepped
-/// (as an observation measures them), of the state before it (stale), or none at all.
-fn digest_steps_with_frames(s: &mut Simulator, steps: usize, integrator_frames: &str) -> String {
+/// `digest_steps` with what an observation measured handed to every step: the link frames and
+/// terrain heights below the points of the state being stepped, those of the state before it
+/// (stale), nothing at all, or (`"false heights"`) the current points' x with heights 1 mm off.
+fn digest_steps_measured(s: &mut Simulator, steps: usize, measured: &str) -> String {
     use tumble_core::dynamics::Kinematics;
     let fig = s.figure().clone();
+    let terrain = s.terrain().clone();
     let mut kin = Kinematics::new(&fig);
+    let mut ground = vec![Below::default(); fig.points.len()];
+    let measure = |kin: &mut Kinematics, ground: &mut Vec<Below>, st: &State, off: f64| {
+        kin.update_positions(&fig, &st.q);
+        for (g, p) in ground.iter_mut().zip(&fig.points) {
+            let at = kin.point(p.link, p.at_local);
+            *g = terrain.height_near(at[0], g);
+            assert_eq!(g.height.to_bits(), terrain.height(at[0]).to_bits());
+            g.height += off;
+        }
+    };
     let targets = schedule(steps);
     let mut st = start(s);
     let mut h = Sha256::new();
     hash_state(&mut h, &st);
     for (k, tg) in targets.iter().enumerate() {
-        let frames = match integrator_frames {
+        let (frames, heights) = match measured {
             "current" => {
-                kin.update_positions(&fig, &st.q);
-                Some(&kin)
+                measure(&mut kin, &mut ground, &st, 0.0);
+                (Some(&kin), Some(&ground[..]))
+            }
+            "false heights" => {
+                measure(&mut kin, &mut ground, &st, 1e-3);
+                (Some(&kin), Some(&ground[..]))
             }
             // the last step's state: never the one stepped, so never used
-            "stale" => Some(&kin),
-            _ => None,
+            "stale" => (Some(&kin), Some(&ground[..])),
+            _ => (None, None),
         };
-        s.step_with_frames(&mut st, std::slice::from_ref(tg), frames).unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
-        if integrator_frames == "stale" {
-            kin.update_positions(&fig, &st.q);
+        s.step_measured(&mut st, std::slice::from_ref(tg), frames, heights).unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
+        if measured == "stale" {
+            measure(&mut kin, &mut ground, &st, 0.0);
             kin.angle.iter_mut().for_each(|a| *a = f64::from_bits(a.to_bits() ^ 1));
+            ground.iter_mut().for_each(|g| g.x = f64::from_bits(g.x.to_bits() ^ 1));
         }
         hash_state(&mut h, &st);
     }
@@ -230,9 +247,11 @@ fn digest_steps_with_frames(s: &mut Simulator, steps: usize, integrator_frames: 
 }
 
 #[test]
-fn frames_handed_to_a_step_change_no_bit() {
-    for frames in ["current", "stale", "none"] {
-        check(&format!("rough, {frames} frames"), digest_steps_with_frames(&mut simulator(rough(), Integrator::Euler), STEPS, frames), GOLDEN_TERRAIN);
+fn what_an_observation_measured_changes_no_bit_of_a_step() {
+    for measured in ["current", "stale", "none"] {
+        check(&format!("rough, {measured} measurements"), digest_steps_measured(&mut simulator(rough(), Integrator::Euler), STEPS, measured), GOLDEN_TERRAIN);
     }
-    check("flat rk4, current frames", digest_steps_with_frames(&mut simulator(Terrain::flat(0.0), Integrator::Rk4), 5_000, "current"), GOLDEN_FLAT_RK4);
+    check("flat rk4, current frames", digest_steps_measured(&mut simulator(Terrain::flat(0.0), Integrator::Rk4), 5_000, "current"), GOLDEN_FLAT_RK4);
+    // the heights handed over are the ones the contact test uses: heights 1 mm off move the run
+    assert_ne!(digest_steps_measured(&mut simulator(rough(), Integrator::Euler), STEPS, "false heights"), GOLDEN_TERRAIN);
 }

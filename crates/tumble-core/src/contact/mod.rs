@@ -3,7 +3,7 @@
 
 mod terrain;
 
-pub use terrain::{Ground, Penetration, Terrain, MAX_TERRAIN_COORD, MAX_TERRAIN_POINTS};
+pub use terrain::{Below, Ground, Penetration, Terrain, MAX_TERRAIN_COORD, MAX_TERRAIN_POINTS};
 
 use crate::model::V2;
 

@@ -45,6 +45,22 @@ pub struct Penetration {
     pub normal: V2,
 }
 
+/// The terrain below a point, as last looked up: the point's x, the height there and the
+/// segment it lies over (where the next lookup for the same point starts: a point moves
+/// little from one step to the next). `Below::default()` knows nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Below {
+    pub x: f64,
+    pub height: f64,
+    segment: usize,
+}
+
+impl Default for Below {
+    fn default() -> Self {
+        Below { x: f64::NAN, height: f64::NAN, segment: 0 }
+    }
+}
+
 /// Most vertices a terrain may have.
 pub const MAX_TERRAIN_POINTS: usize = 100_000;
 
@@ -315,6 +331,26 @@ impl Terrain {
         }
     }
 
+    /// `height(x)`, bit for bit, starting from where the last lookup for the same point found
+    /// the segment below it (`last`); the lookup's own result, for the next one.
+    #[inline]
+    pub fn height_near(&self, x: f64, last: &Below) -> Below {
+        let p = &self.points;
+        let n = p.len();
+        let k = last.segment;
+        // the segment `segment_at` would find: the last vertex at or left of x, strictly
+        // inside the profile's x range
+        if self.flat.is_none() && k + 1 < n && p[k][0] <= x && x < p[k + 1][0] && x > p[0][0] && x < p[n - 1][0] {
+            let (a, b) = (p[k], p[k + 1]);
+            return Below { x, height: a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]), segment: k };
+        }
+        let segment = match (self.flat, x.is_nan()) {
+            (None, false) => self.segment_at(x).unwrap_or(k),
+            _ => k,
+        };
+        Below { x, height: self.height(x), segment }
+    }
+
     /// The angle from +x of the ground below x (rad): the segment's, precomputed; 0 beyond the
     /// ends, where the ground is level; at a wall's x, that of the segment right of the wall.
     /// For a NaN x, NaN on a profile and 0 on level ground.
@@ -346,13 +382,20 @@ impl Terrain {
         if let Some(y0) = self.flat {
             return if pt[1] < y0 { Some(Penetration { depth: y0 - pt[1], normal: [0.0, 1.0] }) } else { None };
         }
-        self.penetration_of_profile(pt)
+        self.penetration_of_profile(pt, self.height(pt[0]))
     }
 
-    /// `penetration` on a profile that is not level.
+    /// `penetration` of a point on a profile that is not level, given `h = height(pt.x)` (as
+    /// measured already by the caller); the same answer as `penetration(pt)`.
+    #[inline(always)]
+    pub fn penetration_below(&self, pt: V2, h: f64) -> Option<Penetration> {
+        debug_assert!(self.flat.is_none());
+        self.penetration_of_profile(pt, h)
+    }
+
+    /// `penetration` on a profile that is not level, `h` the height below the point.
     #[inline(never)]
-    fn penetration_of_profile(&self, pt: V2) -> Option<Penetration> {
-        let h = self.height(pt[0]);
+    fn penetration_of_profile(&self, pt: V2, h: f64) -> Option<Penetration> {
         // above or on the surface, or NaN anywhere: no contact
         if pt[1].is_nan() || h.is_nan() || pt[1] >= h {
             return None;
@@ -430,11 +473,22 @@ mod tests {
             for p in &pts {
                 queries.extend([p[0], f64::from_bits(p[0].to_bits() + 1), f64::from_bits(p[0].to_bits().saturating_sub(1))]);
             }
+            // a lookup from where the last one ended (a point moving along), or from nowhere
+            let mut last = Below::default();
             for x in queries {
                 let want = if x > a && x < b { Some(pts.partition_point(|v| v[0] <= x) - 1) } else { None };
                 assert_eq!(t.segment_at(x), want, "case {case} at x = {x}");
+                for from in [last, Below::default()] {
+                    let near = t.height_near(x, &from);
+                    assert_eq!((near.x.to_bits(), near.height.to_bits()), (x.to_bits(), t.height(x).to_bits()), "case {case} at x = {x}");
+                }
+                let step = x + 0.02 * (rng.random::<f64>() - 0.5);
+                last = t.height_near(step, &t.height_near(x, &last));
+                assert_eq!(last.height.to_bits(), t.height(step).to_bits(), "case {case} at x = {step}");
             }
         }
+        let flat = Terrain::flat(0.3);
+        assert_eq!(flat.height_near(2.0, &Below::default()).height, 0.3);
     }
 
     #[test]

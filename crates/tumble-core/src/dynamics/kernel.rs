@@ -44,7 +44,7 @@ use super::kinematics::{cross, perp, rot, Kinematics};
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::simulator::{Integrator, Params, Rollout};
 use super::state::{Fault, State};
-use crate::contact::{contact_force, contact_force_level, Anchor, Terrain};
+use crate::contact::{contact_force, contact_force_level, Anchor, Below, Terrain};
 use crate::model::{Figure, Root, Servo, V2};
 
 /// The largest figure the kernel handles, in generalized coordinates.
@@ -70,9 +70,9 @@ pub(super) struct Plan {
     ibar: [[f64; MAX_Q]; MAX_Q],
     /// free root: 1 / total mass
     inv_mass: f64,
-    /// the contact points (index in the figure's contact order, position on the link), sorted
-    /// by link, and the range of them on each link
-    contacts: Vec<(usize, V2)>,
+    /// the contact points (index in the figure's contact order, position on the link, index
+    /// among the figure's named points), sorted by link, and the range of them on each link
+    contacts: Vec<(usize, V2, usize)>,
     contacts_of: [(usize, usize); MAX_Q],
 }
 
@@ -103,11 +103,17 @@ impl Plan {
             contacts: Vec::new(),
             contacts_of: [(0, 0); MAX_Q],
         };
-        let points: Vec<(usize, usize, V2)> =
-            fig.points.iter().filter(|pt| pt.contact).enumerate().map(|(c, pt)| (pt.link, c, pt.at_local)).collect();
+        let points: Vec<(usize, usize, V2, usize)> = fig
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, pt)| pt.contact)
+            .enumerate()
+            .map(|(c, (k, pt))| (pt.link, c, pt.at_local, k))
+            .collect();
         for i in 0..nl {
             let from = p.contacts.len();
-            p.contacts.extend(points.iter().filter(|pt| pt.0 == i).map(|pt| (pt.1, pt.2)));
+            p.contacts.extend(points.iter().filter(|pt| pt.0 == i).map(|pt| (pt.1, pt.2, pt.3)));
             p.contacts_of[i] = (from, p.contacts.len());
         }
         p.anc[0] = 1;
@@ -177,6 +183,10 @@ pub(super) struct Ctx<'a> {
     /// bit the one a force evaluation needs, its sine and cosine are taken from here rather
     /// than computed again (the same function of the same bits, so the same values)
     pub frames: Option<&'a Kinematics>,
+    /// per named point, an x and the terrain's height there as some observation measured
+    /// them: a contact point whose x is bit for bit that one takes the height from here rather
+    /// than looking it up again (the same function of the same bits)
+    pub ground: Option<&'a [Below]>,
 }
 
 /// Link frames of one (q, qdot): the quantities of `Kinematics` that the dynamics read (by the
@@ -343,7 +353,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     let level = cx.terrain.level();
     for link in 0..L {
         let (from, to) = plan.contacts_of[link];
-        for &(c, local) in &plan.contacts[from..to] {
+        for &(c, local, point) in &plan.contacts[from..to] {
             let r = rot(kin.cs[link], local);
             let p = [kin.origin[link][0] + r[0], kin.origin[link][1] + r[1]];
             let anchor = &mut anchors[c];
@@ -356,7 +366,11 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
                 let v = [kin.origin_vel[link][0] - w * r[1], kin.origin_vel[link][1] + w * r[0]];
                 contact_force_level(&cx.terrain.ground, depth, p, v, anchor, update)
             } else {
-                let pen = cx.terrain.penetration(p);
+                let known = cx.ground.map(|g| g[point]).filter(|g| g.x.to_bits() == p[0].to_bits());
+                let pen = match known {
+                    Some(g) => cx.terrain.penetration_below(p, g.height),
+                    None => cx.terrain.penetration(p),
+                };
                 if pen.is_none() && !anchor.active {
                     continue;
                 }

@@ -5,7 +5,7 @@ use super::kernel::{self, Ctx, Plan};
 use super::kinematics::Kinematics;
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::state::{Fault, State};
-use crate::contact::{contact_force, Anchor, Terrain};
+use crate::contact::{contact_force, Anchor, Below, Terrain};
 use crate::error::TumbleError;
 use crate::model::{Figure, Servo, V2};
 
@@ -130,6 +130,7 @@ impl Model {
             terrain: &self.terrain,
             gravity: self.params.gravity,
             frames: None,
+            ground: None,
         }
     }
 }
@@ -274,17 +275,19 @@ impl Simulator {
     /// state is left part-way and must be discarded.
     #[inline]
     pub fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
-        self.step_with_frames(s, targets, None)
+        self.step_measured(s, targets, None, None)
     }
 
-    /// `step`, told of link frames already measured at some state (`frames`, an observation's
-    /// kinematics): where its link angles are bit for bit those of `s`, the step takes their
-    /// sines and cosines from there instead of computing them again. The same state results,
-    /// bit for bit, whatever `frames` holds.
+    /// `step`, told of what an observation already measured at some state: its link frames
+    /// (`frames`, where a link angle is bit for bit one of `s`, the step takes its sine and
+    /// cosine from there) and, per named point, an x and the terrain's height there
+    /// (`ground`, where a contact point's x is bit for bit that one, the step takes the height
+    /// from there). The same state results, bit for bit, whatever they hold.
     #[inline]
-    pub fn step_with_frames(&mut self, s: &mut State, targets: &[f64], frames: Option<&Kinematics>) -> Result<(), Fault> {
+    pub fn step_measured(&mut self, s: &mut State, targets: &[f64], frames: Option<&Kinematics>, ground: Option<&[Below]>) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
-            let cx = Ctx { frames, ..self.model.ctx(plan) };
+            let ground = ground.filter(|g| g.len() == self.model.figure.points.len());
+            let cx = Ctx { frames, ground, ..self.model.ctx(plan) };
             let params = &self.model.params;
             return sized!(plan, step_state(&cx, params, s, targets), self.step_general(s, targets));
         }

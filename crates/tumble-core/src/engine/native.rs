@@ -3,8 +3,9 @@
 
 use super::{Engine, Moment};
 use crate::dynamics::{EnergyGuard, Fault, Kinematics, Params, Simulator, State};
+use crate::contact::Below;
 use crate::error::TumbleError;
-use crate::task::{Context, Needs, StageServos, StageStart, Task};
+use crate::task::{Context, Needs, StageServos, StageStart, Task, Vars};
 
 /// A task's figure on its terrain, simulated by tumble's own engine.
 pub struct NativeEngine<'t> {
@@ -12,6 +13,9 @@ pub struct NativeEngine<'t> {
     sim: Simulator,
     /// kinematics for the observations, apart from the stepping's own
     kin: Kinematics,
+    /// per named point, the last x an observation looked the terrain's height up at, and the
+    /// height (the step from the observed state reads them for its contact test)
+    ground: Vec<Below>,
     /// the current stage's start
     stage: StageStart,
     guard: EnergyGuard,
@@ -40,6 +44,7 @@ impl<'t> NativeEngine<'t> {
         Ok(NativeEngine {
             task,
             kin: Kinematics::new(&task.figure),
+            ground: vec![Below::default(); task.figure.points.len()],
             stage: StageStart::default(),
             guard: EnergyGuard::default(),
             torque: vec![0.0; nj],
@@ -87,8 +92,9 @@ impl Engine for NativeEngine<'_> {
                 *r = s.qd[j.coord];
             }
         }
-        // the observation of `s` (after the last step) measured its link frames: reuse them
-        self.sim.step_with_frames(s, targets, Some(&self.kin))?;
+        // the observation of `s` (after the last step) measured its link frames and the
+        // terrain's height below its points: the step reuses them
+        self.sim.step_measured(s, targets, Some(&self.kin), Some(&self.ground))?;
         self.guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
         if self.track_servos {
             self.observe_servos(s, targets);
@@ -137,6 +143,8 @@ impl Engine for NativeEngine<'_> {
             last: moment.last,
             servos: moment.in_stage.then_some(&self.servos),
         };
-        self.task.vars.fill(needs, &self.task.figure, &ctx, &mut self.kin, s, targets, out);
+        let fig = &self.task.figure;
+        Vars::measure(needs, fig, &mut self.kin, s);
+        self.task.vars.fill_measured(needs, fig, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
     }
 }

@@ -44,7 +44,7 @@
 //! and the task's `[search] bound`); it is 0 in every other expression.
 
 use super::expr::{Schema, Ty, VarId};
-use crate::contact::Terrain;
+use crate::contact::{Below, Terrain};
 use crate::dynamics::{Kinematics, State};
 use crate::model::Figure;
 
@@ -270,6 +270,11 @@ impl Needs {
         vars.needs((0..vars.sources.len()).map(VarId))
     }
 
+    /// Some variable reads the links' positions (or more of the kinematics).
+    pub fn kinematics(&self) -> bool {
+        self.kinematics
+    }
+
     /// Some variable reads the servos' torques: an engine must keep `StageServos` every step.
     pub fn servos(&self) -> bool {
         self.servos
@@ -393,6 +398,14 @@ impl Vars {
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
     #[allow(clippy::too_many_arguments)]
     pub fn fill(&self, needs: &Needs, fig: &Figure, ctx: &Context<'_>, kin: &mut Kinematics, state: &State, targets: &[f64], out: &mut [f64]) {
+        Vars::measure(needs, fig, kin, state);
+        self.fill_measured(needs, fig, ctx, kin, None, state, targets, out);
+    }
+
+    /// Update `kin` to `state` as far as `needs` reads it (positions, velocities, or centres
+    /// of mass too).
+    #[inline]
+    pub fn measure(needs: &Needs, fig: &Figure, kin: &mut Kinematics, state: &State) {
         if needs.motion {
             kin.update(fig, &state.q, &state.qd);
         } else if needs.velocities {
@@ -400,8 +413,34 @@ impl Vars {
         } else if needs.kinematics {
             kin.update_positions(fig, &state.q);
         }
-        let k = &*kin;
+    }
+
+    /// `fill` from kinematics already measured at `state` (as far as `needs` reads them).
+    /// `ground`, if given (one entry per named point): every terrain height looked up below a
+    /// point is written there with the point's x, for the step from `state` to read
+    /// (`Simulator::step_measured`).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn fill_measured(
+        &self,
+        needs: &Needs,
+        fig: &Figure,
+        ctx: &Context<'_>,
+        kin: &Kinematics,
+        mut ground: Option<&mut [Below]>,
+        state: &State,
+        targets: &[f64],
+        out: &mut [f64],
+    ) {
+        let k = kin;
         let terrain = ctx.terrain;
+        let mut height = |p: usize, x: f64| match ground.as_deref_mut() {
+            Some(g) => {
+                g[p] = terrain.height_near(x, &g[p]);
+                g[p].height
+            }
+            None => terrain.height(x),
+        };
         let mut com: Option<([f64; 2], [f64; 2])> = None;
         // a point's variables have consecutive ids: its position is computed once for all of them
         let mut last: (usize, [f64; 2]) = (usize::MAX, [0.0; 2]);
@@ -442,10 +481,10 @@ impl Vars {
                         Source::PointY(p) => at(p)[1],
                         Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
                         Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
-                        Source::PointGround(p) => terrain.height(at(p)[0]),
+                        Source::PointGround(p) => height(p, at(p)[0]),
                         Source::PointClearance(p) => {
                             let a = at(p);
-                            a[1] - terrain.height(a[0])
+                            a[1] - height(p, a[0])
                         }
                         Source::PointSlope(p) => terrain.slope(at(p)[0]),
                         Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
