@@ -330,12 +330,11 @@ def test_forward_flip_floors():
 
 @needs_exact_replay
 def test_double_and_triple_flip_floors():
-    # the claims are over 10 seeds: a flight of >= 1.75 turns in most seeds (double; about 4 in 5
-    # seeds do it, 23 of seeds 1-30, so the report's ">= 8 of 10" is met by about two seed sets
-    # in three, and this test asks for 6), of >= 2.75 turns in >= 1 (triple); 20 s each
+    # the claims are over 10 seeds: a flight of >= 1.75 turns in >= 8 (double; kp 350 does it in
+    # 39 of seeds 11-50, see the task's header), of >= 2.75 turns in >= 1 (triple); 20 s each
     double = planned("double-flip", 20, range(1, 11))
     assert all(p.status == "complete" for p, _, _ in double)
-    assert sum(a["max_flight_rotation"] >= 1.75 for _, a, _ in double) >= 6
+    assert sum(a["max_flight_rotation"] >= 1.75 for _, a, _ in double) >= 8
     triple = planned("triple-flip", 20, range(1, 11))
     assert all(p.status == "complete" for p, _, _ in triple)
     assert max(a["max_flight_rotation"] for _, a, _ in triple) >= 2.75

@@ -69,7 +69,10 @@ def test_quick_keeps_every_run_and_the_first_seeds_motions(quick):
     # the gymnast section plans every gymnast and acrobot task with every input space
     spaces = {r["space"] for r in runs if r["task"] == "gymnast-back-tuck"}
     assert spaces == {"uniform", "local", "poses", "adaptive"}
-    assert {r["seed"] for r in runs} == {1, 2, 3}
+    # the difficulty comparison plans its 20 s runs on three times the seeds (1-9 for 1-3)
+    assert {r["seed"] for r in runs} == set(range(1, 10))
+    assert {r["seed"] for r in runs if r["task"] == "triple-flip"} == set(range(1, 10))
+    assert {r["seed"] for r in runs if r["task"] == "gymnast-kip-up"} == {1, 2, 3}
     assert all(r["trials"] > 0 and r["steps"] > 0 for r in runs)
     motions = sorted((out / "motions").glob("*.json"))
     assert len(motions) >= len(TASKS)

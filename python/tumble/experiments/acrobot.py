@@ -30,6 +30,13 @@ LENGTHS = {
 
 # -- helpers -------------------------------------------------------------------------------
 
+def kp_of(task: str) -> float:
+    """The servo gain kp a built-in task sets (its [servo] table)."""
+    from tumble import load_task
+
+    return load_task(task).gains[0]
+
+
 def runs_of(ctx: Context, task: str) -> list[Run]:
     full, quick = LENGTHS[task]
     return ctx.runs(task, ctx.length(full, quick))
@@ -315,7 +322,8 @@ def rotation_histogram(ctx: Context, groups: dict[str, list[Run]]) -> FigureFile
     ax.set_title("Higher-order flips: rotation per flight as kp rises", fontsize=10)
     path = ctx.figure("higher-order-flips")
     save_figure(fig, path)
-    return FigureFile(path, "Rotation per flight: flip (kp 200), double-flip (kp 300), triple-flip (kp 400)",
+    kps = ", ".join(f"{t} (kp {kp_of(t):g})" for t in groups)
+    return FigureFile(path, f"Rotation per flight: {kps}",
                       "Flights of at least half a turn, every seed; dashed: the 1.75 and 2.75 turn floors.")
 
 
@@ -323,7 +331,8 @@ def rotation_histogram(ctx: Context, groups: dict[str, list[Run]]) -> FigureFile
 def higher_order(ctx: Context) -> Outcome:
     double, triple = runs_of(ctx, "double-flip"), runs_of(ctx, "triple-flip")
     out = Outcome()
-    for task, runs, turns, of_ten, kp in (("double-flip", double, 1.75, 8, 300), ("triple-flip", triple, 2.75, 1, 400)):
+    for task, runs, turns, of_ten in (("double-flip", double, 1.75, 8), ("triple-flip", triple, 2.75, 1)):
+        kp = f"{kp_of(task):g}"
         most = [r.analysis["max_flight_rotation"] for r in runs]
         have = sum(m >= turns for m in most)
         need = seed_floor(ctx, of_ten) if of_ten > 1 else 1
@@ -394,6 +403,8 @@ def figure11(ctx: Context, groups: dict[str, Run]) -> FigureFile:
 #: The common length of the difficulty comparison (the cartwheel's), full and quick.
 EQUAL_LENGTH = (20.0, 10.0)
 DIFFICULTY_TASKS = ["flip", "forward-flip", "double-flip", "triple-flip", "cartwheel", "hop"]
+#: The difficulty medians are over this many times the run's seeds.
+DIFFICULTY_SEED_FACTOR = 3
 
 
 def difficulty_table(ctx: Context, title: str, groups: dict[str, list[Run]]) -> Table:
@@ -415,13 +426,16 @@ def difficulty_table(ctx: Context, title: str, groups: dict[str, list[Run]]) -> 
 @experiment("difficulty", "Figure 11: how hard each motion is to plan")
 def difficulty(ctx: Context) -> Outcome:
     length = ctx.length(*EQUAL_LENGTH)
-    equal = {t: ctx.runs(t, length) for t in DIFFICULTY_TASKS}
+    # the hop's trials spread widely from seed to seed (about 10,000 to 55,000 at 20 s), so the
+    # medians are compared over three times the run's seeds
+    seeds = ctx.more_seeds(DIFFICULTY_SEED_FACTOR)
+    equal = {t: ctx.runs(t, length, seeds=seeds) for t in DIFFICULTY_TASKS}
     own = {t: runs_of(ctx, t) for t in DIFFICULTY_TASKS}
     med_of = {t: {k: float(np.median([r.per_second(k) for r in rs])) for k in ("trials", "steps", "wall_seconds")}
               for t, rs in equal.items()}
     out = Outcome()
     out.tables.append(difficulty_table(ctx, f"Difficulty: every task planned for {length:g} s, per planned second, "
-                                            "median over seeds", equal))
+                                            f"median over {len(seeds)} seeds ({seeds[0]}-{seeds[-1]})", equal))
     out.tables.append(difficulty_table(ctx, "Difficulty at each experiment's own length", own))
     paper = ["flip", "cartwheel", "hop"]
     by = {k: sorted(paper, key=lambda t: med_of[t][k]) for k in ("trials", "steps", "wall_seconds")}
@@ -435,14 +449,16 @@ def difficulty(ctx: Context) -> Outcome:
                  "a pruned trial stops at the step that breaks a clause, and the hop's trials are pruned early.")
     out.claims.append(Claim(
         "4.3", "\"Flip motions are the easiest to generate, followed by the cartwheel in difficulty, and then the hop\"",
-        f"median trials per planned second at {length:g} s: {nums}; our order: {' < '.join(by['trials'])}; "
+        f"median trials per planned second at {length:g} s over {len(seeds)} seeds: {nums}; "
+        f"our order: {' < '.join(by['trials'])}; "
         f"by simulated steps: {' < '.join(by['steps'])}; by wall time: {' < '.join(by['wall_seconds'])}",
         by["trials"] == paper, "median trials per planned second (what Figure 11 counts): flip < cartwheel < hop",
         note.strip()))
     ff, fl = med_of["forward-flip"]["trials"], med_of["flip"]["trials"]
     out.claims.append(Claim(
         "4.3", "\"An increase in the number of pruning constraints has the effect of slowing down the search\"",
-        f"median trials per planned second at {length:g} s: flip (2 clauses) {fl:,.0f}, forward-flip (the same 2 "
+        f"median trials per planned second at {length:g} s over {len(seeds)} seeds: flip (2 clauses) {fl:,.0f}, "
+        f"forward-flip (the same 2 "
         f"plus 1) {ff:,.0f}; hop (4 clauses) {med_of['hop']['trials']:,.0f}",
         ff > fl, "forward-flip, the flip task plus one clause, needs more trials per planned second than flip",
         "" if ff > fl else "Adding the forward-flip clause to the flip task does not slow the search down here "

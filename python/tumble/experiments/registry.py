@@ -98,16 +98,34 @@ class Context:
         """The motion length to plan: `full` for the report, `quick` with --quick."""
         return quick if self.quick else full
 
-    def runs(self, task: str, seconds: float, space: str | None = None, trials: int = TRIAL_BUDGET) -> list[Run]:
+    def runs(self, task: str, seconds: float, space: str | None = None, trials: int = TRIAL_BUDGET,
+             seeds: list[int] | None = None) -> list[Run]:
         """`task` planned for `seconds` on every seed (planned once, then shared), drawing from
-        the input space `space` (None: the task's own) within `trials` trials."""
-        key = (task, float(seconds), space, trials)
+        the input space `space` (None: the task's own) within `trials` trials. `seeds`: other
+        seeds than the run's (a comparison that needs more samples); a seed planned already
+        with the same settings is not planned again."""
+        seeds = list(self.seeds if seeds is None else seeds)
+        key = (task, float(seconds), space, trials, tuple(seeds))
         if key not in self._runs:
-            self._runs[key] = [self._plan(task, float(seconds), seed, space, trials) for seed in self.seeds]
+            done = {r.seed: r for k, rs in self._runs.items() if k[:4] == key[:4] for r in rs}
+            self._runs[key] = [done.get(seed) or self._plan(task, float(seconds), seed, space, trials) for seed in seeds]
         return self._runs[key]
 
+    def more_seeds(self, factor: int) -> list[int]:
+        """The run's seeds and as many again `factor - 1` times over, continuing after the
+        largest (for a comparison of medians that 10 seeds leave to chance)."""
+        top = max(self.seeds)
+        return list(self.seeds) + [top + i for i in range(1, (factor - 1) * len(self.seeds) + 1)]
+
     def all_runs(self) -> list[Run]:
-        return [r for rs in self._runs.values() for r in rs]
+        """Every motion planned, each once (a run shared by two seed sets counts once)."""
+        seen, out = set(), []
+        for rs in self._runs.values():
+            for r in rs:
+                if id(r) not in seen:
+                    seen.add(id(r))
+                    out.append(r)
+        return out
 
     def figure(self, name: str) -> Path:
         """Where to write a picture named `name` (a PNG in the report folder)."""
