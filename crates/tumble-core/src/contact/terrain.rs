@@ -53,11 +53,13 @@ pub struct Below {
     pub x: f64,
     pub height: f64,
     segment: usize,
+    /// x lies strictly inside the profile's x range, over `segment`
+    inside: bool,
 }
 
 impl Default for Below {
     fn default() -> Self {
-        Below { x: f64::NAN, height: f64::NAN, segment: 0 }
+        Below { x: f64::NAN, height: f64::NAN, segment: 0, inside: false }
     }
 }
 
@@ -342,13 +344,27 @@ impl Terrain {
         // inside the profile's x range
         if self.flat.is_none() && k + 1 < n && p[k][0] <= x && x < p[k + 1][0] && x > p[0][0] && x < p[n - 1][0] {
             let (a, b) = (p[k], p[k + 1]);
-            return Below { x, height: a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]), segment: k };
+            return Below { x, height: a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]), segment: k, inside: true };
         }
-        let segment = match (self.flat, x.is_nan()) {
-            (None, false) => self.segment_at(x).unwrap_or(k),
-            _ => k,
+        let found = match (self.flat, x.is_nan()) {
+            (None, false) => self.segment_at(x),
+            _ => None,
         };
-        Below { x, height: self.height(x), segment }
+        Below { x, height: self.height(x), segment: found.unwrap_or(k), inside: found.is_some() }
+    }
+
+    /// `slope(below.x)`, bit for bit, from a lookup's result (no search).
+    #[inline]
+    pub fn slope_below(&self, below: &Below) -> f64 {
+        if self.flat.is_some() {
+            0.0
+        } else if below.x.is_nan() {
+            below.x
+        } else if below.inside {
+            self.slopes[below.segment]
+        } else {
+            0.0
+        }
     }
 
     /// The angle from +x of the ground below x (rad): the segment's, precomputed; 0 beyond the
@@ -481,6 +497,7 @@ mod tests {
                 for from in [last, Below::default()] {
                     let near = t.height_near(x, &from);
                     assert_eq!((near.x.to_bits(), near.height.to_bits()), (x.to_bits(), t.height(x).to_bits()), "case {case} at x = {x}");
+                    assert_eq!(t.slope_below(&near).to_bits(), t.slope(x).to_bits(), "case {case} at x = {x}");
                 }
                 let step = x + 0.02 * (rng.random::<f64>() - 0.5);
                 last = t.height_near(step, &t.height_near(x, &last));
@@ -489,6 +506,9 @@ mod tests {
         }
         let flat = Terrain::flat(0.3);
         assert_eq!(flat.height_near(2.0, &Below::default()).height, 0.3);
+        assert_eq!(flat.slope_below(&flat.height_near(2.0, &Below::default())), 0.0);
+        let t = Terrain::from_points("t", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
+        assert!(t.slope_below(&t.height_near(f64::NAN, &Below::default())).is_nan());
     }
 
     #[test]

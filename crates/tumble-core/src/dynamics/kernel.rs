@@ -189,9 +189,20 @@ pub(super) struct Ctx<'a> {
     pub ground: Option<&'a [Below]>,
 }
 
+/// Where a step writes what it measured of the state it starts from, so that the state can be
+/// observed after the step (`Simulator::step_observing`): the links' angles, frames and origins
+/// into `kin` (`Kinematics::update_positions`' values, bit for bit), and, on a profile, each
+/// contact point's x and the terrain's height there into `ground` (indexed by named point).
+pub(super) struct Publish<'a> {
+    pub kin: &'a mut Kinematics,
+    pub ground: &'a mut [Below],
+}
+
 /// Link frames of one (q, qdot): the quantities of `Kinematics` that the dynamics read (by the
 /// same formulas: `origin` is bit for bit `Kinematics::origin`), plus link-relative offsets.
 struct Kin<const L: usize> {
+    /// absolute link angles
+    angle: [f64; L],
     cs: [V2; L],
     omega: [f64; L],
     origin: [V2; L],
@@ -227,6 +238,7 @@ impl<const L: usize> Kin<L> {
             }
         }
         let mut k = Kin {
+            angle,
             cs,
             omega: [0.0; L],
             origin: [[0.0; 2]; L],
@@ -279,11 +291,18 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     extra_torque: Option<&[f64]>,
     h: f64,
     qdd: &mut [f64; N],
+    mut publish: Option<&mut Publish>,
 ) -> bool {
     let free = N == L + 2;
     let th = N - L;
     let plan = cx.plan;
     let kin = Kin::<L>::new::<N, C>(plan, q, qd, cx.frames);
+    if let Some(p) = publish.as_deref_mut() {
+        let (angle, cs, origin) = (&mut p.kin.angle[..L], &mut p.kin.cs[..L], &mut p.kin.origin[..L]);
+        angle.copy_from_slice(&kin.angle);
+        cs.copy_from_slice(&kin.cs);
+        origin.copy_from_slice(&kin.origin);
+    }
 
     // the generalized forces Q - h of the servos, joint limits, gravity and velocity terms
     // (t: x and y of a free root, r: the rotational coordinates, r[k] turning link k)
@@ -367,9 +386,14 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
                 contact_force_level(&cx.terrain.ground, depth, p, v, anchor, update)
             } else {
                 let known = cx.ground.map(|g| g[point]).filter(|g| g.x.to_bits() == p[0].to_bits());
-                let pen = match known {
-                    Some(g) => cx.terrain.penetration_below(p, g.height),
-                    None => cx.terrain.penetration(p),
+                let pen = match (known, publish.as_deref_mut()) {
+                    (Some(g), _) => cx.terrain.penetration_below(p, g.height),
+                    (None, Some(out)) => {
+                        let below = cx.terrain.height_near(p[0], &out.ground[point]);
+                        out.ground[point] = below;
+                        cx.terrain.penetration_below(p, below.height)
+                    }
+                    (None, None) => cx.terrain.penetration(p),
                 };
                 if pen.is_none() && !anchor.active {
                     continue;
@@ -508,13 +532,14 @@ pub(super) fn step<const N: usize, const L: usize, const C: bool>(
     qd: &mut [f64; N],
     targets: &[f64],
     anchors: &mut [Anchor],
+    publish: Option<&mut Publish>,
 ) -> Result<(), Fault> {
     let dt = params.dt;
     let h = params.implicit_step();
     match params.integrator {
         Integrator::Euler => {
             let mut qdd = [0.0; N];
-            if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h, &mut qdd) {
+            if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h, &mut qdd, publish) {
                 return Err(Fault::NonFinite);
             }
             for i in 0..N {
@@ -522,7 +547,7 @@ pub(super) fn step<const N: usize, const L: usize, const C: bool>(
                 q[i] += dt * qd[i];
             }
         }
-        Integrator::Rk4 => rk4::<N, L, C>(cx, dt, h, q, qd, targets, anchors)?,
+        Integrator::Rk4 => rk4::<N, L, C>(cx, dt, h, q, qd, targets, anchors, publish)?,
     }
     *step += 1;
     *t = *step as f64 * dt;
@@ -540,11 +565,12 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
     qd: &mut [f64; N],
     targets: &[f64],
     anchors: &mut [Anchor],
+    publish: Option<&mut Publish>,
 ) -> Result<(), Fault> {
     let h = 0.5 * dt;
     let mut qdd = [[0.0; N]; 4];
     let mut qd_k = [[0.0; N]; 3];
-    if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h_implicit, &mut qdd[0]) {
+    if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h_implicit, &mut qdd[0], publish) {
         return Err(Fault::NonFinite);
     }
     for k in 1..4 {
@@ -562,7 +588,7 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
             return Err(Fault::NonFinite);
         }
         let rest = &mut qdd[k..];
-        if !accelerations::<N, L, C>(cx, &q_tmp, &qd_tmp, targets, anchors, false, None, h_implicit, &mut rest[0]) {
+        if !accelerations::<N, L, C>(cx, &q_tmp, &qd_tmp, targets, anchors, false, None, h_implicit, &mut rest[0], None) {
             return Err(Fault::NonFinite);
         }
     }
@@ -596,10 +622,16 @@ pub(super) fn check(q: &[f64], qd: &[f64], max_speed: f64) -> Result<(), Fault> 
 
 /// `Simulator::step` on a State.
 #[inline(never)]
-pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(cx: &Ctx, params: &Params, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
+pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
+    cx: &Ctx,
+    params: &Params,
+    s: &mut State,
+    targets: &[f64],
+    publish: Option<&mut Publish>,
+) -> Result<(), Fault> {
     let mut q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let mut qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
-    let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors);
+    let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors, publish);
     s.q.copy_from_slice(&q);
     s.qd.copy_from_slice(&qd);
     res
@@ -617,7 +649,7 @@ pub(super) fn accelerations_state<const N: usize, const L: usize, const C: bool>
     let q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
     let mut qdd = [0.0; N];
-    if !accelerations::<N, L, C>(cx, &q, &qd, targets, anchors, false, extra_torque, 0.0, &mut qdd) {
+    if !accelerations::<N, L, C>(cx, &q, &qd, targets, anchors, false, extra_torque, 0.0, &mut qdd, None) {
         return Err(Fault::NonFinite);
     }
     Ok(qdd.to_vec())
@@ -646,7 +678,7 @@ pub(super) fn rollout<const N: usize, const L: usize, const C: bool>(
         r.q.extend_from_slice(&q);
         r.qd.extend_from_slice(&qd);
         let row = &targets[k * nt..(k + 1) * nt];
-        let res = step::<N, L, C>(cx, params, &mut k_step, &mut t, &mut q, &mut qd, row, &mut s.anchors);
+        let res = step::<N, L, C>(cx, params, &mut k_step, &mut t, &mut q, &mut qd, row, &mut s.anchors, None);
         r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
         if let Err(f) = res {
             fault = Some((k, f));

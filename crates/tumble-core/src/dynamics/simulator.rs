@@ -1,7 +1,7 @@
 //! The Simulator: one step is servo torques, contact forces, dynamics, integration.
 
 use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
-use super::kernel::{self, Ctx, Plan};
+use super::kernel::{self, Ctx, Plan, Publish};
 use super::kinematics::Kinematics;
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::state::{Fault, State};
@@ -289,7 +289,31 @@ impl Simulator {
             let ground = ground.filter(|g| g.len() == self.model.figure.points.len());
             let cx = Ctx { frames, ground, ..self.model.ctx(plan) };
             let params = &self.model.params;
-            return sized!(plan, step_state(&cx, params, s, targets), self.step_general(s, targets));
+            return sized!(plan, step_state(&cx, params, s, targets, None), self.step_general(s, targets));
+        }
+        self.step_general(s, targets)
+    }
+
+    /// Whether the fixed-size kernel steps this figure (`step_observing` measures only then).
+    pub fn fixed_size(&self) -> bool {
+        self.model.plan.is_some()
+    }
+
+    /// `step`, writing what it measured of the state it started from: the links' angles,
+    /// frames and origins into `kin` (`kin.update_positions(figure, q)`'s values, bit for bit)
+    /// and, on a profile, per named point of contact, its x and the terrain's height there into
+    /// `ground` (one entry per named point; the entry is where the lookup starts). So a state
+    /// can be observed after the step from it, from what the step computed anyway. Nothing is
+    /// written unless `fixed_size()`. The same state results, bit for bit, as from `step`.
+    #[inline]
+    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below]) -> Result<(), Fault> {
+        if let Some(plan) = &self.model.plan {
+            if kin.angle.len() == plan.nl && ground.len() == self.model.figure.points.len() {
+                let cx = self.model.ctx(plan);
+                let params = &self.model.params;
+                let publish = Some(&mut Publish { kin, ground });
+                return sized!(plan, step_state(&cx, params, s, targets, publish), self.step_general(s, targets));
+            }
         }
         self.step_general(s, targets)
     }

@@ -74,6 +74,23 @@ pub trait Engine {
     fn servo_torques(&self) -> Option<&[f64]> {
         None
     }
+
+    /// Whether the engine can observe a state for `needs` after the step from it, from what
+    /// that step computed anyway (`step_deferred`, then `observe_before`), readying it to when
+    /// so. Default: no.
+    fn defers(&mut self, _needs: &Needs) -> bool {
+        false
+    }
+
+    /// `step`, keeping what it measured of the state it started from for `observe_before`
+    /// (only called when `defers`). Default: `step`.
+    fn step_deferred(&mut self, s: &mut Self::State, targets: &[f64]) -> Result<(), Fault> {
+        self.step(s, targets)
+    }
+
+    /// Fill `out` as `observe` would have for the state the last `step_deferred` started from,
+    /// at `moment` holding `targets` (only called when `defers`). Default: nothing.
+    fn observe_before(&mut self, _needs: &Needs, _moment: Moment, _targets: &[f64], _out: &mut [f64]) {}
 }
 
 /// How a stage ended.
@@ -90,6 +107,10 @@ pub enum StageEnd<S> {
 
 /// What `run_stage` tells the caller about each step, for recording (replay, closed loop).
 pub trait StageObserver<S> {
+    /// Records nothing (so a stage may check a state after the step from it: see `run_stage`).
+    fn quiet(&self) -> bool {
+        false
+    }
     /// Before step `k` (1-based within the stage) from `s` holding `targets`.
     fn before_step(&mut self, _s: &S, _targets: &[f64]) {}
     /// After a step that succeeded, or failed (`ok` false: `s` is not valid).
@@ -103,7 +124,11 @@ pub trait StageObserver<S> {
 /// An observer that records nothing: the search's expansions.
 pub struct Quiet;
 
-impl<S> StageObserver<S> for Quiet {}
+impl<S> StageObserver<S> for Quiet {
+    fn quiet(&self) -> bool {
+        true
+    }
+}
 
 /// Scratch values of `run_stage`: one per task variable.
 pub struct Scratch {
@@ -113,6 +138,12 @@ pub struct Scratch {
 /// Run one stage from `start`: `phases` are (targets for every joint, steps). With
 /// `stop_at_prune` (the search) the stage ends at the first step where a prune clause holds;
 /// without it (replay) the stage runs on and the observer hears of the first violation.
+///
+/// When the engine `defers` the prune clauses' needs and nothing is recorded (the search), the
+/// state after step k is checked after step k + 1, from what that step measured of it anyway
+/// (its link frames and terrain heights): the same values, so the same clause holds at the same
+/// state and the stage ends with the same result and step count; only a step past a pruned
+/// state is simulated and thrown away.
 #[allow(clippy::too_many_arguments)]
 pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
     engine: &mut E,
@@ -129,9 +160,28 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
     let mut s = start.clone();
     let mut steps = 0u64;
     let mut violated = false;
+    let defer = stop_at_prune && observer.quiet() && engine.defers(eval.prune_needs());
+    // the targets the state after the last step was reached with (the deferred check's)
+    let mut held: &[f64] = &[];
     for (targets, n) in phases {
         for _ in 0..*n {
             steps += 1;
+            if defer {
+                let res = engine.step_deferred(&mut s, targets);
+                if steps > 1 {
+                    // the state after step `steps - 1`, which is never the stage's last
+                    let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
+                    engine.observe_before(eval.prune_needs(), moment, held, &mut scratch.vals);
+                    if let Some(clause) = eval.prune(&scratch.vals) {
+                        return StageEnd::Pruned { clause, steps: steps - 1 };
+                    }
+                }
+                if let Err(fault) = res {
+                    return StageEnd::Failed { fault, steps };
+                }
+                held = targets;
+                continue;
+            }
             observer.before_step(&s, targets);
             let res = engine.step(&mut s, targets);
             observer.after_step(&s, res.is_ok());
@@ -152,6 +202,13 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
                     observer.violation(clause, steps);
                 }
             }
+        }
+    }
+    if defer && steps > 0 {
+        let moment = Moment { depth, in_stage: true, last: true, remaining: 0.0 };
+        engine.observe(&s, eval.prune_needs(), moment, held, &mut scratch.vals);
+        if let Some(clause) = eval.prune(&scratch.vals) {
+            return StageEnd::Pruned { clause, steps };
         }
     }
     if let Err(fault) = engine.end_stage(&s) {

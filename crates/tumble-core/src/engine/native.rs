@@ -16,6 +16,11 @@ pub struct NativeEngine<'t> {
     /// per named point, the last x an observation looked the terrain's height up at, and the
     /// height (the step from the observed state reads them for its contact test)
     ground: Vec<Below>,
+    /// the state a deferred step started from (its step, time and, if `keep_coordinates`, its
+    /// coordinates and rates)
+    before: State,
+    /// the deferred observations read coordinates or rates
+    keep_coordinates: bool,
     /// the current stage's start
     stage: StageStart,
     guard: EnergyGuard,
@@ -45,6 +50,8 @@ impl<'t> NativeEngine<'t> {
             task,
             kin: Kinematics::new(&task.figure),
             ground: vec![Below::default(); task.figure.points.len()],
+            before: State { step: 0, t: 0.0, q: Vec::new(), qd: Vec::new(), anchors: Vec::new(), targets: Vec::new() },
+            keep_coordinates: true,
             stage: StageStart::default(),
             guard: EnergyGuard::default(),
             torque: vec![0.0; nj],
@@ -61,6 +68,34 @@ impl<'t> NativeEngine<'t> {
 
     pub fn simulator(&mut self) -> &mut Simulator {
         &mut self.sim
+    }
+
+    /// One step holding `targets`; `deferred`: the step writes what it measured of `s` into
+    /// `kin` and `ground` for `observe_before`, else it reads the last observation's.
+    #[inline(always)]
+    fn advance(&mut self, s: &mut State, targets: &[f64], deferred: bool) -> Result<(), Fault> {
+        self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
+        if self.track_servos {
+            for (r, j) in self.rate.iter_mut().zip(&self.task.figure.joints) {
+                *r = s.qd[j.coord];
+            }
+        }
+        if deferred {
+            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground)?;
+        } else {
+            // the observation of `s` (after the last step) measured its link frames and the
+            // terrain's height below its points: the step reuses them
+            self.sim.step_measured(s, targets, Some(&self.kin), Some(&self.ground))?;
+        }
+        self.guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
+        if self.track_servos {
+            self.observe_servos(s, targets);
+        }
+        if self.track_targets {
+            s.targets.clear();
+            s.targets.extend_from_slice(targets);
+        }
+        Ok(())
     }
 
     /// The torques the step just taken (to `s`) applied, its end rates, and the stage's sums.
@@ -86,24 +121,44 @@ impl Engine for NativeEngine<'_> {
 
     #[inline]
     fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
-        self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
-        if self.track_servos {
-            for (r, j) in self.rate.iter_mut().zip(&self.task.figure.joints) {
-                *r = s.qd[j.coord];
-            }
+        self.advance(s, targets, false)
+    }
+
+    fn defers(&mut self, needs: &Needs) -> bool {
+        // positions (and the state's own values) only: the step measures the links' frames and
+        // the terrain below the contact points, not velocities, centres of mass or the servos
+        self.keep_coordinates = needs.coordinates();
+        self.sim.fixed_size() && !needs.servos() && (!needs.kinematics() || needs.positions_only())
+    }
+
+    #[inline]
+    fn step_deferred(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
+        self.before.step = s.step;
+        self.before.t = s.t;
+        if self.keep_coordinates {
+            self.before.q.clear();
+            self.before.q.extend_from_slice(&s.q);
+            self.before.qd.clear();
+            self.before.qd.extend_from_slice(&s.qd);
         }
-        // the observation of `s` (after the last step) measured its link frames and the
-        // terrain's height below its points: the step reuses them
-        self.sim.step_measured(s, targets, Some(&self.kin), Some(&self.ground))?;
-        self.guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
-        if self.track_servos {
-            self.observe_servos(s, targets);
-        }
-        if self.track_targets {
-            s.targets.clear();
-            s.targets.extend_from_slice(targets);
-        }
-        Ok(())
+        self.advance(s, targets, true)
+    }
+
+    #[inline]
+    fn observe_before(&mut self, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
+        let ctx = Context {
+            terrain: self.sim.terrain(),
+            gravity: self.sim.params().gravity,
+            dt: self.sim.params().dt,
+            depth: moment.depth,
+            remaining: moment.remaining,
+            stage: moment.in_stage.then_some(&self.stage),
+            last: moment.last,
+            servos: moment.in_stage.then_some(&self.servos),
+        };
+        // the step from `before` wrote its link frames into `kin` and the terrain's heights
+        // below its contact points into `ground`
+        self.task.vars.fill_measured(needs, &self.task.figure, &ctx, &self.kin, Some(&mut self.ground), &self.before, targets, out);
     }
 
     fn track(&mut self, needs: &Needs, torques: bool) {

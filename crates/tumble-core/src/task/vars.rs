@@ -245,14 +245,32 @@ impl StageStart {
 pub struct Vars {
     pub schema: Schema,
     sources: Vec<Source>,
+    /// per named point: its link and its position on the link
+    points: Vec<(usize, [f64; 2])>,
     /// the id of `remaining`, unless a figure's name took it
     remaining: Option<VarId>,
+}
+
+/// No variable (an unused slot of `Read::Point`).
+const NONE: u32 = u32::MAX;
+
+/// How `fill` computes the variables a `Needs` reads: a named point's position-level variables
+/// together (its position once, the terrain below it once), every other variable alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Read {
+    /// point `p` on `link` at `local`: the ids of its x, y, ground, clearance and slope (NONE
+    /// for those not read)
+    Point { p: usize, link: usize, local: [f64; 2], x: u32, y: u32, ground: u32, clearance: u32, slope: u32 },
+    /// the variable of this id, by its source
+    Other(usize),
 }
 
 /// Which variables to compute, precomputed from the expressions that will read them.
 #[derive(Debug, Clone, Default)]
 pub struct Needs {
     ids: Vec<usize>,
+    /// how to compute them
+    reads: Vec<Read>,
     /// some variable reads the links' positions
     kinematics: bool,
     /// some variable reads points' velocities (and none the centre of mass, momentum or energy)
@@ -263,6 +281,8 @@ pub struct Needs {
     servos: bool,
     /// some variable reads `j.dtarget` (the stage's start targets)
     dtarget: bool,
+    /// some variable reads a coordinate, a rate or a joint's excess over its limits
+    coordinates: bool,
 }
 
 impl Needs {
@@ -273,6 +293,17 @@ impl Needs {
     /// Some variable reads the links' positions (or more of the kinematics).
     pub fn kinematics(&self) -> bool {
         self.kinematics
+    }
+
+    /// Some variable reads the state's coordinates or rates (a coordinate, its rate, a joint's
+    /// excess over its limits).
+    pub fn coordinates(&self) -> bool {
+        self.coordinates
+    }
+
+    /// Some variable reads the links' positions, and none their velocities or centres of mass.
+    pub fn positions_only(&self) -> bool {
+        self.kinematics && !self.velocities && !self.motion
     }
 
     /// Some variable reads the servos' torques: an engine must keep `StageServos` every step.
@@ -291,12 +322,14 @@ impl Needs {
         ids.sort_unstable();
         ids.dedup();
         Needs {
+            reads: ids.iter().map(|&i| Read::Other(i)).collect(),
             ids,
             kinematics: self.kinematics || other.kinematics,
             velocities: self.velocities || other.velocities,
             motion: self.motion || other.motion,
             servos: self.servos || other.servos,
             dtarget: self.dtarget || other.dtarget,
+            coordinates: self.coordinates || other.coordinates,
         }
     }
 }
@@ -360,7 +393,8 @@ impl Vars {
         if remaining.is_some() {
             sources.push(Source::Remaining);
         }
-        Vars { schema, sources, remaining }
+        let points = fig.points.iter().map(|p| (p.link, p.at_local)).collect();
+        Vars { schema, sources, points, remaining }
     }
 
     /// The id of `remaining`, the bound's look-ahead in stages (None if a figure name took it).
@@ -392,7 +426,31 @@ impl Vars {
         let velocities = v.iter().any(|&i| self.sources[i].point_velocity());
         let servos = v.iter().any(|&i| self.sources[i].reads_servos());
         let dtarget = v.iter().any(|&i| matches!(self.sources[i], Source::Dtarget(_)));
-        Needs { ids: v, kinematics, velocities, motion, servos, dtarget }
+        let mut reads: Vec<Read> = Vec::new();
+        for &i in &v {
+            let (p, slot) = match self.sources[i] {
+                Source::PointX(p) => (p, 0),
+                Source::PointY(p) => (p, 1),
+                Source::PointGround(p) => (p, 2),
+                Source::PointClearance(p) => (p, 3),
+                Source::PointSlope(p) => (p, 4),
+                _ => {
+                    reads.push(Read::Other(i));
+                    continue;
+                }
+            };
+            let at = reads.iter().position(|r| matches!(r, Read::Point { p: q, .. } if *q == p));
+            let at = at.unwrap_or_else(|| {
+                let (link, local) = self.points[p];
+                reads.push(Read::Point { p, link, local, x: NONE, y: NONE, ground: NONE, clearance: NONE, slope: NONE });
+                reads.len() - 1
+            });
+            if let Read::Point { x, y, ground, clearance, slope, .. } = &mut reads[at] {
+                *[x, y, ground, clearance, slope][slot] = i as u32;
+            }
+        }
+        let coordinates = v.iter().any(|&i| matches!(self.sources[i], Source::Coord(_) | Source::Rate(_) | Source::Beyond(_)));
+        Needs { ids: v, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
@@ -434,17 +492,42 @@ impl Vars {
     ) {
         let k = kin;
         let terrain = ctx.terrain;
-        let mut height = |p: usize, x: f64| match ground.as_deref_mut() {
+        // the terrain below point p at x: measured at this x already (by this observation or
+        // by the step that measured it), or looked up from where p's last lookup ended
+        let mut below = |p: usize, x: f64| match ground.as_deref_mut() {
+            Some(g) if g[p].x.to_bits() == x.to_bits() => g[p],
             Some(g) => {
                 g[p] = terrain.height_near(x, &g[p]);
-                g[p].height
+                g[p]
             }
-            None => terrain.height(x),
+            None => terrain.height_near(x, &Below::default()),
         };
         let mut com: Option<([f64; 2], [f64; 2])> = None;
         // a point's variables have consecutive ids: its position is computed once for all of them
         let mut last: (usize, [f64; 2]) = (usize::MAX, [0.0; 2]);
-        for &i in &needs.ids {
+        for read in &needs.reads {
+            let i = match *read {
+                Read::Point { p, link, local, x, y, ground, clearance, slope } => {
+                    let a = k.point(link, local);
+                    let mut put = |id: u32, v: f64| {
+                        if id != NONE {
+                            out[id as usize] = v;
+                        }
+                    };
+                    put(x, a[0]);
+                    put(y, a[1]);
+                    if (ground & clearance & slope) != NONE {
+                        let b = below(p, a[0]);
+                        put(ground, b.height);
+                        put(clearance, a[1] - b.height);
+                        if slope != NONE {
+                            put(slope, terrain.slope_below(&b));
+                        }
+                    }
+                    continue;
+                }
+                Read::Other(i) => i,
+            };
             let s = self.sources[i];
             out[i] = match s {
                 Source::Coord(k) => state.q[k],
@@ -481,12 +564,12 @@ impl Vars {
                         Source::PointY(p) => at(p)[1],
                         Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
                         Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
-                        Source::PointGround(p) => height(p, at(p)[0]),
+                        Source::PointGround(p) => below(p, at(p)[0]).height,
                         Source::PointClearance(p) => {
                             let a = at(p);
-                            a[1] - height(p, a[0])
+                            a[1] - below(p, a[0]).height
                         }
-                        Source::PointSlope(p) => terrain.slope(at(p)[0]),
+                        Source::PointSlope(p) => terrain.slope_below(&below(p, at(p)[0])),
                         Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
                         Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
                         Source::ComX

@@ -268,7 +268,8 @@ impl Program {
     pub(crate) fn run_traced<T: Tracer>(&self, vars: &[f64], t: &mut T) -> f64 {
         match self.stack {
             0..=4 => exec::<4, T>(&self.code, vars, t),
-            5..=16 => exec::<16, T>(&self.code, vars, t),
+            5..=8 => exec::<8, T>(&self.code, vars, t),
+            9..=16 => exec::<16, T>(&self.code, vars, t),
             17..=64 => exec::<64, T>(&self.code, vars, t),
             _ => exec::<MAX_STACK, T>(&self.code, vars, t),
         }
