@@ -85,3 +85,50 @@ fn a_rollout_of_a_plans_targets_is_its_replay() {
         assert_eq!(ro.contact, rep.contact, "{name}: contact");
     }
 }
+
+/// The search checks a stage's states after the step from each (`Engine::defers`), a recorded
+/// run after each step: both end every stage the same way (the same clause at the same step,
+/// or the same fault, or the same state and score), on random stages from random states.
+#[test]
+fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
+    use rand::{RngExt, SeedableRng};
+    use tumble_core::engine::{run_stage, Engine, NativeEngine, Quiet, Scratch, StageEnd, StageObserver};
+    use tumble_core::task::Evaluator;
+    /// records nothing, but says it records: the stage runner checks after each step
+    struct Loud;
+    impl StageObserver<tumble_core::dynamics::State> for Loud {}
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    let mut ends = [0usize; 3];
+    for name in ["flip", "hop", "luxo-gaps", "luxo-steps", "cartwheel", "gymnast-back-tuck"] {
+        let t = task(name);
+        let mut eval = ExprEvaluator::new(&t);
+        let needs = eval.score_needs().union(eval.prune_needs());
+        let mut engine = NativeEngine::new(&t).unwrap();
+        engine.track(&needs, false);
+        let mut scratch = Scratch { vals: vec![0.0; t.vars.len()] };
+        let nj = t.figure.joints.len();
+        let mut s = engine.start(&t.q0, &t.qd0).unwrap();
+        for k in 0..300 {
+            // one to three phases of random targets near the joints' ranges
+            let phases: Vec<(Vec<f64>, usize)> = (0..rng.random_range(1..4))
+                .map(|_| ((0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(1..150)))
+                .collect();
+            let quiet = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Quiet);
+            let loud = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Loud);
+            assert_eq!(quiet, loud, "{name}, stage {k}");
+            match quiet {
+                StageEnd::Survived { state, .. } => {
+                    ends[0] += 1;
+                    s = state;
+                }
+                StageEnd::Pruned { .. } => ends[1] += 1,
+                StageEnd::Failed { .. } => ends[2] += 1,
+            }
+            if k % 20 == 19 {
+                s = engine.start(&t.q0, &t.qd0).unwrap();
+            }
+        }
+    }
+    // the stages ended every way
+    assert!(ends[0] > 100 && ends[1] > 100, "{ends:?}");
+}
