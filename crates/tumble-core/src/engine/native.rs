@@ -146,16 +146,7 @@ impl Engine for NativeEngine<'_> {
 
     #[inline]
     fn observe_before(&mut self, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
-        let ctx = Context {
-            terrain: self.sim.terrain(),
-            gravity: self.sim.params().gravity,
-            dt: self.sim.params().dt,
-            depth: moment.depth,
-            remaining: moment.remaining,
-            stage: moment.in_stage.then_some(&self.stage),
-            last: moment.last,
-            servos: moment.in_stage.then_some(&self.servos),
-        };
+        let ctx = context(&self.sim, &self.stage, &self.servos, moment);
         // the step from `before` wrote its link frames into `kin` and the terrain's heights
         // below its contact points into `ground`
         self.task.vars.fill_measured(needs, &self.task.figure, &ctx, &self.kin, Some(&mut self.ground), &self.before, targets, out);
@@ -188,18 +179,23 @@ impl Engine for NativeEngine<'_> {
 
     #[inline]
     fn observe(&mut self, s: &State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
-        let ctx = Context {
-            terrain: self.sim.terrain(),
-            gravity: self.sim.params().gravity,
-            dt: self.sim.params().dt,
-            depth: moment.depth,
-            remaining: moment.remaining,
-            stage: moment.in_stage.then_some(&self.stage),
-            last: moment.last,
-            servos: moment.in_stage.then_some(&self.servos),
-        };
+        let ctx = context(&self.sim, &self.stage, &self.servos, moment);
         let fig = &self.task.figure;
         Vars::measure(needs, fig, &mut self.kin, s);
         self.task.vars.fill_measured(needs, fig, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
+    }
+}
+
+/// Where an observed state stands, for the variables that are not the state's own.
+fn context<'a>(sim: &'a Simulator, stage: &'a StageStart, servos: &'a StageServos, moment: Moment) -> Context<'a> {
+    Context {
+        terrain: sim.terrain(),
+        gravity: sim.params().gravity,
+        dt: sim.params().dt,
+        depth: moment.depth,
+        remaining: moment.remaining,
+        stage: moment.in_stage.then_some(stage),
+        last: moment.last,
+        servos: moment.in_stage.then_some(servos),
     }
 }
