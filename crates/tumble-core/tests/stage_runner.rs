@@ -99,8 +99,11 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
     impl StageObserver<tumble_core::dynamics::State> for Loud {}
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
     let mut ends = [0usize; 3];
-    for name in ["flip", "hop", "luxo-gaps", "luxo-steps", "cartwheel", "gymnast-back-tuck"] {
-        let t = task(name);
+    // hop (a velocity) and the back tuck (the centre of mass) check after each step either way;
+    // the others defer, flip also with RK4
+    let rk4 = format!("{}\n[sim]\nintegrator = \"rk4\"\n", builtin::task("flip").unwrap());
+    for name in ["flip", "flip-rk4", "hop", "luxo-gaps", "luxo-steps", "cartwheel", "gymnast-back-tuck"] {
+        let t = if name == "flip-rk4" { parse_task(&rk4, name, &Resolver::default()).unwrap() } else { task(name) };
         let mut eval = ExprEvaluator::new(&t);
         let needs = eval.score_needs().union(eval.prune_needs());
         let mut engine = NativeEngine::new(&t).unwrap();
@@ -111,7 +114,7 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
         for k in 0..300 {
             // one to three phases of random targets near the joints' ranges
             let phases: Vec<(Vec<f64>, usize)> = (0..rng.random_range(1..4))
-                .map(|_| ((0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(1..150)))
+                .map(|_| ((0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(0..150)))
                 .collect();
             let quiet = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Quiet);
             let loud = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Loud);

@@ -282,7 +282,9 @@ impl Simulator {
     /// (`frames`, where a link angle is bit for bit one of `s`, the step takes its sine and
     /// cosine from there) and, per named point, an x and the terrain's height there
     /// (`ground`, where a contact point's x is bit for bit that one, the step takes the height
-    /// from there). The same state results, bit for bit, whatever they hold.
+    /// from there). The same state results, bit for bit, whatever frames they hold and
+    /// whatever x, as long as each height is the terrain's at its x (as `Terrain::height_near`
+    /// gives them).
     #[inline]
     pub fn step_measured(&mut self, s: &mut State, targets: &[f64], frames: Option<&Kinematics>, ground: Option<&[Below]>) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
@@ -312,8 +314,12 @@ impl Simulator {
                 let cx = self.model.ctx(plan);
                 let params = &self.model.params;
                 let publish = Some(&mut Publish { kin, ground });
-                return sized!(plan, step_state(&cx, params, s, targets, publish), self.step_general(s, targets));
+                return sized!(plan, step_state(&cx, params, s, targets, publish), {
+                    debug_assert!(false, "a fixed-size figure without a kernel instance: nothing measured");
+                    self.step_general(s, targets)
+                });
             }
+            debug_assert!(false, "step_observing with kinematics or ground of another figure: nothing measured");
         }
         self.step_general(s, targets)
     }

@@ -495,7 +495,7 @@ impl Vars {
         // the terrain below point p at x: measured at this x already (by this observation or
         // by the step that measured it), or looked up from where p's last lookup ended
         let mut below = |p: usize, x: f64| match ground.as_deref_mut() {
-            Some(g) if g[p].x.to_bits() == x.to_bits() => g[p],
+            Some(g) if g[p].x.to_bits() == x.to_bits() && !x.is_nan() => g[p],
             Some(g) => {
                 g[p] = terrain.height_near(x, &g[p]);
                 g[p]
