@@ -101,6 +101,19 @@ fn pass<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<(u64, f6
     Ok((steps, t0.elapsed().as_secs_f64()))
 }
 
+/// A pass with the clauses, under a name of its own (an instruction counter can tell the two
+/// passes apart: benches/clause_instructions.sh).
+#[inline(never)]
+fn pass_with_clauses(task: &Task, eval: &mut ExprEvaluator, inputs: &[Input]) -> Result<(u64, f64), TumbleError> {
+    pass(task, eval, inputs)
+}
+
+/// A pass without the clauses (see `pass_with_clauses`).
+#[inline(never)]
+fn pass_without_clauses(task: &Task, eval: &mut WithoutClauses, inputs: &[Input]) -> Result<(u64, f64), TumbleError> {
+    pass(task, eval, inputs)
+}
+
 /// Time `repeat` passes over a plan's stages with the task's clauses and as many without,
 /// alternating; the fastest pass of each gives its rate.
 pub fn clause_cost(task: &Task, inputs: &[Input], repeat: usize) -> Result<ClauseCost, TumbleError> {
@@ -109,8 +122,8 @@ pub fn clause_cost(task: &Task, inputs: &[Input], repeat: usize) -> Result<Claus
     let mut without = WithoutClauses { inner: ExprEvaluator::new(task), none: Needs::default() };
     let (mut best_with, mut best_without, mut steps) = (f64::INFINITY, f64::INFINITY, 0);
     for _ in 0..repeat {
-        let (n, a) = pass(task, &mut with, inputs)?;
-        let (m, b) = pass(task, &mut without, inputs)?;
+        let (n, a) = pass_with_clauses(task, &mut with, inputs)?;
+        let (m, b) = pass_without_clauses(task, &mut without, inputs)?;
         debug_assert_eq!(n, m);
         steps = n;
         best_with = best_with.min(a);
