@@ -99,8 +99,8 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
     impl StageObserver<tumble_core::dynamics::State> for Loud {}
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
     let mut ends = [0usize; 3];
-    // hop (a velocity) and the back tuck (the centre of mass) check after each step either way;
-    // the others defer, flip also with RK4
+    // positions (flip, also with RK4, the Luxo courses, the cartwheel), a velocity (hop's
+    // foot.vx) and the centre of mass and momentum (the back tuck)
     let rk4 = format!("{}\n[sim]\nintegrator = \"rk4\"\n", builtin::task("flip").unwrap());
     for name in ["flip", "flip-rk4", "hop", "luxo-gaps", "luxo-steps", "cartwheel", "gymnast-back-tuck"] {
         let t = if name == "flip-rk4" { parse_task(&rk4, name, &Resolver::default()).unwrap() } else { task(name) };
@@ -134,4 +134,50 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
     }
     // the stages ended every way
     assert!(ends[0] > 100 && ends[1] > 100, "{ends:?}");
+}
+
+/// What a deferred observation reads from the step (`observe_before`) is, variable by variable
+/// and bit for bit, what observing the state before the step reads: every variable that does
+/// not need the servos' torques, at random states of every kind of figure and terrain.
+#[test]
+fn an_observation_after_the_step_reads_what_one_before_it_reads() {
+    use rand::{RngExt, SeedableRng};
+    use tumble_core::engine::{Engine, Moment, NativeEngine};
+    use tumble_core::task::expr::VarId;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+    let servo = [".torque", ".power", "stage.power", "stage.work", "stage.effort"];
+    for name in ["flip", "luxo-gaps", "luxo-slopes", "gymnast-back-tuck", "gymnast-kip-up"] {
+        let t = task(name);
+        let names = t.vars.names();
+        let ids = (0..names.len()).filter(|&i| !servo.iter().any(|s| names[i].ends_with(s))).map(VarId);
+        let needs = t.vars.needs(ids);
+        let mut engine = NativeEngine::new(&t).unwrap();
+        engine.track(&needs, false);
+        let nj = t.figure.joints.len();
+        let (mut before, mut after) = (vec![0.0; t.vars.len()], vec![0.0; t.vars.len()]);
+        let mut s = engine.start(&t.q0, &t.qd0).unwrap();
+        let mut compared = 0;
+        for k in 0..3000 {
+            if k % 100 == 0 {
+                s = engine.start(&t.q0, &t.qd0).unwrap();
+            }
+            if k % 25 == 0 {
+                engine.begin_stage(&s);
+            }
+            let targets: Vec<f64> = (0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect();
+            let moment = Moment { depth: 2, in_stage: true, last: false, remaining: 0.0 };
+            engine.observe(&s, &needs, moment, &targets, &mut before);
+            assert!(engine.defers(&needs), "{name}");
+            if engine.step_deferred(&mut s, &targets).is_err() {
+                s = engine.start(&t.q0, &t.qd0).unwrap();
+                continue;
+            }
+            engine.observe_before(&needs, moment, &targets, &mut after);
+            for (i, n) in names.iter().enumerate() {
+                assert_eq!(before[i].to_bits(), after[i].to_bits(), "{name}: {n} at step {k}");
+            }
+            compared += 1;
+        }
+        assert!(compared > 2000, "{name}: {compared}");
+    }
 }

@@ -196,6 +196,20 @@ pub(super) struct Ctx<'a> {
 pub(super) struct Publish<'a> {
     pub kin: &'a mut Kinematics,
     pub ground: &'a mut [Below],
+    /// how much of `kin` to write
+    pub detail: Detail,
+}
+
+/// How much of a state's kinematics a step writes for a later observation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Detail {
+    /// the links' angles, frames and origins (`Kinematics::update_positions`)
+    Positions,
+    /// and their angular velocities and the origins' velocities (`update_velocities`)
+    Velocities,
+    /// and the links' centres of mass and their velocities: what `Kinematics::update` gives an
+    /// observation (the bias terms, which no observation reads, are not written)
+    Motion,
 }
 
 /// Link frames of one (q, qdot): the quantities of `Kinematics` that the dynamics read (by the
@@ -302,6 +316,19 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
         angle.copy_from_slice(&kin.angle);
         cs.copy_from_slice(&kin.cs);
         origin.copy_from_slice(&kin.origin);
+        if p.detail >= Detail::Velocities {
+            p.kin.omega[..L].copy_from_slice(&kin.omega);
+            p.kin.origin_vel[..L].copy_from_slice(&kin.origin_vel);
+        }
+        if p.detail == Detail::Motion {
+            let (com, com_vel) = (&mut p.kin.com[..L], &mut p.kin.com_vel[..L]);
+            for i in 0..L {
+                // `Kinematics::set_link`'s formulas
+                let (o, v, w, rc) = (kin.origin[i], kin.origin_vel[i], kin.omega[i], kin.rc[i]);
+                com[i] = [o[0] + rc[0], o[1] + rc[1]];
+                com_vel[i] = [v[0] - w * rc[1], v[1] + w * rc[0]];
+            }
+        }
     }
 
     // the generalized forces Q - h of the servos, joint limits, gravity and velocity terms

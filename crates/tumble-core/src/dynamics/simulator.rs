@@ -2,6 +2,7 @@
 
 use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
 use super::kernel::{self, Ctx, Plan, Publish};
+pub use super::kernel::Detail;
 use super::kinematics::Kinematics;
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::state::{Fault, State};
@@ -302,18 +303,20 @@ impl Simulator {
     }
 
     /// `step`, writing what it measured of the state it started from: the links' angles,
-    /// frames and origins into `kin` (`kin.update_positions(figure, q)`'s values, bit for bit)
+    /// frames and origins into `kin` (`kin.update_positions(figure, q)`'s values, bit for bit;
+    /// with `detail`, also the velocities, or the centres of mass and their velocities, as
+    /// `update_velocities` and `update` compute them)
     /// and, on a profile, per named point of contact, its x and the terrain's height there into
     /// `ground` (one entry per named point; the entry is where the lookup starts). So a state
     /// can be observed after the step from it, from what the step computed anyway. Nothing is
     /// written unless `fixed_size()`. The same state results, bit for bit, as from `step`.
     #[inline]
-    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below]) -> Result<(), Fault> {
+    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below], detail: Detail) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
             if kin.angle.len() == plan.nl && ground.len() == self.model.figure.points.len() {
                 let cx = self.model.ctx(plan);
                 let params = &self.model.params;
-                let publish = Some(&mut Publish { kin, ground });
+                let publish = Some(&mut Publish { kin, ground, detail });
                 return sized!(plan, step_state(&cx, params, s, targets, publish), {
                     debug_assert!(false, "a fixed-size figure without a kernel instance: nothing measured");
                     self.step_general(s, targets)

@@ -2,7 +2,7 @@
 //! `contact/`), observed through the task's variables (`task/vars.rs`).
 
 use super::{Engine, Moment};
-use crate::dynamics::{EnergyGuard, Fault, Kinematics, Params, Simulator, State};
+use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, Params, Simulator, State};
 use crate::contact::Below;
 use crate::error::TumbleError;
 use crate::task::{Context, Needs, StageServos, StageStart, Task, Vars};
@@ -21,6 +21,8 @@ pub struct NativeEngine<'t> {
     before: State,
     /// the deferred observations read coordinates or rates
     keep_coordinates: bool,
+    /// how much of the kinematics the deferred observations read
+    detail: Detail,
     /// the current stage's start
     stage: StageStart,
     guard: EnergyGuard,
@@ -52,6 +54,7 @@ impl<'t> NativeEngine<'t> {
             ground: vec![Below::default(); task.figure.points.len()],
             before: State { step: 0, t: 0.0, q: Vec::new(), qd: Vec::new(), anchors: Vec::new(), targets: Vec::new() },
             keep_coordinates: true,
+            detail: Detail::Motion,
             stage: StageStart::default(),
             guard: EnergyGuard::default(),
             torque: vec![0.0; nj],
@@ -81,7 +84,7 @@ impl<'t> NativeEngine<'t> {
             }
         }
         if deferred {
-            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground)?;
+            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, self.detail)?;
         } else {
             // the observation of `s` (after the last step) measured its link frames and the
             // terrain's height below its points: the step reuses them
@@ -125,10 +128,17 @@ impl Engine for NativeEngine<'_> {
     }
 
     fn defers(&mut self, needs: &Needs) -> bool {
-        // positions (and the state's own values) only: the step measures the links' frames and
-        // the terrain below the contact points, not velocities, centres of mass or the servos
+        // the step measures the links' frames, velocities and centres of mass and the terrain
+        // below the contact points; the servos' torques over the step it has not applied yet
         self.keep_coordinates = needs.coordinates();
-        self.sim.fixed_size() && !needs.servos() && (!needs.kinematics() || needs.positions_only())
+        self.detail = if needs.motion() {
+            Detail::Motion
+        } else if needs.velocities() {
+            Detail::Velocities
+        } else {
+            Detail::Positions
+        };
+        self.sim.fixed_size() && !needs.servos()
     }
 
     #[inline]

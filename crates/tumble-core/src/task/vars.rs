@@ -301,6 +301,16 @@ impl Needs {
         self.coordinates
     }
 
+    /// Some variable reads the centre of mass, the momentum or an energy.
+    pub fn motion(&self) -> bool {
+        self.motion
+    }
+
+    /// Some variable reads a point's velocity (and none the centre of mass, momentum or energy).
+    pub fn velocities(&self) -> bool {
+        self.velocities
+    }
+
     /// Some variable reads the links' positions, and none their velocities or centres of mass.
     pub fn positions_only(&self) -> bool {
         self.kinematics && !self.velocities && !self.motion
