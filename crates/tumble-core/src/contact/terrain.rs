@@ -324,10 +324,7 @@ impl Terrain {
         }
         let p = &self.points;
         match self.segment_at(x) {
-            Some(k) => {
-                let (a, b) = (p[k], p[k + 1]);
-                a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
-            }
+            Some(k) => self.on_segment(k, x),
             None if x <= p[0][0] => p[0][1],
             None => p[p.len() - 1][1],
         }
@@ -343,14 +340,22 @@ impl Terrain {
         // the segment `segment_at` would find: the last vertex at or left of x, strictly
         // inside the profile's x range
         if self.flat.is_none() && k + 1 < n && p[k][0] <= x && x < p[k + 1][0] && x > p[0][0] && x < p[n - 1][0] {
-            let (a, b) = (p[k], p[k + 1]);
-            return Below { x, height: a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]), segment: k, inside: true };
+            return Below { x, height: self.on_segment(k, x), segment: k, inside: true };
         }
-        let found = match (self.flat, x.is_nan()) {
-            (None, false) => self.segment_at(x),
-            _ => None,
-        };
-        Below { x, height: self.height(x), segment: found.unwrap_or(k), inside: found.is_some() }
+        match (self.flat, x.is_nan()) {
+            (None, false) => match self.segment_at(x) {
+                Some(s) => Below { x, height: self.on_segment(s, x), segment: s, inside: true },
+                None => Below { x, height: self.height(x), segment: k, inside: false },
+            },
+            _ => Below { x, height: self.height(x), segment: k, inside: false },
+        }
+    }
+
+    /// The height at x of segment k (points[k] to points[k + 1]).
+    #[inline(always)]
+    fn on_segment(&self, k: usize, x: f64) -> f64 {
+        let (a, b) = (self.points[k], self.points[k + 1]);
+        a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0])
     }
 
     /// `slope(below.x)`, bit for bit, from a lookup's result (no search).

@@ -141,7 +141,8 @@ pub struct Scratch {
 ///
 /// When the engine `defers` the prune clauses' needs and nothing is recorded (the search), the
 /// state after step k is checked after step k + 1, from what that step measured of it anyway
-/// (its link frames and terrain heights): the same values, so the same clause holds at the same
+/// (its link frames, velocities, centres of mass and terrain heights, as far as the clauses
+/// read them): the same values, so the same clause holds at the same
 /// state and the stage ends with the same result and step count; only a step past a pruned
 /// state is simulated and thrown away.
 #[allow(clippy::too_many_arguments)]

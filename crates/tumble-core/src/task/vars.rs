@@ -290,11 +290,6 @@ impl Needs {
         vars.needs((0..vars.sources.len()).map(VarId))
     }
 
-    /// Some variable reads the links' positions (or more of the kinematics).
-    pub fn kinematics(&self) -> bool {
-        self.kinematics
-    }
-
     /// Some variable reads the state's coordinates or rates (a coordinate, its rate, a joint's
     /// excess over its limits).
     pub fn coordinates(&self) -> bool {
@@ -311,11 +306,6 @@ impl Needs {
         self.velocities
     }
 
-    /// Some variable reads the links' positions, and none their velocities or centres of mass.
-    pub fn positions_only(&self) -> bool {
-        self.kinematics && !self.velocities && !self.motion
-    }
-
     /// Some variable reads the servos' torques: an engine must keep `StageServos` every step.
     pub fn servos(&self) -> bool {
         self.servos
@@ -326,7 +316,8 @@ impl Needs {
         self.dtarget
     }
 
-    /// What either of two needs reads.
+    /// What either of two needs reads (for `Engine::track`; each variable is then computed on
+    /// its own, not a point's together as `Vars::needs` arranges them).
     pub fn union(&self, other: &Needs) -> Needs {
         let mut ids: Vec<usize> = self.ids.iter().chain(&other.ids).copied().collect();
         ids.sort_unstable();
