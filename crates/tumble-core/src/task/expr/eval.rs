@@ -233,6 +233,35 @@ impl Program {
         })
     }
 
+    /// One program that is true when any of `programs` is (each read as `value != 0.0`):
+    /// `p1 or p2 or ...`, the programs' code one after another, each but the last followed by
+    /// a jump to the end that keeps a true value, their own jumps moved with them. It runs one
+    /// interpreter loop where the programs run one each, and stops at the first that holds.
+    /// `None` for no programs.
+    pub(crate) fn any(programs: &[&Program]) -> Option<Program> {
+        let joins = programs.len().checked_sub(1)?;
+        let end = programs.iter().map(|p| p.code.len()).sum::<usize>() + joins;
+        let mut code = Vec::with_capacity(end);
+        for (k, p) in programs.iter().enumerate() {
+            let base = code.len() as u32;
+            code.extend(p.code.iter().map(|&ins| match ins {
+                Instr::AndJump(t) => Instr::AndJump(t + base),
+                Instr::OrJump(t) => Instr::OrJump(t + base),
+                Instr::JumpIfFalse(t) => Instr::JumpIfFalse(t + base),
+                Instr::Jump(t) => Instr::Jump(t + base),
+                other => other,
+            }));
+            if k < joins {
+                code.push(Instr::OrJump(end as u32));
+            }
+        }
+        debug_assert_eq!(code.len(), end);
+        Some(Program {
+            code: code.into_boxed_slice(),
+            stack: programs.iter().map(|p| p.stack).max().unwrap_or(0),
+        })
+    }
+
     pub(crate) fn len(&self) -> usize {
         self.code.len()
     }

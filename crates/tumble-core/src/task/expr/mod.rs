@@ -440,6 +440,31 @@ impl Expr {
         self.program.run(vars) != 0.0
     }
 
+    /// A boolean expression that holds when any of `exprs` holds (`eval_bool`), evaluated in one
+    /// pass that stops at the first that holds (`e1 or e2 or ...`): for checking many prune
+    /// clauses at every step when they rarely hold. `None` for no expressions.
+    pub fn any(exprs: &[&Expr]) -> Option<Expr> {
+        let programs: Vec<&eval::Program> = exprs.iter().map(|e| &e.program).collect();
+        let program = eval::Program::any(&programs)?;
+        let mut used: Vec<VarId> = exprs.iter().flat_map(|e| e.used.iter().copied()).collect();
+        used.sort_unstable_by_key(|v| v.0);
+        used.dedup();
+        let join = |f: &dyn Fn(&Expr) -> &str| {
+            exprs
+                .iter()
+                .map(|e| format!("({})", f(e)))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        };
+        Some(Expr {
+            program,
+            used: used.into_boxed_slice(),
+            ty: Ty::Bool,
+            source: join(&|e| &e.source).into(),
+            canonical: join(&|e| &e.canonical).into(),
+        })
+    }
+
     /// The variables the program may read: sorted, without duplicates, lets expanded, and
     /// nothing that constant folding removed. The caller needs to compute only these.
     pub fn used_vars(&self) -> &[VarId] {

@@ -477,6 +477,33 @@ proptest! {
     }
 
     #[test]
+    fn any_holds_when_one_of_its_expressions_holds(
+        rs in prop::collection::vec(typed_expr(), 1..5),
+        nums in prop::collection::vec(num_value(), NUM_VARS.len()),
+        bools in prop::collection::vec(any::<bool>(), BOOL_VARS.len()),
+    ) {
+        let c = Compiler::new(&schema());
+        let es: Vec<Expr> = rs.iter().filter_map(|(r, ty)| c.compile(&r.minimal(false), *ty).ok()).collect();
+        let refs: Vec<&Expr> = es.iter().collect();
+        let vars = values(&nums, &bools);
+        match Expr::any(&refs) {
+            None => prop_assert!(es.is_empty()),
+            Some(any) => {
+                prop_assert_eq!(any.eval_bool(&vars), es.iter().any(|e| e.eval_bool(&vars)), "{}", any.source());
+                let mut used: Vec<usize> = es.iter().flat_map(|e| e.used_vars().iter().map(|v| v.0)).collect();
+                used.sort_unstable();
+                used.dedup();
+                prop_assert_eq!(any.used_vars().iter().map(|v| v.0).collect::<Vec<_>>(), used);
+                // its source compiles to a program that agrees
+                let again = c.compile(&any.to_string(), Ty::Bool);
+                if let Ok(again) = again {
+                    prop_assert_eq!(again.eval_bool(&vars), any.eval_bool(&vars));
+                }
+            }
+        }
+    }
+
+    #[test]
     fn arbitrary_strings_never_panic(src in any::<String>(), len in 0usize..8) {
         exercise(&src, len);
     }
