@@ -33,15 +33,7 @@ fn target(k: usize) -> f64 {
 
 fn simulator(terrain: Terrain, integrator: Integrator) -> Simulator {
     let fig = parse_figure(builtin::figure("acrobot").unwrap(), "acrobot").unwrap();
-    let mut sim = Simulator::new(
-        fig,
-        terrain,
-        Params {
-            integrator,
-            ..Params::default()
-        },
-    )
-    .unwrap();
+    let mut sim = Simulator::new(fig, terrain, Params { integrator, ..Params::default() }).unwrap();
     sim.set_gains(Some(200.0), Some(20.0));
     sim
 }
@@ -50,11 +42,9 @@ fn simulator(terrain: Terrain, integrator: Integrator) -> Simulator {
 fn start(sim: &Simulator, flight: bool) -> State {
     let half_pi = std::f64::consts::FRAC_PI_2;
     if flight {
-        sim.state(&[0.0, 0.0, half_pi + 0.05, 0.0], &[1.0, 3.0, 4.0, -2.0])
-            .unwrap()
+        sim.state(&[0.0, 0.0, half_pi + 0.05, 0.0], &[1.0, 3.0, 4.0, -2.0]).unwrap()
     } else {
-        sim.state(&[0.0, 0.0, half_pi + 0.05, 0.0], &[0.0; 4])
-            .unwrap()
+        sim.state(&[0.0, 0.0, half_pi + 0.05, 0.0], &[0.0; 4]).unwrap()
     }
 }
 
@@ -62,10 +52,7 @@ fn bench(c: &mut Criterion) {
     let targets: Vec<f64> = (0..CHUNK).map(target).collect();
     let mut g = c.benchmark_group("acrobot");
     g.throughput(Throughput::Elements(CHUNK as u64));
-    for (scene, terrain, flight) in [
-        ("ground", Terrain::flat(0.0), false),
-        ("flight", Terrain::flat(-1e6), true),
-    ] {
+    for (scene, terrain, flight) in [("ground", Terrain::flat(0.0), false), ("flight", Terrain::flat(-1e6), true)] {
         for integrator in [Integrator::Euler, Integrator::Rk4] {
             let mut sim = simulator(terrain.clone(), integrator);
             let s0 = start(&sim, flight);
@@ -81,11 +68,7 @@ fn bench(c: &mut Criterion) {
                 )
             });
             g.bench_function(format!("{scene}/{}/rollout", integrator.name()), |b| {
-                b.iter_batched_ref(
-                    || s0.clone(),
-                    |s| black_box(sim.rollout(s, &targets)),
-                    BatchSize::SmallInput,
-                )
+                b.iter_batched_ref(|| s0.clone(), |s| black_box(sim.rollout(s, &targets)), BatchSize::SmallInput)
             });
         }
     }

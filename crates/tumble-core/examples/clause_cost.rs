@@ -10,24 +10,8 @@ fn main() {
     let seconds: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10.0);
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
     let repeat: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(5);
-    let task = parse_task(
-        builtin::task(name).expect("a built-in task"),
-        name,
-        &Default::default(),
-    )
-    .unwrap();
-    let opts = PlanOptions {
-        seconds,
-        seed,
-        trials: Some(500_000),
-        time_limit: None,
-        trace: false,
-        max_nodes: None,
-        planner: None,
-        planner_settings: None,
-        space: None,
-        space_settings: None,
-    };
+    let task = parse_task(builtin::task(name).expect("a built-in task"), name, &Default::default()).unwrap();
+    let opts = PlanOptions { seconds, seed, trials: Some(500_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
     let r = plan(&task, ExprEvaluator::new(&task), &opts, &mut Control::new()).unwrap();
     let c = clause_cost(&task, &r.inputs, repeat).unwrap();
     println!(

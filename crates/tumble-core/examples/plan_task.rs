@@ -8,24 +8,8 @@ fn main() {
     let name = args.get(1).map(String::as_str).unwrap_or("flip");
     let seconds: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10.0);
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
-    let task = parse_task(
-        builtin::task(name).expect("a built-in task"),
-        name,
-        &Default::default(),
-    )
-    .unwrap();
-    let opts = PlanOptions {
-        seconds,
-        seed,
-        trials: Some(200_000),
-        time_limit: None,
-        trace: false,
-        max_nodes: None,
-        planner: None,
-        planner_settings: None,
-        space: None,
-        space_settings: None,
-    };
+    let task = parse_task(builtin::task(name).expect("a built-in task"), name, &Default::default()).unwrap();
+    let opts = PlanOptions { seconds, seed, trials: Some(200_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
     let r = plan(&task, ExprEvaluator::new(&task), &opts, &mut Control::new()).unwrap();
     let s = &r.stats;
     println!(

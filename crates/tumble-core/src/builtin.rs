@@ -3,10 +3,7 @@
 /// (name, TOML source) of every built-in figure.
 pub const FIGURES: &[(&str, &str)] = &[
     ("acrobot", include_str!("../../../figures/acrobot.toml")),
-    (
-        "acrobot-pinned",
-        include_str!("../../../figures/acrobot-pinned.toml"),
-    ),
+    ("acrobot-pinned", include_str!("../../../figures/acrobot-pinned.toml")),
     ("luxo", include_str!("../../../figures/luxo.toml")),
     ("gymnast", include_str!("../../../figures/gymnast.toml")),
 ];
@@ -24,35 +21,17 @@ pub const TERRAINS: &[(&str, &str)] = &[
 pub const TASKS: &[(&str, &str)] = &[
     ("cartwheel", include_str!("../../../tasks/cartwheel.toml")),
     ("flip", include_str!("../../../tasks/flip.toml")),
-    (
-        "double-flip",
-        include_str!("../../../tasks/double-flip.toml"),
-    ),
-    (
-        "triple-flip",
-        include_str!("../../../tasks/triple-flip.toml"),
-    ),
-    (
-        "forward-flip",
-        include_str!("../../../tasks/forward-flip.toml"),
-    ),
+    ("double-flip", include_str!("../../../tasks/double-flip.toml")),
+    ("triple-flip", include_str!("../../../tasks/triple-flip.toml")),
+    ("forward-flip", include_str!("../../../tasks/forward-flip.toml")),
     ("hop", include_str!("../../../tasks/hop.toml")),
     ("luxo", include_str!("../../../tasks/luxo.toml")),
     ("luxo-steps", include_str!("../../../tasks/luxo-steps.toml")),
-    (
-        "luxo-slopes",
-        include_str!("../../../tasks/luxo-slopes.toml"),
-    ),
+    ("luxo-slopes", include_str!("../../../tasks/luxo-slopes.toml")),
     ("luxo-gap", include_str!("../../../tasks/luxo-gap.toml")),
     ("luxo-gaps", include_str!("../../../tasks/luxo-gaps.toml")),
-    (
-        "gymnast-back-tuck",
-        include_str!("../../../tasks/gymnast-back-tuck.toml"),
-    ),
-    (
-        "gymnast-kip-up",
-        include_str!("../../../tasks/gymnast-kip-up.toml"),
-    ),
+    ("gymnast-back-tuck", include_str!("../../../tasks/gymnast-back-tuck.toml")),
+    ("gymnast-kip-up", include_str!("../../../tasks/gymnast-kip-up.toml")),
 ];
 
 pub fn task(name: &str) -> Option<&'static str> {
@@ -80,8 +59,7 @@ mod tests {
             assert_eq!(&f.name, name);
         }
         for (name, src) in TASKS {
-            let t = crate::task::parse_task(src, name, &Default::default())
-                .unwrap_or_else(|e| panic!("{e}"));
+            let t = crate::task::parse_task(src, name, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(&t.name, name);
         }
         for (name, src) in TERRAINS {

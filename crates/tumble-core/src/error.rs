@@ -48,12 +48,7 @@ pub struct TumbleError {
 
 impl TumbleError {
     pub fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
-        TumbleError {
-            kind,
-            file: None,
-            location: None,
-            message: message.into(),
-        }
+        TumbleError { kind, file: None, location: None, message: message.into() }
     }
 
     pub fn input(message: impl Into<String>) -> Self {
@@ -75,12 +70,7 @@ impl TumbleError {
     pub fn from_toml(kind: ErrorKind, file: &str, src: &str, err: &toml::de::Error) -> Self {
         let location = err.span().map(|s| Location::of_offset(src, s.start));
         let message = with_suggestion(&one_line(err.message()));
-        TumbleError {
-            kind,
-            file: Some(file.to_string()),
-            location,
-            message,
-        }
+        TumbleError { kind, file: Some(file.to_string()), location, message }
     }
 
     /// Build an error from a JSON parse failure: serde_json's position becomes the location,
@@ -89,16 +79,8 @@ impl TumbleError {
         let text = err.to_string();
         let suffix = format!(" at line {} column {}", err.line(), err.column());
         let message = text.strip_suffix(&suffix).unwrap_or(&text);
-        let location = (err.line() > 0).then(|| Location {
-            line: err.line() as u32,
-            col: err.column().max(1) as u32,
-        });
-        TumbleError {
-            kind,
-            file: Some(file.to_string()),
-            location,
-            message: with_suggestion(&one_line(message)),
-        }
+        let location = (err.line() > 0).then(|| Location { line: err.line() as u32, col: err.column().max(1) as u32 });
+        TumbleError { kind, file: Some(file.to_string()), location, message: with_suggestion(&one_line(message)) }
     }
 
     /// Refuse a source larger than [`MAX_SOURCE_BYTES`], before anything is parsed.
@@ -106,10 +88,7 @@ impl TumbleError {
         if src.len() > MAX_SOURCE_BYTES {
             return Err(TumbleError::new(
                 kind,
-                format!(
-                    "the file is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes (8 MiB)",
-                    src.len()
-                ),
+                format!("the file is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes (8 MiB)", src.len()),
             )
             .at(Some(file), None));
         }
@@ -158,19 +137,13 @@ fn one_line(m: &str) -> String {
 /// " (did you mean `a`?)" after the unknown name when one of the expected names is close.
 fn with_suggestion(message: &str) -> String {
     for head in ["unknown field `", "unknown variant `"] {
-        let Some(start) = message.find(head) else {
-            continue;
-        };
+        let Some(start) = message.find(head) else { continue };
         let name_start = start + head.len();
-        let Some(len) = message[name_start..].find('`') else {
-            continue;
-        };
+        let Some(len) = message[name_start..].find('`') else { continue };
         let name_end = name_start + len;
         let name = &message[name_start..name_end];
         let rest = &message[name_end + 1..];
-        let Some(exp) = rest.find("expected") else {
-            continue;
-        };
+        let Some(exp) = rest.find("expected") else { continue };
         let expected: Vec<&str> = rest[exp..].split('`').skip(1).step_by(2).collect();
         if let Some(s) = suggest(name, expected.iter().copied()) {
             return format!("{} (did you mean `{s}`?){rest}", &message[..name_end + 1]);
@@ -194,9 +167,7 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
                 i
             } else {
                 let cost = usize::from(a[i - 1] != b[j - 1]);
-                let mut v = (d[(i - 1) * w + j] + 1)
-                    .min(d[i * w + j - 1] + 1)
-                    .min(d[(i - 1) * w + j - 1] + cost);
+                let mut v = (d[(i - 1) * w + j] + 1).min(d[i * w + j - 1] + 1).min(d[(i - 1) * w + j - 1] + cost);
                 if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
                     v = v.min(d[(i - 2) * w + j - 2] + 1);
                 }
@@ -224,11 +195,7 @@ pub fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Opt
         if c.chars().count() > SUGGEST_MAX_LEN {
             continue;
         }
-        let d = if c.eq_ignore_ascii_case(name) {
-            0
-        } else {
-            edit_distance(name, c)
-        };
+        let d = if c.eq_ignore_ascii_case(name) { 0 } else { edit_distance(name, c) };
         let better = match best {
             None => true,
             Some((bd, _)) => d < bd,
@@ -268,18 +235,11 @@ mod tests {
             "unknown field `frction` (did you mean `friction`?), expected one of `stiffness`, `damping`, `friction`"
         );
         let two = "unknown field `lenght`, expected `length` or `mass`";
-        assert!(
-            with_suggestion(two).contains("(did you mean `length`?)"),
-            "{}",
-            with_suggestion(two)
-        );
+        assert!(with_suggestion(two).contains("(did you mean `length`?)"), "{}", with_suggestion(two));
         // nothing close: unchanged
         let far = "unknown field `gravity`, expected one of `name`, `link`";
         assert_eq!(with_suggestion(far), far);
-        assert_eq!(
-            with_suggestion("missing field `name`"),
-            "missing field `name`"
-        );
+        assert_eq!(with_suggestion("missing field `name`"), "missing field `name`");
     }
 
     #[test]

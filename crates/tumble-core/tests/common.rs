@@ -11,16 +11,7 @@ pub fn figure(name: &str) -> Figure {
 }
 
 pub fn sim(fig: Figure, terrain: Terrain, dt: f64, integrator: Integrator) -> Simulator {
-    Simulator::new(
-        fig,
-        terrain,
-        Params {
-            dt,
-            integrator,
-            ..Params::default()
-        },
-    )
-    .unwrap()
+    Simulator::new(fig, terrain, Params { dt, integrator, ..Params::default() }).unwrap()
 }
 
 /// A terrain far below, so nothing touches it.

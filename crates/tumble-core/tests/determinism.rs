@@ -29,10 +29,8 @@ const STEPS: usize = 20_000;
 /// Per-state digests of the 20 s Euler runs, and the digest of the rollouts' q, qdot and contact.
 const GOLDEN_FLAT: &str = "ceadc1f86dbb4fa9f078057e58019128b5234bde6fc44b95c173409efda04145";
 const GOLDEN_TERRAIN: &str = "8078553e87df6bfcbcdc2f011c546c3c2e2645e5b4a338d8bf6a06224b24d8cd";
-const GOLDEN_FLAT_ROLLOUT: &str =
-    "f7366fdb293122e42ab9875531b83bd98f38a4aac59ea50abd27879d4af97d93";
-const GOLDEN_TERRAIN_ROLLOUT: &str =
-    "88e4bad9800adb120903f8e54937667458d2c68d00269a2cfbaf45cd90c58249";
+const GOLDEN_FLAT_ROLLOUT: &str = "f7366fdb293122e42ab9875531b83bd98f38a4aac59ea50abd27879d4af97d93";
+const GOLDEN_TERRAIN_ROLLOUT: &str = "88e4bad9800adb120903f8e54937667458d2c68d00269a2cfbaf45cd90c58249";
 /// The same on flat ground with RK4, 5 s.
 const GOLDEN_FLAT_RK4: &str = "ac9507507f455bdf9fc69604dc5b2f1f007f96dfa47d3cebe6ecca987c48e5ec";
 
@@ -41,16 +39,7 @@ const GOLDEN_FLAT_RK4: &str = "ac9507507f455bdf9fc69604dc5b2f1f007f96dfa47d3cebe
 fn rough() -> Terrain {
     Terrain::from_points(
         "rough",
-        vec![
-            [-4.0, 0.3],
-            [-2.0, 0.0],
-            [0.8, 0.0],
-            [0.8, 0.12],
-            [1.6, 0.12],
-            [3.0, -0.25],
-            [3.0, -0.5],
-            [6.0, 0.1],
-        ],
+        vec![[-4.0, 0.3], [-2.0, 0.0], [0.8, 0.0], [0.8, 0.12], [1.6, 0.12], [3.0, -0.25], [3.0, -0.5], [6.0, 0.1]],
         Ground::default(),
     )
     .unwrap()
@@ -63,9 +52,7 @@ fn schedule(steps: usize) -> Vec<f64> {
     let mut h: u64 = 0x2545_f491_4f6c_dd1d;
     let mut out = Vec::with_capacity(steps);
     while out.len() < steps {
-        h = h
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        h = h.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         let len = 150 + ((h >> 33) % 300) as usize;
         let level = ((h >> 13) % 13) as i64 - 6;
         let target = level as f64 * 0.2;
@@ -75,25 +62,13 @@ fn schedule(steps: usize) -> Vec<f64> {
 }
 
 fn simulator(terrain: Terrain, integrator: Integrator) -> Simulator {
-    let mut s = Simulator::new(
-        figure("acrobot"),
-        terrain,
-        Params {
-            integrator,
-            ..Params::default()
-        },
-    )
-    .unwrap();
+    let mut s = Simulator::new(figure("acrobot"), terrain, Params { integrator, ..Params::default() }).unwrap();
     s.set_gains(Some(200.0), Some(20.0));
     s
 }
 
 fn start(s: &Simulator) -> State {
-    s.state(
-        &[0.0, 0.0, std::f64::consts::FRAC_PI_2 + 0.05, 0.0],
-        &[0.0; 4],
-    )
-    .unwrap()
+    s.state(&[0.0, 0.0, std::f64::consts::FRAC_PI_2 + 0.05, 0.0], &[0.0; 4]).unwrap()
 }
 
 fn hash_state(h: &mut Sha256, st: &State) {
@@ -118,8 +93,7 @@ fn digest_steps(s: &mut Simulator, steps: usize) -> String {
     let mut h = Sha256::new();
     hash_state(&mut h, &st);
     for (k, tg) in targets.iter().enumerate() {
-        s.step(&mut st, std::slice::from_ref(tg))
-            .unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
+        s.step(&mut st, std::slice::from_ref(tg)).unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
         hash_state(&mut h, &st);
     }
     hex(h.finalize())
@@ -149,39 +123,19 @@ fn check(what: &str, got: String, want: &str) {
 
 #[test]
 fn twenty_seconds_on_flat_ground_give_the_pinned_bits() {
-    check(
-        "flat",
-        digest_steps(&mut simulator(Terrain::flat(0.0), Integrator::Euler), STEPS),
-        GOLDEN_FLAT,
-    );
-    check(
-        "flat rollout",
-        digest_rollout(&mut simulator(Terrain::flat(0.0), Integrator::Euler), STEPS),
-        GOLDEN_FLAT_ROLLOUT,
-    );
+    check("flat", digest_steps(&mut simulator(Terrain::flat(0.0), Integrator::Euler), STEPS), GOLDEN_FLAT);
+    check("flat rollout", digest_rollout(&mut simulator(Terrain::flat(0.0), Integrator::Euler), STEPS), GOLDEN_FLAT_ROLLOUT);
 }
 
 #[test]
 fn twenty_seconds_on_slopes_and_steps_give_the_pinned_bits() {
-    check(
-        "rough",
-        digest_steps(&mut simulator(rough(), Integrator::Euler), STEPS),
-        GOLDEN_TERRAIN,
-    );
-    check(
-        "rough rollout",
-        digest_rollout(&mut simulator(rough(), Integrator::Euler), STEPS),
-        GOLDEN_TERRAIN_ROLLOUT,
-    );
+    check("rough", digest_steps(&mut simulator(rough(), Integrator::Euler), STEPS), GOLDEN_TERRAIN);
+    check("rough rollout", digest_rollout(&mut simulator(rough(), Integrator::Euler), STEPS), GOLDEN_TERRAIN_ROLLOUT);
 }
 
 #[test]
 fn five_seconds_of_rk4_give_the_pinned_bits() {
-    check(
-        "flat rk4",
-        digest_steps(&mut simulator(Terrain::flat(0.0), Integrator::Rk4), 5_000),
-        GOLDEN_FLAT_RK4,
-    );
+    check("flat rk4", digest_steps(&mut simulator(Terrain::flat(0.0), Integrator::Rk4), 5_000), GOLDEN_FLAT_RK4);
 }
 
 /// The schedule really makes the runs hop and tumble: every contact point both touches and
@@ -195,14 +149,9 @@ fn the_runs_exercise_contact_and_flight() {
         let rows = r.t.len();
         for c in 0..3 {
             let down = (0..rows).filter(|&k| r.contact[k * 3 + c] == 1).count();
-            assert!(
-                down > 100 && down < rows - 100,
-                "point {c} was down in {down} of {rows} states"
-            );
+            assert!(down > 100 && down < rows - 100, "point {c} was down in {down} of {rows} states");
         }
-        let airborne = (0..rows)
-            .filter(|&k| r.contact[k * 3..k * 3 + 3].iter().all(|&b| b == 0))
-            .count();
+        let airborne = (0..rows).filter(|&k| r.contact[k * 3..k * 3 + 3].iter().all(|&b| b == 0)).count();
         assert!(airborne > 50, "only {airborne} states with no point down");
     }
 }
@@ -286,16 +235,11 @@ fn digest_steps_measured(s: &mut Simulator, steps: usize, measured: &str) -> Str
             "stale" => (Some(&kin), Some(&ground[..])),
             _ => (None, None),
         };
-        s.step_measured(&mut st, std::slice::from_ref(tg), frames, heights)
-            .unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
+        s.step_measured(&mut st, std::slice::from_ref(tg), frames, heights).unwrap_or_else(|f| panic!("fault at step {k}: {f}"));
         if measured == "stale" {
             measure(&mut kin, &mut ground, &st, 0.0);
-            kin.angle
-                .iter_mut()
-                .for_each(|a| *a = f64::from_bits(a.to_bits() ^ 1));
-            ground
-                .iter_mut()
-                .for_each(|g| g.x = f64::from_bits(g.x.to_bits() ^ 1));
+            kin.angle.iter_mut().for_each(|a| *a = f64::from_bits(a.to_bits() ^ 1));
+            ground.iter_mut().for_each(|g| g.x = f64::from_bits(g.x.to_bits() ^ 1));
         }
         hash_state(&mut h, &st);
     }
@@ -305,28 +249,9 @@ fn digest_steps_measured(s: &mut Simulator, steps: usize, measured: &str) -> Str
 #[test]
 fn what_an_observation_measured_changes_no_bit_of_a_step() {
     for measured in ["current", "stale", "none"] {
-        check(
-            &format!("rough, {measured} measurements"),
-            digest_steps_measured(&mut simulator(rough(), Integrator::Euler), STEPS, measured),
-            GOLDEN_TERRAIN,
-        );
+        check(&format!("rough, {measured} measurements"), digest_steps_measured(&mut simulator(rough(), Integrator::Euler), STEPS, measured), GOLDEN_TERRAIN);
     }
-    check(
-        "flat rk4, current frames",
-        digest_steps_measured(
-            &mut simulator(Terrain::flat(0.0), Integrator::Rk4),
-            5_000,
-            "current",
-        ),
-        GOLDEN_FLAT_RK4,
-    );
+    check("flat rk4, current frames", digest_steps_measured(&mut simulator(Terrain::flat(0.0), Integrator::Rk4), 5_000, "current"), GOLDEN_FLAT_RK4);
     // the heights handed over are the ones the contact test uses: heights 1 mm off move the run
-    assert_ne!(
-        digest_steps_measured(
-            &mut simulator(rough(), Integrator::Euler),
-            STEPS,
-            "false heights"
-        ),
-        GOLDEN_TERRAIN
-    );
+    assert_ne!(digest_steps_measured(&mut simulator(rough(), Integrator::Euler), STEPS, "false heights"), GOLDEN_TERRAIN);
 }

@@ -11,27 +11,14 @@ fn task(name: &str) -> Task {
 }
 
 fn opts(seconds: f64, seed: u64) -> PlanOptions {
-    PlanOptions {
-        seconds,
-        seed,
-        trials: Some(500_000),
-        time_limit: None,
-        trace: false,
-        max_nodes: None,
-        planner: None,
-        planner_settings: None,
-        space: None,
-        space_settings: None,
-    }
+    PlanOptions { seconds, seed, trials: Some(500_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None }
 }
 
 /// FNV-1a over the bits of a plan's inputs.
 fn digest(inputs: &[Input]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for i in inputs {
-        let Input::Targets(v) = i else {
-            panic!("flip takes targets")
-        };
+        let Input::Targets(v) = i else { panic!("flip takes targets") };
         for x in v {
             for b in x.to_bits().to_le_bytes() {
                 h = (h ^ b as u64).wrapping_mul(0x100_0000_01b3);
@@ -46,19 +33,9 @@ fn digest(inputs: &[Input]) -> u64 {
 #[test]
 fn the_flip_plan_is_unchanged_by_the_effort_variables() {
     let t = task("flip");
-    let r = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts(20.0, 3),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let r = plan(&t, ExprEvaluator::new(&t), &opts(20.0, 3), &mut Control::new()).unwrap();
     assert_eq!(r.status, Status::Complete);
-    println!(
-        "flip digest {:#018x} trials {}",
-        digest(&r.inputs),
-        r.stats.trials
-    );
+    println!("flip digest {:#018x} trials {}", digest(&r.inputs), r.stats.trials);
     assert_eq!(digest(&r.inputs), FLIP_DIGEST);
 }
 
@@ -73,31 +50,16 @@ fn speed_of_flip_planning() {
     let t = task("flip");
     let mut rates = Vec::new();
     for seed in 1..=5 {
-        let r = plan(
-            &t,
-            ExprEvaluator::new(&t),
-            &opts(120.0, seed),
-            &mut Control::new(),
-        )
-        .unwrap();
-        rates.push((
-            r.stats.steps as f64 / r.stats.wall_seconds,
-            r.stats.steps as f64 / r.stats.expand_seconds,
-        ));
+        let r = plan(&t, ExprEvaluator::new(&t), &opts(120.0, seed), &mut Control::new()).unwrap();
+        rates.push((r.stats.steps as f64 / r.stats.wall_seconds, r.stats.steps as f64 / r.stats.expand_seconds));
     }
     rates.sort_by(|a, b| a.0.total_cmp(&b.0));
-    println!(
-        "flip steps/s (wall, expand) per seed sorted: {rates:?}; median wall {:.3e}",
-        rates[2].0
-    );
+    println!("flip steps/s (wall, expand) per seed sorted: {rates:?}; median wall {:.3e}", rates[2].0);
 }
 
 /// The flip task's source with another score (and an optional goal).
 fn flip_with(score: &str, goal: Option<&str>) -> Task {
-    let src = builtin::task("flip").unwrap().replace(
-        "score = \"-10 * abs(cm_offset) + depth\"",
-        &format!("score = \"{score}\""),
-    );
+    let src = builtin::task("flip").unwrap().replace("score = \"-10 * abs(cm_offset) + depth\"", &format!("score = \"{score}\""));
     assert!(src.contains(score));
     let src = match goal {
         Some(g) => src.replace("[servo]", &format!("goal = \"{g}\"\n\n[servo]")),
@@ -145,45 +107,26 @@ fn a_torque_limited_servo_reads_its_limit_when_saturated_and_never_beyond() {
     for k in 0..rows - 1 {
         for (j, joint) in t.figure.joints.iter().enumerate() {
             let s = joint.servo;
-            let lim = s
-                .torque_limit
-                .expect("every gymnast servo has a torque limit");
-            let (phi, phid, phid_end) = (
-                r.q[k * nq + joint.coord],
-                r.qd[k * nq + joint.coord],
-                r.qd[(k + 1) * nq + joint.coord],
-            );
+            let lim = s.torque_limit.expect("every gymnast servo has a torque limit");
+            let (phi, phid, phid_end) = (r.q[k * nq + joint.coord], r.qd[k * nq + joint.coord], r.qd[(k + 1) * nq + joint.coord]);
             let raw = s.kp * (r.targets[k * nj + j] - phi) - s.kd * phid;
             let tau = r.torque[k * nj + j];
             // the bound falls with the speed while the joint turns the way the servo pushes
             let (bound, slope) = match s.max_speed {
                 Some(v) if raw * phid > 0.0 => {
                     let b = lim * (1.0 - phid.abs() / v);
-                    if b > 0.0 {
-                        (b, lim / v)
-                    } else {
-                        (0.0, 0.0)
-                    }
+                    if b > 0.0 { (b, lim / v) } else { (0.0, 0.0) }
                 }
                 _ => (lim, 0.0),
             };
             if raw.abs() > bound {
                 saturated += 1;
                 let applied = bound.copysign(raw) - slope * (phid_end - phid);
-                assert!(
-                    (tau - applied).abs() < 1e-9,
-                    "row {k} joint {j}: {tau} against {applied}"
-                );
+                assert!((tau - applied).abs() < 1e-9, "row {k} joint {j}: {tau} against {applied}");
                 // the same carry-over as kd's: the falling bound is taken at the step's end rate
-                assert!(
-                    tau.abs() <= lim + slope * (phid_end - phid).abs() + 1e-9,
-                    "row {k} joint {j}: {tau} of {lim}"
-                );
+                assert!(tau.abs() <= lim + slope * (phid_end - phid).abs() + 1e-9, "row {k} joint {j}: {tau} of {lim}");
             } else {
-                assert!(
-                    tau.abs() <= lim + s.kd * (phid_end - phid).abs() + 1e-9,
-                    "row {k} joint {j}: {tau} of {lim}"
-                );
+                assert!(tau.abs() <= lim + s.kd * (phid_end - phid).abs() + 1e-9, "row {k} joint {j}: {tau} of {lim}");
                 if tau.abs() > lim {
                     over += 1;
                     worst = worst.max(tau.abs() - lim);
@@ -192,10 +135,7 @@ fn a_torque_limited_servo_reads_its_limit_when_saturated_and_never_beyond() {
         }
     }
     println!("{saturated} saturated joint-steps, {over} past the limit by at most {worst} N m");
-    assert!(
-        saturated > 50,
-        "the hip's 1.8 rad step saturates it ({saturated})"
-    );
+    assert!(saturated > 50, "the hip's 1.8 rad step saturates it ({saturated})");
 }
 
 /// `j.torque` read by a score at a stage's end is the replay's torque of its last step, and
@@ -214,12 +154,7 @@ fn stage_work_matches_a_sum_over_the_replayed_torques_and_rates() {
     assert_eq!(rw.q, rh.q);
     assert_eq!(rw.torque, rh.torque);
     let (nq, nj, dt) = (work.figure.nq(), work.figure.joints.len(), work.params.dt);
-    let hip_j = work
-        .figure
-        .joints
-        .iter()
-        .position(|j| j.name == "hip")
-        .unwrap();
+    let hip_j = work.figure.joints.iter().position(|j| j.name == "hip").unwrap();
     let mut ends = rw.stage_starts[1..].to_vec();
     ends.push(rw.t.len() - 1);
     for (i, (&from, &to)) in rw.stage_starts.iter().zip(&ends).enumerate() {
@@ -237,15 +172,8 @@ fn stage_work_matches_a_sum_over_the_replayed_torques_and_rates() {
         }
         assert_eq!(rw.stage_scores[i], w, "stage {i}");
         assert!(w > 0.0);
-        assert_eq!(
-            rh.stage_scores[i],
-            rw.torque[(to - 1) * nj + hip_j],
-            "stage {i}"
-        );
-        assert!(
-            (rp.stage_scores[i] - last_power).abs() <= 1e-9 * last_power.abs().max(1.0),
-            "stage {i}"
-        );
+        assert_eq!(rh.stage_scores[i], rw.torque[(to - 1) * nj + hip_j], "stage {i}");
+        assert!((rp.stage_scores[i] - last_power).abs() <= 1e-9 * last_power.abs().max(1.0), "stage {i}");
     }
 }
 
@@ -253,17 +181,8 @@ fn stage_work_matches_a_sum_over_the_replayed_torques_and_rates() {
 /// start's angle), in a motion planned by a score that reads it.
 #[test]
 fn dtarget_is_the_difference_of_consecutive_inputs_in_a_planned_motion() {
-    let smooth = flip_with(
-        "-10 * abs(cm_offset) + depth - 0.5 * abs(waist.dtarget)",
-        None,
-    );
-    let r = plan(
-        &smooth,
-        ExprEvaluator::new(&smooth),
-        &opts(4.0, 2),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let smooth = flip_with("-10 * abs(cm_offset) + depth - 0.5 * abs(waist.dtarget)", None);
+    let r = plan(&smooth, ExprEvaluator::new(&smooth), &opts(4.0, 2), &mut Control::new()).unwrap();
     assert_eq!(r.status, Status::Complete);
     let read = flip_with("waist.dtarget", None);
     let rep = replay(&read, ExprEvaluator::new(&read), &r.inputs).unwrap();
@@ -280,34 +199,14 @@ fn dtarget_is_the_difference_of_consecutive_inputs_in_a_planned_motion() {
 #[test]
 fn a_score_with_stage_work_changes_the_plan() {
     let plain = task("flip");
-    let a = plan(
-        &plain,
-        ExprEvaluator::new(&plain),
-        &opts(10.0, 3),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let a = plan(&plain, ExprEvaluator::new(&plain), &opts(10.0, 3), &mut Control::new()).unwrap();
     let frugal = flip_with("-10 * abs(cm_offset) + depth - 0.2 * stage.work", None);
-    let b = plan(
-        &frugal,
-        ExprEvaluator::new(&frugal),
-        &opts(10.0, 3),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let b = plan(&frugal, ExprEvaluator::new(&frugal), &opts(10.0, 3), &mut Control::new()).unwrap();
     assert_eq!((a.status, b.status), (Status::Complete, Status::Complete));
     assert_ne!(a.inputs, b.inputs);
     let read = flip_with("stage.work", None);
-    let wa: f64 = replay(&read, ExprEvaluator::new(&read), &a.inputs)
-        .unwrap()
-        .stage_scores
-        .iter()
-        .sum();
-    let wb: f64 = replay(&read, ExprEvaluator::new(&read), &b.inputs)
-        .unwrap()
-        .stage_scores
-        .iter()
-        .sum();
+    let wa: f64 = replay(&read, ExprEvaluator::new(&read), &a.inputs).unwrap().stage_scores.iter().sum();
+    let wb: f64 = replay(&read, ExprEvaluator::new(&read), &b.inputs).unwrap().stage_scores.iter().sum();
     println!("positive servo work over 10 s: {wa:.1} J without the term, {wb:.1} J with it");
     assert!(wb < wa);
 }
@@ -317,13 +216,7 @@ fn a_score_with_stage_work_changes_the_plan() {
 #[test]
 fn outside_a_stage_the_servo_variables_read_zero() {
     let t = flip_with("depth", Some("stage.work == 0 and stage.power == 0 and stage.effort == 0 and waist.torque == 0 and waist.power == 0 and waist.dtarget == 0 and stage.t == 0"));
-    let r = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts(2.0, 1),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let r = plan(&t, ExprEvaluator::new(&t), &opts(2.0, 1), &mut Control::new()).unwrap();
     assert_eq!(r.status, Status::Complete);
     assert!(r.inputs.is_empty());
 }

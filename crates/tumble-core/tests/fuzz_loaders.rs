@@ -8,79 +8,15 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use tumble_core::{builtin, fuzz};
 
 /// Mutated cases per entry point (fewer in an unoptimised build, to keep it quick).
-const CASES: usize = if cfg!(debug_assertions) {
-    2_000
-} else {
-    10_000
-};
+const CASES: usize = if cfg!(debug_assertions) { 2_000 } else { 10_000 };
 
 /// Tokens that break careless loaders.
 const TOKENS: &[&str] = &[
-    "nan",
-    "-nan",
-    "inf",
-    "+inf",
-    "-inf",
-    "-1",
-    "0",
-    "-0.0",
-    "1e308",
-    "-1e308",
-    "1e-320",
-    "1e9",
-    "1e12",
-    "1000000",
-    "99999999999999999999",
-    "\"",
-    "'",
-    "'''",
-    "\"\"\"",
-    "[",
-    "]",
-    "{",
-    "}",
-    "[[",
-    "]]",
-    ",",
-    "=",
-    ".",
-    "\n",
-    "#",
-    "\\u",
-    "\\",
-    "\u{e9}",
-    "\u{0}",
-    "\u{feff}",
-    "[[link]]",
-    "[[joint]]",
-    "[[point]]",
-    "[[primitive]]",
-    "[prune]",
-    "[let]",
-    "[search]",
-    "[sim]\ndt = 1e-6\n",
-    "(",
-    ")",
-    "^",
-    "pi",
-    "1/0",
-    "0/0",
-    "sqrt(-1)",
-    "log(0)",
-    "theta",
-    "x",
-    "true",
-    "null",
-    "[]",
-    "{}",
-    ":",
-    "-",
-    "+",
-    "e",
-    "E",
-    "9",
-    "\t",
-    "\r\n",
+    "nan", "-nan", "inf", "+inf", "-inf", "-1", "0", "-0.0", "1e308", "-1e308", "1e-320", "1e9", "1e12", "1000000",
+    "99999999999999999999", "\"", "'", "'''", "\"\"\"", "[", "]", "{", "}", "[[", "]]", ",", "=", ".", "\n", "#",
+    "\\u", "\\", "\u{e9}", "\u{0}", "\u{feff}", "[[link]]", "[[joint]]", "[[point]]", "[[primitive]]", "[prune]",
+    "[let]", "[search]", "[sim]\ndt = 1e-6\n", "(", ")", "^", "pi", "1/0", "0/0", "sqrt(-1)", "log(0)", "theta", "x",
+    "true", "null", "[]", "{}", ":", "-", "+", "e", "E", "9", "\t", "\r\n",
 ];
 
 /// splitmix64: a small, fixed generator, so the cases are the same on every run and machine.
@@ -124,12 +60,8 @@ fn mutate(rng: &mut Rng, seeds: &[Vec<u8>]) -> Vec<u8> {
             // replace a number (or any word) by a hostile token
             2 | 3 => {
                 let t = TOKENS[rng.below(TOKENS.len())].as_bytes();
-                let start = (at..b.len())
-                    .find(|&i| b[i].is_ascii_digit() || b[i] == b'"')
-                    .unwrap_or(at.min(b.len()));
-                let end = (start..b.len())
-                    .find(|&i| !(b[i].is_ascii_alphanumeric() || b[i] == b'.' || b[i] == b'-'))
-                    .unwrap_or(b.len());
+                let start = (at..b.len()).find(|&i| b[i].is_ascii_digit() || b[i] == b'"').unwrap_or(at.min(b.len()));
+                let end = (start..b.len()).find(|&i| !(b[i].is_ascii_alphanumeric() || b[i] == b'.' || b[i] == b'-')).unwrap_or(b.len());
                 let end = end.max(start);
                 b.splice(start..end, t.iter().copied());
             }
@@ -147,14 +79,8 @@ fn mutate(rng: &mut Rng, seeds: &[Vec<u8>]) -> Vec<u8> {
             }
             // repeat a line many times
             _ => {
-                let start = b[..at]
-                    .iter()
-                    .rposition(|&c| c == b'\n')
-                    .map_or(0, |i| i + 1);
-                let end = b[at..]
-                    .iter()
-                    .position(|&c| c == b'\n')
-                    .map_or(b.len(), |i| at + i + 1);
+                let start = b[..at].iter().rposition(|&c| c == b'\n').map_or(0, |i| i + 1);
+                let end = b[at..].iter().position(|&c| c == b'\n').map_or(b.len(), |i| at + i + 1);
                 let line = b[start..end].to_vec();
                 let times = 1 + rng.below(200);
                 for _ in 0..times {
@@ -187,27 +113,15 @@ fn input_seeds() -> Vec<Vec<u8>> {
 fn run(name: &str, seed: u64, seeds: Vec<Vec<u8>>, entry: fn(&[u8])) {
     let mut rng = Rng(seed);
     let mut failures = Vec::new();
-    let cases: Vec<Vec<u8>> = seeds
-        .iter()
-        .cloned()
-        .chain((0..CASES).map(|_| mutate(&mut rng, &seeds)))
-        .collect();
+    let cases: Vec<Vec<u8>> = seeds.iter().cloned().chain((0..CASES).map(|_| mutate(&mut rng, &seeds))).collect();
     for case in &cases {
         if let Err(p) = catch_unwind(AssertUnwindSafe(|| entry(case))) {
-            let msg = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_default();
+            let msg = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
             failures.push((msg, String::from_utf8_lossy(case).into_owned()));
         }
     }
     if let Some((msg, input)) = failures.first() {
-        panic!(
-            "{name}: {} of {} inputs panicked; the first with {msg:?} on input {input:?}",
-            failures.len(),
-            cases.len()
-        );
+        panic!("{name}: {} of {} inputs panicked; the first with {msg:?} on input {input:?}", failures.len(), cases.len());
     }
 }
 

@@ -33,10 +33,7 @@ fn centre_of_mass_follows_the_parabola() {
                 let (c, _) = com(&mut s, &st);
                 let want = [c0[0] + v0[0] * t, c0[1] + v0[1] * t - 0.5 * 9.81 * t * t];
                 let err = ((c[0] - want[0]).powi(2) + (c[1] - want[1]).powi(2)).sqrt();
-                assert!(
-                    err < tol,
-                    "{integrator:?} t={t}: com off the parabola by {err}"
-                );
+                assert!(err < tol, "{integrator:?} t={t}: com off the parabola by {err}");
             }
         }
     }
@@ -51,11 +48,7 @@ fn momentum_drift(dt: f64) -> (f64, f64, f64) {
     let (mut worst, mut swing): (f64, f64) = (0.0, 0.0);
     let n = (1.0 / dt).round() as usize;
     for k in 0..n {
-        let target = if ((k as f64 + 0.5) * dt / 0.15) as usize % 2 == 0 {
-            2.0
-        } else {
-            -2.0
-        };
+        let target = if ((k as f64 + 0.5) * dt / 0.15) as usize % 2 == 0 { 2.0 } else { -2.0 };
         s.step(&mut st, &[target]).unwrap();
         worst = worst.max((momentum(&mut s, &st) - l0).abs());
         swing = swing.max((st.q[3] - Q0[3]).abs());
@@ -71,10 +64,7 @@ fn angular_momentum_about_the_centre_of_mass_is_conserved_in_flight() {
     assert!(swing > 1.0, "the servo must swing the body: {swing} rad");
     assert!(d1 < 2e-6, "angular momentum drifted by {d1} from {l0}");
     let (d2, _, _) = momentum_drift(0.0005);
-    assert!(
-        d1 / d2 > 12.0,
-        "drift {d1} -> {d2} when dt halves: not truncation error"
-    );
+    assert!(d1 / d2 > 12.0, "drift {d1} -> {d2} when dt halves: not truncation error");
 }
 
 /// With the servos off, energy is conserved: RK4 drifts less than 1e-6 J over 1 s.
@@ -93,10 +83,7 @@ fn energy_is_conserved_with_servos_off() {
     let mut st = s.state(&Q0, &QD0).unwrap();
     run(&mut s, &mut st, &[0.0], 1000);
     let drift = (energy(&mut s, &st) - e0).abs();
-    assert!(
-        drift < 1.0,
-        "Euler energy error {drift} J of {e0} J over 1 s"
-    );
+    assert!(drift < 1.0, "Euler energy error {drift} J of {e0} J over 1 s");
 }
 
 fn final_q(integrator: Integrator, dt: f64, t_end: f64) -> Vec<f64> {
@@ -111,11 +98,7 @@ fn final_q(integrator: Integrator, dt: f64, t_end: f64) -> Vec<f64> {
 }
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f64>()
-        .sqrt()
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
 }
 
 /// Halving dt shrinks RK4's error about 16 times and Euler's about 2 times.
@@ -126,15 +109,9 @@ fn integrators_converge_at_their_orders() {
     let e1 = dist(&final_q(Integrator::Rk4, 0.004, t_end), &reference);
     let e2 = dist(&final_q(Integrator::Rk4, 0.002, t_end), &reference);
     let r = e1 / e2;
-    assert!(
-        (13.0..19.0).contains(&r),
-        "RK4 error ratio {r} ({e1} -> {e2})"
-    );
+    assert!((13.0..19.0).contains(&r), "RK4 error ratio {r} ({e1} -> {e2})");
     let e1 = dist(&final_q(Integrator::Euler, 0.002, t_end), &reference);
     let e2 = dist(&final_q(Integrator::Euler, 0.001, t_end), &reference);
     let r = e1 / e2;
-    assert!(
-        (1.7..2.3).contains(&r),
-        "Euler error ratio {r} ({e1} -> {e2})"
-    );
+    assert!((1.7..2.3).contains(&r), "Euler error ratio {r} ({e1} -> {e2})");
 }

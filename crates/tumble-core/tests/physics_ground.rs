@@ -10,23 +10,14 @@ use tumble_core::model::parse_figure;
 fn lowest(s: &mut Simulator, st: &State) -> f64 {
     let fig = s.figure().clone();
     let k = s.measure(&st.q, &st.qd);
-    fig.points
-        .iter()
-        .filter(|p| p.contact)
-        .map(|p| k.point(p.link, p.at_local)[1])
-        .fold(f64::INFINITY, f64::min)
+    fig.points.iter().filter(|p| p.contact).map(|p| k.point(p.link, p.at_local)[1]).fold(f64::INFINITY, f64::min)
 }
 
 /// Dropped lying flat from 0.5 m, the acrobot lands with under 3 cm of penetration, rests with
 /// under 2 mm of sink, and then does not creep.
 #[test]
 fn dropped_acrobot_lands_settles_and_does_not_creep() {
-    let mut s = sim(
-        figure("acrobot"),
-        Terrain::flat(0.0),
-        0.001,
-        Integrator::Euler,
-    );
+    let mut s = sim(figure("acrobot"), Terrain::flat(0.0), 0.001, Integrator::Euler);
     let mut st = s.state(&[0.0, 0.5, 0.0, 0.0], &[0.0; 4]).unwrap();
     let mut peak: f64 = 0.0;
     for _ in 0..2000 {
@@ -39,18 +30,9 @@ fn dropped_acrobot_lands_settles_and_does_not_creep() {
     let before = st.q.clone();
     run(&mut s, &mut st, &[0.0], 3000);
     for i in 0..4 {
-        assert!(
-            (st.q[i] - before[i]).abs() < 1e-6,
-            "q[{i}] crept from {} to {}",
-            before[i],
-            st.q[i]
-        );
+        assert!((st.q[i] - before[i]).abs() < 1e-6, "q[{i}] crept from {} to {}", before[i], st.q[i]);
     }
-    assert!(
-        st.qd.iter().all(|v| v.abs() < 1e-6),
-        "still moving: {:?}",
-        st.qd
-    );
+    assert!(st.qd.iter().all(|v| v.abs() < 1e-6), "still moving: {:?}", st.qd);
 }
 
 const PLANK: &str = r#"
@@ -74,16 +56,8 @@ contact = true
 /// Distance the plank slides down a slope of `deg` degrees in 2 s with friction mu.
 fn slide(deg: f64, mu: f64) -> f64 {
     let a = deg.to_radians();
-    let ground = Ground {
-        friction: mu,
-        ..Ground::default()
-    };
-    let terrain = Terrain::from_points(
-        "slope",
-        vec![[-20.0, -20.0 * a.tan()], [20.0, 20.0 * a.tan()]],
-        ground,
-    )
-    .unwrap();
+    let ground = Ground { friction: mu, ..Ground::default() };
+    let terrain = Terrain::from_points("slope", vec![[-20.0, -20.0 * a.tan()], [20.0, 20.0 * a.tan()]], ground).unwrap();
     let fig = parse_figure(PLANK, "plank.toml").unwrap();
     let mut s = sim(fig, terrain, 0.001, Integrator::Euler);
     // lying on the slope, its root end at the origin, just touching
@@ -100,17 +74,9 @@ fn friction_holds_below_atan_mu_and_slides_above() {
     let mu: f64 = 0.5;
     let critical = mu.atan().to_degrees();
     let still = slide(critical - 5.0, mu);
-    assert!(
-        still.abs() < 1e-6,
-        "slid {still} m at {:.1} deg",
-        critical - 5.0
-    );
+    assert!(still.abs() < 1e-6, "slid {still} m at {:.1} deg", critical - 5.0);
     let moved = slide(critical + 5.0, mu);
-    assert!(
-        moved > 0.5,
-        "slid only {moved} m at {:.1} deg",
-        critical + 5.0
-    );
+    assert!(moved > 0.5, "slid only {moved} m at {:.1} deg", critical + 5.0);
     // and with the default mu = 1 the critical angle is 45 degrees
     assert!(slide(40.0, 1.0).abs() < 1e-6);
     assert!(slide(50.0, 1.0) > 0.5);

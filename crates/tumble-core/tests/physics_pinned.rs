@@ -40,10 +40,7 @@ fn pendulum_small_angle_period() {
         prev = x;
     }
     let period = (crossings[3] - crossings[0]) / 3.0;
-    assert!(
-        (period - want).abs() / want < 1e-5,
-        "period {period}, want {want}"
-    );
+    assert!((period - want).abs() / want < 1e-5, "period {period}, want {want}");
 }
 
 /// The pinned double pendulum (the classic acrobot) with the servo off conserves energy.

@@ -16,12 +16,7 @@ fn reference_accelerations_of_the_free_acrobot() {
     let qdd = s.accelerations(&st, &[0.0], Some(&[15.0])).unwrap();
     let want = [-8.1336800418, -7.1104664970, -11.9179039085, 23.0409708750];
     for i in 0..4 {
-        assert!(
-            (qdd[i] - want[i]).abs() < 1e-9,
-            "qdd[{i}] = {:.10}, want {:.10}",
-            qdd[i],
-            want[i]
-        );
+        assert!((qdd[i] - want[i]).abs() < 1e-9, "qdd[{i}] = {:.10}, want {:.10}", qdd[i], want[i]);
     }
 }
 

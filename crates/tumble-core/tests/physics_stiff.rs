@@ -12,22 +12,8 @@ use tumble_core::model::parse_figure;
 const Q0: [f64; 8] = [0.0, 0.0, 0.0, 1.45, 0.0, 0.0, -std::f64::consts::PI, 0.0];
 
 fn gymnast(dt: f64, integrator: Integrator, implicit: bool) -> Simulator {
-    let fig = parse_figure(
-        include_str!("data/stiff-gymnast.toml"),
-        "stiff-gymnast.toml",
-    )
-    .unwrap();
-    Simulator::new(
-        fig,
-        Terrain::flat(0.0),
-        Params {
-            dt,
-            integrator,
-            implicit,
-            ..Params::default()
-        },
-    )
-    .unwrap()
+    let fig = parse_figure(include_str!("data/stiff-gymnast.toml"), "stiff-gymnast.toml").unwrap();
+    Simulator::new(fig, Terrain::flat(0.0), Params { dt, integrator, implicit, ..Params::default() }).unwrap()
 }
 
 struct Run {
@@ -48,19 +34,11 @@ fn stand(dt: f64, integrator: Integrator, implicit: bool) -> Run {
     let mut ke_max: f64 = 0.0;
     for k in 0..n {
         if s.step(&mut st, &hold).is_err() {
-            return Run {
-                foot: f64::NAN,
-                ke_max,
-                fault: Some(k),
-            };
+            return Run { foot: f64::NAN, ke_max, fault: Some(k) };
         }
         ke_max = ke_max.max(s.measure(&st.q, &st.qd).kinetic_energy(&fig));
     }
-    Run {
-        foot: st.q[2],
-        ke_max,
-        fault: None,
-    }
+    Run { foot: st.q[2], ke_max, fault: None }
 }
 
 /// The reference: semi-implicit Euler at 0.05 ms, where even the explicit step is stable.
@@ -69,17 +47,8 @@ fn the_fine_step_reference_tips_forward_onto_the_toe() {
     let explicit = stand(0.00005, Integrator::Euler, false);
     let implicit = stand(0.00005, Integrator::Euler, true);
     assert!(explicit.fault.is_none() && implicit.fault.is_none());
-    assert!(
-        (explicit.foot - -0.669).abs() < 0.01,
-        "explicit reference {}",
-        explicit.foot
-    );
-    assert!(
-        (implicit.foot - explicit.foot).abs() < 0.01,
-        "implicit {} explicit {}",
-        implicit.foot,
-        explicit.foot
-    );
+    assert!((explicit.foot - -0.669).abs() < 0.01, "explicit reference {}", explicit.foot);
+    assert!((implicit.foot - explicit.foot).abs() < 0.01, "implicit {} explicit {}", implicit.foot, explicit.foot);
     assert!(explicit.ke_max < 100.0);
 }
 
@@ -91,16 +60,8 @@ fn the_stiff_gymnast_at_one_millisecond_agrees_with_the_reference() {
     for integrator in [Integrator::Euler, Integrator::Rk4] {
         let r = stand(0.001, integrator, true);
         assert_eq!(r.fault, None, "{integrator:?} faulted");
-        assert!(
-            (r.foot - reference).abs() < 0.05,
-            "{integrator:?}: foot {} against {reference}",
-            r.foot
-        );
-        assert!(
-            r.ke_max < 150.0,
-            "{integrator:?}: kinetic energy reached {}",
-            r.ke_max
-        );
+        assert!((r.foot - reference).abs() < 0.05, "{integrator:?}: foot {} against {reference}", r.foot);
+        assert!(r.ke_max < 150.0, "{integrator:?}: kinetic energy reached {}", r.ke_max);
     }
 }
 
@@ -108,12 +69,7 @@ fn the_stiff_gymnast_at_one_millisecond_agrees_with_the_reference() {
 #[test]
 fn the_explicit_step_runs_away_at_one_millisecond() {
     let r = stand(0.001, Integrator::Euler, false);
-    assert!(
-        r.fault.is_some(),
-        "explicit Euler at 1 ms: foot {}, ke {}",
-        r.foot,
-        r.ke_max
-    );
+    assert!(r.fault.is_some(), "explicit Euler at 1 ms: foot {}, ke {}", r.foot, r.ke_max);
 }
 
 /// A servo of kp 1e9 on the acrobot cannot be followed at 1 ms: every integrator reports a
@@ -125,10 +81,7 @@ fn a_stage_that_must_blow_up_is_a_fault() {
         s.set_gains(Some(1e9), Some(0.0));
         let mut st = s.state(&[0.0, 0.0, 1.2, 0.3], &[0.0; 4]).unwrap();
         let fault = (0..200).find(|_| s.step(&mut st, &[2.0]).is_err());
-        assert!(
-            fault.is_some(),
-            "{integrator:?}: 200 steps at kp 1e9 without a fault"
-        );
+        assert!(fault.is_some(), "{integrator:?}: 200 steps at kp 1e9 without a fault");
     }
 }
 

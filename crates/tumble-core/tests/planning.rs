@@ -9,18 +9,7 @@ fn task(name: &str) -> Task {
 }
 
 fn opts(seconds: f64, seed: u64) -> PlanOptions {
-    PlanOptions {
-        seconds,
-        seed,
-        trials: Some(500_000),
-        time_limit: None,
-        trace: false,
-        max_nodes: None,
-        planner: None,
-        planner_settings: None,
-        space: None,
-        space_settings: None,
-    }
+    PlanOptions { seconds, seed, trials: Some(500_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None }
 }
 
 /// The pinned acrobot released horizontal: its head swings down through the bottom of the
@@ -54,42 +43,23 @@ fn a_stage_that_enters_and_leaves_a_prune_region_mid_stage_is_pruned() {
     // Without the clause: the stage survives, and its end state is outside the region ...
     let free = swing_task("never = \"head.y < -100\"");
     let mut p = TaskProblem::new(&free, ExprEvaluator::new(&free)).unwrap();
-    let Expansion::Survived { state: s0, .. } = p.start() else {
-        panic!("start")
-    };
-    let Expansion::Survived { state: end, .. } = p.expand(&s0, &Input::Targets(vec![0.0]), 1)
-    else {
+    let Expansion::Survived { state: s0, .. } = p.start() else { panic!("start") };
+    let Expansion::Survived { state: end, .. } = p.expand(&s0, &Input::Targets(vec![0.0]), 1) else {
         panic!("the free swing must survive")
     };
     // ... but the head passed through it mid-stage (checked with a replay of every step).
-    let r = replay(
-        &free,
-        ExprEvaluator::new(&free),
-        &[Input::Targets(vec![0.0])],
-    )
-    .unwrap();
-    let lowest =
-        r.q.chunks(2)
-            .map(|q| q[0].sin() + (q[0] + q[1]).sin())
-            .fold(f64::INFINITY, f64::min);
+    let r = replay(&free, ExprEvaluator::new(&free), &[Input::Targets(vec![0.0])]).unwrap();
+    let lowest = r.q.chunks(2).map(|q| q[0].sin() + (q[0] + q[1]).sin()).fold(f64::INFINITY, f64::min);
     let head_end = end.q[0].sin() + (end.q[0] + end.q[1]).sin();
-    assert!(
-        lowest < -1.9 && head_end > -1.9,
-        "lowest head {lowest}, at the end {head_end}"
-    );
+    assert!(lowest < -1.9 && head_end > -1.9, "lowest head {lowest}, at the end {head_end}");
     // With the clause, the same stage is pruned by it.
     let pruned = swing_task("head_low = \"head.y < -1.9\"");
     let mut p = TaskProblem::new(&pruned, ExprEvaluator::new(&pruned)).unwrap();
-    let Expansion::Survived { state: s0, .. } = p.start() else {
-        panic!("start")
-    };
+    let Expansion::Survived { state: s0, .. } = p.start() else { panic!("start") };
     match p.expand(&s0, &Input::Targets(vec![0.0]), 1) {
         Expansion::Pruned { clause, steps } => {
             assert_eq!(clause, 0);
-            assert!(
-                steps > 500 && steps < 1000,
-                "pruned at step {steps}, inside the stage"
-            );
+            assert!(steps > 500 && steps < 1000, "pruned at step {steps}, inside the stage");
         }
         other => panic!("expected pruned, got {other:?}"),
     }
@@ -100,36 +70,15 @@ fn a_stage_that_enters_and_leaves_a_prune_region_mid_stage_is_pruned() {
 #[test]
 fn a_flip_plan_is_reproducible_and_replays_without_violation() {
     let t = task("flip");
-    let a = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts(6.0, 7),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let a = plan(&t, ExprEvaluator::new(&t), &opts(6.0, 7), &mut Control::new()).unwrap();
     assert_eq!(a.status, Status::Complete);
     assert_eq!(a.inputs.len(), 30);
-    assert!(
-        a.stats.committed > 0,
-        "a 30-stage plan with depth_max 20 commits"
-    );
-    let b = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts(6.0, 7),
-        &mut Control::new(),
-    )
-    .unwrap();
+    assert!(a.stats.committed > 0, "a 30-stage plan with depth_max 20 commits");
+    let b = plan(&t, ExprEvaluator::new(&t), &opts(6.0, 7), &mut Control::new()).unwrap();
     assert_eq!(a.inputs, b.inputs);
     assert_eq!(a.stats.trials, b.stats.trials);
     assert_eq!(a.stats.trial_depths, b.stats.trial_depths);
-    let c = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts(6.0, 8),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let c = plan(&t, ExprEvaluator::new(&t), &opts(6.0, 8), &mut Control::new()).unwrap();
     assert_ne!(a.inputs, c.inputs);
     let r = replay(&t, ExprEvaluator::new(&t), &a.inputs).unwrap();
     assert_eq!(r.violation, None);
@@ -150,53 +99,24 @@ fn peak_live_nodes_do_not_grow_with_plan_duration() {
     let t = task("flip");
     let (mut short, mut long, mut survived_long) = (0, 0, 0);
     for seed in 1..=4 {
-        short += plan(
-            &t,
-            ExprEvaluator::new(&t),
-            &opts(10.0, seed),
-            &mut Control::new(),
-        )
-        .unwrap()
-        .stats
-        .peak_live_nodes;
-        let l = plan(
-            &t,
-            ExprEvaluator::new(&t),
-            &opts(60.0, seed),
-            &mut Control::new(),
-        )
-        .unwrap();
+        short += plan(&t, ExprEvaluator::new(&t), &opts(10.0, seed), &mut Control::new()).unwrap().stats.peak_live_nodes;
+        let l = plan(&t, ExprEvaluator::new(&t), &opts(60.0, seed), &mut Control::new()).unwrap();
         assert_eq!(l.status, Status::Complete);
         long += l.stats.peak_live_nodes;
         survived_long += l.stats.survived;
     }
-    assert!(
-        (long as f64) < 2.5 * short as f64,
-        "peaks: 60 s {long} vs 10 s {short}"
-    );
-    assert!(
-        (long as f64) < 0.25 * survived_long as f64,
-        "peak {long} of {survived_long} nodes made"
-    );
+    assert!((long as f64) < 2.5 * short as f64, "peaks: 60 s {long} vs 10 s {short}");
+    assert!((long as f64) < 0.25 * survived_long as f64, "peak {long} of {survived_long} nodes made");
 }
 
 /// Pruned trials are counted by clause and every trial's depth is recorded (Figure 11).
 #[test]
 fn statistics_count_trials_by_clause() {
     let t = task("hop");
-    let r = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts(4.0, 3),
-        &mut Control::new(),
-    )
-    .unwrap();
+    let r = plan(&t, ExprEvaluator::new(&t), &opts(4.0, 3), &mut Control::new()).unwrap();
     let s = &r.stats;
     assert_eq!(s.pruned_by_clause.len(), 4);
-    assert_eq!(
-        s.trials,
-        s.survived + s.pruned_by_clause.iter().sum::<u64>() + s.failed
-    );
+    assert_eq!(s.trials, s.survived + s.pruned_by_clause.iter().sum::<u64>() + s.failed);
     assert_eq!(s.trial_depths.len() as u64, s.trials);
     assert!(s.trial_depths.iter().all(|&d| d >= 1 && d <= 20));
     assert!(s.steps > 0 && s.expand_seconds <= s.wall_seconds);
@@ -206,10 +126,7 @@ fn statistics_count_trials_by_clause() {
 #[test]
 fn a_trial_budget_gives_a_partial_plan() {
     let t = task("cartwheel");
-    let o = PlanOptions {
-        trials: Some(40),
-        ..opts(20.0, 1)
-    };
+    let o = PlanOptions { trials: Some(40), ..opts(20.0, 1) };
     let r = plan(&t, ExprEvaluator::new(&t), &o, &mut Control::new()).unwrap();
     assert_eq!(r.status, Status::BudgetExhausted);
     assert_eq!(r.stats.trials, 40);
@@ -223,26 +140,13 @@ fn a_trial_budget_gives_a_partial_plan() {
 /// `float_roundtrip` feature every f64 survives a JSON round trip bit for bit.
 #[test]
 fn planned_inputs_survive_a_json_round_trip_bit_for_bit() {
-    let inputs = vec![
-        Input::Targets(vec![0.43892065104007827]),
-        Input::Targets(vec![-2.4999999999999996, 1e-300]),
-    ];
+    let inputs = vec![Input::Targets(vec![0.43892065104007827]), Input::Targets(vec![-2.4999999999999996, 1e-300])];
     let text = serde_json::to_string(&inputs).unwrap();
     let back: Vec<Input> = serde_json::from_str(&text).unwrap();
     assert_eq!(back, inputs);
     let t = task("flip");
-    let r = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts(20.0, 1),
-        &mut Control::new(),
-    )
-    .unwrap();
-    let back: Vec<Input> =
-        serde_json::from_str(&serde_json::to_string(&r.inputs).unwrap()).unwrap();
+    let r = plan(&t, ExprEvaluator::new(&t), &opts(20.0, 1), &mut Control::new()).unwrap();
+    let back: Vec<Input> = serde_json::from_str(&serde_json::to_string(&r.inputs).unwrap()).unwrap();
     assert_eq!(back, r.inputs);
-    assert_eq!(
-        replay(&t, ExprEvaluator::new(&t), &back).unwrap().violation,
-        None
-    );
+    assert_eq!(replay(&t, ExprEvaluator::new(&t), &back).unwrap().violation, None);
 }

@@ -7,9 +7,7 @@ mod engines;
 use engines::kinematic::Kinematic;
 use tumble_core::builtin;
 use tumble_core::search::{BestFirst, BestFirstSettings, Control, Input, Settings, TrialOutcome};
-use tumble_core::task::{
-    parse_task, plan, replay, ExprEvaluator, PlanOptions, Resolver, TaskProblem,
-};
+use tumble_core::task::{parse_task, plan, replay, ExprEvaluator, PlanOptions, Resolver, TaskProblem};
 
 fn task(name: &str) -> tumble_core::task::Task {
     parse_task(builtin::task(name).unwrap(), name, &Resolver::default()).unwrap()
@@ -21,18 +19,7 @@ fn task(name: &str) -> tumble_core::task::Task {
 fn replayed_stages_score_what_the_search_scored() {
     for name in ["flip", "hop", "luxo-gaps"] {
         let t = task(name);
-        let opts = PlanOptions {
-            seconds: 4.0,
-            seed: 3,
-            trials: Some(200_000),
-            time_limit: None,
-            trace: true,
-            max_nodes: None,
-            planner: None,
-            planner_settings: None,
-            space: None,
-            space_settings: None,
-        };
+        let opts = PlanOptions { seconds: 4.0, seed: 3, trials: Some(200_000), time_limit: None, trace: true, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
         let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut Control::new()).unwrap();
         let trace = r.trace.as_ref().unwrap();
         let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
@@ -45,19 +32,11 @@ fn replayed_stages_score_what_the_search_scored() {
                 .trials
                 .iter()
                 .find_map(|tr| match &tr.outcome {
-                    TrialOutcome::Survived { child, score }
-                        if tr.parent == node && &tr.input == input =>
-                    {
-                        Some((*child, *score))
-                    }
+                    TrialOutcome::Survived { child, score } if tr.parent == node && &tr.input == input => Some((*child, *score)),
                     _ => None,
                 })
                 .unwrap_or_else(|| panic!("{name}: stage {i} of the path is not in the trace"));
-            assert_eq!(
-                rep.stage_scores[i].to_bits(),
-                score.to_bits(),
-                "{name}: stage {i}"
-            );
+            assert_eq!(rep.stage_scores[i].to_bits(), score.to_bits(), "{name}: stage {i}");
             node = child;
         }
     }
@@ -69,22 +48,12 @@ fn replayed_stages_score_what_the_search_scored() {
 fn a_toy_engine_plans_through_the_same_seam() {
     let t = task("flip");
     let problem = TaskProblem::with_engine(&t, ExprEvaluator::new(&t), Kinematic::new(&t));
-    let settings = Settings {
-        target_depth: 5,
-        seed: 1,
-        ..Settings::default()
-    };
-    let mut search = BestFirst::open(problem, settings, BestFirstSettings::default())
-        .unwrap()
-        .search()
-        .expect("the start is accepted");
+    let settings = Settings { target_depth: 5, seed: 1, ..Settings::default() };
+    let mut search = BestFirst::open(problem, settings, BestFirstSettings::default()).unwrap().search().expect("the start is accepted");
     search.run(&mut Control::new());
     let result = search.result();
     assert_eq!(result.inputs.len(), 5, "{:?}", result.status);
-    assert!(result
-        .inputs
-        .iter()
-        .all(|i| matches!(i, Input::Targets(v) if v.len() == 1)));
+    assert!(result.inputs.iter().all(|i| matches!(i, Input::Targets(v) if v.len() == 1)));
     // every simulated step the search counted was the toy engine's
     assert!(result.stats.steps > 0);
     assert_eq!(search.problem().engine().steps, result.stats.steps);
@@ -98,18 +67,7 @@ fn a_rollout_of_a_plans_targets_is_its_replay() {
     use tumble_core::dynamics::Simulator;
     for name in ["flip", "hop", "luxo-gaps", "gymnast-back-tuck"] {
         let t = task(name);
-        let opts = PlanOptions {
-            seconds: 2.0,
-            seed: 2,
-            trials: Some(20_000),
-            time_limit: None,
-            trace: false,
-            max_nodes: None,
-            planner: None,
-            planner_settings: None,
-            space: None,
-            space_settings: None,
-        };
+        let opts = PlanOptions { seconds: 2.0, seed: 2, trials: Some(20_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
         let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut Control::new()).unwrap();
         assert!(!r.inputs.is_empty(), "{name}");
         let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
@@ -134,9 +92,7 @@ fn a_rollout_of_a_plans_targets_is_its_replay() {
 #[test]
 fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
     use rand::{RngExt, SeedableRng};
-    use tumble_core::engine::{
-        run_stage, Engine, NativeEngine, Quiet, Scratch, StageEnd, StageObserver,
-    };
+    use tumble_core::engine::{run_stage, Engine, NativeEngine, Quiet, Scratch, StageEnd, StageObserver};
     use tumble_core::task::Evaluator;
     /// records nothing, but says it records: the stage runner checks after each step
     struct Loud;
@@ -145,63 +101,23 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
     let mut ends = [0usize; 3];
     // positions (flip, also with RK4, the Luxo courses, the cartwheel), a velocity (hop's
     // foot.vx) and the centre of mass and momentum (the back tuck)
-    let rk4 = format!(
-        "{}\n[sim]\nintegrator = \"rk4\"\n",
-        builtin::task("flip").unwrap()
-    );
-    for name in [
-        "flip",
-        "flip-rk4",
-        "hop",
-        "luxo-gaps",
-        "luxo-steps",
-        "cartwheel",
-        "gymnast-back-tuck",
-    ] {
-        let t = if name == "flip-rk4" {
-            parse_task(&rk4, name, &Resolver::default()).unwrap()
-        } else {
-            task(name)
-        };
+    let rk4 = format!("{}\n[sim]\nintegrator = \"rk4\"\n", builtin::task("flip").unwrap());
+    for name in ["flip", "flip-rk4", "hop", "luxo-gaps", "luxo-steps", "cartwheel", "gymnast-back-tuck"] {
+        let t = if name == "flip-rk4" { parse_task(&rk4, name, &Resolver::default()).unwrap() } else { task(name) };
         let mut eval = ExprEvaluator::new(&t);
         let needs = eval.score_needs().union(eval.prune_needs());
         let mut engine = NativeEngine::new(&t).unwrap();
         engine.track(&needs, false);
-        let mut scratch = Scratch {
-            vals: vec![0.0; t.vars.len()],
-        };
+        let mut scratch = Scratch { vals: vec![0.0; t.vars.len()] };
         let nj = t.figure.joints.len();
         let mut s = engine.start(&t.q0, &t.qd0).unwrap();
         for k in 0..300 {
             // one to three phases of random targets near the joints' ranges
             let phases: Vec<(Vec<f64>, usize)> = (0..rng.random_range(1..4))
-                .map(|_| {
-                    (
-                        (0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect(),
-                        rng.random_range(0..150),
-                    )
-                })
+                .map(|_| ((0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(0..150)))
                 .collect();
-            let quiet = run_stage(
-                &mut engine,
-                &mut eval,
-                &s,
-                &phases,
-                k + 1,
-                true,
-                &mut scratch,
-                &mut Quiet,
-            );
-            let loud = run_stage(
-                &mut engine,
-                &mut eval,
-                &s,
-                &phases,
-                k + 1,
-                true,
-                &mut scratch,
-                &mut Loud,
-            );
+            let quiet = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Quiet);
+            let loud = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Loud);
             assert_eq!(quiet, loud, "{name}, stage {k}");
             match quiet {
                 StageEnd::Survived { state, .. } => {
@@ -229,25 +145,11 @@ fn an_observation_after_the_step_reads_what_one_before_it_reads() {
     use tumble_core::engine::{Engine, Moment, NativeEngine};
     use tumble_core::task::expr::VarId;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
-    let servo = [
-        ".torque",
-        ".power",
-        "stage.power",
-        "stage.work",
-        "stage.effort",
-    ];
-    for name in [
-        "flip",
-        "luxo-gaps",
-        "luxo-slopes",
-        "gymnast-back-tuck",
-        "gymnast-kip-up",
-    ] {
+    let servo = [".torque", ".power", "stage.power", "stage.work", "stage.effort"];
+    for name in ["flip", "luxo-gaps", "luxo-slopes", "gymnast-back-tuck", "gymnast-kip-up"] {
         let t = task(name);
         let names = t.vars.names();
-        let ids = (0..names.len())
-            .filter(|&i| !servo.iter().any(|s| names[i].ends_with(s)))
-            .map(VarId);
+        let ids = (0..names.len()).filter(|&i| !servo.iter().any(|s| names[i].ends_with(s))).map(VarId);
         let needs = t.vars.needs(ids);
         let mut engine = NativeEngine::new(&t).unwrap();
         engine.track(&needs, false);
@@ -263,12 +165,7 @@ fn an_observation_after_the_step_reads_what_one_before_it_reads() {
                 engine.begin_stage(&s);
             }
             let targets: Vec<f64> = (0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect();
-            let moment = Moment {
-                depth: 2,
-                in_stage: true,
-                last: false,
-                remaining: 0.0,
-            };
+            let moment = Moment { depth: 2, in_stage: true, last: false, remaining: 0.0 };
             engine.observe(&s, &needs, moment, &targets, &mut before);
             assert!(engine.defers(&needs), "{name}");
             if engine.step_deferred(&mut s, &targets).is_err() {
@@ -277,11 +174,7 @@ fn an_observation_after_the_step_reads_what_one_before_it_reads() {
             }
             engine.observe_before(&needs, moment, &targets, &mut after);
             for (i, n) in names.iter().enumerate() {
-                assert_eq!(
-                    before[i].to_bits(),
-                    after[i].to_bits(),
-                    "{name}: {n} at step {k}"
-                );
+                assert_eq!(before[i].to_bits(), after[i].to_bits(), "{name}: {n} at step {k}");
             }
             compared += 1;
         }

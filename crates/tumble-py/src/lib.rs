@@ -1,10 +1,7 @@
 //! tumble._core: the PyO3 binding. Conversion and error mapping only; every computation is in
 //! tumble-core.
 
-use numpy::{
-    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -16,50 +13,18 @@ use tumble_core::dynamics::{Integrator, Params, Simulator, State};
 use tumble_core::error::{ErrorKind, TumbleError};
 use tumble_core::model::{parse_figure, Figure, Root};
 use tumble_core::search::{Control, Input, Progress};
-use tumble_core::task::{
-    self, parse_task, Evaluator, ExprEvaluator, Needs, PlanOptions, Resolver, Task,
-};
+use tumble_core::task::{self, parse_task, Evaluator, ExprEvaluator, Needs, PlanOptions, Resolver, Task};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-create_exception!(
-    _core,
-    TumbleErrorPy,
-    PyValueError,
-    "Base class of tumble's errors."
-);
-create_exception!(
-    _core,
-    FigureError,
-    TumbleErrorPy,
-    "A figure file or figure value is invalid."
-);
-create_exception!(
-    _core,
-    TerrainError,
-    TumbleErrorPy,
-    "A terrain file or terrain value is invalid."
-);
-create_exception!(
-    _core,
-    TaskError,
-    TumbleErrorPy,
-    "A task file or task value is invalid."
-);
-create_exception!(
-    _core,
-    MotionError,
-    TumbleErrorPy,
-    "A motion file is invalid or of an unknown version."
-);
+create_exception!(_core, TumbleErrorPy, PyValueError, "Base class of tumble's errors.");
+create_exception!(_core, FigureError, TumbleErrorPy, "A figure file or figure value is invalid.");
+create_exception!(_core, TerrainError, TumbleErrorPy, "A terrain file or terrain value is invalid.");
+create_exception!(_core, TaskError, TumbleErrorPy, "A task file or task value is invalid.");
+create_exception!(_core, MotionError, TumbleErrorPy, "A motion file is invalid or of an unknown version.");
 create_exception!(_core, InputError, TumbleErrorPy, "An argument is invalid.");
-create_exception!(
-    _core,
-    InternalError,
-    TumbleErrorPy,
-    "A bug in tumble: an internal check failed. Please report it with its message."
-);
+create_exception!(_core, InternalError, TumbleErrorPy, "A bug in tumble: an internal check failed. Please report it with its message.");
 
 thread_local! {
     /// Set while a guarded call runs: its panic becomes an InternalError, so the panic hook
@@ -79,9 +44,7 @@ fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
             .map(|s| s.to_string())
             .or_else(|| payload.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "unknown panic".into());
-        InternalError::new_err(format!(
-            "internal error (a bug in tumble, please report it): {msg}"
-        ))
+        InternalError::new_err(format!("internal error (a bug in tumble, please report it): {msg}"))
     })
 }
 
@@ -146,8 +109,7 @@ fn to_object<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py,
 
 /// Anything the core can serialize, as plain Python objects.
 fn typed<'py, T: serde::Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, PyAny>> {
-    let v = serde_json::to_value(x)
-        .map_err(|e| InternalError::new_err(format!("internal error: {e}")))?;
+    let v = serde_json::to_value(x).map_err(|e| InternalError::new_err(format!("internal error: {e}")))?;
     to_object(py, &v)
 }
 
@@ -166,9 +128,7 @@ impl PyFigure {
     /// Parse a figure from TOML source; `file` names it in errors.
     #[staticmethod]
     fn from_toml(src: &str, file: &str) -> PyResult<Self> {
-        guard(|| parse_figure(src, file))?
-            .map(|inner| PyFigure { inner })
-            .map_err(to_py)
+        guard(|| parse_figure(src, file))?.map(|inner| PyFigure { inner }).map_err(to_py)
     }
 
     #[getter]
@@ -208,12 +168,7 @@ impl PyFigure {
 
     #[getter]
     fn contact_names(&self) -> Vec<String> {
-        self.inner
-            .points
-            .iter()
-            .filter(|p| p.contact)
-            .map(|p| p.name.clone())
-            .collect()
+        self.inner.points.iter().filter(|p| p.contact).map(|p| p.name.clone()).collect()
     }
 
     #[getter]
@@ -284,28 +239,18 @@ struct PyTerrain {
 impl PyTerrain {
     #[staticmethod]
     fn from_toml(src: &str, file: &str) -> PyResult<Self> {
-        guard(|| Terrain::parse(src, file))?
-            .map(|inner| PyTerrain { inner })
-            .map_err(to_py)
+        guard(|| Terrain::parse(src, file))?.map(|inner| PyTerrain { inner }).map_err(to_py)
     }
 
     #[staticmethod]
     fn flat(y: f64) -> Self {
-        PyTerrain {
-            inner: Terrain::flat(y),
-        }
+        PyTerrain { inner: Terrain::flat(y) }
     }
 
     /// A terrain from (x, y) vertices and ground material (None keeps the default).
     #[staticmethod]
     #[pyo3(signature = (name, points, stiffness=None, damping=None, friction=None))]
-    fn from_points(
-        name: &str,
-        points: Vec<(f64, f64)>,
-        stiffness: Option<f64>,
-        damping: Option<f64>,
-        friction: Option<f64>,
-    ) -> PyResult<Self> {
+    fn from_points(name: &str, points: Vec<(f64, f64)>, stiffness: Option<f64>, damping: Option<f64>, friction: Option<f64>) -> PyResult<Self> {
         let d = Ground::default();
         let g = Ground {
             stiffness: stiffness.unwrap_or(d.stiffness),
@@ -314,9 +259,7 @@ impl PyTerrain {
             ..d
         };
         let pts = points.into_iter().map(|(x, y)| [x, y]).collect();
-        guard(|| Terrain::from_points(name, pts, g))?
-            .map(|inner| PyTerrain { inner })
-            .map_err(to_py)
+        guard(|| Terrain::from_points(name, pts, g))?.map(|inner| PyTerrain { inner }).map_err(to_py)
     }
 
     #[getter]
@@ -369,38 +312,15 @@ impl PyState {
     /// (active, x, y) per contact point.
     #[new]
     #[pyo3(signature = (step, t, q, qd, anchors))]
-    fn new(
-        step: u64,
-        t: f64,
-        q: Vec<f64>,
-        qd: Vec<f64>,
-        anchors: Vec<(bool, f64, f64)>,
-    ) -> PyResult<Self> {
+    fn new(step: u64, t: f64, q: Vec<f64>, qd: Vec<f64>, anchors: Vec<(bool, f64, f64)>) -> PyResult<Self> {
         if q.len() != qd.len() || q.iter().chain(&qd).any(|x| !x.is_finite()) || !t.is_finite() {
-            return Err(input_err(
-                "a state needs finite q and qd of one length and a finite t",
-            ));
+            return Err(input_err("a state needs finite q and qd of one length and a finite t"));
         }
-        if anchors
-            .iter()
-            .any(|a| !(a.1.is_finite() && a.2.is_finite()))
-        {
+        if anchors.iter().any(|a| !(a.1.is_finite() && a.2.is_finite())) {
             return Err(input_err("a state's anchors must be finite"));
         }
-        let anchors = anchors
-            .into_iter()
-            .map(|(active, x, y)| Anchor { active, at: [x, y] })
-            .collect();
-        Ok(PyState {
-            inner: State {
-                step,
-                t,
-                q,
-                qd,
-                anchors,
-                targets: Vec::new(),
-            },
-        })
+        let anchors = anchors.into_iter().map(|(active, x, y)| Anchor { active, at: [x, y] }).collect();
+        Ok(PyState { inner: State { step, t, q, qd, anchors, targets: Vec::new() } })
     }
     #[getter]
     fn step(&self) -> u64 {
@@ -421,20 +341,13 @@ impl PyState {
     /// (active, x, y) per contact point.
     #[getter]
     fn anchors(&self) -> Vec<(bool, f64, f64)> {
-        self.inner
-            .anchors
-            .iter()
-            .map(|a| (a.active, a.at[0], a.at[1]))
-            .collect()
+        self.inner.anchors.iter().map(|a| (a.active, a.at[0], a.at[1])).collect()
     }
     fn __eq__(&self, other: &PyState) -> bool {
         self.inner == other.inner
     }
     fn __repr__(&self) -> String {
-        format!(
-            "State(step={}, t={}, q={:?})",
-            self.inner.step, self.inner.t, self.inner.q
-        )
+        format!("State(step={}, t={}, q={:?})", self.inner.step, self.inner.t, self.inner.q)
     }
 }
 
@@ -452,24 +365,10 @@ impl PySimulator {
     #[new]
     #[pyo3(signature = (figure, terrain, dt=0.001, integrator="euler", kp=None, kd=None, implicit=true))]
     #[allow(clippy::too_many_arguments)]
-    fn new(
-        figure: &PyFigure,
-        terrain: &PyTerrain,
-        dt: f64,
-        integrator: &str,
-        kp: Option<f64>,
-        kd: Option<f64>,
-        implicit: bool,
-    ) -> PyResult<Self> {
+    fn new(figure: &PyFigure, terrain: &PyTerrain, dt: f64, integrator: &str, kp: Option<f64>, kd: Option<f64>, implicit: bool) -> PyResult<Self> {
         let integrator = Integrator::parse(integrator).map_err(to_py)?;
-        let params = Params {
-            dt,
-            integrator,
-            implicit,
-            ..Params::default()
-        };
-        let mut inner =
-            Simulator::new(figure.inner.clone(), terrain.inner.clone(), params).map_err(to_py)?;
+        let params = Params { dt, integrator, implicit, ..Params::default() };
+        let mut inner = Simulator::new(figure.inner.clone(), terrain.inner.clone(), params).map_err(to_py)?;
         inner.set_gains(kp, kd);
         Ok(PySimulator { inner })
     }
@@ -495,29 +394,15 @@ impl PySimulator {
     }
 
     /// The state at step 0 from (q, qd), with no contact anchors.
-    fn start(
-        &self,
-        q: PyReadonlyArray1<'_, f64>,
-        qd: PyReadonlyArray1<'_, f64>,
-    ) -> PyResult<PyState> {
-        Ok(PyState {
-            inner: self
-                .inner
-                .state(&vec_of(&q)?, &vec_of(&qd)?)
-                .map_err(to_py)?,
-        })
+    fn start(&self, q: PyReadonlyArray1<'_, f64>, qd: PyReadonlyArray1<'_, f64>) -> PyResult<PyState> {
+        Ok(PyState { inner: self.inner.state(&vec_of(&q)?, &vec_of(&qd)?).map_err(to_py)? })
     }
 
     /// Step once per row of `targets` from `state`; returns a dict of arrays t, q, qd, contact,
     /// the fault (None, or (step, reason)) and `final`, the state after the last row (anchors
     /// and step count included, so a rollout resumed from it continues this one exactly).
     /// Releases the GIL.
-    fn rollout<'py>(
-        &mut self,
-        py: Python<'py>,
-        state: &PyState,
-        targets: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    fn rollout<'py>(&mut self, py: Python<'py>, state: &PyState, targets: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
         let n = self.inner.nq();
         if state.inner.q.len() != n || state.inner.anchors.len() != self.inner.n_contacts() {
             return Err(input_err(format!(
@@ -530,17 +415,10 @@ impl PySimulator {
         let nt = self.inner.n_targets();
         let shape = targets.shape();
         if shape[1] != nt && !(nt == 0 && shape[1] <= 1) {
-            return Err(input_err(format!(
-                "targets must have {nt} columns (one per joint), got {}",
-                shape[1]
-            )));
+            return Err(input_err(format!("targets must have {nt} columns (one per joint), got {}", shape[1])));
         }
         let steps = shape[0];
-        let flat: Vec<f64> = if nt == 0 {
-            vec![0.0; steps]
-        } else {
-            targets.as_array().iter().copied().collect()
-        };
+        let flat: Vec<f64> = if nt == 0 { vec![0.0; steps] } else { targets.as_array().iter().copied().collect() };
         if flat.iter().any(|x| !x.is_finite()) {
             return Err(input_err("targets must be finite"));
         }
@@ -554,10 +432,7 @@ impl PySimulator {
         d.set_item("q", PyArray1::from_vec(py, r.q).reshape([rows, n])?)?;
         d.set_item("qd", PyArray1::from_vec(py, r.qd).reshape([rows, n])?)?;
         let contact: Vec<bool> = r.contact.into_iter().map(|c| c != 0).collect();
-        d.set_item(
-            "contact",
-            PyArray1::from_vec(py, contact).reshape([rows, nc])?,
-        )?;
+        d.set_item("contact", PyArray1::from_vec(py, contact).reshape([rows, nc])?)?;
         // after a fault the state is part-way through the rejected step: there is no final state
         let fin = r.fault.is_none().then(|| PyState { inner: state });
         d.set_item("fault", r.fault.map(|(k, f)| (k, f.to_string())))?;
@@ -567,31 +442,19 @@ impl PySimulator {
 
     /// Measurements of a batch of states (rows of q and qd): named points (x, y, vx, vy),
     /// centre of mass (x, y, vx, vy), angular momentum about it, kinetic and potential energy.
-    fn measure<'py>(
-        &mut self,
-        py: Python<'py>,
-        q: PyReadonlyArray2<'py, f64>,
-        qd: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    fn measure<'py>(&mut self, py: Python<'py>, q: PyReadonlyArray2<'py, f64>, qd: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
         let n = self.inner.nq();
         if q.shape() != qd.shape() || q.shape()[1] != n {
-            return Err(input_err(format!(
-                "q and qd must both have shape (rows, {n})"
-            )));
+            return Err(input_err(format!("q and qd must both have shape (rows, {n})")));
         }
         let rows = q.shape()[0];
         let np = self.inner.figure().points.len();
-        let (qv, qdv): (Vec<f64>, Vec<f64>) = (
-            q.as_array().iter().copied().collect(),
-            qd.as_array().iter().copied().collect(),
-        );
+        let (qv, qdv): (Vec<f64>, Vec<f64>) = (q.as_array().iter().copied().collect(), qd.as_array().iter().copied().collect());
         let sim = &mut self.inner;
         let m = py.detach(|| guard(|| sim.measure_batch(&qv, &qdv)))?;
-        let (points, com, l, ke, pe) =
-            (m.points, m.com, m.angular_momentum, m.kinetic, m.potential);
+        let (points, com, l, ke, pe) = (m.points, m.com, m.angular_momentum, m.kinetic, m.potential);
         let d = PyDict::new(py);
-        let pts: Bound<'py, PyArray3<f64>> =
-            PyArray1::from_vec(py, points).reshape([rows, np, 4])?;
+        let pts: Bound<'py, PyArray3<f64>> = PyArray1::from_vec(py, points).reshape([rows, np, 4])?;
         d.set_item("points", pts)?;
         let c: Bound<'py, PyArray2<f64>> = PyArray1::from_vec(py, com).reshape([rows, 4])?;
         d.set_item("com", c)?;
@@ -602,11 +465,7 @@ impl PySimulator {
     }
 
     /// The mass matrix M(q), (nq, nq).
-    fn mass_matrix<'py>(
-        &mut self,
-        py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(&mut self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec_of(&q)?;
         let n = self.inner.nq();
         if q.len() != n || q.iter().any(|x| !x.is_finite()) {
@@ -626,20 +485,14 @@ impl PySimulator {
         targets: PyReadonlyArray1<'py, f64>,
         torque: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let st = self
-            .inner
-            .state(&vec_of(&q)?, &vec_of(&qd)?)
-            .map_err(to_py)?;
+        let st = self.inner.state(&vec_of(&q)?, &vec_of(&qd)?).map_err(to_py)?;
         let nt = self.inner.n_targets();
         let targets = vec_of(&targets)?;
         let torque = torque.map(|t| vec_of(&t)).transpose()?;
         if targets.len() != nt || torque.as_ref().is_some_and(|t| t.len() != nt) {
-            return Err(input_err(format!(
-                "targets and torque must have {nt} entries (one per joint)"
-            )));
+            return Err(input_err(format!("targets and torque must have {nt} entries (one per joint)")));
         }
-        let qdd = guard(|| self.inner.accelerations(&st, &targets, torque.as_deref()))?
-            .map_err(|f| input_err(f.to_string()))?;
+        let qdd = guard(|| self.inner.accelerations(&st, &targets, torque.as_deref()))?.map_err(|f| input_err(f.to_string()))?;
         Ok(PyArray1::from_vec(py, qdd))
     }
 }
@@ -655,21 +508,9 @@ impl PyTask {
     /// `figure` and `terrain`, as (label, source), replace what the task names.
     #[staticmethod]
     #[pyo3(signature = (src, file, base_dir=None, figure=None, terrain=None))]
-    fn from_toml(
-        src: &str,
-        file: &str,
-        base_dir: Option<String>,
-        figure: Option<(String, String)>,
-        terrain: Option<(String, String)>,
-    ) -> PyResult<Self> {
-        let resolver = Resolver {
-            base_dir: base_dir.map(Into::into),
-            figure,
-            terrain,
-        };
-        guard(|| parse_task(src, file, &resolver))?
-            .map(|inner| PyTask { inner })
-            .map_err(to_py)
+    fn from_toml(src: &str, file: &str, base_dir: Option<String>, figure: Option<(String, String)>, terrain: Option<(String, String)>) -> PyResult<Self> {
+        let resolver = Resolver { base_dir: base_dir.map(Into::into), figure, terrain };
+        guard(|| parse_task(src, file, &resolver))?.map(|inner| PyTask { inner }).map_err(to_py)
     }
 
     #[getter]
@@ -690,15 +531,11 @@ impl PyTask {
     }
     #[getter]
     fn figure(&self) -> PyFigure {
-        PyFigure {
-            inner: self.inner.figure.clone(),
-        }
+        PyFigure { inner: self.inner.figure.clone() }
     }
     #[getter]
     fn terrain(&self) -> PyTerrain {
-        PyTerrain {
-            inner: self.inner.terrain.clone(),
-        }
+        PyTerrain { inner: self.inner.terrain.clone() }
     }
     #[getter]
     fn dt(&self) -> f64 {
@@ -774,11 +611,7 @@ impl PyTask {
     }
     #[getter]
     fn prune(&self) -> Vec<(String, String)> {
-        self.inner
-            .prune
-            .iter()
-            .map(|c| (c.name.clone(), c.expr.source().to_string()))
-            .collect()
+        self.inner.prune.iter().map(|c| (c.name.clone(), c.expr.source().to_string())).collect()
     }
     #[getter]
     fn lets(&self) -> Vec<(String, String)> {
@@ -804,15 +637,7 @@ impl PyTask {
         match &self.inner.control {
             task::Control::Discrete { primitives } => primitives
                 .iter()
-                .map(|p| {
-                    (
-                        p.name.clone(),
-                        p.phases
-                            .iter()
-                            .map(|ph| (ph.duration, ph.targets.clone()))
-                            .collect(),
-                    )
-                })
+                .map(|p| (p.name.clone(), p.phases.iter().map(|ph| (ph.duration, ph.targets.clone())).collect()))
                 .collect(),
             task::Control::Continuous { .. } => Vec::new(),
         }
@@ -906,18 +731,11 @@ impl PyEvaluator {
         })
     }
 
-    fn extract<T: for<'a, 'py> pyo3::FromPyObject<'a, 'py>>(
-        &mut self,
-        r: Py<PyAny>,
-        what: &str,
-    ) -> Option<T> {
+    fn extract<T: for<'a, 'py> pyo3::FromPyObject<'a, 'py>>(&mut self, r: Py<PyAny>, what: &str) -> Option<T> {
         Python::attach(|py| match r.bind(py).extract::<T>() {
             Ok(v) => Some(v),
             Err(_) => {
-                self.error = Some(TaskError::new_err(format!(
-                    "the {what} callable must return a {}",
-                    std::any::type_name::<T>()
-                )));
+                self.error = Some(TaskError::new_err(format!("the {what} callable must return a {}", std::any::type_name::<T>())));
                 self.stop.store(true, Ordering::SeqCst);
                 None
             }
@@ -925,12 +743,7 @@ impl PyEvaluator {
     }
 
     /// Call the callable `f` (cloned out of self by the caller) and extract a `T`.
-    fn ask<T: for<'a, 'py> pyo3::FromPyObject<'a, 'py>>(
-        &mut self,
-        f: &Py<PyAny>,
-        vals: &[f64],
-        what: &str,
-    ) -> Option<T> {
+    fn ask<T: for<'a, 'py> pyo3::FromPyObject<'a, 'py>>(&mut self, f: &Py<PyAny>, vals: &[f64], what: &str) -> Option<T> {
         let r = self.call(f, vals)?;
         self.extract::<T>(r, what)
     }
@@ -938,49 +751,25 @@ impl PyEvaluator {
 
 impl Evaluator for PyEvaluator {
     fn score_needs(&self) -> &Needs {
-        if self.score.is_some() {
-            &self.all
-        } else {
-            self.base.score_needs()
-        }
+        if self.score.is_some() { &self.all } else { self.base.score_needs() }
     }
     fn prune_needs(&self) -> &Needs {
-        if self.prune.is_some() {
-            &self.all
-        } else {
-            self.base.prune_needs()
-        }
+        if self.prune.is_some() { &self.all } else { self.base.prune_needs() }
     }
     fn goal_needs(&self) -> &Needs {
-        if self.goal.is_some() {
-            &self.all
-        } else {
-            self.base.goal_needs()
-        }
+        if self.goal.is_some() { &self.all } else { self.base.goal_needs() }
     }
     fn bound_needs(&self) -> &Needs {
-        if self.bound.is_some() {
-            &self.all
-        } else {
-            self.base.bound_needs()
-        }
+        if self.bound.is_some() { &self.all } else { self.base.bound_needs() }
     }
     fn score(&mut self, vals: &[f64]) -> f64 {
-        match self
-            .score
-            .as_ref()
-            .map(|f| Python::attach(|py| f.clone_ref(py)))
-        {
+        match self.score.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) {
             Some(f) => self.ask::<f64>(&f, vals, "score").unwrap_or(f64::NAN),
             None => self.base.score(vals),
         }
     }
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
-        let Some(fs) = self
-            .prune
-            .as_ref()
-            .map(|fs| Python::attach(|py| fs.iter().map(|f| f.clone_ref(py)).collect::<Vec<_>>()))
-        else {
+        let Some(fs) = self.prune.as_ref().map(|fs| Python::attach(|py| fs.iter().map(|f| f.clone_ref(py)).collect::<Vec<_>>())) else {
             return self.base.prune(vals);
         };
         for (i, f) in fs.iter().enumerate() {
@@ -995,11 +784,7 @@ impl Evaluator for PyEvaluator {
         self.goal.is_some() || self.base.has_goal()
     }
     fn goal(&mut self, vals: &[f64]) -> bool {
-        match self
-            .goal
-            .as_ref()
-            .map(|f| Python::attach(|py| f.clone_ref(py)))
-        {
+        match self.goal.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) {
             Some(f) => self.ask::<bool>(&f, vals, "goal").unwrap_or(false),
             None => self.base.goal(vals),
         }
@@ -1008,11 +793,7 @@ impl Evaluator for PyEvaluator {
         self.bound.is_some() || (self.score.is_none() && self.base.has_bound())
     }
     fn bound(&mut self, vals: &[f64]) -> Option<f64> {
-        match self
-            .bound
-            .as_ref()
-            .map(|f| Python::attach(|py| f.clone_ref(py)))
-        {
+        match self.bound.as_ref().map(|f| Python::attach(|py| f.clone_ref(py))) {
             // an unusable bound (an exception, a wrong type) bounds nothing
             Some(f) => Some(self.ask::<f64>(&f, vals, "bound").unwrap_or(f64::INFINITY)),
             None if self.score.is_none() => self.base.bound(vals),
@@ -1063,28 +844,8 @@ fn plan<'py>(
         .transpose()
         .map_err(|e| input_err(format!("space settings: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
-    let eval = PyEvaluator::new(
-        t,
-        Callables {
-            score,
-            prune,
-            goal,
-            bound,
-        },
-        stop.clone(),
-    )?;
-    let opts = PlanOptions {
-        seconds,
-        seed,
-        trials,
-        time_limit,
-        trace,
-        max_nodes,
-        planner,
-        planner_settings,
-        space,
-        space_settings,
-    };
+    let eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop.clone())?;
+    let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes, planner, planner_settings, space, space_settings };
     let (result, err, interrupted) = py.detach(move || {
         // Ctrl-C (an interruption) and an exception of the callback (an error) are told apart
         let mut interrupted = false;
@@ -1132,20 +893,10 @@ fn plan<'py>(
     let result = result?.map_err(to_py)?;
     let d = PyDict::new(py);
     d.set_item("status", result.status.as_str())?;
-    d.set_item(
-        "infeasible",
-        result
-            .infeasible
-            .as_ref()
-            .map(|i| typed(py, i))
-            .transpose()?,
-    )?;
+    d.set_item("infeasible", result.infeasible.as_ref().map(|i| typed(py, i)).transpose()?)?;
     d.set_item("inputs", typed(py, &result.inputs)?)?;
     d.set_item("stats", typed(py, &result.stats)?)?;
-    d.set_item(
-        "trace",
-        result.trace.as_ref().map(|tr| typed(py, tr)).transpose()?,
-    )?;
+    d.set_item("trace", result.trace.as_ref().map(|tr| typed(py, tr)).transpose()?)?;
     d.set_item("planner", typed(py, &result.planner)?)?;
     d.set_item("interrupted", interrupted)?;
     Ok(d)
@@ -1169,55 +920,26 @@ fn replay<'py>(
     let t = &task.inner;
     let inputs = inputs_from_json(t, inputs, file)?;
     let stop = Arc::new(AtomicBool::new(false));
-    let mut eval = PyEvaluator::new(
-        t,
-        Callables {
-            score,
-            prune,
-            goal,
-            bound,
-        },
-        stop,
-    )?;
+    let mut eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop)?;
     let r = py.detach(|| guard(|| task::replay(t, &mut eval, &inputs)));
     if let Some(e) = eval.error.take() {
         return Err(e);
     }
     let r = r?.map_err(to_py)?;
     let rows = r.t.len();
-    let (n, nj, nc) = (
-        t.figure.nq(),
-        t.figure.joints.len(),
-        t.figure.contact_points().len(),
-    );
+    let (n, nj, nc) = (t.figure.nq(), t.figure.joints.len(), t.figure.contact_points().len());
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, r.t))?;
     d.set_item("q", PyArray1::from_vec(py, r.q).reshape([rows, n])?)?;
     d.set_item("qd", PyArray1::from_vec(py, r.qd).reshape([rows, n])?)?;
-    d.set_item(
-        "targets",
-        PyArray1::from_vec(py, r.targets).reshape([rows, nj])?,
-    )?;
-    d.set_item(
-        "torque",
-        PyArray1::from_vec(py, r.torque).reshape([rows, nj])?,
-    )?;
+    d.set_item("targets", PyArray1::from_vec(py, r.targets).reshape([rows, nj])?)?;
+    d.set_item("torque", PyArray1::from_vec(py, r.torque).reshape([rows, nj])?)?;
     let contact: Vec<bool> = r.contact.into_iter().map(|c| c != 0).collect();
-    d.set_item(
-        "contact",
-        PyArray1::from_vec(py, contact).reshape([rows, nc])?,
-    )?;
+    d.set_item("contact", PyArray1::from_vec(py, contact).reshape([rows, nc])?)?;
     d.set_item("stage_starts", r.stage_starts)?;
-    let states: Vec<PyState> = r
-        .stage_states
-        .into_iter()
-        .map(|inner| PyState { inner })
-        .collect();
+    let states: Vec<PyState> = r.stage_states.into_iter().map(|inner| PyState { inner }).collect();
     d.set_item("stage_states", states)?;
-    d.set_item(
-        "violation",
-        r.violation.map(|(row, c)| (row, t.prune[c].name.clone())),
-    )?;
+    d.set_item("violation", r.violation.map(|(row, c)| (row, t.prune[c].name.clone())))?;
     d.set_item("fault", r.fault)?;
     Ok(d)
 }
@@ -1228,18 +950,10 @@ fn replay<'py>(
 /// per second), ratio. Releases the GIL.
 #[pyfunction]
 #[pyo3(signature = (task, inputs, repeat=20, file="<inputs>"))]
-fn clause_cost<'py>(
-    py: Python<'py>,
-    task: &PyTask,
-    inputs: &str,
-    repeat: usize,
-    file: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+fn clause_cost<'py>(py: Python<'py>, task: &PyTask, inputs: &str, repeat: usize, file: &str) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
     let inputs = inputs_from_json(t, inputs, file)?;
-    let c = py
-        .detach(|| guard(|| task::clause_cost(t, &inputs, repeat)))?
-        .map_err(to_py)?;
+    let c = py.detach(|| guard(|| task::clause_cost(t, &inputs, repeat)))?.map_err(to_py)?;
     let d = PyDict::new(py);
     d.set_item("steps", c.steps)?;
     d.set_item("repeat", c.repeat)?;
@@ -1306,31 +1020,17 @@ fn analyze<'py>(
 ) -> PyResult<String> {
     use tumble_core::analysis::{self, Samples, Settings};
     let settings: Settings = match settings {
-        Some(s) => {
-            serde_json::from_str(s).map_err(|e| input_err(format!("analysis settings: {e}")))?
-        }
+        Some(s) => serde_json::from_str(s).map_err(|e| input_err(format!("analysis settings: {e}")))?,
         None => Settings::default(),
     };
-    let (t, q, qd) = (
-        vec_of(&t)?,
-        q.as_array().iter().copied().collect::<Vec<f64>>(),
-        qd.as_array().iter().copied().collect::<Vec<f64>>(),
-    );
+    let (t, q, qd) = (vec_of(&t)?, q.as_array().iter().copied().collect::<Vec<f64>>(), qd.as_array().iter().copied().collect::<Vec<f64>>());
     let contact: Vec<u8> = contact.as_array().iter().map(|&c| c as u8).collect();
     let targets: Option<Vec<f64>> = targets.map(|a| a.as_array().iter().copied().collect());
     let tk = &task.inner;
-    let r = py.detach(|| {
-        guard(|| {
-            let samples = Samples {
-                t: &t,
-                q: &q,
-                qd: &qd,
-                contact: &contact,
-                targets: targets.as_deref(),
-            };
-            analysis::analyze(&tk.figure_in_force(), &tk.terrain, &samples, &settings)
-        })
-    });
+    let r = py.detach(|| guard(|| {
+        let samples = Samples { t: &t, q: &q, qd: &qd, contact: &contact, targets: targets.as_deref() };
+        analysis::analyze(&tk.figure_in_force(), &tk.terrain, &samples, &settings)
+    }));
     let a = r?.map_err(to_py)?;
     serde_json::to_string(&a).map_err(|e| input_err(format!("analysis: {e}")))
 }

@@ -34,18 +34,11 @@ pub struct Cartwheel {
 pub(super) fn ends(s: &Series, settings: &Settings) -> Result<Option<[usize; 2]>, TumbleError> {
     if let Some([a, b]) = &settings.ends {
         let find = |name: &str| {
-            s.index_of(name).ok_or_else(|| {
-                TumbleError::input(format!(
-                    "cartwheel end '{name}' is not a contact point (contact points: {})",
-                    s.names.join(", ")
-                ))
-            })
+            s.index_of(name).ok_or_else(|| TumbleError::input(format!("cartwheel end '{name}' is not a contact point (contact points: {})", s.names.join(", "))))
         };
         let (i, j) = (find(a)?, find(b)?);
         if i == j {
-            return Err(TumbleError::input(
-                "the two cartwheel ends must be different points",
-            ));
+            return Err(TumbleError::input("the two cartwheel ends must be different points"));
         }
         return Ok(Some([i, j]));
     }
@@ -80,10 +73,7 @@ pub(super) fn analyze(s: &Series, ends: [usize; 2]) -> Cartwheel {
             last = Some(a);
         }
     }
-    let min_middle_clearance = middle
-        .iter()
-        .flat_map(|&k| s.clearance[k].iter().copied())
-        .reduce(f64::min);
+    let min_middle_clearance = middle.iter().flat_map(|&k| s.clearance[k].iter().copied()).reduce(f64::min);
     let rotation = s.turns(0, n - 1);
     let full_turns = rotation.abs().floor() as u32;
     let direction = match (full_turns, rotation < 0.0) {

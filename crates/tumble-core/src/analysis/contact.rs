@@ -68,14 +68,8 @@ pub(super) fn per_point(s: &Series) -> Vec<PointContact> {
     (0..s.names.len())
         .map(|k| {
             let bit = 1 << k;
-            let intervals: Vec<[f64; 2]> = runs(n, |i| s.mask[i] & bit != 0)
-                .into_iter()
-                .map(|(a, b)| s.span(a, b))
-                .collect();
-            let time: f64 = (0..n)
-                .filter(|&i| s.mask[i] & bit != 0)
-                .map(|i| s.weight(i))
-                .fold(0.0, |a, w| a + w);
+            let intervals: Vec<[f64; 2]> = runs(n, |i| s.mask[i] & bit != 0).into_iter().map(|(a, b)| s.span(a, b)).collect();
+            let time: f64 = (0..n).filter(|&i| s.mask[i] & bit != 0).map(|i| s.weight(i)).fold(0.0, |a, w| a + w);
             PointContact {
                 name: s.names[k].clone(),
                 intervals,
@@ -144,13 +138,7 @@ pub(super) fn stances(s: &Series, flights: &[Flight]) -> Vec<Stance> {
         .map(|(a, b)| {
             let mask = s.mask[a..b].iter().fold(0, |m, &x| m | x);
             let [t0, t1] = s.span(a, b);
-            Stance {
-                t0,
-                t1,
-                support: s.names_of(mask),
-                rows: (a, b),
-                mask,
-            }
+            Stance { t0, t1, support: s.names_of(mask), rows: (a, b), mask }
         })
         .collect()
 }

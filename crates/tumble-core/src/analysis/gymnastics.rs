@@ -164,12 +164,7 @@ struct Judge<'a> {
 }
 
 /// The gymnastics judgments, or None when the figure lacks heel, toe or hand contact points.
-pub(super) fn analyze(
-    s: &Series,
-    flights: &[Flight],
-    facing: i8,
-    settings: &Settings,
-) -> Option<Gymnastics> {
+pub(super) fn analyze(s: &Series, flights: &[Flight], facing: i8, settings: &Settings) -> Option<Gymnastics> {
     let bit = |name: &str| s.index_of(name).map(|k| 1 << k);
     let feet = bit(FEET[0])? | bit(FEET[1])?;
     let hand = bit(HAND)?;
@@ -177,15 +172,7 @@ pub(super) fn analyze(
     for f in flights {
         in_flight[f.rows.0..f.rows.1].fill(true);
     }
-    let j = Judge {
-        s,
-        settings,
-        flights,
-        facing: facing as f64,
-        feet,
-        hand,
-        in_flight,
-    };
+    let j = Judge { s, settings, flights, facing: facing as f64, feet, hand, in_flight };
     let standing = j.standing();
     Some(Gymnastics {
         back_tuck: j.back_tuck(&standing),
@@ -208,10 +195,7 @@ fn angle_error(a: f64, b: f64) -> f64 {
 
 impl Judge<'_> {
     fn mask_of(&self, names: &[&str]) -> Mask {
-        names
-            .iter()
-            .filter_map(|n| self.s.index_of(n))
-            .fold(0, |m, k| m | 1 << k)
+        names.iter().filter_map(|n| self.s.index_of(n)).fold(0, |m, k| m | 1 << k)
     }
 
     fn all(&self) -> Mask {
@@ -228,10 +212,7 @@ impl Judge<'_> {
             .filter(|&k| forbidden & (1 << k) != 0)
             .filter_map(|k| {
                 let i = self.s.mask.iter().position(|&m| m & (1 << k) != 0)?;
-                Some(Touch {
-                    point: self.s.names[k].clone(),
-                    t: self.s.t[i],
-                })
+                Some(Touch { point: self.s.names[k].clone(), t: self.s.t[i] })
             })
             .collect();
         out.sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -240,15 +221,8 @@ impl Judge<'_> {
 
     fn touched(touches: &[Touch]) -> String {
         let first = &touches[0];
-        let more = if touches.len() > 1 {
-            format!(" (and {} more)", touches.len() - 1)
-        } else {
-            String::new()
-        };
-        format!(
-            "{} touched the ground at {:.3} s{more}",
-            first.point, first.t
-        )
+        let more = if touches.len() > 1 { format!(" (and {} more)", touches.len() - 1) } else { String::new() };
+        format!("{} touched the ground at {:.3} s{more}", first.point, first.t)
     }
 
     fn standing_at(&self, i: usize) -> Result<(), NotStanding> {
@@ -324,13 +298,9 @@ impl Judge<'_> {
     fn not_one_turn(&self, what: &str, back: f64) -> Option<String> {
         let need = self.settings.back_turns;
         if back < need {
-            Some(format!(
-                "{what} turns {back:.2} backward turns, under {need}"
-            ))
+            Some(format!("{what} turns {back:.2} backward turns, under {need}"))
         } else if back >= 1.5 {
-            Some(format!(
-                "{what} turns {back:.2} backward turns, more than one somersault"
-            ))
+            Some(format!("{what} turns {back:.2} backward turns, more than one somersault"))
         } else {
             None
         }
@@ -339,21 +309,13 @@ impl Judge<'_> {
     fn back_tuck(&self, standing: &Standing) -> BackTuck {
         let other_contact = self.touches(self.all() & !self.feet);
         // jumps: flights that take off within the motion (a drop from the start state is none)
-        let jumps: Vec<usize> = (0..self.flights.len())
-            .filter(|&i| self.flights[i].takeoff_mask.is_some())
-            .collect();
-        let flight = jumps.iter().copied().max_by(|&a, &b| {
-            self.backwards(self.flights[a].rotation)
-                .total_cmp(&self.backwards(self.flights[b].rotation))
-        });
+        let jumps: Vec<usize> = (0..self.flights.len()).filter(|&i| self.flights[i].takeoff_mask.is_some()).collect();
+        let flight = jumps.iter().copied().max_by(|&a, &b| self.backwards(self.flights[a].rotation).total_cmp(&self.backwards(self.flights[b].rotation)));
         let back_turns = flight.map(|f| self.backwards(self.flights[f].rotation));
         let reason = if !other_contact.is_empty() {
             Some(Self::touched(&other_contact))
         } else if jumps.len() != 1 {
-            Some(format!(
-                "{} flights; a back tuck has exactly one",
-                jumps.len()
-            ))
+            Some(format!("{} flights; a back tuck has exactly one", jumps.len()))
         } else if !self.flights[jumps[0]].complete() {
             Some("the flight does not land within the motion".to_string())
         } else if let Some(r) = self.not_one_turn("the flight", back_turns.unwrap()) {
@@ -361,15 +323,7 @@ impl Judge<'_> {
         } else {
             standing.reason.clone()
         };
-        BackTuck {
-            success: reason.is_none(),
-            flights: jumps.len(),
-            flight,
-            back_turns,
-            other_contact,
-            standing: standing.duration,
-            reason,
-        }
+        BackTuck { success: reason.is_none(), flights: jumps.len(), flight, back_turns, other_contact, standing: standing.duration, reason }
     }
 
     fn back_handspring(&self, standing: &Standing) -> BackHandspring {
@@ -378,11 +332,7 @@ impl Judge<'_> {
         let mut sequence: Vec<String> = Vec::new();
         let mut hands_time = 0.0;
         for i in 0..s.rows() {
-            let (m, feet, hand) = (
-                s.mask[i],
-                s.mask[i] & self.feet != 0,
-                s.mask[i] & self.hand != 0,
-            );
+            let (m, feet, hand) = (s.mask[i], s.mask[i] & self.feet != 0, s.mask[i] & self.hand != 0);
             let phase = if feet && !hand && m & !self.feet == 0 {
                 "feet"
             } else if hand && !feet {
@@ -399,28 +349,13 @@ impl Judge<'_> {
         let reason = if !other_contact.is_empty() {
             Some(Self::touched(&other_contact))
         } else if sequence != ["feet", "hands", "feet"] {
-            Some(format!(
-                "supports {}; a back handspring is feet, hands, feet",
-                if sequence.is_empty() {
-                    "none".to_string()
-                } else {
-                    sequence.join(", ")
-                }
-            ))
+            Some(format!("supports {}; a back handspring is feet, hands, feet", if sequence.is_empty() { "none".to_string() } else { sequence.join(", ") }))
         } else if let Some(r) = self.not_one_turn("the body", back_turns) {
             Some(r)
         } else {
             standing.reason.clone()
         };
-        BackHandspring {
-            success: reason.is_none(),
-            sequence,
-            hands_time,
-            back_turns,
-            other_contact,
-            standing: standing.duration,
-            reason,
-        }
+        BackHandspring { success: reason.is_none(), sequence, hands_time, back_turns, other_contact, standing: standing.duration, reason }
     }
 
     fn kip_up(&self, standing: &Standing) -> KipUp {
@@ -429,25 +364,13 @@ impl Judge<'_> {
         let face_up = FRAC_PI_2 + self.facing * FRAC_PI_2;
         let start_angle_error = angle_error(s.theta[0], face_up);
         let first_flight = self.flights.first().map_or(s.rows(), |f| f.rows.0);
-        let first = s
-            .mask
-            .iter()
-            .position(|&m| m != 0)
-            .filter(|&i| i < first_flight);
+        let first = s.mask.iter().position(|&m| m != 0).filter(|&i| i < first_flight);
         let start_support = first.map_or(Vec::new(), |i| s.names_of(s.mask[i]));
         let on_back = first.is_some_and(|i| s.mask[i] & self.mask_of(&TRUNK_BACK) != 0);
         let starts_lying = on_back && start_angle_error <= set.lying_tolerance;
-        let hand_contact = s
-            .mask
-            .iter()
-            .position(|&m| m & self.hand != 0)
-            .map(|i| s.t[i]);
+        let hand_contact = s.mask.iter().position(|&m| m & self.hand != 0).map(|i| s.t[i]);
         let other_contact = self.touches(self.all() & !self.feet & !lying & !self.hand);
-        let rise = s
-            .mask
-            .iter()
-            .rposition(|&m| m & !self.feet != 0)
-            .map(|i| s.t[(i + 1).min(s.rows() - 1)]);
+        let rise = s.mask.iter().rposition(|&m| m & !self.feet != 0).map(|i| s.t[(i + 1).min(s.rows() - 1)]);
         let reason = if !starts_lying {
             Some(if first.is_none() {
                 "it does not start on the ground".to_string()
@@ -463,17 +386,7 @@ impl Judge<'_> {
         } else {
             standing.reason.clone()
         };
-        KipUp {
-            success: reason.is_none(),
-            starts_lying,
-            start_angle_error,
-            start_support,
-            hand_contact,
-            other_contact,
-            rise,
-            standing: standing.duration,
-            reason,
-        }
+        KipUp { success: reason.is_none(), starts_lying, start_angle_error, start_support, hand_contact, other_contact, rise, standing: standing.duration, reason }
     }
 
     fn flips(&self) -> Flips {
@@ -482,11 +395,7 @@ impl Judge<'_> {
         let landings: Vec<f64> = self
             .flights
             .iter()
-            .filter(|f| {
-                on_feet(f.takeoff_mask)
-                    && on_feet(f.landing_mask)
-                    && self.backwards(f.rotation) >= set.back_turns
-            })
+            .filter(|f| on_feet(f.takeoff_mask) && on_feet(f.landing_mask) && self.backwards(f.rotation) >= set.back_turns)
             .map(|f| f.t1)
             .collect();
         let other_contact = self.touches(self.all() & !self.feet);
@@ -495,11 +404,7 @@ impl Judge<'_> {
         let reason = if !other_contact.is_empty() {
             Some(Self::touched(&other_contact))
         } else if landings.len() < set.min_flips {
-            Some(format!(
-                "{} back somersaults landed on the feet, under {}",
-                landings.len(),
-                set.min_flips
-            ))
+            Some(format!("{} back somersaults landed on the feet, under {}", landings.len(), set.min_flips))
         } else {
             // one sample's time short still lasts: a plan's length need not be a whole number of samples
             set.planned_duration

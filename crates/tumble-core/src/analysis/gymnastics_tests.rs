@@ -11,17 +11,7 @@ fn gymnast() -> Figure {
 }
 
 /// Contact points in the gymnast's order.
-const POINTS: [&str; 9] = [
-    "heel",
-    "toe",
-    "kneecap",
-    "pelvis",
-    "back",
-    "head",
-    "shoulder_pt",
-    "elbow_pt",
-    "hand",
-];
+const POINTS: [&str; 9] = ["heel", "toe", "kneecap", "pelvis", "back", "head", "shoulder_pt", "elbow_pt", "hand"];
 
 /// Standing straight, arms hanging: the trunk at pi/2.
 const STAND: [f64; 8] = [0.0, 0.0, 0.0, FRAC_PI_2, 0.0, 0.0, -PI, 0.0];
@@ -34,11 +24,7 @@ struct Row {
 }
 
 fn row(q: [f64; 8], on: &'static [&'static str]) -> Row {
-    Row {
-        q,
-        qd: [0.0; 8],
-        on,
-    }
+    Row { q, qd: [0.0; 8], on }
 }
 
 /// The standing pose turned by `turns` of theta.
@@ -62,41 +48,26 @@ struct Built {
 /// Samples every millisecond for `seconds`; the servo targets hold the standing pose.
 fn build(seconds: f64, at: impl Fn(f64) -> Row) -> Built {
     let n = (seconds / 0.001).round() as usize + 1;
-    let mut b = Built {
-        t: Vec::new(),
-        q: Vec::new(),
-        qd: Vec::new(),
-        contact: Vec::new(),
-        targets: Vec::new(),
-    };
+    let mut b = Built { t: Vec::new(), q: Vec::new(), qd: Vec::new(), contact: Vec::new(), targets: Vec::new() };
     for i in 0..n {
         let t = i as f64 * 0.001;
         let r = at(t);
         b.t.push(t);
         b.q.extend_from_slice(&r.q);
         b.qd.extend_from_slice(&r.qd);
-        b.contact
-            .extend(POINTS.iter().map(|p| r.on.contains(p) as u8));
+        b.contact.extend(POINTS.iter().map(|p| r.on.contains(p) as u8));
         b.targets.extend_from_slice(&STAND[3..]);
     }
     b
 }
 
 fn run(b: &Built, settings: &Settings) -> Analysis {
-    let s = Samples {
-        t: &b.t,
-        q: &b.q,
-        qd: &b.qd,
-        contact: &b.contact,
-        targets: Some(&b.targets),
-    };
+    let s = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: Some(&b.targets) };
     analyze(&gymnast(), &Terrain::flat(0.0), &s, settings).unwrap()
 }
 
 fn judge(b: &Built) -> Gymnastics {
-    run(b, &Settings::default())
-        .gymnastics
-        .expect("the gymnast has heel, toe and hand")
+    run(b, &Settings::default()).gymnastics.expect("the gymnast has heel, toe and hand")
 }
 
 /// Stand until `t0`, fly until `t1` turning `turns`, land on `landing` and stay there, upright
@@ -130,11 +101,7 @@ fn the_body_angle_is_the_trunks() {
     });
     let a = run(&b, &Settings::default());
     assert!((a.rotation - 1.0).abs() < 1e-9, "rotation {}", a.rotation);
-    assert!(
-        a.orientation.contains("'trunk'") && a.orientation.contains("ankle + knee + hip"),
-        "{}",
-        a.orientation
-    );
+    assert!(a.orientation.contains("'trunk'") && a.orientation.contains("ankle + knee + hip"), "{}", a.orientation);
 }
 
 #[test]
@@ -149,53 +116,22 @@ fn a_handcrafted_back_tuck_is_judged_a_back_tuck() {
     assert!(g.standing.success && (g.standing.t0.unwrap() - 1.3).abs() < 1e-9);
     // the other judgments say no, each for its own reason
     assert_eq!(g.back_handspring.sequence, vec!["feet".to_string()]);
-    assert!(
-        g.back_handspring
-            .reason
-            .as_deref()
-            .unwrap()
-            .contains("supports feet;"),
-        "{:?}",
-        g.back_handspring.reason
-    );
+    assert!(g.back_handspring.reason.as_deref().unwrap().contains("supports feet;"), "{:?}", g.back_handspring.reason);
     assert!(!g.kip_up.success && !g.kip_up.starts_lying);
     assert_eq!((g.flips.success, g.flips.landed), (false, 1));
-    assert!(g
-        .flips
-        .reason
-        .as_deref()
-        .unwrap()
-        .contains("1 back somersaults landed on the feet, under 3"));
+    assert!(g.flips.reason.as_deref().unwrap().contains("1 back somersaults landed on the feet, under 3"));
 }
 
 #[test]
 fn a_forward_or_short_or_double_turn_is_no_back_tuck() {
     let r = judge(&tuck(-1.0, 0.5, 1.3, 2.8, FEET)).back_tuck;
-    assert!(
-        !r.success
-            && r.reason
-                .as_deref()
-                .unwrap()
-                .contains("-1.00 backward turns, under 0.9"),
-        "{:?}",
-        r.reason
-    );
+    assert!(!r.success && r.reason.as_deref().unwrap().contains("-1.00 backward turns, under 0.9"), "{:?}", r.reason);
     let r = judge(&tuck(0.85, 0.5, 1.3, 2.8, FEET)).back_tuck;
     assert!(!r.success, "0.85 turn is under 0.9");
     let r = judge(&tuck(2.0, 0.5, 1.3, 2.8, FEET)).back_tuck;
-    assert!(
-        r.reason
-            .as_deref()
-            .unwrap()
-            .contains("more than one somersault"),
-        "{:?}",
-        r.reason
-    );
+    assert!(r.reason.as_deref().unwrap().contains("more than one somersault"), "{:?}", r.reason);
     // facing -x, counter-clockwise is forwards
-    let minus = Settings {
-        facing: Facing::MinusX,
-        ..Settings::default()
-    };
+    let minus = Settings { facing: Facing::MinusX, ..Settings::default() };
     let a = run(&tuck(1.0, 0.5, 1.3, 2.8, FEET), &minus);
     assert!(!a.gymnastics.unwrap().back_tuck.success);
 }
@@ -205,21 +141,8 @@ fn a_fall_onto_the_hands_is_no_back_tuck() {
     let b = tuck(0.6, 0.5, 1.3, 2.8, &["hand", "elbow_pt"]);
     let r = judge(&b).back_tuck;
     assert!(!r.success);
-    assert_eq!(
-        r.other_contact
-            .iter()
-            .map(|c| c.point.as_str())
-            .collect::<Vec<_>>(),
-        vec!["elbow_pt", "hand"]
-    );
-    assert!(
-        r.reason
-            .as_deref()
-            .unwrap()
-            .starts_with("elbow_pt touched the ground at 1.300 s (and 1 more)"),
-        "{:?}",
-        r.reason
-    );
+    assert_eq!(r.other_contact.iter().map(|c| c.point.as_str()).collect::<Vec<_>>(), vec!["elbow_pt", "hand"]);
+    assert!(r.reason.as_deref().unwrap().starts_with("elbow_pt touched the ground at 1.300 s (and 1 more)"), "{:?}", r.reason);
 }
 
 #[test]
@@ -232,12 +155,7 @@ fn a_flight_landing_on_the_knees_is_no_back_tuck() {
     // a knee touching for a moment after a good landing spoils it too
     let mut b = tuck(1.0, 0.5, 1.3, 2.8, FEET);
     b.contact[1400 * 9 + 2] = 1;
-    assert!(judge(&b)
-        .back_tuck
-        .reason
-        .as_deref()
-        .unwrap()
-        .contains("kneecap touched the ground at 1.400 s"));
+    assert!(judge(&b).back_tuck.reason.as_deref().unwrap().contains("kneecap touched the ground at 1.400 s"));
 }
 
 #[test]
@@ -246,32 +164,14 @@ fn standing_still_for_nine_tenths_of_a_second_is_not_enough() {
     assert!(!g.back_tuck.success && !g.standing.success);
     assert!((g.standing.duration - 0.9).abs() < 1e-9);
     let why = g.back_tuck.reason.unwrap();
-    assert!(
-        why.contains(
-            "ends standing still upright for 0.900 s, under 1 s: at 1.299 s it was in the air"
-        ),
-        "{why}"
-    );
-    let shorter = Settings {
-        stand_time: 0.8,
-        ..Settings::default()
-    };
+    assert!(why.contains("ends standing still upright for 0.900 s, under 1 s: at 1.299 s it was in the air"), "{why}");
+    let shorter = Settings { stand_time: 0.8, ..Settings::default() };
     // a start 0.1 s above the ground drops before it jumps: the drop is no flight of the tuck
     let mut b = tuck(1.0, 0.5, 1.3, 2.8, FEET);
     b.contact[..100 * 9].fill(0);
     let bt = judge(&b).back_tuck;
-    assert!(
-        bt.success && bt.flights == 1 && bt.flight == Some(1),
-        "{:?}",
-        bt.reason
-    );
-    assert!(
-        run(&tuck(1.0, 0.5, 1.3, 2.2, FEET), &shorter)
-            .gymnastics
-            .unwrap()
-            .back_tuck
-            .success
-    );
+    assert!(bt.success && bt.flights == 1 && bt.flight == Some(1), "{:?}", bt.reason);
+    assert!(run(&tuck(1.0, 0.5, 1.3, 2.2, FEET), &shorter).gymnastics.unwrap().back_tuck.success);
 }
 
 #[test]
@@ -288,39 +188,18 @@ fn standing_still_means_upright_and_slow() {
     };
     let g = judge(&lean(1.5, 2.5, -0.5));
     assert!(!g.standing.success, "only 0.5 s upright at the end");
-    assert!(g
-        .standing
-        .reason
-        .unwrap()
-        .contains("at 2.499 s the body was 0.50 rad from upright (tolerance 0.35)"));
+    assert!(g.standing.reason.unwrap().contains("at 2.499 s the body was 0.50 rad from upright (tolerance 0.35)"));
     let g = judge(&lean(1.0, 1.5, -0.3));
-    assert!(
-        g.standing.success && (g.standing.duration - 3.0).abs() < 1e-9,
-        "0.3 rad of lean stands"
-    );
+    assert!(g.standing.success && (g.standing.duration - 3.0).abs() < 1e-9, "0.3 rad of lean stands");
     // a whole turn later it is still upright
     let g = judge(&build(2.0, |_| row(turned(3.0), FEET)));
     assert!(g.standing.success && g.standing.upright_error < 1e-9);
     // moving at 0.3 m/s (sliding on the feet) is not still
-    let g = judge(&build(2.0, |t| Row {
-        q: STAND,
-        qd: if t > 1.5 {
-            [0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-        } else {
-            [0.0; 8]
-        },
-        on: FEET,
-    }));
+    let g = judge(&build(2.0, |t| Row { q: STAND, qd: if t > 1.5 { [0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0] } else { [0.0; 8] }, on: FEET }));
     assert!((g.standing.com_speed - 0.3).abs() < 1e-9);
-    assert!(g
-        .standing
-        .reason
-        .unwrap()
-        .contains("the centre of mass moved at 0.30 m/s (still: at most 0.20)"));
+    assert!(g.standing.reason.unwrap().contains("the centre of mass moved at 0.30 m/s (still: at most 0.20)"));
     // a bounce (airborne under min_flight) does not break the stand
-    let g = judge(&build(2.0, |t| {
-        row(STAND, if (1.0..1.005).contains(&t) { AIR } else { FEET })
-    }));
+    let g = judge(&build(2.0, |t| row(STAND, if (1.0..1.005).contains(&t) { AIR } else { FEET })));
     assert!(g.standing.success && (g.standing.duration - 2.0).abs() < 1e-9);
 }
 
@@ -329,11 +208,7 @@ fn standing_still_means_upright_and_slow() {
 fn handspring(turns: f64, elbow: bool, seconds: f64) -> Built {
     build(seconds, move |t| {
         let q = turned(turns * ((t - 0.5) / 0.6).clamp(0.0, 1.0));
-        let hands: &'static [&'static str] = if elbow {
-            &["hand", "elbow_pt"]
-        } else {
-            &["hand"]
-        };
+        let hands: &'static [&'static str] = if elbow { &["hand", "elbow_pt"] } else { &["hand"] };
         let on = if t < 0.5 {
             FEET
         } else if t < 0.6 || (0.9..1.1).contains(&t) {
@@ -357,15 +232,9 @@ fn a_back_handspring_is_feet_hands_feet_with_one_backward_turn() {
     assert!(!g.back_tuck.success, "two flights and a hand");
     // the elbow down too, under-rotated, or a second visit to the hands: no
     let h = judge(&handspring(1.0, true, 2.5)).back_handspring;
-    assert!(h
-        .reason
-        .unwrap()
-        .starts_with("elbow_pt touched the ground at 0.600 s"));
+    assert!(h.reason.unwrap().starts_with("elbow_pt touched the ground at 0.600 s"));
     let h = judge(&handspring(0.7, false, 2.5)).back_handspring;
-    assert!(h
-        .reason
-        .unwrap()
-        .contains("the body turns 0.70 backward turns, under 0.9"));
+    assert!(h.reason.unwrap().contains("the body turns 0.70 backward turns, under 0.9"));
     let mut b = handspring(1.0, false, 2.5);
     for i in 2000..2100 {
         b.contact[i * 9] = 0;
@@ -389,11 +258,7 @@ fn a_back_handspring_is_feet_hands_feet_with_one_backward_turn() {
 /// to 2.2 s.
 fn kip_up(hand: bool) -> Built {
     build(2.2, move |t| {
-        let lying: &'static [&'static str] = if hand && (0.3..0.4).contains(&t) {
-            &["heel", "pelvis", "back", "head", "hand"]
-        } else {
-            &["heel", "pelvis", "back", "head"]
-        };
+        let lying: &'static [&'static str] = if hand && (0.3..0.4).contains(&t) { &["heel", "pelvis", "back", "head", "hand"] } else { &["heel", "pelvis", "back", "head"] };
         let mut q = STAND;
         q[2] = FRAC_PI_2 * (1.0 - ((t - 0.6) / 0.4).clamp(0.0, 1.0));
         row(q, if t < 0.6 { lying } else { FEET })
@@ -408,32 +273,19 @@ fn a_kip_up_starts_on_the_back_and_ends_standing_without_the_hands() {
     assert!(k.starts_lying && k.start_angle_error < 1e-9);
     assert_eq!(k.start_support, vec!["heel", "pelvis", "back", "head"]);
     assert!((k.rise.unwrap() - 0.6).abs() < 1e-9 && k.hand_contact.is_none());
-    assert!(
-        k.standing > 1.2,
-        "upright within 0.35 rad before 1.0 s: {}",
-        k.standing
-    );
+    assert!(k.standing > 1.2, "upright within 0.35 rad before 1.0 s: {}", k.standing);
     let k = judge(&kip_up(true)).kip_up;
     assert!(!k.success && (k.hand_contact.unwrap() - 0.3).abs() < 1e-9);
-    assert_eq!(
-        k.reason.as_deref(),
-        Some("the hand touched the ground at 0.300 s")
-    );
+    assert_eq!(k.reason.as_deref(), Some("the hand touched the ground at 0.300 s"));
     // standing from the start is not a kip-up, nor is lying face down
     let k = judge(&tuck(1.0, 0.5, 1.3, 2.8, FEET)).kip_up;
-    assert!(k
-        .reason
-        .unwrap()
-        .contains("first contact heel, toe, not the pelvis or the back"));
+    assert!(k.reason.unwrap().contains("first contact heel, toe, not the pelvis or the back"));
     let mut b = kip_up(false);
     for i in 0..600 {
         b.q[i * 8 + 2] = -FRAC_PI_2;
     }
     let k = judge(&b).kip_up;
-    assert!(
-        !k.starts_lying && (k.start_angle_error - PI).abs() < 1e-9,
-        "face down is pi from face up"
-    );
+    assert!(!k.starts_lying && (k.start_angle_error - PI).abs() < 1e-9, "face down is pi from face up");
 }
 
 /// `count` back somersaults of 0.6 s, 1.2 s apart on the feet, standing 1 s at the end.
@@ -443,18 +295,7 @@ fn flips(count: usize, turns: f64) -> Built {
         let k = ((t - 0.5) / 1.2).floor();
         let u = t - 0.5 - 1.2 * k;
         let air = t >= 0.5 && (k as usize) < count && u < 0.6;
-        let done = if t < 0.5 {
-            0.0
-        } else {
-            k.min(count as f64)
-                + if air {
-                    u / 0.6
-                } else if (k as usize) < count {
-                    1.0
-                } else {
-                    0.0
-                }
-        };
+        let done = if t < 0.5 { 0.0 } else { k.min(count as f64) + if air { u / 0.6 } else if (k as usize) < count { 1.0 } else { 0.0 } };
         let mut q = turned(turns * done);
         q[1] = if air { 0.5 } else { 0.0 };
         row(q, if air { AIR } else { FEET })
@@ -473,26 +314,11 @@ fn flips_count_back_somersaults_landed_on_the_feet() {
     let f = judge(&flips(4, -1.0)).flips;
     assert_eq!(f.landed, 0, "forward somersaults are not back ones");
     // lasting the planned duration: 5.1 s of 6 s planned is short
-    let planned = Settings {
-        planned_duration: Some(6.0),
-        ..Settings::default()
-    };
+    let planned = Settings { planned_duration: Some(6.0), ..Settings::default() };
     let f = run(&flips(3, 1.0), &planned).gymnastics.unwrap().flips;
-    assert_eq!(
-        f.reason.as_deref(),
-        Some("lasts 5.10 s of the 6.00 s planned")
-    );
-    let planned = Settings {
-        planned_duration: Some(5.1),
-        ..Settings::default()
-    };
-    assert!(
-        run(&flips(3, 1.0), &planned)
-            .gymnastics
-            .unwrap()
-            .flips
-            .success
-    );
+    assert_eq!(f.reason.as_deref(), Some("lasts 5.10 s of the 6.00 s planned"));
+    let planned = Settings { planned_duration: Some(5.1), ..Settings::default() };
+    assert!(run(&flips(3, 1.0), &planned).gymnastics.unwrap().flips.success);
     // a hand put down once spoils the run
     let mut b = flips(3, 1.0);
     b.contact[1500 * 9 + 8] = 1;
@@ -507,18 +333,10 @@ fn a_figure_without_feet_and_hand_has_no_gymnastics() {
     let q: Vec<f64> = t.iter().flat_map(|_| [0.0, 0.0, FRAC_PI_2, 0.0]).collect();
     let qd = vec![0.0; q.len()];
     let contact: Vec<u8> = t.iter().flat_map(|_| [1, 0, 0]).collect();
-    let s = Samples {
-        t: &t,
-        q: &q,
-        qd: &qd,
-        contact: &contact,
-        targets: None,
-    };
+    let s = Samples { t: &t, q: &q, qd: &qd, contact: &contact, targets: None };
     let a = analyze(&fig, &Terrain::flat(0.0), &s, &Settings::default()).unwrap();
     assert!(a.gymnastics.is_none());
-    assert!(
-        a.limits.torques.is_none() && a.limits.angles.is_empty() && a.limits.reached.is_empty()
-    );
+    assert!(a.limits.torques.is_none() && a.limits.angles.is_empty() && a.limits.reached.is_empty());
 }
 
 #[test]
@@ -539,10 +357,7 @@ fn limits_reached_report_the_excess_and_the_saturation() {
     let l = &a.limits;
     assert_eq!(l.angles.len(), 5);
     let knee = &l.angles[1];
-    assert_eq!(
-        (knee.joint.as_str(), knee.low, knee.high),
-        ("knee", 0.0, 2.6)
-    );
+    assert_eq!((knee.joint.as_str(), knee.low, knee.high), ("knee", 0.0, 2.6));
     assert!((knee.max_excess - 0.1).abs() < 1e-12 && knee.side.as_deref() == Some("low"));
     assert!((knee.time_beyond - 0.2).abs() < 1e-9 && (knee.first.unwrap() - 1.0).abs() < 1e-9);
     let torques = l.torques.as_ref().unwrap();
@@ -554,31 +369,12 @@ fn limits_reached_report_the_excess_and_the_saturation() {
     let knee_servo = &torques[1];
     assert!((knee_servo.max_torque - 150.0).abs() < 1e-9 && knee_servo.time_saturated == 0.0);
     assert_eq!(l.reached, vec!["knee", "hip"]);
-    assert!(
-        l.angles[0].first.is_none() && l.angles[0].max_excess == 0.0 && l.angles[0].side.is_none()
-    );
+    assert!(l.angles[0].first.is_none() && l.angles[0].max_excess == 0.0 && l.angles[0].side.is_none());
     // without targets the torques are not known
-    let s = Samples {
-        t: &b.t,
-        q: &b.q,
-        qd: &b.qd,
-        contact: &b.contact,
-        targets: None,
-    };
+    let s = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: None };
     let a = analyze(&gymnast(), &Terrain::flat(0.0), &s, &Settings::default()).unwrap();
     assert!(a.limits.torques.is_none() && a.limits.reached == vec!["knee"]);
     // targets of the wrong shape are refused
-    let s = Samples {
-        t: &b.t,
-        q: &b.q,
-        qd: &b.qd,
-        contact: &b.contact,
-        targets: Some(&b.targets[5..]),
-    };
-    assert!(
-        analyze(&gymnast(), &Terrain::flat(0.0), &s, &Settings::default())
-            .unwrap_err()
-            .message
-            .contains("targets must have")
-    );
+    let s = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: Some(&b.targets[5..]) };
+    assert!(analyze(&gymnast(), &Terrain::flat(0.0), &s, &Settings::default()).unwrap_err().message.contains("targets must have"));
 }

@@ -37,12 +37,10 @@ pub struct Hops {
 /// The contact index of the hop point, or None when the figure has no contact point.
 pub(super) fn point(s: &Series, settings: &Settings) -> Result<Option<usize>, TumbleError> {
     match &settings.hop_point {
-        Some(name) => s.index_of(name).map(Some).ok_or_else(|| {
-            TumbleError::input(format!(
-                "hop point '{name}' is not a contact point (contact points: {})",
-                s.names.join(", ")
-            ))
-        }),
+        Some(name) => s
+            .index_of(name)
+            .map(Some)
+            .ok_or_else(|| TumbleError::input(format!("hop point '{name}' is not a contact point (contact points: {})", s.names.join(", ")))),
         None => Ok(s.index_of("foot").or((!s.names.is_empty()).then_some(0))),
     }
 }
@@ -50,23 +48,12 @@ pub(super) fn point(s: &Series, settings: &Settings) -> Result<Option<usize>, Tu
 pub(super) fn analyze(s: &Series, point: usize, flights: &[Flight], stances: &[Stance]) -> Hops {
     let only = 1u64 << point;
     let on_point_alone = |row_end: usize, before: bool| {
-        stances
-            .iter()
-            .find(|st| {
-                if before {
-                    st.rows.1 == row_end
-                } else {
-                    st.rows.0 == row_end
-                }
-            })
-            .is_some_and(|st| st.mask == only)
+        stances.iter().find(|st| if before { st.rows.1 == row_end } else { st.rows.0 == row_end }).is_some_and(|st| st.mask == only)
     };
     let list: Vec<Hop> = flights
         .iter()
         .enumerate()
-        .filter(|(_, f)| {
-            f.complete() && on_point_alone(f.rows.0, true) && on_point_alone(f.rows.1, false)
-        })
+        .filter(|(_, f)| f.complete() && on_point_alone(f.rows.0, true) && on_point_alone(f.rows.1, false))
         .map(|(i, f)| Hop {
             flight: i,
             t0: f.t0,

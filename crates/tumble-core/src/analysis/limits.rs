@@ -66,22 +66,10 @@ pub(super) fn analyze(figure: &Figure, s: &Series, samples: &Samples<'_>) -> Lim
         .iter()
         .filter_map(|j| {
             let (low, high) = j.limits?;
-            let mut a = AngleLimit {
-                joint: j.name.clone(),
-                low,
-                high,
-                max_excess: 0.0,
-                side: None,
-                time_beyond: 0.0,
-                first: None,
-            };
+            let mut a = AngleLimit { joint: j.name.clone(), low, high, max_excess: 0.0, side: None, time_beyond: 0.0, first: None };
             for i in 0..n {
                 let phi = samples.q[i * nq + j.coord];
-                let (excess, side) = if phi < low {
-                    (low - phi, "low")
-                } else {
-                    (phi - high, "high")
-                };
+                let (excess, side) = if phi < low { (low - phi, "low") } else { (phi - high, "high") };
                 if excess > 0.0 {
                     a.time_beyond += s.weight(i);
                     a.first.get_or_insert(s.t[i]);
@@ -102,29 +90,13 @@ pub(super) fn analyze(figure: &Figure, s: &Series, samples: &Samples<'_>) -> Lim
             .enumerate()
             .filter_map(|(k, j)| {
                 let limit = j.servo.torque_limit?;
-                let free = Servo {
-                    torque_limit: None,
-                    ..j.servo
-                };
-                let mut tl = TorqueLimit {
-                    joint: j.name.clone(),
-                    limit,
-                    max_torque: 0.0,
-                    max_demand: 0.0,
-                    time_saturated: 0.0,
-                    first: None,
-                };
+                let free = Servo { torque_limit: None, ..j.servo };
+                let mut tl = TorqueLimit { joint: j.name.clone(), limit, max_torque: 0.0, max_demand: 0.0, time_saturated: 0.0, first: None };
                 for i in 0..n {
-                    let (phi, phid, target) = (
-                        samples.q[i * nq + j.coord],
-                        samples.qd[i * nq + j.coord],
-                        targets[i * nj + k],
-                    );
+                    let (phi, phid, target) = (samples.q[i * nq + j.coord], samples.qd[i * nq + j.coord], targets[i * nj + k]);
                     let demand = servo_torque(&free, target, phi, phid).abs();
                     tl.max_demand = tl.max_demand.max(demand);
-                    tl.max_torque = tl
-                        .max_torque
-                        .max(servo_torque(&j.servo, target, phi, phid).abs());
+                    tl.max_torque = tl.max_torque.max(servo_torque(&j.servo, target, phi, phid).abs());
                     if demand > limit {
                         tl.time_saturated += s.weight(i);
                         tl.first.get_or_insert(s.t[i]);
@@ -140,19 +112,10 @@ pub(super) fn analyze(figure: &Figure, s: &Series, samples: &Samples<'_>) -> Lim
         .iter()
         .map(|j| &j.name)
         .filter(|name| {
-            angles
-                .iter()
-                .any(|a| &a.joint == *name && a.first.is_some())
-                || torques
-                    .iter()
-                    .flatten()
-                    .any(|t| &t.joint == *name && t.first.is_some())
+            angles.iter().any(|a| &a.joint == *name && a.first.is_some())
+                || torques.iter().flatten().any(|t| &t.joint == *name && t.first.is_some())
         })
         .cloned()
         .collect();
-    Limits {
-        angles,
-        torques,
-        reached,
-    }
+    Limits { angles, torques, reached }
 }

@@ -30,14 +30,14 @@
 mod cartwheel;
 mod contact;
 mod gymnastics;
-#[cfg(test)]
-mod gymnastics_tests;
 mod hop;
 mod limits;
 mod rotation;
 mod series;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod gymnastics_tests;
 
 use serde::{Deserialize, Serialize};
 
@@ -73,13 +73,7 @@ pub struct Samples<'a> {
 impl<'a> Samples<'a> {
     /// The samples of a replay: every simulation step.
     pub fn of_replay(r: &'a crate::task::Replay) -> Samples<'a> {
-        Samples {
-            t: &r.t,
-            q: &r.q,
-            qd: &r.qd,
-            contact: &r.contact,
-            targets: Some(&r.targets),
-        }
+        Samples { t: &r.t, q: &r.q, qd: &r.qd, contact: &r.contact, targets: Some(&r.targets) }
     }
 }
 
@@ -205,12 +199,7 @@ pub struct Analysis {
 /// Analyse a sampled motion of `figure` on `terrain`; servo torques are recomputed with the
 /// figure's gains, so give the figure with any task's gain overrides applied
 /// (`Task::figure_in_force`).
-pub fn analyze(
-    figure: &Figure,
-    terrain: &Terrain,
-    samples: &Samples<'_>,
-    settings: &Settings,
-) -> Result<Analysis, TumbleError> {
+pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settings: &Settings) -> Result<Analysis, TumbleError> {
     check_settings(settings)?;
     let s = Series::new(figure, terrain, samples)?;
     let n = s.rows();
@@ -225,9 +214,7 @@ pub fn analyze(
     let (facing, facing_from) = match settings.facing {
         Facing::PlusX => (1, "setting"),
         Facing::MinusX => (-1, "setting"),
-        Facing::Travel if duration > 0.0 && travel.abs() >= settings.min_speed * duration => {
-            (if travel > 0.0 { 1 } else { -1 }, "travel")
-        }
+        Facing::Travel if duration > 0.0 && travel.abs() >= settings.min_speed * duration => (if travel > 0.0 { 1 } else { -1 }, "travel"),
         Facing::Travel => (1, "default"),
     };
     let somersaults = rotation::somersaults(&flights, facing, settings);
@@ -242,16 +229,8 @@ pub fn analyze(
         .joints
         .iter()
         .map(|j| {
-            let (min, max) = (0..n)
-                .map(|i| samples.q[i * s.nq + j.coord])
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                    (a.min(v), b.max(v))
-                });
-            JointRange {
-                name: j.name.clone(),
-                min,
-                max,
-            }
+            let (min, max) = (0..n).map(|i| samples.q[i * s.nq + j.coord]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            JointRange { name: j.name.clone(), min, max }
         })
         .collect();
 
@@ -286,14 +265,8 @@ fn orientation(figure: &Figure) -> String {
     if figure.body == 0 {
         return format!("theta: the absolute angle of the root link '{body}'");
     }
-    let chain: Vec<&str> = figure.angle_coords(figure.body)[1..]
-        .iter()
-        .map(|&c| figure.joints[c - figure.base_dofs()].name.as_str())
-        .collect();
-    format!(
-        "the absolute angle of the body link '{body}': theta + {}",
-        chain.join(" + ")
-    )
+    let chain: Vec<&str> = figure.angle_coords(figure.body)[1..].iter().map(|&c| figure.joints[c - figure.base_dofs()].name.as_str()).collect();
+    format!("the absolute angle of the body link '{body}': theta + {}", chain.join(" + "))
 }
 
 fn check_settings(s: &Settings) -> Result<(), TumbleError> {
@@ -311,9 +284,7 @@ fn check_settings(s: &Settings) -> Result<(), TumbleError> {
     ];
     for (name, v) in named {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(TumbleError::input(format!(
-                "analysis setting {name} must be a number >= 0, got {v}"
-            )));
+            return Err(TumbleError::input(format!("analysis setting {name} must be a number >= 0, got {v}")));
         }
     }
     Ok(())

@@ -66,11 +66,7 @@ pub(super) fn somersaults(flights: &[Flight], facing: i8, settings: &Settings) -
     let list: Vec<Somersault> = flights
         .iter()
         .enumerate()
-        .filter(|(_, f)| {
-            f.complete()
-                && f.takeoff_mask == f.landing_mask
-                && f.rotation.abs() >= settings.somersault_turns
-        })
+        .filter(|(_, f)| f.complete() && f.takeoff_mask == f.landing_mask && f.rotation.abs() >= settings.somersault_turns)
         .map(|(i, f)| Somersault {
             flight: i,
             t0: f.t0,
@@ -79,8 +75,7 @@ pub(super) fn somersaults(flights: &[Flight], facing: i8, settings: &Settings) -
             turns: f.rotation.abs().round() as u32,
             direction: Direction::of(f.rotation, facing),
             travel: f.travel,
-            by_travel: (f.travel.abs() >= settings.min_speed * f.duration)
-                .then(|| Direction::of(f.rotation, if f.travel > 0.0 { 1 } else { -1 })),
+            by_travel: (f.travel.abs() >= settings.min_speed * f.duration).then(|| Direction::of(f.rotation, if f.travel > 0.0 { 1 } else { -1 })),
         })
         .collect();
     let mut by_turns = BTreeMap::new();
@@ -90,23 +85,13 @@ pub(super) fn somersaults(flights: &[Flight], facing: i8, settings: &Settings) -
     let back_then_forward = list
         .windows(2)
         .enumerate()
-        .filter(|(_, w)| {
-            w[0].direction == Direction::Back
-                && w[1].direction == Direction::Forward
-                && w[1].t0 - w[0].t1 <= settings.follow_within
-        })
+        .filter(|(_, w)| w[0].direction == Direction::Back && w[1].direction == Direction::Forward && w[1].t0 - w[0].t1 <= settings.follow_within)
         .map(|(i, _)| [i, i + 1])
         .collect();
     Somersaults {
         count: list.len(),
-        back: list
-            .iter()
-            .filter(|s| s.direction == Direction::Back)
-            .count(),
-        forward: list
-            .iter()
-            .filter(|s| s.direction == Direction::Forward)
-            .count(),
+        back: list.iter().filter(|s| s.direction == Direction::Back).count(),
+        forward: list.iter().filter(|s| s.direction == Direction::Forward).count(),
         by_turns,
         max_rotation: list.iter().map(|s| s.rotation.abs()).fold(0.0, f64::max),
         back_then_forward,

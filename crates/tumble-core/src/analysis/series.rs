@@ -39,53 +39,27 @@ impl Series {
         let nc = cps.len();
         let n = s.t.len();
         if n == 0 {
-            return Err(TumbleError::input(
-                "a motion to analyse needs at least one sample",
-            ));
+            return Err(TumbleError::input("a motion to analyse needs at least one sample"));
         }
         if nc > Mask::BITS as usize {
-            return Err(TumbleError::input(format!(
-                "the analysis handles at most {} contact points, the figure has {nc}",
-                Mask::BITS
-            )));
+            return Err(TumbleError::input(format!("the analysis handles at most {} contact points, the figure has {nc}", Mask::BITS)));
         }
-        for (what, len, want) in [
-            ("q", s.q.len(), n * nq),
-            ("qd", s.qd.len(), n * nq),
-            ("contact", s.contact.len(), n * nc),
-        ] {
+        for (what, len, want) in [("q", s.q.len(), n * nq), ("qd", s.qd.len(), n * nq), ("contact", s.contact.len(), n * nc)] {
             if len != want {
-                return Err(TumbleError::input(format!(
-                    "{what} must have {n} rows of {} values ({want} in all), got {len}",
-                    want / n
-                )));
+                return Err(TumbleError::input(format!("{what} must have {n} rows of {} values ({want} in all), got {len}", want / n)));
             }
         }
         if let Some(targets) = s.targets {
             let nj = fig.joints.len();
             if targets.len() != n * nj {
-                return Err(TumbleError::input(format!(
-                    "targets must have {n} rows of {nj} values ({} in all), got {}",
-                    n * nj,
-                    targets.len()
-                )));
+                return Err(TumbleError::input(format!("targets must have {n} rows of {nj} values ({} in all), got {}", n * nj, targets.len())));
             }
         }
-        if s.t
-            .iter()
-            .chain(s.q)
-            .chain(s.qd)
-            .chain(s.targets.unwrap_or(&[]))
-            .any(|v| !v.is_finite())
-        {
+        if s.t.iter().chain(s.q).chain(s.qd).chain(s.targets.unwrap_or(&[])).any(|v| !v.is_finite()) {
             return Err(TumbleError::input("t, q, qd and targets must be finite"));
         }
         if let Some(i) = (1..n).find(|&i| s.t[i] < s.t[i - 1]) {
-            return Err(TumbleError::input(format!(
-                "t must never decrease (row {i}: {} after {})",
-                s.t[i],
-                s.t[i - 1]
-            )));
+            return Err(TumbleError::input(format!("t must never decrease (row {i}: {} after {})", s.t[i], s.t[i - 1])));
         }
 
         let body = fig.angle_coords(fig.body);
@@ -159,10 +133,7 @@ impl Series {
     }
 
     pub fn names_of(&self, m: Mask) -> Vec<String> {
-        (0..self.names.len())
-            .filter(|k| m & (1 << k) != 0)
-            .map(|k| self.names[k].clone())
-            .collect()
+        (0..self.names.len()).filter(|k| m & (1 << k) != 0).map(|k| self.names[k].clone()).collect()
     }
 }
 

@@ -23,12 +23,7 @@ struct Built {
 
 fn build(seconds: f64, at: impl Fn(f64) -> ([f64; 4], [u8; 3])) -> Built {
     let n = (seconds / 0.001).round() as usize + 1;
-    let mut b = Built {
-        t: Vec::new(),
-        q: Vec::new(),
-        qd: Vec::new(),
-        contact: Vec::new(),
-    };
+    let mut b = Built { t: Vec::new(), q: Vec::new(), qd: Vec::new(), contact: Vec::new() };
     for i in 0..n {
         let t = i as f64 * 0.001;
         let (q, c) = at(t);
@@ -41,13 +36,7 @@ fn build(seconds: f64, at: impl Fn(f64) -> ([f64; 4], [u8; 3])) -> Built {
 }
 
 fn run(b: &Built, settings: &Settings) -> Analysis {
-    let s = Samples {
-        t: &b.t,
-        q: &b.q,
-        qd: &b.qd,
-        contact: &b.contact,
-        targets: None,
-    };
+    let s = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: None };
     analyze(&acrobot(), &Terrain::flat(0.0), &s, settings).unwrap()
 }
 
@@ -61,15 +50,8 @@ fn somersault(turns: f64, travel: f64, t0: f64, t1: f64, seconds: f64) -> Built 
     build(seconds, move |t| {
         let u = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
         let air = t >= t0 && t < t1;
-        let y = if air {
-            2.0 * (1.0 - (2.0 * u - 1.0).powi(2))
-        } else {
-            -0.001
-        };
-        (
-            [travel * u, y, FRAC_PI_2 + TAU * turns * u, 0.0],
-            if air { AIR } else { FOOT },
-        )
+        let y = if air { 2.0 * (1.0 - (2.0 * u - 1.0).powi(2)) } else { -0.001 };
+        ([travel * u, y, FRAC_PI_2 + TAU * turns * u, 0.0], if air { AIR } else { FOOT })
     })
 }
 
@@ -92,10 +74,7 @@ fn a_counter_clockwise_somersault_travelling_forwards_is_a_back_flip() {
     assert_eq!((a.facing, a.facing_from.as_str()), (1, "setting"));
     assert_eq!(a.somersaults.count, 1);
     let s = &a.somersaults.list[0];
-    assert_eq!(
-        (s.turns, s.direction, s.by_travel),
-        (1, Direction::Back, Some(Direction::Back))
-    );
+    assert_eq!((s.turns, s.direction, s.by_travel), (1, Direction::Back, Some(Direction::Back)));
     assert_eq!(a.somersaults.back, 1);
     let foot = &a.contacts[0];
     assert_eq!(foot.name, "foot");
@@ -103,29 +82,17 @@ fn a_counter_clockwise_somersault_travelling_forwards_is_a_back_flip() {
     assert!((foot.intervals[0][1] - 0.5).abs() < 1e-9 && (foot.intervals[1][0] - 1.5).abs() < 1e-9);
     assert!((foot.time - 1.0).abs() < 1e-6, "time {}", foot.time);
     let joint = &a.contacts[1];
-    assert!(
-        joint.intervals.is_empty() && joint.time == 0.0 && joint.time.is_sign_positive(),
-        "never in contact is +0 s"
-    );
+    assert!(joint.intervals.is_empty() && joint.time == 0.0 && joint.time.is_sign_positive(), "never in contact is +0 s");
     assert!((a.rotation - 1.0).abs() < 1e-9);
 }
 
 #[test]
 fn facing_minus_x_mirrors_the_direction() {
-    let minus = Settings {
-        facing: Facing::MinusX,
-        ..Settings::default()
-    };
+    let minus = Settings { facing: Facing::MinusX, ..Settings::default() };
     let a = run(&somersault(1.0, 2.0, 0.5, 1.5, 2.0), &minus);
-    assert_eq!(
-        (a.facing, a.somersaults.list[0].direction),
-        (-1, Direction::Forward)
-    );
+    assert_eq!((a.facing, a.somersaults.list[0].direction), (-1, Direction::Forward));
     // facing the way it travels: -x here
-    let travel = Settings {
-        facing: Facing::Travel,
-        ..Settings::default()
-    };
+    let travel = Settings { facing: Facing::Travel, ..Settings::default() };
     let a = run(&somersault(1.0, -2.0, 0.5, 1.5, 2.0), &travel);
     assert_eq!((a.facing, a.facing_from.as_str()), (-1, "travel"));
     assert_eq!(a.somersaults.list[0].direction, Direction::Forward);
@@ -134,35 +101,20 @@ fn facing_minus_x_mirrors_the_direction() {
     // the default faces +x whatever the travel; by_travel reads the flight's own travel
     let a = run(&somersault(-1.0, -2.0, 0.5, 1.5, 2.0), &Settings::default());
     let s = &a.somersaults.list[0];
-    assert_eq!(
-        (a.facing, s.direction, s.by_travel),
-        (1, Direction::Forward, Some(Direction::Back))
-    );
+    assert_eq!((a.facing, s.direction, s.by_travel), (1, Direction::Forward, Some(Direction::Back)));
 }
 
 #[test]
 fn facing_by_travel_with_no_travel_faces_plus_x() {
-    let travel = Settings {
-        facing: Facing::Travel,
-        ..Settings::default()
-    };
+    let travel = Settings { facing: Facing::Travel, ..Settings::default() };
     // 0.05 m in 2 s (and in the 1 s flight) is under 0.1 m/s
     let a = run(&somersault(1.0, 0.05, 0.5, 1.5, 2.0), &travel);
     assert_eq!((a.facing, a.facing_from.as_str()), (1, "default"));
-    assert_eq!(
-        (
-            a.somersaults.list[0].direction,
-            a.somersaults.list[0].by_travel
-        ),
-        (Direction::Back, None)
-    );
+    assert_eq!((a.somersaults.list[0].direction, a.somersaults.list[0].by_travel), (Direction::Back, None));
     let a = run(&somersault(-1.0, -0.1, 0.5, 1.5, 2.0), &travel);
     assert_eq!(a.somersaults.list[0].direction, Direction::Forward);
     let a = run(&somersault(-1.0, -0.3, 0.5, 1.5, 2.0), &travel);
-    assert_eq!(
-        (a.facing, a.somersaults.list[0].direction),
-        (-1, Direction::Back)
-    );
+    assert_eq!((a.facing, a.somersaults.list[0].direction), (-1, Direction::Back));
 }
 
 #[test]
@@ -189,13 +141,7 @@ fn two(a: f64, b: f64, gap: f64) -> Built {
         } else if t >= s2 && t < e2 {
             ([x, 1.0, FRAC_PI_2 + TAU * (a + b * (t - s2)), 0.0], AIR)
         } else {
-            let th = if t < s1 {
-                0.0
-            } else if t < s2 {
-                a
-            } else {
-                a + b
-            };
+            let th = if t < s1 { 0.0 } else if t < s2 { a } else { a + b };
             ([x, -0.001, FRAC_PI_2 + TAU * th, 0.0], FOOT)
         }
     })
@@ -207,15 +153,9 @@ fn a_back_flip_followed_by_a_forward_flip_within_the_window() {
     assert_eq!(a.somersaults.count, 2);
     assert_eq!(a.somersaults.back_then_forward, vec![[0, 1]]);
     let a = run(&two(1.0, -1.0, 4.0), &Settings::default());
-    assert!(
-        a.somersaults.back_then_forward.is_empty(),
-        "4 s apart is not 'immediately'"
-    );
+    assert!(a.somersaults.back_then_forward.is_empty(), "4 s apart is not 'immediately'");
     let a = run(&two(-1.0, 1.0, 1.0), &Settings::default());
-    assert!(
-        a.somersaults.back_then_forward.is_empty(),
-        "forward then back is the other order"
-    );
+    assert!(a.somersaults.back_then_forward.is_empty(), "forward then back is the other order");
 }
 
 #[test]
@@ -234,20 +174,11 @@ fn short_airborne_gaps_are_bounces_not_flights() {
 fn a_flight_landing_on_another_point_is_no_somersault() {
     let b = build(2.0, |t| {
         let u = ((t - 0.5) / 1.0).clamp(0.0, 1.0);
-        let c = if t < 0.5 {
-            FOOT
-        } else if t < 1.5 {
-            AIR
-        } else {
-            HEAD
-        };
+        let c = if t < 0.5 { FOOT } else if t < 1.5 { AIR } else { HEAD };
         ([2.0 * u, 1.0, FRAC_PI_2 + TAU * 1.2 * u, 0.0], c)
     });
     let a = run(&b, &Settings::default());
-    assert_eq!(
-        a.flights[0].landing.as_deref(),
-        Some(&["head".to_string()][..])
-    );
+    assert_eq!(a.flights[0].landing.as_deref(), Some(&["head".to_string()][..]));
     assert_eq!(a.somersaults.count, 0);
 }
 
@@ -305,16 +236,8 @@ fn hops_are_flights_between_stances_on_the_foot_alone() {
     let h = a.hops.as_ref().unwrap();
     assert_eq!(h.point, "foot");
     assert_eq!(h.count, 6);
-    assert!(
-        (h.distance - 6.0 * 0.3).abs() < 0.01,
-        "distance {}",
-        h.distance
-    );
-    assert!(
-        (h.progress - 6.0 * 0.3).abs() < 0.01,
-        "progress {}",
-        h.progress
-    );
+    assert!((h.distance - 6.0 * 0.3).abs() < 0.01, "distance {}", h.distance);
+    assert!((h.progress - 6.0 * 0.3).abs() < 0.01, "progress {}", h.progress);
     assert!((h.max_rotation - 0.05).abs() < 0.001);
     // a stance touching the head spoils the hops on either side of it
     let a = run(&hops(6, true), &Settings::default());
@@ -324,19 +247,10 @@ fn hops_are_flights_between_stances_on_the_foot_alone() {
 #[test]
 fn settings_choose_the_points() {
     let b = hops(3, false);
-    let s = Settings {
-        hop_point: Some("head".into()),
-        ..Settings::default()
-    };
+    let s = Settings { hop_point: Some("head".into()), ..Settings::default() };
     assert_eq!(run(&b, &s).hops.unwrap().count, 0);
-    let s = Settings {
-        ends: Some(["foot".into(), "joint".into()]),
-        ..Settings::default()
-    };
-    assert_eq!(
-        run(&b, &s).cartwheel.unwrap().middle,
-        vec!["head".to_string()]
-    );
+    let s = Settings { ends: Some(["foot".into(), "joint".into()]), ..Settings::default() };
+    assert_eq!(run(&b, &s).cartwheel.unwrap().middle, vec!["head".to_string()]);
 }
 
 #[test]
@@ -344,69 +258,26 @@ fn bad_samples_and_settings_are_refused_with_a_reason() {
     let b = hops(2, false);
     let fig = acrobot();
     let flat = Terrain::flat(0.0);
-    let short = Samples {
-        t: &b.t,
-        q: &b.q[4..],
-        qd: &b.qd,
-        contact: &b.contact,
-        targets: None,
-    };
+    let short = Samples { t: &b.t, q: &b.q[4..], qd: &b.qd, contact: &b.contact, targets: None };
     let e = analyze(&fig, &flat, &short, &Settings::default()).unwrap_err();
     assert!(e.message.contains("q must have"), "{e}");
     let mut t = b.t.clone();
     t[5] = 0.0;
-    let back = Samples {
-        t: &t,
-        q: &b.q,
-        qd: &b.qd,
-        contact: &b.contact,
-        targets: None,
-    };
-    assert!(analyze(&fig, &flat, &back, &Settings::default())
-        .unwrap_err()
-        .message
-        .contains("never decrease"));
-    let ok = Samples {
-        t: &b.t,
-        q: &b.q,
-        qd: &b.qd,
-        contact: &b.contact,
-        targets: None,
-    };
-    let s = Settings {
-        hop_point: Some("hand".into()),
-        ..Settings::default()
-    };
-    assert!(analyze(&fig, &flat, &ok, &s)
-        .unwrap_err()
-        .message
-        .contains("'hand' is not a contact point"));
-    let s = Settings {
-        min_flight: f64::NAN,
-        ..Settings::default()
-    };
+    let back = Samples { t: &t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: None };
+    assert!(analyze(&fig, &flat, &back, &Settings::default()).unwrap_err().message.contains("never decrease"));
+    let ok = Samples { t: &b.t, q: &b.q, qd: &b.qd, contact: &b.contact, targets: None };
+    let s = Settings { hop_point: Some("hand".into()), ..Settings::default() };
+    assert!(analyze(&fig, &flat, &ok, &s).unwrap_err().message.contains("'hand' is not a contact point"));
+    let s = Settings { min_flight: f64::NAN, ..Settings::default() };
     assert!(analyze(&fig, &flat, &ok, &s).is_err());
-    let none = Samples {
-        t: &[],
-        q: &[],
-        qd: &[],
-        contact: &[],
-        targets: None,
-    };
+    let none = Samples { t: &[], q: &[], qd: &[], contact: &[], targets: None };
     assert!(analyze(&fig, &flat, &none, &Settings::default()).is_err());
 }
 
 #[test]
 fn settings_read_from_json_with_defaults() {
     let s: Settings = serde_json::from_str(r#"{"min_flight": 0.05, "facing": "travel"}"#).unwrap();
-    assert_eq!(
-        s,
-        Settings {
-            min_flight: 0.05,
-            facing: Facing::Travel,
-            ..Settings::default()
-        }
-    );
+    assert_eq!(s, Settings { min_flight: 0.05, facing: Facing::Travel, ..Settings::default() });
     assert!(serde_json::from_str::<Settings>(r#"{"facing": "up"}"#).is_err());
     assert!(serde_json::from_str::<Settings>(r#"{"min_flite": 0.05}"#).is_err());
 }
@@ -420,22 +291,12 @@ fn a_simulated_drop_is_one_flight_of_the_free_fall_time() {
     let mut st = sim.state(&[0.0, 1.0, FRAC_PI_2, 0.0], &[0.0; 4]).unwrap();
     let r = sim.rollout(&mut st, &vec![0.0; 700]);
     assert!(r.fault.is_none());
-    let s = Samples {
-        t: &r.t,
-        q: &r.q,
-        qd: &r.qd,
-        contact: &r.contact,
-        targets: None,
-    };
+    let s = Samples { t: &r.t, q: &r.q, qd: &r.qd, contact: &r.contact, targets: None };
     let a = analyze(&fig, &Terrain::flat(0.0), &s, &Settings::default()).unwrap();
     let f = &a.flights[0];
     assert!(f.takeoff.is_none() && f.landing.as_deref() == Some(&["foot".to_string()][..]));
     let fall = (2.0 / crate::dynamics::GRAVITY).sqrt();
-    assert!(
-        (f.t1 - fall).abs() < 0.002,
-        "landed at {} s, free fall takes {fall} s",
-        f.t1
-    );
+    assert!((f.t1 - fall).abs() < 0.002, "landed at {} s, free fall takes {fall} s", f.t1);
     assert!(f.rotation.abs() < 1e-9 && a.somersaults.count == 0);
     assert!(a.stances[0].t0 == f.t1 && a.stances[0].support == vec!["foot".to_string()]);
     assert!(a.contacts[0].min_clearance < 0.0 && a.contacts[2].min_clearance > 1.9);
@@ -449,13 +310,7 @@ fn a_figure_without_contact_points_has_only_its_rotation() {
     let t: Vec<f64> = (0..=1000).map(|i| i as f64 * 0.001).collect();
     let q: Vec<f64> = t.iter().flat_map(|&x| [FRAC_PI_2 + TAU * x, 0.3]).collect();
     let qd = vec![0.0; q.len()];
-    let s = Samples {
-        t: &t,
-        q: &q,
-        qd: &qd,
-        contact: &[],
-        targets: None,
-    };
+    let s = Samples { t: &t, q: &q, qd: &qd, contact: &[], targets: None };
     let a = analyze(&fig, &Terrain::flat(0.0), &s, &Settings::default()).unwrap();
     assert!(a.flights.is_empty() && a.stances.is_empty() && a.contacts.is_empty());
     assert!(a.cartwheel.is_none() && a.hops.is_none());

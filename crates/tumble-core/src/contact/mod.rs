@@ -28,14 +28,7 @@ pub struct Anchor {
 /// F   = f_n n + f_t t,   t = (n_y, -n_x)
 /// ```
 #[inline]
-pub fn contact_force(
-    g: &Ground,
-    pen: Option<Penetration>,
-    p: V2,
-    v: V2,
-    anchor: &mut Anchor,
-    update: bool,
-) -> V2 {
+pub fn contact_force(g: &Ground, pen: Option<Penetration>, p: V2, v: V2, anchor: &mut Anchor, update: bool) -> V2 {
     let Some(pen) = pen else {
         if update {
             anchor.active = false;
@@ -54,18 +47,11 @@ pub fn contact_force(
     let mut a_new = a;
     if f_t.abs() > cap {
         f_t = cap.copysign(f_t);
-        let s = if g.tangential_stiffness > 0.0 {
-            f_t / g.tangential_stiffness
-        } else {
-            0.0
-        };
+        let s = if g.tangential_stiffness > 0.0 { f_t / g.tangential_stiffness } else { 0.0 };
         a_new = [p[0] + t[0] * s, p[1] + t[1] * s];
     }
     if update {
-        *anchor = Anchor {
-            active: true,
-            at: a_new,
-        };
+        *anchor = Anchor { active: true, at: a_new };
     }
     [f_n * n[0] + f_t * t[0], f_n * n[1] + f_t * t[1]]
 }
@@ -73,14 +59,7 @@ pub fn contact_force(
 /// `contact_force` on level ground (normal (0, 1), tangent (1, 0)), given the penetration
 /// depth (None when above the ground): the same equations with the zero terms left out.
 #[inline(always)]
-pub fn contact_force_level(
-    g: &Ground,
-    depth: Option<f64>,
-    p: V2,
-    v: V2,
-    anchor: &mut Anchor,
-    update: bool,
-) -> V2 {
+pub fn contact_force_level(g: &Ground, depth: Option<f64>, p: V2, v: V2, anchor: &mut Anchor, update: bool) -> V2 {
     let Some(depth) = depth else {
         if update {
             anchor.active = false;
@@ -94,18 +73,11 @@ pub fn contact_force_level(
     let mut a_new = a;
     if f_t.abs() > cap {
         f_t = cap.copysign(f_t);
-        let s = if g.tangential_stiffness > 0.0 {
-            f_t / g.tangential_stiffness
-        } else {
-            0.0
-        };
+        let s = if g.tangential_stiffness > 0.0 { f_t / g.tangential_stiffness } else { 0.0 };
         a_new = [p[0] + s, p[1]];
     }
     if update {
-        *anchor = Anchor {
-            active: true,
-            at: a_new,
-        };
+        *anchor = Anchor { active: true, at: a_new };
     }
     [f_t, f_n]
 }
@@ -115,10 +87,7 @@ mod tests {
     use super::*;
 
     fn pen(d: f64) -> Option<Penetration> {
-        Some(Penetration {
-            depth: d,
-            normal: [0.0, 1.0],
-        })
+        Some(Penetration { depth: d, normal: [0.0, 1.0] })
     }
 
     #[test]
@@ -145,23 +114,14 @@ mod tests {
 
     #[test]
     fn friction_caps_the_tangential_force_and_slides_the_anchor() {
-        let g = Ground {
-            friction: 0.5,
-            ..Ground::default()
-        };
-        let mut a = Anchor {
-            active: true,
-            at: [0.0, -0.01],
-        };
+        let g = Ground { friction: 0.5, ..Ground::default() };
+        let mut a = Anchor { active: true, at: [0.0, -0.01] };
         // 10 cm from the anchor: the spring would give 5000 N, friction caps at 0.5 * 1000
         let f = contact_force(&g, pen(0.01), [0.1, -0.01], [0.0, 0.0], &mut a, true);
         assert!((f[0] + 500.0).abs() < 1e-9, "{f:?}");
         assert!((a.at[0] - (0.1 - 500.0 / g.tangential_stiffness)).abs() < 1e-12);
         // below the cap it sticks: the anchor does not move
-        let mut b = Anchor {
-            active: true,
-            at: [0.0, -0.01],
-        };
+        let mut b = Anchor { active: true, at: [0.0, -0.01] };
         let f = contact_force(&g, pen(0.01), [0.001, -0.01], [0.0, 0.0], &mut b, true);
         assert!((f[0] + g.tangential_stiffness * 0.001).abs() < 1e-9);
         assert_eq!(b.at, [0.0, -0.01]);
@@ -169,29 +129,10 @@ mod tests {
 
     #[test]
     fn the_level_ground_force_is_the_general_one() {
-        let g = Ground {
-            friction: 0.6,
-            ..Ground::default()
-        };
+        let g = Ground { friction: 0.6, ..Ground::default() };
         for (d, p, v, anchor) in [
-            (
-                0.01,
-                [0.3, -0.01],
-                [0.2, -0.5],
-                Anchor {
-                    active: true,
-                    at: [0.29, -0.01],
-                },
-            ),
-            (
-                0.002,
-                [0.3, -0.002],
-                [3.0, 0.1],
-                Anchor {
-                    active: true,
-                    at: [0.0, -0.002],
-                },
-            ),
+            (0.01, [0.3, -0.01], [0.2, -0.5], Anchor { active: true, at: [0.29, -0.01] }),
+            (0.002, [0.3, -0.002], [3.0, 0.1], Anchor { active: true, at: [0.0, -0.002] }),
             (0.002, [0.3, -0.002], [-3.0, 9.0], Anchor::default()),
         ] {
             let (mut a, mut b) = (anchor, anchor);
@@ -200,20 +141,8 @@ mod tests {
             assert_eq!(f, f_level);
             assert_eq!(a, b);
         }
-        let (mut a, mut b) = (
-            Anchor {
-                active: true,
-                at: [1.0, 0.0],
-            },
-            Anchor {
-                active: true,
-                at: [1.0, 0.0],
-            },
-        );
-        assert_eq!(
-            contact_force(&g, None, [1.0, 0.1], [0.0; 2], &mut a, true),
-            contact_force_level(&g, None, [1.0, 0.1], [0.0; 2], &mut b, true)
-        );
+        let (mut a, mut b) = (Anchor { active: true, at: [1.0, 0.0] }, Anchor { active: true, at: [1.0, 0.0] });
+        assert_eq!(contact_force(&g, None, [1.0, 0.1], [0.0; 2], &mut a, true), contact_force_level(&g, None, [1.0, 0.1], [0.0; 2], &mut b, true));
         assert_eq!(a, b);
     }
 

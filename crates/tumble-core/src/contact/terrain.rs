@@ -59,12 +59,7 @@ pub struct Below {
 
 impl Default for Below {
     fn default() -> Self {
-        Below {
-            x: f64::NAN,
-            height: f64::NAN,
-            segment: 0,
-            inside: false,
-        }
+        Below { x: f64::NAN, height: f64::NAN, segment: 0, inside: false }
     }
 }
 
@@ -172,49 +167,24 @@ fn check_points(points: &[V2]) -> Result<(), PointFault> {
     if points.len() > MAX_TERRAIN_POINTS {
         return Err((
             MAX_TERRAIN_POINTS,
-            format!(
-                "a terrain has at most {MAX_TERRAIN_POINTS} points, got {}",
-                points.len()
-            ),
+            format!("a terrain has at most {MAX_TERRAIN_POINTS} points, got {}", points.len()),
         ));
     }
     for (i, p) in points.iter().enumerate() {
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err((
-                i,
-                format!("point {i} is not finite ([{}, {}])", show(p[0]), show(p[1])),
-            ));
+            return Err((i, format!("point {i} is not finite ([{}, {}])", show(p[0]), show(p[1]))));
         }
         if p[0].abs() > MAX_TERRAIN_COORD || p[1].abs() > MAX_TERRAIN_COORD {
-            return Err((
-                i,
-                format!(
-                    "point {i} ([{}, {}]) is beyond {} m",
-                    show(p[0]),
-                    show(p[1]),
-                    show(MAX_TERRAIN_COORD)
-                ),
-            ));
+            return Err((i, format!("point {i} ([{}, {}]) is beyond {} m", show(p[0]), show(p[1]), show(MAX_TERRAIN_COORD))));
         }
         if i > 0 && p[0] < points[i - 1][0] {
             return Err((
                 i,
-                format!(
-                    "point {i} goes back in x ({} after {}): x must never decrease",
-                    show(p[0]),
-                    show(points[i - 1][0])
-                ),
+                format!("point {i} goes back in x ({} after {}): x must never decrease", show(p[0]), show(points[i - 1][0])),
             ));
         }
         if i > 1 && p[0] == points[i - 1][0] && p[0] == points[i - 2][0] {
-            return Err((
-                i,
-                format!(
-                    "points {} to {i} share x = {}: a wall is two points",
-                    i - 2,
-                    show(p[0])
-                ),
-            ));
+            return Err((i, format!("points {} to {i} share x = {}: a wall is two points", i - 2, show(p[0]))));
         }
     }
     Ok(())
@@ -230,13 +200,7 @@ fn check_ground(g: &Ground) -> Result<(), (&'static str, String)> {
         ("friction", g.friction),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err((
-                what,
-                format!(
-                    "ground {what} must be zero or more and finite, got {}",
-                    show(v)
-                ),
-            ));
+            return Err((what, format!("ground {what} must be zero or more and finite, got {}", show(v))));
         }
     }
     Ok(())
@@ -259,11 +223,7 @@ impl Terrain {
 
     /// A terrain from its vertices; refuses an empty list, too many vertices, non-finite or
     /// far-off values, x going back, three vertices at one x and a negative or non-finite ground.
-    pub fn from_points(
-        name: &str,
-        points: Vec<V2>,
-        ground: Ground,
-    ) -> Result<Terrain, TumbleError> {
+    pub fn from_points(name: &str, points: Vec<V2>, ground: Ground) -> Result<Terrain, TumbleError> {
         check_points(&points).map_err(|(_, m)| TumbleError::new(ErrorKind::Terrain, m))?;
         check_ground(&ground).map_err(|(_, m)| TumbleError::new(ErrorKind::Terrain, m))?;
         Ok(Terrain::new_checked(name, points, ground))
@@ -272,15 +232,8 @@ impl Terrain {
     /// Build from vertices and ground that passed the checks: the level height and the
     /// segments' slopes are computed here, once.
     fn new_checked(name: &str, points: Vec<V2>, ground: Ground) -> Terrain {
-        let flat = if points.iter().all(|p| p[1] == points[0][1]) {
-            Some(points[0][1])
-        } else {
-            None
-        };
-        let slopes = points
-            .windows(2)
-            .map(|w| libm::atan2(w[1][1] - w[0][1], w[1][0] - w[0][0]))
-            .collect();
+        let flat = if points.iter().all(|p| p[1] == points[0][1]) { Some(points[0][1]) } else { None };
+        let slopes = points.windows(2).map(|w| libm::atan2(w[1][1] - w[0][1], w[1][0] - w[0][0])).collect();
         let index = SegmentIndex::new(&points);
         Terrain {
             index,
@@ -298,17 +251,14 @@ impl Terrain {
     /// that vertex, a fault in the ground at its field.
     pub fn parse(src: &str, file: &str) -> Result<Terrain, TumbleError> {
         TumbleError::check_source_size(ErrorKind::Terrain, file, src)?;
-        let f: TerrainFile = toml::from_str(src)
-            .map_err(|e| TumbleError::from_toml(ErrorKind::Terrain, file, src, &e))?;
+        let f: TerrainFile =
+            toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Terrain, file, src, &e))?;
         let at = |span: std::ops::Range<usize>, m: String| {
-            TumbleError::new(ErrorKind::Terrain, m)
-                .at(Some(file), Some(Location::of_offset(src, span.start)))
+            TumbleError::new(ErrorKind::Terrain, m).at(Some(file), Some(Location::of_offset(src, span.start)))
         };
         let d = Ground::default();
         let g = f.ground.unwrap_or_default();
-        let value = |v: &Option<toml::Spanned<f64>>, default: f64| {
-            v.as_ref().map_or(default, |s| *s.get_ref())
-        };
+        let value = |v: &Option<toml::Spanned<f64>>, default: f64| v.as_ref().map_or(default, |s| *s.get_ref());
         let ground = Ground {
             stiffness: value(&g.stiffness, d.stiffness),
             damping: value(&g.damping, d.damping),
@@ -389,41 +339,15 @@ impl Terrain {
         let k = last.segment;
         // the segment `segment_at` would find: the last vertex at or left of x, strictly
         // inside the profile's x range
-        if self.flat.is_none()
-            && k + 1 < n
-            && p[k][0] <= x
-            && x < p[k + 1][0]
-            && x > p[0][0]
-            && x < p[n - 1][0]
-        {
-            return Below {
-                x,
-                height: self.on_segment(k, x),
-                segment: k,
-                inside: true,
-            };
+        if self.flat.is_none() && k + 1 < n && p[k][0] <= x && x < p[k + 1][0] && x > p[0][0] && x < p[n - 1][0] {
+            return Below { x, height: self.on_segment(k, x), segment: k, inside: true };
         }
         match (self.flat, x.is_nan()) {
             (None, false) => match self.segment_at(x) {
-                Some(s) => Below {
-                    x,
-                    height: self.on_segment(s, x),
-                    segment: s,
-                    inside: true,
-                },
-                None => Below {
-                    x,
-                    height: self.height(x),
-                    segment: k,
-                    inside: false,
-                },
+                Some(s) => Below { x, height: self.on_segment(s, x), segment: s, inside: true },
+                None => Below { x, height: self.height(x), segment: k, inside: false },
             },
-            _ => Below {
-                x,
-                height: self.height(x),
-                segment: k,
-                inside: false,
-            },
+            _ => Below { x, height: self.height(x), segment: k, inside: false },
         }
     }
 
@@ -477,14 +401,7 @@ impl Terrain {
     #[inline(always)]
     pub fn penetration(&self, pt: V2) -> Option<Penetration> {
         if let Some(y0) = self.flat {
-            return if pt[1] < y0 {
-                Some(Penetration {
-                    depth: y0 - pt[1],
-                    normal: [0.0, 1.0],
-                })
-            } else {
-                None
-            };
+            return if pt[1] < y0 { Some(Penetration { depth: y0 - pt[1], normal: [0.0, 1.0] }) } else { None };
         }
         self.penetration_of_profile(pt, self.height(pt[0]))
     }
@@ -506,10 +423,7 @@ impl Terrain {
         }
         if !pt[0].is_finite() {
             // infinitely far out, on a level extension
-            return Some(Penetration {
-                depth: h - pt[1],
-                normal: [0.0, 1.0],
-            });
+            return Some(Penetration { depth: h - pt[1], normal: [0.0, 1.0] });
         }
         // The surface point straight above is at distance h - y, so the closest point lies
         // within that horizontal reach: test the segments (and the level extensions) there.
@@ -520,47 +434,30 @@ impl Terrain {
         let mut consider = |a: V2, b: V2| {
             let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
             let len2 = dx * dx + dy * dy;
-            let s = if len2 > 0.0 {
-                (((pt[0] - a[0]) * dx + (pt[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let s = if len2 > 0.0 { (((pt[0] - a[0]) * dx + (pt[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
             let c = [a[0] + s * dx, a[1] + s * dy];
             let (ex, ey) = (c[0] - pt[0], c[1] - pt[1]);
             let d2 = ex * ex + ey * ey;
             if d2 < best.0 {
                 let len = len2.sqrt();
                 // outward normal of a left-to-right segment is its direction turned left
-                let seg_n = if len > 0.0 {
-                    [-dy / len, dx / len]
-                } else {
-                    [0.0, 1.0]
-                };
+                let seg_n = if len > 0.0 { [-dy / len, dx / len] } else { [0.0, 1.0] };
                 let d = d2.sqrt();
-                let normal = if s > 0.0 && s < 1.0 || d < 1e-12 {
-                    seg_n
-                } else {
-                    [ex / d, ey / d]
-                };
+                let normal = if s > 0.0 && s < 1.0 || d < 1e-12 { seg_n } else { [ex / d, ey / d] };
                 best = (d2, normal);
             }
         };
         let far = 1e9;
         consider([p[0][0] - far, p[0][1]], p[0]);
         consider(p[n - 1], [p[n - 1][0] + far, p[n - 1][1]]);
-        let lo = p
-            .partition_point(|v| v[0] < pt[0] - reach)
-            .saturating_sub(1);
+        let lo = p.partition_point(|v| v[0] < pt[0] - reach).saturating_sub(1);
         let hi = p.partition_point(|v| v[0] <= pt[0] + reach).min(n - 1);
         for i in lo..hi {
             consider(p[i], p[i + 1]);
         }
         let depth = best.0.sqrt();
         if depth > 0.0 {
-            Some(Penetration {
-                depth,
-                normal: best.1,
-            })
+            Some(Penetration { depth, normal: best.1 })
         } else {
             None
         }
@@ -572,12 +469,7 @@ mod tests {
     use super::*;
 
     fn step() -> Terrain {
-        Terrain::from_points(
-            "step",
-            vec![[0.0, 0.0], [1.0, 0.0], [1.0, 0.5], [3.0, 0.5]],
-            Ground::default(),
-        )
-        .unwrap()
+        Terrain::from_points("step", vec![[0.0, 0.0], [1.0, 0.0], [1.0, 0.5], [3.0, 0.5]], Ground::default()).unwrap()
     }
 
     #[test]
@@ -589,72 +481,39 @@ mod tests {
             let mut x = 0.0;
             let mut pts = vec![];
             for k in 0..(8 + case * 7) {
-                let wall = k > 0
-                    && rng.random::<f64>() < 0.15
-                    && pts.last().map_or(true, |p: &V2| p[0] != x);
+                let wall = k > 0 && rng.random::<f64>() < 0.15 && pts.last().map_or(true, |p: &V2| p[0] != x);
                 if !wall {
-                    x += if rng.random::<f64>() < 0.2 {
-                        5.0 * rng.random::<f64>()
-                    } else {
-                        0.01 + 0.3 * rng.random::<f64>()
-                    };
+                    x += if rng.random::<f64>() < 0.2 { 5.0 * rng.random::<f64>() } else { 0.01 + 0.3 * rng.random::<f64>() };
                 }
                 pts.push([x, rng.random::<f64>() - 0.5]);
             }
             let t = Terrain::from_points("t", pts.clone(), Ground::default()).unwrap();
             let (a, b) = (pts[0][0], pts[pts.len() - 1][0]);
-            let mut queries: Vec<f64> = (0..2000)
-                .map(|_| a - 1.0 + (b - a + 2.0) * rng.random::<f64>())
-                .collect();
+            let mut queries: Vec<f64> = (0..2000).map(|_| a - 1.0 + (b - a + 2.0) * rng.random::<f64>()).collect();
             // every vertex's x, and the floats either side of it
             for p in &pts {
-                queries.extend([
-                    p[0],
-                    f64::from_bits(p[0].to_bits() + 1),
-                    f64::from_bits(p[0].to_bits().saturating_sub(1)),
-                ]);
+                queries.extend([p[0], f64::from_bits(p[0].to_bits() + 1), f64::from_bits(p[0].to_bits().saturating_sub(1))]);
             }
             // a lookup from where the last one ended (a point moving along), or from nowhere
             let mut last = Below::default();
             for x in queries {
-                let want = if x > a && x < b {
-                    Some(pts.partition_point(|v| v[0] <= x) - 1)
-                } else {
-                    None
-                };
+                let want = if x > a && x < b { Some(pts.partition_point(|v| v[0] <= x) - 1) } else { None };
                 assert_eq!(t.segment_at(x), want, "case {case} at x = {x}");
                 for from in [last, Below::default()] {
                     let near = t.height_near(x, &from);
-                    assert_eq!(
-                        (near.x.to_bits(), near.height.to_bits()),
-                        (x.to_bits(), t.height(x).to_bits()),
-                        "case {case} at x = {x}"
-                    );
-                    assert_eq!(
-                        t.slope_below(&near).to_bits(),
-                        t.slope(x).to_bits(),
-                        "case {case} at x = {x}"
-                    );
+                    assert_eq!((near.x.to_bits(), near.height.to_bits()), (x.to_bits(), t.height(x).to_bits()), "case {case} at x = {x}");
+                    assert_eq!(t.slope_below(&near).to_bits(), t.slope(x).to_bits(), "case {case} at x = {x}");
                 }
                 let step = x + 0.02 * (rng.random::<f64>() - 0.5);
                 last = t.height_near(step, &t.height_near(x, &last));
-                assert_eq!(
-                    last.height.to_bits(),
-                    t.height(step).to_bits(),
-                    "case {case} at x = {step}"
-                );
+                assert_eq!(last.height.to_bits(), t.height(step).to_bits(), "case {case} at x = {step}");
             }
         }
         let flat = Terrain::flat(0.3);
         assert_eq!(flat.height_near(2.0, &Below::default()).height, 0.3);
-        assert_eq!(
-            flat.slope_below(&flat.height_near(2.0, &Below::default())),
-            0.0
-        );
+        assert_eq!(flat.slope_below(&flat.height_near(2.0, &Below::default())), 0.0);
         let t = Terrain::from_points("t", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
-        assert!(t
-            .slope_below(&t.height_near(f64::NAN, &Below::default()))
-            .is_nan());
+        assert!(t.slope_below(&t.height_near(f64::NAN, &Below::default())).is_nan());
     }
 
     #[test]
@@ -669,8 +528,7 @@ mod tests {
 
     #[test]
     fn slope_normal_is_perpendicular_to_the_surface() {
-        let t =
-            Terrain::from_points("slope", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
+        let t = Terrain::from_points("slope", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
         assert!((t.height(0.5) - 0.5).abs() < 1e-15);
         let p = t.penetration([0.5, 0.4]).unwrap();
         let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -694,8 +552,7 @@ mod tests {
 
     #[test]
     fn refuses_x_going_back() {
-        let e = Terrain::from_points("bad", vec![[0.0, 0.0], [-1.0, 0.0]], Ground::default())
-            .unwrap_err();
+        let e = Terrain::from_points("bad", vec![[0.0, 0.0], [-1.0, 0.0]], Ground::default()).unwrap_err();
         assert!(e.message.contains("goes back"), "{e}");
     }
 
@@ -728,10 +585,7 @@ mod tests {
         let t = step();
         assert_eq!(t.height(f64::INFINITY), 0.5);
         assert_eq!(t.height(f64::NEG_INFINITY), 0.0);
-        assert_eq!(
-            (t.slope(f64::INFINITY), t.slope(f64::NEG_INFINITY)),
-            (0.0, 0.0)
-        );
+        assert_eq!((t.slope(f64::INFINITY), t.slope(f64::NEG_INFINITY)), (0.0, 0.0));
         let p = t.penetration([f64::INFINITY, 0.25]).unwrap();
         assert_eq!((p.depth, p.normal), (0.25, [0.0, 1.0]));
         assert!(t.penetration([f64::NEG_INFINITY, 0.25]).is_none());
@@ -741,12 +595,8 @@ mod tests {
 
     #[test]
     fn each_segment_slope_is_precomputed_with_libm() {
-        let t = Terrain::from_points(
-            "r",
-            vec![[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [2.0, 3.0], [5.0, 2.0]],
-            Ground::default(),
-        )
-        .unwrap();
+        let t = Terrain::from_points("r", vec![[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [2.0, 3.0], [5.0, 2.0]], Ground::default())
+            .unwrap();
         assert_eq!(t.slopes.len(), 4);
         assert_eq!(t.slope(1.5).to_bits(), libm::atan2(1.0, 1.0).to_bits());
         assert_eq!(t.slope(0.5), 0.0);
@@ -770,66 +620,35 @@ mod tests {
     #[test]
     fn an_empty_terrain_is_refused() {
         let e = Terrain::parse("name = \"e\"\npoints = []\n", "e.toml").unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "e.toml:2:10: a terrain needs at least one point"
-        );
+        assert_eq!(e.to_string(), "e.toml:2:10: a terrain needs at least one point");
         assert!(Terrain::from_points("e", vec![], Ground::default()).is_err());
     }
 
     #[test]
     fn nan_and_infinite_literals_are_refused_anywhere() {
         for (src, words) in [
-            (
-                "name = \"n\"\npoints = [[nan, 0]]\n",
-                "point 0 is not finite",
-            ),
-            (
-                "name = \"n\"\npoints = [[0, -inf]]\n",
-                "point 0 is not finite",
-            ),
-            (
-                "name = \"n\"\npoints = [[0, 0]]\n[ground]\nfriction = nan\n",
-                "ground friction",
-            ),
-            (
-                "name = \"n\"\npoints = [[0, 0]]\n[ground]\nstiffness = inf\n",
-                "ground stiffness",
-            ),
-            (
-                "name = \"n\"\npoints = [[0, 0]]\n[ground]\ndamping = -1\n",
-                "ground damping",
-            ),
+            ("name = \"n\"\npoints = [[nan, 0]]\n", "point 0 is not finite"),
+            ("name = \"n\"\npoints = [[0, -inf]]\n", "point 0 is not finite"),
+            ("name = \"n\"\npoints = [[0, 0]]\n[ground]\nfriction = nan\n", "ground friction"),
+            ("name = \"n\"\npoints = [[0, 0]]\n[ground]\nstiffness = inf\n", "ground stiffness"),
+            ("name = \"n\"\npoints = [[0, 0]]\n[ground]\ndamping = -1\n", "ground damping"),
         ] {
             let e = Terrain::parse(src, "n.toml").unwrap_err();
             assert!(e.message.contains(words), "{src:?}: {e}");
             assert!(e.location.is_some(), "{e}");
         }
-        let e = Terrain::parse(
-            "name = \"n\"\npoints = [[0, 0]]\n[ground]\nfriction = nan\n",
-            "n.toml",
-        )
-        .unwrap_err();
+        let e = Terrain::parse("name = \"n\"\npoints = [[0, 0]]\n[ground]\nfriction = nan\n", "n.toml").unwrap_err();
         assert_eq!(e.location, Some(Location { line: 4, col: 12 }));
     }
 
     #[test]
     fn absurd_sizes_and_coordinates_are_refused_with_the_limit() {
-        let many: Vec<V2> = (0..=MAX_TERRAIN_POINTS)
-            .map(|i| [i as f64 * 1e-3, 0.0])
-            .collect();
+        let many: Vec<V2> = (0..=MAX_TERRAIN_POINTS).map(|i| [i as f64 * 1e-3, 0.0]).collect();
         let e = Terrain::from_points("m", many, Ground::default()).unwrap_err();
         assert!(e.message.contains("at most 100000 points"), "{e}");
-        let e = Terrain::parse(
-            "name = \"far\"\npoints = [[0, 0], [1e300, 0]]\n",
-            "far.toml",
-        )
-        .unwrap_err();
+        let e = Terrain::parse("name = \"far\"\npoints = [[0, 0], [1e300, 0]]\n", "far.toml").unwrap_err();
         assert!(e.message.contains("beyond"), "{e}");
-        let big = format!(
-            "name = \"big\"\n# {}\npoints = [[0, 0]]\n",
-            "x".repeat(crate::error::MAX_SOURCE_BYTES)
-        );
+        let big = format!("name = \"big\"\n# {}\npoints = [[0, 0]]\n", "x".repeat(crate::error::MAX_SOURCE_BYTES));
         let e = Terrain::parse(&big, "big.toml").unwrap_err();
         assert!(e.message.contains("the limit is"), "{e}");
     }
@@ -839,35 +658,16 @@ mod tests {
         for (src, line, words) in [
             ("name = \"s\"\npoints = [[0.0, 0.0]\n", 2, "unclosed array"),
             ("name = \"s\"\npoints = [[0.0, \"a\"]]\n", 2, "invalid type"),
-            (
-                "name = \"s\"\npoints = [[0.0, 0.0, 1.0]]\n",
-                2,
-                "invalid length 3, expected an array of two numbers",
-            ),
+            ("name = \"s\"\npoints = [[0.0, 0.0, 1.0]]\n", 2, "invalid length 3, expected an array of two numbers"),
             ("name = \"s\"\npoints = [[0.0]]\n", 2, "invalid length 1"),
-            (
-                "name = \"s\"\npoints = [[0, 0]]\n[ground]\nfrction = 1.0\n",
-                4,
-                "did you mean `friction`?",
-            ),
-            (
-                "name = \"s\"\npointz = [[0, 0]]\n",
-                2,
-                "did you mean `points`?",
-            ),
-            (
-                "name = \"s\"\npoints = [[0, 99999999999999999999]]\n",
-                2,
-                "",
-            ),
+            ("name = \"s\"\npoints = [[0, 0]]\n[ground]\nfrction = 1.0\n", 4, "did you mean `friction`?"),
+            ("name = \"s\"\npointz = [[0, 0]]\n", 2, "did you mean `points`?"),
+            ("name = \"s\"\npoints = [[0, 99999999999999999999]]\n", 2, ""),
         ] {
             let e = Terrain::parse(src, "s.toml").unwrap_err();
             let text = e.to_string();
             assert!(!text.contains('\n'), "{text}");
-            assert!(
-                text.starts_with(&format!("s.toml:{line}:")),
-                "{src:?}: {text}"
-            );
+            assert!(text.starts_with(&format!("s.toml:{line}:")), "{src:?}: {text}");
             assert!(text.contains(words), "{src:?}: {text}");
         }
         let e = Terrain::parse("points = [[0, 0]]\n", "s.toml").unwrap_err();

@@ -38,10 +38,7 @@ impl Topology {
             Root::Free => 2,
             Root::Pinned { .. } => 0,
         };
-        Topology {
-            translational,
-            rot_dofs,
-        }
+        Topology { translational, rot_dofs }
     }
 
     /// Add the generalized force of a world force `f` applied at world point `p` on `link`:
@@ -61,14 +58,7 @@ impl Topology {
 
 /// Fill the mass matrix `m` (n x n, row-major) and add gravity and the velocity terms to `gen`.
 #[inline]
-pub fn mass_matrix_and_bias(
-    fig: &Figure,
-    topo: &Topology,
-    kin: &Kinematics,
-    gravity: f64,
-    m: &mut [f64],
-    gen: &mut [f64],
-) {
+pub fn mass_matrix_and_bias(fig: &Figure, topo: &Topology, kin: &Kinematics, gravity: f64, m: &mut [f64], gen: &mut [f64]) {
     let n = gen.len();
     m.iter_mut().for_each(|x| *x = 0.0);
     // Jacobian columns of the centre of mass: (q index, jx, jy, rotational)
@@ -157,9 +147,7 @@ mod tests {
     fn cholesky_solves_a_known_system() {
         let mut m = vec![4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0];
         let x = [1.0, -2.0, 0.5];
-        let mut b: Vec<f64> = (0..3)
-            .map(|i| (0..3).map(|j| m[i * 3 + j] * x[j]).sum())
-            .collect();
+        let mut b: Vec<f64> = (0..3).map(|i| (0..3).map(|j| m[i * 3 + j] * x[j]).sum()).collect();
         assert!(cholesky_solve(&mut m, &mut b));
         for i in 0..3 {
             assert!((b[i] - x[i]).abs() < 1e-14);

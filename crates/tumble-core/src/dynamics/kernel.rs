@@ -113,12 +113,7 @@ impl Plan {
             .collect();
         for i in 0..nl {
             let from = p.contacts.len();
-            p.contacts.extend(
-                points
-                    .iter()
-                    .filter(|pt| pt.0 == i)
-                    .map(|pt| (pt.1, pt.2, pt.3)),
-            );
+            p.contacts.extend(points.iter().filter(|pt| pt.0 == i).map(|pt| (pt.1, pt.2, pt.3)));
             p.contacts_of[i] = (from, p.contacts.len());
         }
         p.anc[0] = 1;
@@ -236,12 +231,7 @@ struct Kin<const L: usize> {
 
 impl<const L: usize> Kin<L> {
     #[inline(always)]
-    fn new<const N: usize, const C: bool>(
-        plan: &Plan,
-        q: &[f64; N],
-        qd: &[f64; N],
-        frames: Option<&Kinematics>,
-    ) -> Self {
+    fn new<const N: usize, const C: bool>(plan: &Plan, q: &[f64; N], qd: &[f64; N], frames: Option<&Kinematics>) -> Self {
         let th = N - L;
         // every link angle first, so that the sines and cosines are independent of each other
         let mut angle = [0.0; L];
@@ -251,10 +241,7 @@ impl<const L: usize> Kin<L> {
         }
         let mut cs = [[1.0, 0.0]; L];
         match frames {
-            Some(f)
-                if f.angle.len() == L
-                    && (0..L).all(|i| f.angle[i].to_bits() == angle[i].to_bits()) =>
-            {
+            Some(f) if f.angle.len() == L && (0..L).all(|i| f.angle[i].to_bits() == angle[i].to_bits()) => {
                 cs.copy_from_slice(&f.cs);
             }
             _ => {
@@ -275,11 +262,7 @@ impl<const L: usize> Kin<L> {
             com_bias: [[0.0; 2]; L],
         };
         let mut origin_bias = [[0.0; 2]; L];
-        let (o0, v0) = if N == L + 2 {
-            ([q[0], q[1]], [qd[0], qd[1]])
-        } else {
-            (plan.pin, [0.0, 0.0])
-        };
+        let (o0, v0) = if N == L + 2 { ([q[0], q[1]], [qd[0], qd[1]]) } else { (plan.pin, [0.0, 0.0]) };
         k.origin[0] = o0;
         k.origin_vel[0] = v0;
         k.omega[0] = qd[th];
@@ -288,14 +271,8 @@ impl<const L: usize> Kin<L> {
             let r = rot(k.cs[p], plan.at_parent[i]);
             let wp = k.omega[p];
             k.origin[i] = [k.origin[p][0] + r[0], k.origin[p][1] + r[1]];
-            k.origin_vel[i] = [
-                k.origin_vel[p][0] - wp * r[1],
-                k.origin_vel[p][1] + wp * r[0],
-            ];
-            origin_bias[i] = [
-                origin_bias[p][0] - wp * wp * r[0],
-                origin_bias[p][1] - wp * wp * r[1],
-            ];
+            k.origin_vel[i] = [k.origin_vel[p][0] - wp * r[1], k.origin_vel[p][1] + wp * r[0]];
+            origin_bias[i] = [origin_bias[p][0] - wp * wp * r[0], origin_bias[p][1] - wp * wp * r[1]];
             k.omega[i] = wp + qd[th + i];
             for j in 0..L {
                 if plan.on_path::<C>(p, j) {
@@ -307,10 +284,7 @@ impl<const L: usize> Kin<L> {
             let rc = rot(k.cs[i], plan.com_local[i]);
             let w = k.omega[i];
             k.rc[i] = rc;
-            k.com_bias[i] = [
-                origin_bias[i][0] - w * w * rc[0],
-                origin_bias[i][1] - w * w * rc[1],
-            ];
+            k.com_bias[i] = [origin_bias[i][0] - w * w * rc[0], origin_bias[i][1] - w * w * rc[1]];
         }
         k
     }
@@ -338,11 +312,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     let plan = cx.plan;
     let kin = Kin::<L>::new::<N, C>(plan, q, qd, cx.frames);
     if let Some(p) = publish.as_deref_mut() {
-        let (angle, cs, origin) = (
-            &mut p.kin.angle[..L],
-            &mut p.kin.cs[..L],
-            &mut p.kin.origin[..L],
-        );
+        let (angle, cs, origin) = (&mut p.kin.angle[..L], &mut p.kin.cs[..L], &mut p.kin.origin[..L]);
         angle.copy_from_slice(&kin.angle);
         cs.copy_from_slice(&kin.cs);
         origin.copy_from_slice(&kin.origin);
@@ -370,8 +340,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
         let c = th + i;
         let (phi, phid) = (q[c], qd[c]);
         let (servo, d_servo) = servo_torque_damping(&cx.servos[i - 1], targets[i - 1], phi, phid);
-        let (limit, d_limit) =
-            limit_torque_damping(&cx.fig.joints[i - 1], &cx.fig.limit_spring, phi, phid);
+        let (limit, d_limit) = limit_torque_damping(&cx.fig.joints[i - 1], &cx.fig.limit_spring, phi, phid);
         let mut tau = servo + limit;
         if let Some(extra) = extra_torque {
             tau += extra[i - 1];
@@ -398,10 +367,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
         let mut col = [[0.0; 2]; L];
         for k in 0..L {
             if plan.on_path::<C>(i, k) {
-                let d = [
-                    kin.rel[i][k][0] + kin.rc[i][0],
-                    kin.rel[i][k][1] + kin.rc[i][1],
-                ];
+                let d = [kin.rel[i][k][0] + kin.rc[i][0], kin.rel[i][k][1] + kin.rc[i][1]];
                 col[k] = perp(d);
             }
         }
@@ -443,16 +409,10 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
                 if depth.is_none() && !anchor.active {
                     continue;
                 }
-                let v = [
-                    kin.origin_vel[link][0] - w * r[1],
-                    kin.origin_vel[link][1] + w * r[0],
-                ];
+                let v = [kin.origin_vel[link][0] - w * r[1], kin.origin_vel[link][1] + w * r[0]];
                 contact_force_level(&cx.terrain.ground, depth, p, v, anchor, update)
             } else {
-                let known = cx
-                    .ground
-                    .map(|g| g[point])
-                    .filter(|g| g.x.to_bits() == p[0].to_bits());
+                let known = cx.ground.map(|g| g[point]).filter(|g| g.x.to_bits() == p[0].to_bits());
                 let pen = match (known, publish.as_deref_mut()) {
                     (Some(g), _) => cx.terrain.penetration_below(p, g.height),
                     (None, Some(out)) => {
@@ -465,10 +425,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
                 if pen.is_none() && !anchor.active {
                     continue;
                 }
-                let v = [
-                    kin.origin_vel[link][0] - w * r[1],
-                    kin.origin_vel[link][1] + w * r[0],
-                ];
+                let v = [kin.origin_vel[link][0] - w * r[1], kin.origin_vel[link][1] + w * r[0]];
                 contact_force(&cx.terrain.ground, pen, p, v, anchor, update)
             };
             if free {
@@ -609,9 +566,7 @@ pub(super) fn step<const N: usize, const L: usize, const C: bool>(
     match params.integrator {
         Integrator::Euler => {
             let mut qdd = [0.0; N];
-            if !accelerations::<N, L, C>(
-                cx, q, qd, targets, anchors, true, None, h, &mut qdd, publish,
-            ) {
+            if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h, &mut qdd, publish) {
                 return Err(Fault::NonFinite);
             }
             for i in 0..N {
@@ -642,18 +597,7 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
     let h = 0.5 * dt;
     let mut qdd = [[0.0; N]; 4];
     let mut qd_k = [[0.0; N]; 3];
-    if !accelerations::<N, L, C>(
-        cx,
-        q,
-        qd,
-        targets,
-        anchors,
-        true,
-        None,
-        h_implicit,
-        &mut qdd[0],
-        publish,
-    ) {
+    if !accelerations::<N, L, C>(cx, q, qd, targets, anchors, true, None, h_implicit, &mut qdd[0], publish) {
         return Err(Fault::NonFinite);
     }
     for k in 1..4 {
@@ -671,18 +615,7 @@ fn rk4<const N: usize, const L: usize, const C: bool>(
             return Err(Fault::NonFinite);
         }
         let rest = &mut qdd[k..];
-        if !accelerations::<N, L, C>(
-            cx,
-            &q_tmp,
-            &qd_tmp,
-            targets,
-            anchors,
-            false,
-            None,
-            h_implicit,
-            &mut rest[0],
-            None,
-        ) {
+        if !accelerations::<N, L, C>(cx, &q_tmp, &qd_tmp, targets, anchors, false, None, h_implicit, &mut rest[0], None) {
             return Err(Fault::NonFinite);
         }
     }
@@ -725,17 +658,7 @@ pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
 ) -> Result<(), Fault> {
     let mut q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let mut qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
-    let res = step::<N, L, C>(
-        cx,
-        params,
-        &mut s.step,
-        &mut s.t,
-        &mut q,
-        &mut qd,
-        targets,
-        &mut s.anchors,
-        publish,
-    );
+    let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors, publish);
     s.q.copy_from_slice(&q);
     s.qd.copy_from_slice(&qd);
     res
@@ -753,18 +676,7 @@ pub(super) fn accelerations_state<const N: usize, const L: usize, const C: bool>
     let q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
     let mut qdd = [0.0; N];
-    if !accelerations::<N, L, C>(
-        cx,
-        &q,
-        &qd,
-        targets,
-        anchors,
-        false,
-        extra_torque,
-        0.0,
-        &mut qdd,
-        None,
-    ) {
+    if !accelerations::<N, L, C>(cx, &q, &qd, targets, anchors, false, extra_torque, 0.0, &mut qdd, None) {
         return Err(Fault::NonFinite);
     }
     Ok(qdd.to_vec())
@@ -793,17 +705,7 @@ pub(super) fn rollout<const N: usize, const L: usize, const C: bool>(
         r.q.extend_from_slice(&q);
         r.qd.extend_from_slice(&qd);
         let row = &targets[k * nt..(k + 1) * nt];
-        let res = step::<N, L, C>(
-            cx,
-            params,
-            &mut k_step,
-            &mut t,
-            &mut q,
-            &mut qd,
-            row,
-            &mut s.anchors,
-            None,
-        );
+        let res = step::<N, L, C>(cx, params, &mut k_step, &mut t, &mut q, &mut qd, row, &mut s.anchors, None);
         r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
         if let Err(f) = res {
             fault = Some((k, f));

@@ -77,14 +77,8 @@ impl Kinematics {
             let r = rot(self.cs[p], j.at_parent);
             let wp = self.omega[p];
             let o = [self.origin[p][0] + r[0], self.origin[p][1] + r[1]];
-            let v = [
-                self.origin_vel[p][0] - wp * r[1],
-                self.origin_vel[p][1] + wp * r[0],
-            ];
-            let b = [
-                self.origin_bias[p][0] - wp * wp * r[0],
-                self.origin_bias[p][1] - wp * wp * r[1],
-            ];
+            let v = [self.origin_vel[p][0] - wp * r[1], self.origin_vel[p][1] + wp * r[0]];
+            let b = [self.origin_bias[p][0] - wp * wp * r[0], self.origin_bias[p][1] - wp * wp * r[1]];
             let a = self.angle[p] + q[j.coord];
             let w = wp + qd[j.coord];
             self.set_link(fig, j.child, a, w, o, v, b);
@@ -109,10 +103,7 @@ impl Kinematics {
             let r = rot(self.cs[p], j.at_parent);
             let wp = self.omega[p];
             let o = [self.origin[p][0] + r[0], self.origin[p][1] + r[1]];
-            self.origin_vel[j.child] = [
-                self.origin_vel[p][0] - wp * r[1],
-                self.origin_vel[p][1] + wp * r[0],
-            ];
+            self.origin_vel[j.child] = [self.origin_vel[p][0] - wp * r[1], self.origin_vel[p][1] + wp * r[0]];
             self.omega[j.child] = wp + qd[j.coord];
             self.set_frame(j.child, self.angle[p] + q[j.coord], o);
         }
@@ -173,10 +164,7 @@ impl Kinematics {
     pub fn point_vel(&self, link: usize, local: V2) -> V2 {
         let r = rot(self.cs[link], local);
         let w = self.omega[link];
-        [
-            self.origin_vel[link][0] - w * r[1],
-            self.origin_vel[link][1] + w * r[0],
-        ]
+        [self.origin_vel[link][0] - w * r[1], self.origin_vel[link][1] + w * r[0]]
     }
 
     /// Whole-figure centre of mass and its velocity.
@@ -214,18 +202,13 @@ impl Kinematics {
             .enumerate()
             .map(|(i, l)| {
                 let v = self.com_vel[i];
-                0.5 * l.mass * (v[0] * v[0] + v[1] * v[1])
-                    + 0.5 * l.inertia * self.omega[i] * self.omega[i]
+                0.5 * l.mass * (v[0] * v[0] + v[1] * v[1]) + 0.5 * l.inertia * self.omega[i] * self.omega[i]
             })
             .sum()
     }
 
     /// Gravitational potential energy, J, zero at y = 0.
     pub fn potential_energy(&self, fig: &Figure, gravity: f64) -> f64 {
-        fig.links
-            .iter()
-            .enumerate()
-            .map(|(i, l)| l.mass * gravity * self.com[i][1])
-            .sum()
+        fig.links.iter().enumerate().map(|(i, l)| l.mass * gravity * self.com[i][1]).sum()
     }
 }

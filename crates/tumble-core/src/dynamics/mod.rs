@@ -3,11 +3,11 @@
 
 pub mod equations;
 mod kernel;
+pub mod trig;
 pub mod kinematics;
 pub mod servo;
 mod simulator;
 mod state;
-pub mod trig;
 
 pub use kinematics::Kinematics;
 pub use simulator::{Detail, Integrator, Measurements, Params, Rollout, Simulator, GRAVITY};

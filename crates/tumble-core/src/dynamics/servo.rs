@@ -57,14 +57,7 @@ pub fn servo_torque_damping(s: &Servo, target: f64, phi: f64, phid: f64) -> (f64
 /// starts just inside the limit can so end slightly past it (by `kd |phid_end - phid|`).
 /// Without implicit damping it is `tau`. The joint-limit spring is not included.
 #[inline(always)]
-pub fn applied_servo_torque(
-    s: &Servo,
-    target: f64,
-    phi: f64,
-    phid: f64,
-    phid_end: f64,
-    implicit: bool,
-) -> f64 {
+pub fn applied_servo_torque(s: &Servo, target: f64, phi: f64, phid: f64, phid_end: f64, implicit: bool) -> f64 {
     let (tau, d) = servo_torque_damping(s, target, phi, phid);
     if implicit {
         tau - d * (phid_end - phid)
@@ -85,12 +78,8 @@ pub fn limit_torque_damping(j: &Joint, spring: &LimitSpring, phi: f64, phid: f64
 #[inline(always)]
 pub fn limit_torque(j: &Joint, spring: &LimitSpring, phi: f64, phid: f64) -> f64 {
     match j.limits {
-        Some((lo, _)) if phi < lo => {
-            (spring.stiffness * (lo - phi) - spring.damping * phid).max(0.0)
-        }
-        Some((_, hi)) if phi > hi => {
-            (spring.stiffness * (hi - phi) - spring.damping * phid).min(0.0)
-        }
+        Some((lo, _)) if phi < lo => (spring.stiffness * (lo - phi) - spring.damping * phid).max(0.0),
+        Some((_, hi)) if phi > hi => (spring.stiffness * (hi - phi) - spring.damping * phid).min(0.0),
         _ => 0.0,
     }
 }
@@ -101,46 +90,25 @@ mod tests {
 
     #[test]
     fn pd_law_and_limit() {
-        let s = Servo {
-            kp: 50.0,
-            kd: 5.0,
-            torque_limit: None,
-            max_speed: None,
-        };
+        let s = Servo { kp: 50.0, kd: 5.0, torque_limit: None, max_speed: None };
         assert_eq!(servo_torque(&s, 1.0, 0.5, 2.0), 50.0 * 0.5 - 10.0);
-        let s = Servo {
-            torque_limit: Some(3.0),
-            ..s
-        };
+        let s = Servo { torque_limit: Some(3.0), ..s };
         assert_eq!(servo_torque(&s, 1.0, 0.0, 0.0), 3.0);
         assert_eq!(servo_torque(&s, -1.0, 0.0, 0.0), -3.0);
     }
 
     #[test]
     fn damping_is_kd_until_the_servo_saturates() {
-        let s = Servo {
-            kp: 50.0,
-            kd: 5.0,
-            torque_limit: Some(3.0),
-            max_speed: None,
-        };
+        let s = Servo { kp: 50.0, kd: 5.0, torque_limit: Some(3.0), max_speed: None };
         assert_eq!(servo_torque_damping(&s, 0.01, 0.0, 0.0), (0.5, 5.0));
         assert_eq!(servo_torque_damping(&s, 1.0, 0.0, 0.0), (3.0, 0.0));
-        let free = Servo {
-            torque_limit: None,
-            ..s
-        };
+        let free = Servo { torque_limit: None, ..s };
         assert_eq!(servo_torque_damping(&free, 1.0, 0.0, 0.0), (50.0, 5.0));
     }
 
     #[test]
     fn the_limit_falls_with_speed_in_the_direction_of_push() {
-        let s = Servo {
-            kp: 1000.0,
-            kd: 0.0,
-            torque_limit: Some(100.0),
-            max_speed: Some(10.0),
-        };
+        let s = Servo { kp: 1000.0, kd: 0.0, torque_limit: Some(100.0), max_speed: Some(10.0) };
         // at rest, and turning against the torque: the whole limit
         assert_eq!(servo_torque(&s, 1.0, 0.0, 0.0), 100.0);
         assert_eq!(servo_torque(&s, 1.0, 0.0, -5.0), 100.0);
@@ -161,19 +129,11 @@ mod tests {
             parent: 0,
             child: 1,
             at_parent: [1.0, 0.0],
-            servo: Servo {
-                kp: 0.0,
-                kd: 0.0,
-                torque_limit: None,
-                max_speed: None,
-            },
+            servo: Servo { kp: 0.0, kd: 0.0, torque_limit: None, max_speed: None },
             limits: Some((-1.0, 1.0)),
             coord: 3,
         };
-        let sp = LimitSpring {
-            stiffness: 100.0,
-            damping: 10.0,
-        };
+        let sp = LimitSpring { stiffness: 100.0, damping: 10.0 };
         assert_eq!(limit_torque(&j, &sp, 0.0, 5.0), 0.0);
         assert!((limit_torque(&j, &sp, 1.1, 0.0) + 10.0).abs() < 1e-12);
         // moving back into range fast: damping would pull outward, so nothing

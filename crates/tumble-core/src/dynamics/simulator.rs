@@ -1,8 +1,8 @@
 //! The Simulator: one step is servo torques, contact forces, dynamics, integration.
 
 use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
-pub use super::kernel::Detail;
 use super::kernel::{self, Ctx, Plan, Publish};
+pub use super::kernel::Detail;
 use super::kinematics::Kinematics;
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::state::{Fault, State};
@@ -26,9 +26,7 @@ impl Integrator {
         match s {
             "euler" => Ok(Integrator::Euler),
             "rk4" => Ok(Integrator::Rk4),
-            _ => Err(TumbleError::input(format!(
-                "integrator must be \"euler\" or \"rk4\", got \"{s}\""
-            ))),
+            _ => Err(TumbleError::input(format!("integrator must be \"euler\" or \"rk4\", got \"{s}\""))),
         }
     }
 
@@ -59,23 +57,13 @@ impl Params {
     /// The step over which damping is implicit: dt, or 0 for the explicit step.
     #[inline(always)]
     pub fn implicit_step(&self) -> f64 {
-        if self.implicit {
-            self.dt
-        } else {
-            0.0
-        }
+        if self.implicit { self.dt } else { 0.0 }
     }
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params {
-            dt: 0.001,
-            integrator: Integrator::Euler,
-            gravity: GRAVITY,
-            max_speed: 1e3,
-            implicit: true,
-        }
+        Params { dt: 0.001, integrator: Integrator::Euler, gravity: GRAVITY, max_speed: 1e3, implicit: true }
     }
 }
 
@@ -194,23 +182,14 @@ pub struct Simulator {
 impl Simulator {
     pub fn new(figure: Figure, terrain: Terrain, params: Params) -> Result<Simulator, TumbleError> {
         if !(params.dt.is_finite() && params.dt > 0.0) {
-            return Err(TumbleError::input(format!(
-                "dt must be a positive number of seconds, got {}",
-                params.dt
-            )));
+            return Err(TumbleError::input(format!("dt must be a positive number of seconds, got {}", params.dt)));
         }
         if !(params.max_speed > 0.0) {
             return Err(TumbleError::input("max_speed must be positive"));
         }
         let topo = Topology::new(&figure);
-        if topo
-            .rot_dofs
-            .iter()
-            .any(|d| d.len() + topo.translational > 16)
-        {
-            return Err(TumbleError::input(
-                "figure chains deeper than 14 joints are not supported",
-            ));
+        if topo.rot_dofs.iter().any(|d| d.len() + topo.translational > 16) {
+            return Err(TumbleError::input("figure chains deeper than 14 joints are not supported"));
         }
         let n = figure.nq();
         let contacts = figure
@@ -232,19 +211,7 @@ impl Simulator {
         };
         let meas = Kinematics::new(&figure);
         let plan = Plan::new(&figure);
-        Ok(Simulator {
-            model: Model {
-                figure,
-                terrain,
-                params,
-                topo,
-                servos,
-                contacts,
-                plan,
-            },
-            ws,
-            meas,
-        })
+        Ok(Simulator { model: Model { figure, terrain, params, topo, servos, contacts, plan }, ws, meas })
     }
 
     /// Override every servo's gains (None leaves that gain as the figure file has it).
@@ -302,14 +269,7 @@ impl Simulator {
         if q.iter().chain(qd).any(|x| !x.is_finite()) {
             return Err(TumbleError::input("q and qd must be finite"));
         }
-        Ok(State {
-            step: 0,
-            t: 0.0,
-            q: q.to_vec(),
-            qd: qd.to_vec(),
-            anchors: vec![Anchor::default(); self.n_contacts()],
-            targets: Vec::new(),
-        })
+        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()], targets: Vec::new() })
     }
 
     /// Advance `s` by one time step holding the servo targets (one per joint). On a fault the
@@ -327,26 +287,12 @@ impl Simulator {
     /// whatever x, as long as each height is the terrain's at its x (as `Terrain::height_near`
     /// gives them).
     #[inline]
-    pub fn step_measured(
-        &mut self,
-        s: &mut State,
-        targets: &[f64],
-        frames: Option<&Kinematics>,
-        ground: Option<&[Below]>,
-    ) -> Result<(), Fault> {
+    pub fn step_measured(&mut self, s: &mut State, targets: &[f64], frames: Option<&Kinematics>, ground: Option<&[Below]>) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
             let ground = ground.filter(|g| g.len() == self.model.figure.points.len());
-            let cx = Ctx {
-                frames,
-                ground,
-                ..self.model.ctx(plan)
-            };
+            let cx = Ctx { frames, ground, ..self.model.ctx(plan) };
             let params = &self.model.params;
-            return sized!(
-                plan,
-                step_state(&cx, params, s, targets, None),
-                self.step_general(s, targets)
-            );
+            return sized!(plan, step_state(&cx, params, s, targets, None), self.step_general(s, targets));
         }
         self.step_general(s, targets)
     }
@@ -365,35 +311,18 @@ impl Simulator {
     /// can be observed after the step from it, from what the step computed anyway. Nothing is
     /// written unless `fixed_size()`. The same state results, bit for bit, as from `step`.
     #[inline]
-    pub fn step_observing(
-        &mut self,
-        s: &mut State,
-        targets: &[f64],
-        kin: &mut Kinematics,
-        ground: &mut [Below],
-        detail: Detail,
-    ) -> Result<(), Fault> {
+    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below], detail: Detail) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
             if kin.angle.len() == plan.nl && ground.len() == self.model.figure.points.len() {
                 let cx = self.model.ctx(plan);
                 let params = &self.model.params;
-                let publish = Some(&mut Publish {
-                    kin,
-                    ground,
-                    detail,
-                });
+                let publish = Some(&mut Publish { kin, ground, detail });
                 return sized!(plan, step_state(&cx, params, s, targets, publish), {
-                    debug_assert!(
-                        false,
-                        "a fixed-size figure without a kernel instance: nothing measured"
-                    );
+                    debug_assert!(false, "a fixed-size figure without a kernel instance: nothing measured");
                     self.step_general(s, targets)
                 });
             }
-            debug_assert!(
-                false,
-                "step_observing with kinematics or ground of another figure: nothing measured"
-            );
+            debug_assert!(false, "step_observing with kinematics or ground of another figure: nothing measured");
         }
         self.step_general(s, targets)
     }
@@ -406,18 +335,7 @@ impl Simulator {
         let n = s.q.len();
         match model.params.integrator {
             Integrator::Euler => {
-                if !accelerations(
-                    model,
-                    ws,
-                    &s.q,
-                    &s.qd,
-                    targets,
-                    &mut s.anchors,
-                    true,
-                    None,
-                    h,
-                    0,
-                ) {
+                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, h, 0) {
                     return Err(Fault::NonFinite);
                 }
                 let qdd = &ws.qdd[0];
@@ -429,18 +347,7 @@ impl Simulator {
             Integrator::Rk4 => {
                 let half = 0.5 * dt;
                 // k1 at the start; it alone updates the anchors, which k2..k4 then read
-                if !accelerations(
-                    model,
-                    ws,
-                    &s.q,
-                    &s.qd,
-                    targets,
-                    &mut s.anchors,
-                    true,
-                    None,
-                    h,
-                    0,
-                ) {
+                if !accelerations(model, ws, &s.q, &s.qd, targets, &mut s.anchors, true, None, h, 0) {
                     return Err(Fault::NonFinite);
                 }
                 for k in 1..4 {
@@ -454,22 +361,8 @@ impl Simulator {
                     if !kernel::finite(&ws.q_tmp) || !kernel::finite(&ws.qd_tmp) {
                         return Err(Fault::NonFinite);
                     }
-                    let (q_tmp, qd_tmp) = (
-                        std::mem::take(&mut ws.q_tmp),
-                        std::mem::take(&mut ws.qd_tmp),
-                    );
-                    let ok = accelerations(
-                        model,
-                        ws,
-                        &q_tmp,
-                        &qd_tmp,
-                        targets,
-                        &mut s.anchors,
-                        false,
-                        None,
-                        h,
-                        k,
-                    );
+                    let (q_tmp, qd_tmp) = (std::mem::take(&mut ws.q_tmp), std::mem::take(&mut ws.qd_tmp));
+                    let ok = accelerations(model, ws, &q_tmp, &qd_tmp, targets, &mut s.anchors, false, None, h, k);
                     ws.q_tmp = q_tmp;
                     ws.qd_tmp = qd_tmp;
                     if !ok {
@@ -496,11 +389,7 @@ impl Simulator {
         let n = self.nq();
         let nt = self.n_targets().max(1);
         let nc = self.n_contacts();
-        let steps = if self.n_targets() == 0 {
-            targets.len()
-        } else {
-            targets.len() / nt
-        };
+        let steps = if self.n_targets() == 0 { targets.len() } else { targets.len() / nt };
         let mut r = Rollout {
             t: Vec::with_capacity(steps + 1),
             q: Vec::with_capacity((steps + 1) * n),
@@ -513,11 +402,7 @@ impl Simulator {
                 let cx = self.model.ctx(plan);
                 let params = &self.model.params;
                 let nt = self.n_targets();
-                sized!(
-                    plan,
-                    rollout(&cx, params, s, targets, nt, steps, &mut r),
-                    self.rollout_general(s, targets, steps, &mut r)
-                )
+                sized!(plan, rollout(&cx, params, s, targets, nt, steps, &mut r), self.rollout_general(s, targets, steps, &mut r))
             }
             None => self.rollout_general(s, targets, steps, &mut r),
         };
@@ -534,13 +419,7 @@ impl Simulator {
     }
 
     /// The stepping loop of `rollout` on the general path (any figure size).
-    fn rollout_general(
-        &mut self,
-        s: &mut State,
-        targets: &[f64],
-        steps: usize,
-        r: &mut Rollout,
-    ) -> Option<(usize, Fault)> {
+    fn rollout_general(&mut self, s: &mut State, targets: &[f64], steps: usize, r: &mut Rollout) -> Option<(usize, Fault)> {
         let nt = self.n_targets();
         for k in 0..steps {
             r.t.push(s.t);
@@ -580,11 +459,7 @@ impl Simulator {
         };
         let g = self.model.params.gravity;
         for r in 0..rows {
-            self.meas.update(
-                &self.model.figure,
-                &q[r * n..(r + 1) * n],
-                &qd[r * n..(r + 1) * n],
-            );
+            self.meas.update(&self.model.figure, &q[r * n..(r + 1) * n], &qd[r * n..(r + 1) * n]);
             let (fig, k) = (&self.model.figure, &self.meas);
             for p in &fig.points {
                 let x = k.point(p.link, p.at_local);
@@ -628,13 +503,7 @@ impl Simulator {
         for j in &fig.joints {
             if let Some((lo, hi)) = j.limits {
                 let phi = s.q[j.coord];
-                let over = if phi < lo {
-                    lo - phi
-                } else if phi > hi {
-                    phi - hi
-                } else {
-                    0.0
-                };
+                let over = if phi < lo { lo - phi } else if phi > hi { phi - hi } else { 0.0 };
                 e += 0.5 * fig.limit_spring.stiffness * over * over;
             }
         }
@@ -657,42 +526,17 @@ impl Simulator {
     /// from each joint's angle and rate before it (`angle`, `rate`) and the state after it.
     /// Exact for semi-implicit Euler; for RK4 it is the torque of the step's first evaluation
     /// with the damping taken at the step's end rate.
-    pub fn applied_servo_torques(
-        &self,
-        targets: &[f64],
-        angle: &[f64],
-        rate: &[f64],
-        after: &State,
-        torque: &mut [f64],
-    ) {
+    pub fn applied_servo_torques(&self, targets: &[f64], angle: &[f64], rate: &[f64], after: &State, torque: &mut [f64]) {
         let implicit = self.model.params.implicit;
-        for (k, (j, servo)) in self
-            .model
-            .figure
-            .joints
-            .iter()
-            .zip(&self.model.servos)
-            .enumerate()
-        {
-            torque[k] = super::servo::applied_servo_torque(
-                servo,
-                targets[k],
-                angle[k],
-                rate[k],
-                after.qd[j.coord],
-                implicit,
-            );
+        for (k, (j, servo)) in self.model.figure.joints.iter().zip(&self.model.servos).enumerate() {
+            torque[k] = super::servo::applied_servo_torque(servo, targets[k], angle[k], rate[k], after.qd[j.coord], implicit);
         }
     }
 
     /// The servos' work over a step, J, from `servo_torques` before it and the state after.
     pub fn servo_work(&self, after: &State, torque: &[f64], angle: &[f64]) -> f64 {
         let fig = &self.model.figure;
-        fig.joints
-            .iter()
-            .enumerate()
-            .map(|(k, j)| torque[k] * (after.q[j.coord] - angle[k]))
-            .sum()
+        fig.joints.iter().enumerate().map(|(k, j)| torque[k] * (after.q[j.coord] - angle[k])).sum()
     }
 
     /// The mass matrix M(q), row-major nq x nq, kg and kg m^2 (no implicit terms).
@@ -701,14 +545,7 @@ impl Simulator {
         let zero = vec![0.0; q.len()];
         ws.kin.update(&model.figure, q, &zero);
         ws.gen.iter_mut().for_each(|g| *g = 0.0);
-        mass_matrix_and_bias(
-            &model.figure,
-            &model.topo,
-            &ws.kin,
-            model.params.gravity,
-            &mut ws.m,
-            &mut ws.gen,
-        );
+        mass_matrix_and_bias(&model.figure, &model.topo, &ws.kin, model.params.gravity, &mut ws.m, &mut ws.gen);
         ws.m.clone()
     }
 
@@ -725,12 +562,7 @@ impl Simulator {
 
     /// Generalized accelerations of a state under the servo targets, plus optional extra joint
     /// torques (one per joint, N m). Contact is included; the state's anchors are not changed.
-    pub fn accelerations(
-        &mut self,
-        s: &State,
-        targets: &[f64],
-        extra_torque: Option<&[f64]>,
-    ) -> Result<Vec<f64>, Fault> {
+    pub fn accelerations(&mut self, s: &State, targets: &[f64], extra_torque: Option<&[f64]>) -> Result<Vec<f64>, Fault> {
         let mut anchors = s.anchors.clone();
         if let Some(plan) = &self.model.plan {
             let cx = self.model.ctx(plan);
@@ -744,26 +576,9 @@ impl Simulator {
     }
 
     /// `accelerations` on the general path (any figure size).
-    fn accelerations_general(
-        &mut self,
-        s: &State,
-        mut anchors: Vec<Anchor>,
-        targets: &[f64],
-        extra_torque: Option<&[f64]>,
-    ) -> Result<Vec<f64>, Fault> {
+    fn accelerations_general(&mut self, s: &State, mut anchors: Vec<Anchor>, targets: &[f64], extra_torque: Option<&[f64]>) -> Result<Vec<f64>, Fault> {
         let Simulator { model, ws, .. } = self;
-        if !accelerations(
-            model,
-            ws,
-            &s.q,
-            &s.qd,
-            targets,
-            &mut anchors,
-            false,
-            extra_torque,
-            0.0,
-            0,
-        ) {
+        if !accelerations(model, ws, &s.q, &s.qd, targets, &mut anchors, false, extra_torque, 0.0, 0) {
             return Err(Fault::NonFinite);
         }
         Ok(ws.qdd[0].clone())
@@ -811,28 +626,14 @@ fn accelerations(
             continue;
         }
         let v = ws.kin.point_vel(link, local);
-        let f = contact_force(
-            &model.terrain.ground,
-            pen,
-            p,
-            v,
-            &mut anchors[c],
-            update_anchors,
-        );
+        let f = contact_force(&model.terrain.ground, pen, p, v, &mut anchors[c], update_anchors);
         if f != [0.0, 0.0] {
             model.topo.add_point_force(&ws.kin, link, p, f, &mut ws.gen);
         }
     }
 
     // (M + h D) qddot = Q - h(q, qdot): the damping implicit over the step (kernel.rs)
-    mass_matrix_and_bias(
-        fig,
-        &model.topo,
-        &ws.kin,
-        model.params.gravity,
-        &mut ws.m,
-        &mut ws.gen,
-    );
+    mass_matrix_and_bias(fig, &model.topo, &ws.kin, model.params.gravity, &mut ws.m, &mut ws.gen);
     let n = ws.gen.len();
     for (c, d) in ws.damping.iter().enumerate() {
         ws.m[c * n + c] += h * d;

@@ -41,10 +41,7 @@ impl std::fmt::Display for Fault {
         match self {
             Fault::NonFinite => write!(f, "the state became non-finite"),
             Fault::Runaway => write!(f, "a velocity ran away past the speed limit"),
-            Fault::EnergyGain => write!(
-                f,
-                "the energy grew by more than the servos supplied (a numerical blow-up)"
-            ),
+            Fault::EnergyGain => write!(f, "the energy grew by more than the servos supplied (a numerical blow-up)"),
         }
     }
 }
@@ -67,12 +64,7 @@ pub const ENERGY_SLACK: f64 = 1.0;
 impl EnergyGuard {
     /// A guard for a stage that starts with energy `energy` and kinetic energy `kinetic`.
     pub fn new(energy: f64, kinetic: f64) -> Self {
-        EnergyGuard {
-            start: energy,
-            scale: kinetic.abs() + 1.0,
-            work: 0.0,
-            abs_work: 0.0,
-        }
+        EnergyGuard { start: energy, scale: kinetic.abs() + 1.0, work: 0.0, abs_work: 0.0 }
     }
 
     /// Add one step's servo work, J.

@@ -111,10 +111,7 @@ fn quadrant(n: u32, s: f64, c: f64) -> (f64, f64) {
     // sin changes sign in quadrants 2 and 3, cos in 1 and 2
     let ss = ((n & 2) as u64) << 62;
     let cs = ((n.wrapping_add(1) & 2) as u64) << 62;
-    (
-        f64::from_bits(s.to_bits() ^ ss),
-        f64::from_bits(c.to_bits() ^ cs),
-    )
+    (f64::from_bits(s.to_bits() ^ ss), f64::from_bits(c.to_bits() ^ cs))
 }
 
 /// `sin_cos` of each of K angles, lane by lane the same operations (so the same results as
@@ -177,14 +174,8 @@ mod tests {
                 let (s, c) = sin_cos(x);
                 let (s0, c0) = x.sin_cos();
                 worst = worst.max(ulps(s, s0)).max(ulps(c, c0));
-                assert!(
-                    ulps(s, s0) <= 1 || (s - s0).abs() < 1e-300,
-                    "sin({x:e}) = {s:e}, library {s0:e}"
-                );
-                assert!(
-                    ulps(c, c0) <= 1 || (c - c0).abs() < 1e-300,
-                    "cos({x:e}) = {c:e}, library {c0:e}"
-                );
+                assert!(ulps(s, s0) <= 1 || (s - s0).abs() < 1e-300, "sin({x:e}) = {s:e}, library {s0:e}");
+                assert!(ulps(c, c0) <= 1 || (c - c0).abs() < 1e-300, "cos({x:e}) = {c:e}, library {c0:e}");
             }
         }
         assert!(worst <= 1);
@@ -194,8 +185,7 @@ mod tests {
     fn lanes_give_the_scalar_results() {
         let mut rng = ChaCha8Rng::seed_from_u64(8);
         for _ in 0..100_000 {
-            let x: [f64; 3] =
-                std::array::from_fn(|i| (rng.random::<f64>() * 2.0 - 1.0) * [3.0, 100.0, 1e7][i]);
+            let x: [f64; 3] = std::array::from_fn(|i| (rng.random::<f64>() * 2.0 - 1.0) * [3.0, 100.0, 1e7][i]);
             let lanes = sin_cos_lanes(x);
             for i in 0..3 {
                 let (s, c) = sin_cos(x[i]);
@@ -215,14 +205,8 @@ mod tests {
             for _ in 0..8 {
                 let (s, c) = sin_cos(x);
                 let (s0, c0) = x.sin_cos();
-                assert!(
-                    (s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs().max(1e-300) + 1e-300,
-                    "sin({x:e})"
-                );
-                assert!(
-                    (c - c0).abs() <= 2.0 * f64::EPSILON * c0.abs().max(1e-300) + 1e-300,
-                    "cos({x:e})"
-                );
+                assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs().max(1e-300) + 1e-300, "sin({x:e})");
+                assert!((c - c0).abs() <= 2.0 * f64::EPSILON * c0.abs().max(1e-300) + 1e-300, "cos({x:e})");
                 x = f64::from_bits(x.to_bits() + 1);
             }
         }

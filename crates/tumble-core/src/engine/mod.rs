@@ -37,12 +37,7 @@ pub struct Moment {
 impl Moment {
     /// A state outside any stage (the start, a goal or bound check).
     pub fn at(depth: u32) -> Moment {
-        Moment {
-            depth,
-            in_stage: false,
-            last: false,
-            remaining: 0.0,
-        }
+        Moment { depth, in_stage: false, last: false, remaining: 0.0 }
     }
 }
 
@@ -68,14 +63,7 @@ pub trait Engine {
 
     /// Fill `out[id]` for every variable id in `needs`, for state `s` at `moment` holding
     /// `targets`.
-    fn observe(
-        &mut self,
-        s: &Self::State,
-        needs: &Needs,
-        moment: Moment,
-        targets: &[f64],
-        out: &mut [f64],
-    );
+    fn observe(&mut self, s: &Self::State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]);
 
     /// Keep, from now on, what the variables in `needs` read beyond the state (the servos'
     /// torques and sums over a stage, the targets a state was reached with), and the applied
@@ -102,14 +90,7 @@ pub trait Engine {
 
     /// Fill `out` as `observe` would have for the state the last `step_deferred` started from,
     /// at `moment` holding `targets` (only called when `defers`). Default: nothing.
-    fn observe_before(
-        &mut self,
-        _needs: &Needs,
-        _moment: Moment,
-        _targets: &[f64],
-        _out: &mut [f64],
-    ) {
-    }
+    fn observe_before(&mut self, _needs: &Needs, _moment: Moment, _targets: &[f64], _out: &mut [f64]) {}
 }
 
 /// How a stage ended.
@@ -190,18 +171,10 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
                 let res = engine.step_deferred(&mut s, targets);
                 if steps > 1 {
                     // the state after step `steps - 1`, which is never the stage's last
-                    let moment = Moment {
-                        depth,
-                        in_stage: true,
-                        last: false,
-                        remaining: 0.0,
-                    };
+                    let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
                     engine.observe_before(eval.prune_needs(), moment, held, &mut scratch.vals);
                     if let Some(clause) = eval.prune(&scratch.vals) {
-                        return StageEnd::Pruned {
-                            clause,
-                            steps: steps - 1,
-                        };
+                        return StageEnd::Pruned { clause, steps: steps - 1 };
                     }
                 }
                 if let Err(fault) = res {
@@ -220,12 +193,7 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
                 observer.servo_torques(torque);
             }
             if stop_at_prune || !violated {
-                let moment = Moment {
-                    depth,
-                    in_stage: true,
-                    last: steps == total,
-                    remaining: 0.0,
-                };
+                let moment = Moment { depth, in_stage: true, last: steps == total, remaining: 0.0 };
                 engine.observe(&s, eval.prune_needs(), moment, targets, &mut scratch.vals);
                 if let Some(clause) = eval.prune(&scratch.vals) {
                     if stop_at_prune {
@@ -238,12 +206,7 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
         }
     }
     if defer && steps > 0 {
-        let moment = Moment {
-            depth,
-            in_stage: true,
-            last: true,
-            remaining: 0.0,
-        };
+        let moment = Moment { depth, in_stage: true, last: true, remaining: 0.0 };
         engine.observe(&s, eval.prune_needs(), moment, held, &mut scratch.vals);
         if let Some(clause) = eval.prune(&scratch.vals) {
             return StageEnd::Pruned { clause, steps };
@@ -253,17 +216,8 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
         return StageEnd::Failed { fault, steps };
     }
     let last = phases.last().map(|(t, _)| t.as_slice()).unwrap_or(&[]);
-    let moment = Moment {
-        depth,
-        in_stage: true,
-        last: true,
-        remaining: 0.0,
-    };
+    let moment = Moment { depth, in_stage: true, last: true, remaining: 0.0 };
     engine.observe(&s, eval.score_needs(), moment, last, &mut scratch.vals);
     let score = eval.score(&scratch.vals);
-    StageEnd::Survived {
-        state: s,
-        score,
-        steps,
-    }
+    StageEnd::Survived { state: s, score, steps }
 }

@@ -2,8 +2,8 @@
 //! `contact/`), observed through the task's variables (`task/vars.rs`).
 
 use super::{Engine, Moment};
-use crate::contact::Below;
 use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, Params, Simulator, State};
+use crate::contact::Below;
 use crate::error::TumbleError;
 use crate::task::{Context, Needs, StageServos, StageStart, Task, Vars};
 
@@ -45,25 +45,14 @@ pub struct NativeEngine<'t> {
 impl<'t> NativeEngine<'t> {
     /// The engine of a task: its figure, terrain, integration settings and gains.
     pub fn new(task: &'t Task) -> Result<Self, TumbleError> {
-        let mut sim = Simulator::new(
-            task.figure.clone(),
-            task.terrain.clone(),
-            Params { ..task.params },
-        )?;
+        let mut sim = Simulator::new(task.figure.clone(), task.terrain.clone(), Params { ..task.params })?;
         sim.set_gains(task.kp, task.kd);
         let nj = task.figure.joints.len();
         Ok(NativeEngine {
             task,
             kin: Kinematics::new(&task.figure),
             ground: vec![Below::default(); task.figure.points.len()],
-            before: State {
-                step: 0,
-                t: 0.0,
-                q: Vec::new(),
-                qd: Vec::new(),
-                anchors: Vec::new(),
-                targets: Vec::new(),
-            },
+            before: State { step: 0, t: 0.0, q: Vec::new(), qd: Vec::new(), anchors: Vec::new(), targets: Vec::new() },
             keep_coordinates: true,
             detail: Detail::Motion,
             stage: StageStart::default(),
@@ -74,12 +63,7 @@ impl<'t> NativeEngine<'t> {
             track_servos: false,
             track_sums: false,
             track_targets: false,
-            servos: StageServos {
-                torque: vec![0.0; nj],
-                rate: vec![0.0; nj],
-                start_targets: task.hold_targets(),
-                ..Default::default()
-            },
+            servos: StageServos { torque: vec![0.0; nj], rate: vec![0.0; nj], start_targets: task.hold_targets(), ..Default::default() },
             hold: task.hold_targets(),
             sim,
         })
@@ -93,24 +77,20 @@ impl<'t> NativeEngine<'t> {
     /// `kin` and `ground` for `observe_before`, else it reads the last observation's.
     #[inline(always)]
     fn advance(&mut self, s: &mut State, targets: &[f64], deferred: bool) -> Result<(), Fault> {
-        self.sim
-            .servo_torques(s, targets, &mut self.torque, &mut self.angle);
+        self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
         if self.track_servos {
             for (r, j) in self.rate.iter_mut().zip(&self.task.figure.joints) {
                 *r = s.qd[j.coord];
             }
         }
         if deferred {
-            self.sim
-                .step_observing(s, targets, &mut self.kin, &mut self.ground, self.detail)?;
+            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, self.detail)?;
         } else {
             // the observation of `s` (after the last step) measured its link frames and the
             // terrain's height below its points: the step reuses them
-            self.sim
-                .step_measured(s, targets, Some(&self.kin), Some(&self.ground))?;
+            self.sim.step_measured(s, targets, Some(&self.kin), Some(&self.ground))?;
         }
-        self.guard
-            .add_work(self.sim.servo_work(s, &self.torque, &self.angle));
+        self.guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
         if self.track_servos {
             self.observe_servos(s, targets);
         }
@@ -125,16 +105,12 @@ impl<'t> NativeEngine<'t> {
     #[inline]
     fn observe_servos(&mut self, s: &State, targets: &[f64]) {
         let sv = &mut self.servos;
-        self.sim
-            .applied_servo_torques(targets, &self.angle, &self.rate, s, &mut sv.torque);
+        self.sim.applied_servo_torques(targets, &self.angle, &self.rate, s, &mut sv.torque);
         for (r, j) in sv.rate.iter_mut().zip(&self.task.figure.joints) {
             *r = s.qd[j.coord];
         }
         if self.track_sums {
-            sv.add_step(
-                self.sim.servos().iter().map(|v| v.torque_limit),
-                self.sim.params().dt,
-            );
+            sv.add_step(self.sim.servos().iter().map(|v| v.torque_limit), self.sim.params().dt);
         }
     }
 }
@@ -183,16 +159,7 @@ impl Engine for NativeEngine<'_> {
         let ctx = context(&self.sim, &self.stage, &self.servos, moment);
         // the step from `before` wrote its link frames into `kin` and the terrain's heights
         // below its contact points into `ground`
-        self.task.vars.fill_measured(
-            needs,
-            &self.task.figure,
-            &ctx,
-            &self.kin,
-            Some(&mut self.ground),
-            &self.before,
-            targets,
-            out,
-        );
+        self.task.vars.fill_measured(needs, &self.task.figure, &ctx, &self.kin, Some(&mut self.ground), &self.before, targets, out);
     }
 
     fn track(&mut self, needs: &Needs, torques: bool) {
@@ -208,11 +175,7 @@ impl Engine for NativeEngine<'_> {
     fn begin_stage(&mut self, s: &State) {
         if self.track_servos || self.track_targets {
             // the targets in force here: the parent stage's, or the start's
-            let parent = if s.targets.is_empty() {
-                &self.hold
-            } else {
-                &s.targets
-            };
+            let parent = if s.targets.is_empty() { &self.hold } else { &s.targets };
             self.servos.begin(parent);
         }
         self.stage.set(&self.task.figure, &mut self.kin, s);
@@ -225,37 +188,16 @@ impl Engine for NativeEngine<'_> {
     }
 
     #[inline]
-    fn observe(
-        &mut self,
-        s: &State,
-        needs: &Needs,
-        moment: Moment,
-        targets: &[f64],
-        out: &mut [f64],
-    ) {
+    fn observe(&mut self, s: &State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
         let ctx = context(&self.sim, &self.stage, &self.servos, moment);
         let fig = &self.task.figure;
         Vars::measure(needs, fig, &mut self.kin, s);
-        self.task.vars.fill_measured(
-            needs,
-            fig,
-            &ctx,
-            &self.kin,
-            Some(&mut self.ground),
-            s,
-            targets,
-            out,
-        );
+        self.task.vars.fill_measured(needs, fig, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
     }
 }
 
 /// Where an observed state stands, for the variables that are not the state's own.
-fn context<'a>(
-    sim: &'a Simulator,
-    stage: &'a StageStart,
-    servos: &'a StageServos,
-    moment: Moment,
-) -> Context<'a> {
+fn context<'a>(sim: &'a Simulator, stage: &'a StageStart, servos: &'a StageServos, moment: Moment) -> Context<'a> {
     Context {
         terrain: sim.terrain(),
         gravity: sim.params().gravity,

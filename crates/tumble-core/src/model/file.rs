@@ -7,9 +7,7 @@ use toml::Spanned;
 
 use indexmap::IndexMap;
 
-use super::{
-    Figure, Joint, LimitSpring, Link, Pair, Point, Pose, Root, Servo, MAX_LINKS, MAX_POINTS, V2,
-};
+use super::{Figure, Joint, LimitSpring, Link, Pair, Point, Pose, Root, Servo, MAX_LINKS, MAX_POINTS, V2};
 use crate::error::{show, suggest, ErrorKind, Location, TumbleError};
 use crate::task::expr::{CONSTANTS, FUNCTIONS, KEYWORDS};
 
@@ -70,9 +68,7 @@ impl<'de> Deserialize<'de> for Pos {
         impl<'de> serde::de::Visitor<'de> for Visit {
             type Value = Pos;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str(
-                    "a distance along the link (a number) or a position [x, y] in its frame",
-                )
+                f.write_str("a distance along the link (a number) or a position [x, y] in its frame")
             }
             fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Pos, E> {
                 Ok(Pos::Along(v))
@@ -84,8 +80,7 @@ impl<'de> Deserialize<'de> for Pos {
                 Ok(Pos::Along(v as f64))
             }
             fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Pos, A::Error> {
-                Pair::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
-                    .map(|p| Pos::Xy(p.0))
+                Pair::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(|p| Pos::Xy(p.0))
             }
         }
         d.deserialize_any(Visit)
@@ -145,9 +140,7 @@ struct PointFile {
 const RESERVED: &[&str] = &["x", "y", "theta", "t", "depth", "L", "KE", "PE", "com"];
 
 fn is_reserved(n: &str) -> bool {
-    [RESERVED, KEYWORDS, CONSTANTS, FUNCTIONS]
-        .iter()
-        .any(|list| list.contains(&n))
+    [RESERVED, KEYWORDS, CONSTANTS, FUNCTIONS].iter().any(|list| list.contains(&n))
 }
 
 struct Ctx<'a> {
@@ -157,22 +150,14 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, span: std::ops::Range<usize>, msg: impl Into<String>) -> TumbleError {
-        TumbleError::new(ErrorKind::Figure, msg).at(
-            Some(self.file),
-            Some(Location::of_offset(self.src, span.start)),
-        )
+        TumbleError::new(ErrorKind::Figure, msg)
+            .at(Some(self.file), Some(Location::of_offset(self.src, span.start)))
     }
 
     fn positive(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
         let x = *v.get_ref();
         if !(x.is_finite() && x > 0.0) {
-            return Err(self.err(
-                v.span(),
-                format!(
-                    "{owner}: {what} must be positive and finite, got {}",
-                    show(x)
-                ),
-            ));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be positive and finite, got {}", show(x))));
         }
         Ok(x)
     }
@@ -180,13 +165,7 @@ impl Ctx<'_> {
     fn non_negative(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
         let x = *v.get_ref();
         if !(x.is_finite() && x >= 0.0) {
-            return Err(self.err(
-                v.span(),
-                format!(
-                    "{owner}: {what} must be zero or more and finite, got {}",
-                    show(x)
-                ),
-            ));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be zero or more and finite, got {}", show(x))));
         }
         Ok(x)
     }
@@ -194,14 +173,7 @@ impl Ctx<'_> {
     fn finite_pos(&self, v: &Spanned<Pos>, what: &str, owner: &str) -> Result<V2, TumbleError> {
         let p = v.get_ref().v2();
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err(self.err(
-                v.span(),
-                format!(
-                    "{owner}: {what} must be finite, got [{}, {}]",
-                    show(p[0]),
-                    show(p[1])
-                ),
-            ));
+            return Err(self.err(v.span(), format!("{owner}: {what} must be finite, got [{}, {}]", show(p[0]), show(p[1]))));
         }
         Ok(p)
     }
@@ -211,71 +183,44 @@ impl Ctx<'_> {
 pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
     let ctx = Ctx { file, src };
     TumbleError::check_source_size(ErrorKind::Figure, file, src)?;
-    let f: FigureFile = toml::from_str(src)
-        .map_err(|e| TumbleError::from_toml(ErrorKind::Figure, file, src, &e))?;
+    let f: FigureFile =
+        toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Figure, file, src, &e))?;
     if f.links.is_empty() {
-        return Err(
-            TumbleError::new(ErrorKind::Figure, "a figure needs at least one [[link]]")
-                .at(Some(file), None),
-        );
+        return Err(TumbleError::new(ErrorKind::Figure, "a figure needs at least one [[link]]")
+            .at(Some(file), None));
     }
     // sizes first, before anything is built from them
     if f.links.len() > MAX_LINKS {
-        return Err(ctx.err(
-            f.links[MAX_LINKS].span(),
-            format!(
-                "a figure has at most {MAX_LINKS} links, got {}",
-                f.links.len()
-            ),
-        ));
+        return Err(ctx.err(f.links[MAX_LINKS].span(), format!("a figure has at most {MAX_LINKS} links, got {}", f.links.len())));
     }
     if f.joints.len() > MAX_LINKS - 1 {
         return Err(ctx.err(
             f.joints[MAX_LINKS - 1].span(),
-            format!(
-                "a figure has at most {} joints, got {}",
-                MAX_LINKS - 1,
-                f.joints.len()
-            ),
+            format!("a figure has at most {} joints, got {}", MAX_LINKS - 1, f.joints.len()),
         ));
     }
     if f.points.len() > MAX_POINTS {
-        return Err(ctx.err(
-            f.points[MAX_POINTS].span(),
-            format!(
-                "a figure has at most {MAX_POINTS} points, got {}",
-                f.points.len()
-            ),
-        ));
+        return Err(ctx.err(f.points[MAX_POINTS].span(), format!("a figure has at most {MAX_POINTS} points, got {}", f.points.len())));
     }
 
     // Links, in file order first; reordered parents-first below.
     let mut names: HashMap<String, std::ops::Range<usize>> = HashMap::new();
     let mut check_unique = |name: &Spanned<String>, what: &str| -> Result<(), TumbleError> {
         let n = name.get_ref();
-        if n.is_empty()
-            || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
             || n.chars().next().is_some_and(|c| c.is_ascii_digit())
         {
             return Err(ctx.err(
                 name.span(),
-                format!(
-                    "{what} name '{n}' must be letters, digits and '_', not starting with a digit"
-                ),
+                format!("{what} name '{n}' must be letters, digits and '_', not starting with a digit"),
             ));
         }
         if is_reserved(n) {
-            return Err(ctx.err(
-                name.span(),
-                format!("{what} name '{n}' is reserved for a task variable"),
-            ));
+            return Err(ctx.err(name.span(), format!("{what} name '{n}' is reserved for a task variable")));
         }
         if let Some(prev) = names.insert(n.clone(), name.span()) {
             let l = Location::of_offset(src, prev.start).line;
-            return Err(ctx.err(
-                name.span(),
-                format!("duplicate name '{n}' (first used on line {l})"),
-            ));
+            return Err(ctx.err(name.span(), format!("duplicate name '{n}' (first used on line {l})")));
         }
         Ok(())
     };
@@ -310,15 +255,9 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         });
     }
     let link_of = |name: &Spanned<String>, what: &str| -> Result<usize, TumbleError> {
-        file_links
-            .iter()
-            .position(|l| &l.name == name.get_ref())
-            .ok_or_else(|| {
-                ctx.err(
-                    name.span(),
-                    format!("{what} '{}' is not a link of this figure", name.get_ref()),
-                )
-            })
+        file_links.iter().position(|l| &l.name == name.get_ref()).ok_or_else(|| {
+            ctx.err(name.span(), format!("{what} '{}' is not a link of this figure", name.get_ref()))
+        })
     };
 
     // Root.
@@ -341,14 +280,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
                     let at = rf.pin.as_ref().map_or([0.0, 0.0], |p| p.get_ref().0);
                     if !(at[0].is_finite() && at[1].is_finite()) {
                         let span = rf.pin.as_ref().map_or(r.span(), |p| p.span());
-                        return Err(ctx.err(
-                            span,
-                            format!(
-                                "root: pin must be finite, got [{}, {}]",
-                                show(at[0]),
-                                show(at[1])
-                            ),
-                        ));
+                        return Err(ctx.err(span, format!("root: pin must be finite, got [{}, {}]", show(at[0]), show(at[1]))));
                     }
                     Root::Pinned { at }
                 }
@@ -381,27 +313,18 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         let parent = link_of(&j.parent, "parent")?;
         let child = link_of(&j.child, "child")?;
         if parent == child {
-            return Err(ctx.err(
-                j.child.span(),
-                format!("{owner}: a link cannot be its own parent"),
-            ));
+            return Err(ctx.err(j.child.span(), format!("{owner}: a link cannot be its own parent")));
         }
         if child == root_link {
             return Err(ctx.err(
                 j.child.span(),
-                format!(
-                    "{owner}: the root link '{}' cannot be a child",
-                    file_links[child].name
-                ),
+                format!("{owner}: the root link '{}' cannot be a child", file_links[child].name),
             ));
         }
         if parent_of[child].is_some() {
             return Err(ctx.err(
                 j.child.span(),
-                format!(
-                    "{owner}: link '{}' already has a parent joint",
-                    file_links[child].name
-                ),
+                format!("{owner}: link '{}' already has a parent joint", file_links[child].name),
             ));
         }
         parent_of[child] = Some(js.len());
@@ -423,10 +346,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         };
         let max_speed = match &j.max_speed {
             Some(v) if torque_limit.is_none() => {
-                return Err(ctx.err(
-                    v.span(),
-                    format!("{owner}: max_speed needs a torque_limit (it scales the limit)"),
-                ))
+                return Err(ctx.err(v.span(), format!("{owner}: max_speed needs a torque_limit (it scales the limit)")))
             }
             Some(v) => Some(ctx.positive(v, "max_speed", &owner)?),
             None => None,
@@ -444,28 +364,13 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             }
             None => None,
         };
-        js.push(J {
-            name: j.name.get_ref().clone(),
-            parent,
-            child,
-            at,
-            servo: Servo {
-                kp,
-                kd,
-                torque_limit,
-                max_speed,
-            },
-            limits,
-        });
+        js.push(J { name: j.name.get_ref().clone(), parent, child, at, servo: Servo { kp, kd, torque_limit, max_speed }, limits });
     }
     for (i, p) in parent_of.iter().enumerate() {
         if i != root_link && p.is_none() {
             return Err(ctx.err(
                 f.links[i].span(),
-                format!(
-                    "link '{}' is not attached: no joint has it as child",
-                    file_links[i].name
-                ),
+                format!("link '{}' is not attached: no joint has it as child", file_links[i].name),
             ));
         }
     }
@@ -486,10 +391,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         let lost = (0..file_links.len()).find(|i| !order.contains(i)).unwrap();
         return Err(ctx.err(
             f.links[lost].span(),
-            format!(
-                "link '{}' is not connected to the root (the joints form a cycle)",
-                file_links[lost].name
-            ),
+            format!("link '{}' is not connected to the root (the joints form a cycle)", file_links[lost].name),
         ));
     }
     let mut new_index = vec![0; file_links.len()];
@@ -524,12 +426,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         let owner = format!("point '{}'", p.name.get_ref());
         let link = new_index[link_of(&p.link, "link")?];
         let at_local = ctx.finite_pos(&p.at, "at", &owner)?;
-        points.push(Point {
-            name: p.name.get_ref().clone(),
-            link,
-            at_local,
-            contact: p.contact,
-        });
+        points.push(Point { name: p.name.get_ref().clone(), link, at_local, contact: p.contact });
     }
 
     let limit_spring = match &f.limit_spring {
@@ -539,10 +436,7 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             let damping = ctx.non_negative(&l.damping, "damping", "limit_spring")?;
             LimitSpring { stiffness, damping }
         }
-        None => LimitSpring {
-            stiffness: 2000.0,
-            damping: 50.0,
-        },
+        None => LimitSpring { stiffness: 2000.0, damping: 50.0 },
     };
     let poses = read_poses(&ctx, &f.poses, &joints)?;
     let body = match &f.body {
@@ -578,34 +472,20 @@ fn read_poses(
                 let hint = suggest(joint, joints.iter().map(|jt| jt.name.as_str()))
                     .map(|n| format!(" (did you mean '{n}'?)"))
                     .unwrap_or_default();
-                return Err(ctx.err(
-                    v.span(),
-                    format!("poses.{name}: '{joint}' is not a joint of this figure{hint}"),
-                ));
+                return Err(ctx.err(v.span(), format!("poses.{name}: '{joint}' is not a joint of this figure{hint}")));
             };
-            let x = v
-                .get_ref()
-                .value()
-                .map_err(|m| ctx.err(v.span(), format!("poses.{name}.{joint}: {m}")))?;
+            let x = v.get_ref().value().map_err(|m| ctx.err(v.span(), format!("poses.{name}.{joint}: {m}")))?;
             if let Some((lo, hi)) = joints[j].limits {
                 if !(lo..=hi).contains(&x) {
                     return Err(ctx.err(
                         v.span(),
-                        format!(
-                            "poses.{name}.{joint} = {} is outside the joint's limits [{}, {}]",
-                            show(x),
-                            show(lo),
-                            show(hi)
-                        ),
+                        format!("poses.{name}.{joint} = {} is outside the joint's limits [{}, {}]", show(x), show(lo), show(hi)),
                     ));
                 }
             }
             angles.push((j, x));
         }
-        out.push(Pose {
-            name: name.clone(),
-            angles,
-        });
+        out.push(Pose { name: name.clone(), angles });
     }
     Ok(out)
 }

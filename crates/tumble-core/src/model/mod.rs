@@ -36,11 +36,7 @@ impl<'de> serde::Deserialize<'de> for Pair {
             fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Pair, A::Error> {
                 use serde::de::Error;
                 let a: Option<f64> = seq.next_element()?;
-                let b: Option<f64> = if a.is_some() {
-                    seq.next_element()?
-                } else {
-                    None
-                };
+                let b: Option<f64> = if a.is_some() { seq.next_element()? } else { None };
                 let mut n = a.is_some() as usize + b.is_some() as usize;
                 while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
                     n += 1;
@@ -201,9 +197,7 @@ impl Figure {
 
     /// Indices (into `points`) of the contact points, in order.
     pub fn contact_points(&self) -> Vec<usize> {
-        (0..self.points.len())
-            .filter(|&i| self.points[i].contact)
-            .collect()
+        (0..self.points.len()).filter(|&i| self.points[i].contact).collect()
     }
 
     /// The coordinates whose sum is link `link`'s absolute angle: theta, then the joint angles

@@ -99,9 +99,9 @@ mod problem;
 mod registry;
 mod result;
 mod sampler;
+mod settings;
 #[cfg(test)]
 mod sampler_tests;
-mod settings;
 #[cfg(test)]
 mod stream_tests;
 #[cfg(test)]
@@ -117,8 +117,8 @@ pub use best_first_planner::{BestFirstPlanner, BestFirstSettings, Commit};
 pub use control::{Control, ProgressFn};
 pub use local::{Local, DEFAULT_SPREAD};
 pub use planner::{Choice, Planner, PlannerRecord};
-pub use poses::Poses;
 pub use primitives::Primitives;
+pub use poses::Poses;
 pub use problem::{ControlSpace, Expansion, Input, Problem};
 pub use registry::{ChosenSampler, PlannerFactory, Registry, SamplerFactory, SamplerSpec, Setup};
 pub use result::{

@@ -121,13 +121,7 @@ fn by_address(trace: &Trace) -> ByAddress {
     ByAddress { drawn, order }
 }
 
-pub(super) fn traced(
-    target_depth: u32,
-    depth_max: u32,
-    seed: u64,
-    commit: Commit,
-    bnb: bool,
-) -> Config {
+pub(super) fn traced(target_depth: u32, depth_max: u32, seed: u64, commit: Commit, bnb: bool) -> Config {
     Config {
         common: Settings {
             target_depth,

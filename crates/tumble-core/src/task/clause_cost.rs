@@ -79,17 +79,13 @@ impl ClauseCost {
 fn pass<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<(u64, f64), TumbleError> {
     let mut problem = TaskProblem::new(task, eval)?;
     let Expansion::Survived { state: mut s, .. } = problem.start() else {
-        return Err(TumbleError::input(
-            "the task's start is pruned or fails: no stage to run",
-        ));
+        return Err(TumbleError::input("the task's start is pruned or fails: no stage to run"));
     };
     let mut steps = 0u64;
     let t0 = Instant::now();
     for (i, input) in inputs.iter().enumerate() {
         match problem.expand(&s, input, i as u32 + 1) {
-            Expansion::Survived {
-                state, steps: n, ..
-            } => {
+            Expansion::Survived { state, steps: n, .. } => {
                 steps += n;
                 s = state;
             }
@@ -99,11 +95,7 @@ fn pass<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<(u64, f6
                     task.prune[clause].name
                 )))
             }
-            Expansion::Failed { steps: n } => {
-                return Err(TumbleError::input(format!(
-                    "stage {i} failed after {n} steps"
-                )))
-            }
+            Expansion::Failed { steps: n } => return Err(TumbleError::input(format!("stage {i} failed after {n} steps"))),
         }
     }
     Ok((steps, t0.elapsed().as_secs_f64()))
@@ -112,37 +104,22 @@ fn pass<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<(u64, f6
 /// A pass with the clauses, under a name of its own (an instruction counter can tell the two
 /// passes apart: benches/clause_instructions.sh).
 #[inline(never)]
-fn pass_with_clauses(
-    task: &Task,
-    eval: &mut ExprEvaluator,
-    inputs: &[Input],
-) -> Result<(u64, f64), TumbleError> {
+fn pass_with_clauses(task: &Task, eval: &mut ExprEvaluator, inputs: &[Input]) -> Result<(u64, f64), TumbleError> {
     pass(task, eval, inputs)
 }
 
 /// A pass without the clauses (see `pass_with_clauses`).
 #[inline(never)]
-fn pass_without_clauses(
-    task: &Task,
-    eval: &mut WithoutClauses,
-    inputs: &[Input],
-) -> Result<(u64, f64), TumbleError> {
+fn pass_without_clauses(task: &Task, eval: &mut WithoutClauses, inputs: &[Input]) -> Result<(u64, f64), TumbleError> {
     pass(task, eval, inputs)
 }
 
 /// Time `repeat` passes over a plan's stages with the task's clauses and as many without,
 /// alternating; the fastest pass of each gives its rate.
-pub fn clause_cost(
-    task: &Task,
-    inputs: &[Input],
-    repeat: usize,
-) -> Result<ClauseCost, TumbleError> {
+pub fn clause_cost(task: &Task, inputs: &[Input], repeat: usize) -> Result<ClauseCost, TumbleError> {
     let repeat = repeat.max(1);
     let mut with = ExprEvaluator::new(task);
-    let mut without = WithoutClauses {
-        inner: ExprEvaluator::new(task),
-        none: Needs::default(),
-    };
+    let mut without = WithoutClauses { inner: ExprEvaluator::new(task), none: Needs::default() };
     let (mut best_with, mut best_without, mut steps) = (f64::INFINITY, f64::INFINITY, 0);
     for _ in 0..repeat {
         let (n, a) = pass_with_clauses(task, &mut with, inputs)?;
@@ -152,17 +129,6 @@ pub fn clause_cost(
         best_with = best_with.min(a);
         best_without = best_without.min(b);
     }
-    let rate = |secs: f64| {
-        if secs > 0.0 {
-            steps as f64 / secs
-        } else {
-            f64::INFINITY
-        }
-    };
-    Ok(ClauseCost {
-        steps,
-        repeat,
-        with_clauses: rate(best_with),
-        without_clauses: rate(best_without),
-    })
+    let rate = |secs: f64| if secs > 0.0 { steps as f64 / secs } else { f64::INFINITY };
+    Ok(ClauseCost { steps, repeat, with_clauses: rate(best_with), without_clauses: rate(best_without) })
 }

@@ -59,12 +59,7 @@ pub struct Resolver {
 }
 
 impl Resolver {
-    fn source(
-        &self,
-        kind: &str,
-        name: &str,
-        given: &Option<(String, String)>,
-    ) -> Result<(String, String), String> {
+    fn source(&self, kind: &str, name: &str, given: &Option<(String, String)>) -> Result<(String, String), String> {
         if let Some(g) = given {
             return Ok(g.clone());
         }
@@ -81,21 +76,14 @@ impl Resolver {
             Some(d) => d.join(name),
             None => PathBuf::from(name),
         };
-        read_source(&path)
-            .map(|s| (path.display().to_string(), s))
-            .map_err(|e| {
-                let names = match kind {
-                    "figure" => builtin::FIGURES,
-                    _ => builtin::TERRAINS,
-                };
-                let hint = suggest(name, names.iter().map(|(n, _)| *n))
-                    .map(|n| format!(" (did you mean '{n}'?)"))
-                    .unwrap_or_default();
-                format!(
-                    "no built-in {kind} '{name}'{hint} and cannot read {}: {e}",
-                    path.display()
-                )
-            })
+        read_source(&path).map(|s| (path.display().to_string(), s)).map_err(|e| {
+            let names = match kind {
+                "figure" => builtin::FIGURES,
+                _ => builtin::TERRAINS,
+            };
+            let hint = suggest(name, names.iter().map(|(n, _)| *n)).map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default();
+            format!("no built-in {kind} '{name}'{hint} and cannot read {}: {e}", path.display())
+        })
     }
 }
 
@@ -109,20 +97,13 @@ fn read_source(path: &std::path::Path) -> Result<String, String> {
         return Err("not a regular file".into());
     }
     if meta.len() > MAX_SOURCE_BYTES as u64 {
-        return Err(format!(
-            "the file is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes (8 MiB)",
-            meta.len()
-        ));
+        return Err(format!("the file is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes (8 MiB)", meta.len()));
     }
     let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
     let mut s = String::new();
-    file.take(MAX_SOURCE_BYTES as u64 + 1)
-        .read_to_string(&mut s)
-        .map_err(|e| e.to_string())?;
+    file.take(MAX_SOURCE_BYTES as u64 + 1).read_to_string(&mut s).map_err(|e| e.to_string())?;
     if s.len() > MAX_SOURCE_BYTES {
-        return Err(format!(
-            "the file is larger than the limit of {MAX_SOURCE_BYTES} bytes (8 MiB)"
-        ));
+        return Err(format!("the file is larger than the limit of {MAX_SOURCE_BYTES} bytes (8 MiB)"));
     }
     Ok(s)
 }
@@ -207,15 +188,11 @@ impl Num {
         match self {
             Num::Value(v) if v.is_finite() => Ok(*v),
             Num::Value(v) => Err(format!("must be finite, got {}", show(*v))),
-            Num::Expr(s) if s.len() > 1000 => {
-                Err("a constant expression of at most 1000 characters".into())
-            }
+            Num::Expr(s) if s.len() > 1000 => Err("a constant expression of at most 1000 characters".into()),
             Num::Expr(s) => {
                 let c = Compiler::new(&Default::default());
                 let e = c.compile(s, Ty::Num).map_err(|e| e.message)?;
-                e.constant()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| "expected a constant number such as \"pi / 2\"".to_string())
+                e.constant().filter(|v| v.is_finite()).ok_or_else(|| "expected a constant number such as \"pi / 2\"".to_string())
             }
         }
     }
@@ -261,20 +238,13 @@ pub(super) struct Ctx<'a> {
 
 impl Ctx<'_> {
     pub(super) fn err(&self, span: std::ops::Range<usize>, msg: impl Into<String>) -> TumbleError {
-        TumbleError::new(ErrorKind::Task, msg).at(
-            Some(self.file),
-            Some(Location::of_offset(self.src, span.start)),
-        )
+        TumbleError::new(ErrorKind::Task, msg).at(Some(self.file), Some(Location::of_offset(self.src, span.start)))
     }
 
     /// Map an error inside the expression string at `span` to the file's line and column.
     fn expr_err(&self, span: std::ops::Range<usize>, what: &str, e: &ExprError) -> TumbleError {
         let raw = &self.src[span.start..span.end.min(self.src.len())];
-        let mut open = if raw.starts_with("\"\"\"") || raw.starts_with("'''") {
-            3
-        } else {
-            1
-        };
+        let mut open = if raw.starts_with("\"\"\"") || raw.starts_with("'''") { 3 } else { 1 };
         if open == 3 && raw[3..].starts_with('\n') {
             open += 1;
         }
@@ -283,18 +253,9 @@ impl Ctx<'_> {
             .at(Some(self.file), Some(Location::of_offset(self.src, at)))
     }
 
-    pub(super) fn num(
-        &self,
-        n: &Num,
-        span: std::ops::Range<usize>,
-        what: &str,
-    ) -> Result<f64, TumbleError> {
+    pub(super) fn num(&self, n: &Num, span: std::ops::Range<usize>, what: &str) -> Result<f64, TumbleError> {
         n.value().map_err(|m| {
-            let sep = if matches!(n, Num::Value(_)) {
-                " "
-            } else {
-                ": "
-            };
+            let sep = if matches!(n, Num::Value(_)) { " " } else { ": " };
             self.err(span, format!("{what}{sep}{m}"))
         })
     }
@@ -304,10 +265,7 @@ impl Ctx<'_> {
         if x.is_finite() && x > 0.0 {
             Ok(x)
         } else {
-            Err(self.err(
-                v.span(),
-                format!("{what} must be positive, got {}", show(x)),
-            ))
+            Err(self.err(v.span(), format!("{what} must be positive, got {}", show(x))))
         }
     }
 
@@ -315,35 +273,17 @@ impl Ctx<'_> {
     fn steps(&self, v: &Spanned<f64>, dt: f64, what: &str) -> Result<usize, TumbleError> {
         let s = self.positive(v, what)?;
         if s > MAX_STAGE_SECONDS {
-            return Err(self.err(
-                v.span(),
-                format!(
-                    "{what} {} s is longer than the limit of {MAX_STAGE_SECONDS} s",
-                    show(s)
-                ),
-            ));
+            return Err(self.err(v.span(), format!("{what} {} s is longer than the limit of {MAX_STAGE_SECONDS} s", show(s))));
         }
         let n = (s / dt).round();
         if n > MAX_STAGE_STEPS as f64 {
             return Err(self.err(
                 v.span(),
-                format!(
-                    "{what} {} s is {} steps of {} s; the limit is {MAX_STAGE_STEPS} steps",
-                    show(s),
-                    show(n),
-                    show(dt)
-                ),
+                format!("{what} {} s is {} steps of {} s; the limit is {MAX_STAGE_STEPS} steps", show(s), show(n), show(dt)),
             ));
         }
         if (n * dt - s).abs() > 1e-9 * s.max(1.0) || n < 1.0 {
-            return Err(self.err(
-                v.span(),
-                format!(
-                    "{what} {} s is not a whole number of {} s steps",
-                    show(s),
-                    show(dt)
-                ),
-            ));
+            return Err(self.err(v.span(), format!("{what} {} s is not a whole number of {} s steps", show(s), show(dt))));
         }
         Ok(n as usize)
     }
@@ -353,55 +293,28 @@ impl Ctx<'_> {
 pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, TumbleError> {
     let ctx = Ctx { file, src };
     TumbleError::check_source_size(ErrorKind::Task, file, src)?;
-    let f: TaskFile =
-        toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Task, file, src, &e))?;
+    let f: TaskFile = toml::from_str(src).map_err(|e| TumbleError::from_toml(ErrorKind::Task, file, src, &e))?;
     // sizes first, before anything is built from them
     if f.primitives.len() > MAX_PRIMITIVES {
         return Err(ctx.err(
             f.primitives[MAX_PRIMITIVES].span(),
-            format!(
-                "a task has at most {MAX_PRIMITIVES} primitives, got {}",
-                f.primitives.len()
-            ),
+            format!("a task has at most {MAX_PRIMITIVES} primitives, got {}", f.primitives.len()),
         ));
     }
-    if let Some(p) = f
-        .primitives
-        .iter()
-        .find(|p| p.get_ref().phases.len() > MAX_PHASES)
-    {
+    if let Some(p) = f.primitives.iter().find(|p| p.get_ref().phases.len() > MAX_PHASES) {
         let ph = &p.get_ref().phases;
         return Err(ctx.err(
             ph[MAX_PHASES].span(),
-            format!(
-                "primitive '{}' has {} phases; the limit is {MAX_PHASES}",
-                p.get_ref().name.get_ref(),
-                ph.len()
-            ),
+            format!("primitive '{}' has {} phases; the limit is {MAX_PHASES}", p.get_ref().name.get_ref(), ph.len()),
         ));
     }
     if f.lets.len() > MAX_LETS {
         let (name, v) = f.lets.get_index(MAX_LETS).expect("more than MAX_LETS");
-        return Err(ctx.err(
-            v.span(),
-            format!(
-                "let '{name}': a task has at most {MAX_LETS} lets, got {}",
-                f.lets.len()
-            ),
-        ));
+        return Err(ctx.err(v.span(), format!("let '{name}': a task has at most {MAX_LETS} lets, got {}", f.lets.len())));
     }
     if f.prune.len() > MAX_CLAUSES {
-        let (name, v) = f
-            .prune
-            .get_index(MAX_CLAUSES)
-            .expect("more than MAX_CLAUSES");
-        return Err(ctx.err(
-            v.span(),
-            format!(
-                "prune.{name}: a task has at most {MAX_CLAUSES} prune clauses, got {}",
-                f.prune.len()
-            ),
-        ));
+        let (name, v) = f.prune.get_index(MAX_CLAUSES).expect("more than MAX_CLAUSES");
+        return Err(ctx.err(v.span(), format!("prune.{name}: a task has at most {MAX_CLAUSES} prune clauses, got {}", f.prune.len())));
     }
 
     let (flabel, fsrc) = resolver
@@ -411,15 +324,9 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     let terrain = match &f.terrain {
         None if resolver.terrain.is_none() => Terrain::flat(0.0),
         _ => {
-            let name = f
-                .terrain
-                .as_ref()
-                .map(|t| t.get_ref().as_str())
-                .unwrap_or("flat");
+            let name = f.terrain.as_ref().map(|t| t.get_ref().as_str()).unwrap_or("flat");
             let span = f.terrain.as_ref().map(|t| t.span()).unwrap_or(0..0);
-            let (tlabel, tsrc) = resolver
-                .source("terrain", name, &resolver.terrain)
-                .map_err(|m| ctx.err(span, m))?;
+            let (tlabel, tsrc) = resolver.source("terrain", name, &resolver.terrain).map_err(|m| ctx.err(span, m))?;
             Terrain::parse(&tsrc, &tlabel)?
         }
     };
@@ -429,20 +336,12 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     if let Some(dt) = &f.sim.dt {
         let v = ctx.positive(dt, "sim.dt")?;
         if !(MIN_DT..=MAX_DT).contains(&v) {
-            return Err(ctx.err(
-                dt.span(),
-                format!(
-                    "sim.dt must be from {} s to {MAX_DT} s, got {}",
-                    show(MIN_DT),
-                    show(v)
-                ),
-            ));
+            return Err(ctx.err(dt.span(), format!("sim.dt must be from {} s to {MAX_DT} s, got {}", show(MIN_DT), show(v))));
         }
         params.dt = v;
     }
     if let Some(i) = &f.sim.integrator {
-        params.integrator = Integrator::parse(i.get_ref())
-            .map_err(|e| ctx.err(i.span(), format!("sim.integrator: {}", e.message)))?;
+        params.integrator = Integrator::parse(i.get_ref()).map_err(|e| ctx.err(i.span(), format!("sim.integrator: {}", e.message)))?;
     }
     let dt = params.dt;
     let (mut kp, mut kd) = (None, None);
@@ -462,18 +361,10 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         if v.get_ref().len() != nq {
             return Err(ctx.err(
                 v.span(),
-                format!(
-                    "{what} must have {nq} entries ({}), got {}",
-                    names.join(", "),
-                    v.get_ref().len()
-                ),
+                format!("{what} must have {nq} entries ({}), got {}", names.join(", "), v.get_ref().len()),
             ));
         }
-        v.get_ref()
-            .iter()
-            .enumerate()
-            .map(|(i, n)| ctx.num(n, v.span(), &format!("{what}[{i}] ({})", names[i])))
-            .collect()
+        v.get_ref().iter().enumerate().map(|(i, n)| ctx.num(n, v.span(), &format!("{what}[{i}] ({})", names[i]))).collect()
     };
     let start = f.start.get_ref();
     let q0 = read_vec(&start.q, "start.q")?;
@@ -486,21 +377,13 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     // search settings
     let depth_max = match &f.search.depth_max {
         Some(v) if *v.get_ref() > MAX_DEPTH_MAX => {
-            return Err(ctx.err(
-                v.span(),
-                format!(
-                    "search.depth_max must be at most {MAX_DEPTH_MAX}, got {}",
-                    v.get_ref()
-                ),
-            ))
+            return Err(ctx.err(v.span(), format!("search.depth_max must be at most {MAX_DEPTH_MAX}, got {}", v.get_ref())))
         }
         Some(v) => *v.get_ref(),
         None => 20,
     };
     let trials = match &f.search.trials {
-        Some(v) if *v.get_ref() == 0 => {
-            return Err(ctx.err(v.span(), "search.trials must be at least 1"))
-        }
+        Some(v) if *v.get_ref() == 0 => return Err(ctx.err(v.span(), "search.trials must be at least 1")),
         Some(v) => Some(*v.get_ref()),
         None => None,
     };
@@ -514,37 +397,18 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     let joint_of = |name: &str, span: std::ops::Range<usize>| -> Result<usize, TumbleError> {
         figure.joint_index(name).ok_or_else(|| {
             let known: Vec<&str> = figure.joints.iter().map(|j| j.name.as_str()).collect();
-            ctx.err(
-                span,
-                format!(
-                    "'{name}' is not a joint of figure '{}' (joints: {})",
-                    figure.name,
-                    known.join(", ")
-                ),
-            )
+            ctx.err(span, format!("'{name}' is not a joint of figure '{}' (joints: {})", figure.name, known.join(", ")))
         })
     };
     let mut input_space = Choice::new(crate::search::Primitives::NAME);
     let mut poses = Vec::new();
     let (control, space, stage) = match (&f.inputs, f.primitives.is_empty()) {
         (Some(_), false) => {
-            return Err(ctx.err(
-                f.primitives[0].span(),
-                "a task has either [inputs] (continuous) or [[primitive]] (discrete), not both",
-            ))
+            return Err(ctx.err(f.primitives[0].span(), "a task has either [inputs] (continuous) or [[primitive]] (discrete), not both"))
         }
-        (None, true) => {
-            return Err(ctx.err(
-                0..0,
-                "a task needs [inputs] (continuous) or [[primitive]] (discrete)",
-            ))
-        }
+        (None, true) => return Err(ctx.err(0..0, "a task needs [inputs] (continuous) or [[primitive]] (discrete)")),
         (Some(inputs), true) => {
-            let stage_v = f
-                .search
-                .stage
-                .clone()
-                .unwrap_or_else(|| Spanned::new(0..0, 0.2));
+            let stage_v = f.search.stage.clone().unwrap_or_else(|| Spanned::new(0..0, 0.2));
             let steps = ctx.steps(&stage_v, dt, "search.stage")?;
             let (mut joints, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
             for (name, value) in inputs.get_ref() {
@@ -562,10 +426,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                     )
                 })?;
                 let InputValue::Range(range) = value.get_ref() else {
-                    return Err(ctx.err(
-                        value.span(),
-                        format!("inputs.{name} must be a range [low, high]"),
-                    ));
+                    return Err(ctx.err(value.span(), format!("inputs.{name} must be a range [low, high]")));
                 };
                 let [a, b] = range.0;
                 if !(a.is_finite() && b.is_finite() && a <= b) {
@@ -579,69 +440,30 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                 hi.push(b);
             }
             if joints.is_empty() {
-                return Err(ctx.err(
-                    inputs.span(),
-                    "[inputs] must give a range for at least one joint",
-                ));
+                return Err(ctx.err(inputs.span(), "[inputs] must give a range for at least one joint"));
             }
-            let names: Vec<&str> = joints
-                .iter()
-                .map(|&j| figure.joints[j].name.as_str())
-                .collect();
-            let start = joints
-                .iter()
-                .zip(lo.iter().zip(&hi))
-                .map(|(&j, (&a, &b))| hold[j].clamp(a, b))
-                .collect();
-            let input_joints = InputJoints {
-                names,
-                lo: &lo,
-                hi: &hi,
-                start,
-            };
+            let names: Vec<&str> = joints.iter().map(|&j| figure.joints[j].name.as_str()).collect();
+            let start = joints.iter().zip(lo.iter().zip(&hi)).map(|(&j, (&a, &b))| hold[j].clamp(a, b)).collect();
+            let input_joints = InputJoints { names, lo: &lo, hi: &hi, start };
             (input_space, poses) = space::read(&ctx, inputs, &input_joints, &figure, &f.poses)?;
-            let space = ControlSpace::Continuous {
-                lo: lo.clone(),
-                hi: hi.clone(),
-            };
-            (
-                Control::Continuous {
-                    joints,
-                    lo,
-                    hi,
-                    steps,
-                },
-                space,
-                steps as f64 * dt,
-            )
+            let space = ControlSpace::Continuous { lo: lo.clone(), hi: hi.clone() };
+            (Control::Continuous { joints, lo, hi, steps }, space, steps as f64 * dt)
         }
         (None, false) => {
             if let Some((name, p)) = f.poses.first() {
                 return Err(ctx.err(p.span(), format!("poses.{name}: poses are for continuous [inputs]; this task has [[primitive]]s")));
             }
             if let Some(s) = &f.search.stage {
-                return Err(ctx.err(
-                    s.span(),
-                    "search.stage is for continuous inputs; a primitive's phases set its duration",
-                ));
+                return Err(ctx.err(s.span(), "search.stage is for continuous inputs; a primitive's phases set its duration"));
             }
             let mut prims = Vec::new();
             for sp in &f.primitives {
                 let p = sp.get_ref();
-                if prims
-                    .iter()
-                    .any(|q: &Primitive| &q.name == p.name.get_ref())
-                {
-                    return Err(ctx.err(
-                        p.name.span(),
-                        format!("duplicate primitive name '{}'", p.name.get_ref()),
-                    ));
+                if prims.iter().any(|q: &Primitive| &q.name == p.name.get_ref()) {
+                    return Err(ctx.err(p.name.span(), format!("duplicate primitive name '{}'", p.name.get_ref())));
                 }
                 if p.phases.is_empty() {
-                    return Err(ctx.err(
-                        sp.span(),
-                        format!("primitive '{}' has no phases", p.name.get_ref()),
-                    ));
+                    return Err(ctx.err(sp.span(), format!("primitive '{}' has no phases", p.name.get_ref())));
                 }
                 let mut phases = Vec::new();
                 for ph in &p.phases {
@@ -650,14 +472,9 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                     let mut targets = hold.clone();
                     for (name, v) in &ph_ref.targets {
                         let j = joint_of(name, v.span())?;
-                        targets[j] =
-                            ctx.num(v.get_ref(), v.span(), &format!("target of '{name}'"))?;
+                        targets[j] = ctx.num(v.get_ref(), v.span(), &format!("target of '{name}'"))?;
                     }
-                    phases.push(Phase {
-                        targets,
-                        duration: steps as f64 * dt,
-                        steps,
-                    });
+                    phases.push(Phase { targets, duration: steps as f64 * dt, steps });
                 }
                 let total: usize = phases.iter().map(|ph| ph.steps).sum();
                 if total as f64 * dt > MAX_STAGE_SECONDS || total > MAX_STAGE_STEPS {
@@ -670,15 +487,9 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                         ),
                     ));
                 }
-                prims.push(Primitive {
-                    name: p.name.get_ref().clone(),
-                    phases,
-                });
+                prims.push(Primitive { name: p.name.get_ref().clone(), phases });
             }
-            let stage = prims
-                .iter()
-                .map(|p| p.phases.iter().map(|ph| ph.duration).sum::<f64>())
-                .fold(0.0, f64::max);
+            let stage = prims.iter().map(|p| p.phases.iter().map(|ph| ph.duration).sum::<f64>()).fold(0.0, f64::max);
             let space = ControlSpace::Discrete { count: prims.len() };
             (Control::Discrete { primitives: prims }, space, stage)
         }
@@ -688,13 +499,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         Some(d) => {
             let v = ctx.positive(d, "duration")?;
             if v > MAX_DURATION {
-                return Err(ctx.err(
-                    d.span(),
-                    format!(
-                        "duration {} s is longer than the limit of {MAX_DURATION} s",
-                        show(v)
-                    ),
-                ));
+                return Err(ctx.err(d.span(), format!("duration {} s is longer than the limit of {MAX_DURATION} s", show(v))));
             }
             v
         }
@@ -704,12 +509,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         let span = f.duration.as_ref().map_or(0..0, |d| d.span());
         return Err(ctx.err(
             span,
-            format!(
-                "duration {} s is {} stages of {} s; the limit is {MAX_STAGES} stages",
-                show(duration),
-                show((duration / stage).ceil()),
-                show(stage)
-            ),
+            format!("duration {} s is {} stages of {} s; the limit is {MAX_STAGES} stages", show(duration), show((duration / stage).ceil()), show(stage)),
         ));
     }
 
@@ -727,25 +527,14 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         })?;
         lets.push((name.clone(), src_e.get_ref().clone()));
     }
-    let score = compiler
-        .compile(f.score.get_ref(), Ty::Num)
-        .map_err(|e| ctx.expr_err(f.score.span(), "score", &e))?;
+    let score = compiler.compile(f.score.get_ref(), Ty::Num).map_err(|e| ctx.expr_err(f.score.span(), "score", &e))?;
     let mut prune = Vec::new();
     for (name, src_e) in &f.prune {
-        let expr = compiler
-            .compile(src_e.get_ref(), Ty::Bool)
-            .map_err(|e| ctx.expr_err(src_e.span(), &format!("prune.{name}"), &e))?;
-        prune.push(Clause {
-            name: name.clone(),
-            expr,
-        });
+        let expr = compiler.compile(src_e.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(src_e.span(), &format!("prune.{name}"), &e))?;
+        prune.push(Clause { name: name.clone(), expr });
     }
     let goal = match &f.goal {
-        Some(g) => Some(
-            compiler
-                .compile(g.get_ref(), Ty::Bool)
-                .map_err(|e| ctx.expr_err(g.span(), "goal", &e))?,
-        ),
+        Some(g) => Some(compiler.compile(g.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(g.span(), "goal", &e))?),
         None => None,
     };
     // the planner by its registry name (the built-in ones; a plan may name another)
@@ -758,14 +547,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                 let hint = crate::error::suggest(p.get_ref(), known.iter().copied())
                     .map(|k| format!("; did you mean '{k}'?"))
                     .unwrap_or_default();
-                return Err(ctx.err(
-                    p.span(),
-                    format!(
-                        "search.planner: no planner named '{}' (known: {}){hint}",
-                        p.get_ref(),
-                        known.join(", ")
-                    ),
-                ));
+                return Err(ctx.err(p.span(), format!("search.planner: no planner named '{}' (known: {}){hint}", p.get_ref(), known.join(", "))));
             }
             p.get_ref().clone()
         }
@@ -797,17 +579,12 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         },
     };
     let bound = match &f.search.bound {
-        Some(b) => Some(
-            compiler
-                .compile(b.get_ref(), Ty::Num)
-                .map_err(|e| ctx.expr_err(b.span(), "search.bound", &e))?,
-        ),
+        Some(b) => Some(compiler.compile(b.get_ref(), Ty::Num).map_err(|e| ctx.expr_err(b.span(), "search.bound", &e))?),
         None => None,
     };
     // `remaining` only means something in the bound.
     if let Some(rem) = vars.remaining() {
-        let mut uses: Vec<(&str, std::ops::Range<usize>, &super::expr::Expr)> =
-            vec![("score", f.score.span(), &score)];
+        let mut uses: Vec<(&str, std::ops::Range<usize>, &super::expr::Expr)> = vec![("score", f.score.span(), &score)];
         for (c, (name, src_e)) in prune.iter().zip(&f.prune) {
             uses.push((name.as_str(), src_e.span(), &c.expr));
         }
@@ -816,11 +593,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         }
         for (what, span, e) in uses {
             if e.used_vars().contains(&rem) {
-                let what = if what == "score" || what == "goal" {
-                    what.to_string()
-                } else {
-                    format!("prune.{what}")
-                };
+                let what = if what == "score" || what == "goal" { what.to_string() } else { format!("prune.{what}") };
                 return Err(ctx.err(span, format!("{what}: 'remaining' is the look-ahead of [search] bound and is 0 elsewhere; use it only in the bound")));
             }
         }
@@ -858,12 +631,8 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
     };
     // the space's settings, resolved and built as a plan will
     let registry = crate::search::Registry::<crate::dynamics::State>::new();
-    let space_at = f.inputs.as_ref().map_or(0..0, |i| {
-        i.get_ref().get("space").map_or(i.span(), |v| v.span())
-    });
-    let choice = task
-        .sampler_choice(None, None)
-        .map_err(|m| ctx.err(space_at.clone(), format!("inputs: {m}")))?;
+    let space_at = f.inputs.as_ref().map_or(0..0, |i| i.get_ref().get("space").map_or(i.span(), |v| v.span()));
+    let choice = task.sampler_choice(None, None).map_err(|m| ctx.err(space_at.clone(), format!("inputs: {m}")))?;
     registry
         .sampler(Some(&choice))
         .and_then(|s| s.build(&task.space))

@@ -20,9 +20,7 @@ use crate::search::Input;
 pub fn parse_inputs(task: &Task, json: &str, file: &str) -> Result<Vec<Input>, TumbleError> {
     TumbleError::check_source_size(ErrorKind::Motion, file, json)?;
     let mut de = serde_json::Deserializer::from_str(json);
-    let inputs = InputsSeed { task }
-        .deserialize(&mut de)
-        .and_then(|v| de.end().map(|_| v));
+    let inputs = InputsSeed { task }.deserialize(&mut de).and_then(|v| de.end().map(|_| v));
     inputs.map_err(|e| TumbleError::from_json(ErrorKind::Motion, file, &e))
 }
 
@@ -46,14 +44,9 @@ impl<'de> Visitor<'de> for InputsSeed<'_> {
 
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<Input>, A::Error> {
         let mut out = Vec::new();
-        while let Some(input) = seq.next_element_seed(InputSeed {
-            task: self.task,
-            index: out.len(),
-        })? {
+        while let Some(input) = seq.next_element_seed(InputSeed { task: self.task, index: out.len() })? {
             if out.len() == MAX_STAGES {
-                return Err(A::Error::custom(format!(
-                    "more than {MAX_STAGES} inputs (the limit of stages in a motion)"
-                )));
+                return Err(A::Error::custom(format!("more than {MAX_STAGES} inputs (the limit of stages in a motion)")));
             }
             out.push(input);
         }
@@ -93,21 +86,12 @@ impl<'de> Visitor<'de> for InputSeed<'_> {
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Input, A::Error> {
         let i = self.index;
         let Some(key) = map.next_key::<String>()? else {
-            return Err(A::Error::custom(format!(
-                "input {i}: an empty object; expected {}",
-                self.wanted()
-            )));
+            return Err(A::Error::custom(format!("input {i}: an empty object; expected {}", self.wanted())));
         };
         let input = match (key.as_str(), &self.task.control) {
             ("targets", Control::Continuous { joints, .. }) => {
-                let names: Vec<&str> = joints
-                    .iter()
-                    .map(|&j| self.task.figure.joints[j].name.as_str())
-                    .collect();
-                Input::Targets(map.next_value_seed(TargetsSeed {
-                    index: i,
-                    names: &names,
-                })?)
+                let names: Vec<&str> = joints.iter().map(|&j| self.task.figure.joints[j].name.as_str()).collect();
+                Input::Targets(map.next_value_seed(TargetsSeed { index: i, names: &names })?)
             }
             ("primitive", Control::Discrete { primitives }) => {
                 let k: u64 = map.next_value()?;
@@ -120,28 +104,20 @@ impl<'de> Visitor<'de> for InputSeed<'_> {
                 Input::Primitive(k as usize)
             }
             ("targets", Control::Discrete { .. }) => {
-                return Err(A::Error::custom(format!(
-                    "input {i}: this task takes primitive inputs {{\"primitive\": k}}, not targets"
-                )))
+                return Err(A::Error::custom(format!("input {i}: this task takes primitive inputs {{\"primitive\": k}}, not targets")))
             }
-            ("primitive", Control::Continuous { .. }) => return Err(A::Error::custom(format!(
-                "input {i}: this task takes target inputs {{\"targets\": [...]}}, not primitives"
-            ))),
+            ("primitive", Control::Continuous { .. }) => {
+                return Err(A::Error::custom(format!("input {i}: this task takes target inputs {{\"targets\": [...]}}, not primitives")))
+            }
             (other, _) => {
                 let hint = suggest(other, ["targets", "primitive"].into_iter())
                     .map(|s| format!(" (did you mean `{s}`?)"))
                     .unwrap_or_default();
-                return Err(A::Error::custom(format!(
-                    "input {i}: unknown field `{other}`{hint}; expected {}",
-                    self.wanted()
-                )));
+                return Err(A::Error::custom(format!("input {i}: unknown field `{other}`{hint}; expected {}", self.wanted())));
             }
         };
         if map.next_key::<IgnoredAny>()?.is_some() {
-            return Err(A::Error::custom(format!(
-                "input {i}: an input has one field, {}",
-                self.wanted()
-            )));
+            return Err(A::Error::custom(format!("input {i}: an input has one field, {}", self.wanted())));
         }
         Ok(input)
     }
@@ -164,12 +140,7 @@ impl<'de> Visitor<'de> for TargetsSeed<'_> {
     type Value = Vec<f64>;
 
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        write!(
-            f,
-            "an array of {} target angles ({})",
-            self.names.len(),
-            self.names.join(", ")
-        )
+        write!(f, "an array of {} target angles ({})", self.names.len(), self.names.join(", "))
     }
 
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f64>, A::Error> {
@@ -178,9 +149,7 @@ impl<'de> Visitor<'de> for TargetsSeed<'_> {
         let mut count = 0usize;
         while let Some(v) = seq.next_element::<f64>()? {
             if !v.is_finite() {
-                return Err(A::Error::custom(format!(
-                    "input {i}: target {count} must be finite, got {v}"
-                )));
+                return Err(A::Error::custom(format!("input {i}: target {count} must be finite, got {v}")));
             }
             if out.len() < n {
                 out.push(v);

@@ -15,9 +15,9 @@ mod space_tests;
 mod tests;
 mod vars;
 
-pub use clause_cost::{clause_cost, ClauseCost};
 pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
+pub use clause_cost::{clause_cost, ClauseCost};
 pub use inputs::parse_inputs;
 pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
 pub use vars::{Context, Needs, StageServos, StageStart, Vars};
@@ -50,12 +50,7 @@ pub enum Control {
     /// Targets for `joints` (indices into the figure's joints), drawn in `[lo, hi]` by the
     /// task's input space and held for one stage of `steps` steps; the other joints hold their
     /// start angles.
-    Continuous {
-        joints: Vec<usize>,
-        lo: Vec<f64>,
-        hi: Vec<f64>,
-        steps: usize,
-    },
+    Continuous { joints: Vec<usize>, lo: Vec<f64>, hi: Vec<f64>, steps: usize },
     /// Named primitives.
     Discrete { primitives: Vec<Primitive> },
 }
@@ -154,10 +149,7 @@ impl Task {
     /// Names of the joints the inputs drive (continuous control), else every joint.
     pub fn input_joints(&self) -> Vec<String> {
         match &self.control {
-            Control::Continuous { joints, .. } => joints
-                .iter()
-                .map(|&j| self.figure.joints[j].name.clone())
-                .collect(),
+            Control::Continuous { joints, .. } => joints.iter().map(|&j| self.figure.joints[j].name.clone()).collect(),
             Control::Discrete { .. } => self.figure.joints.iter().map(|j| j.name.clone()).collect(),
         }
     }

@@ -4,14 +4,9 @@
 use super::vars::Needs;
 use super::{Control, Task};
 use crate::dynamics::State;
-use crate::engine::{
-    run_stage, Engine, Moment, NativeEngine, Quiet, Scratch, StageEnd, StageObserver,
-};
+use crate::engine::{run_stage, Engine, Moment, NativeEngine, Quiet, Scratch, StageEnd, StageObserver};
 use crate::error::TumbleError;
-use crate::search::{
-    BestFirstPlanner, BestFirstSettings, Budget, Choice, Control as RunControl, ControlSpace,
-    Expansion, Input, PlanResult, Problem, Registry, Settings,
-};
+use crate::search::{BestFirstPlanner, BestFirstSettings, Budget, Choice, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Problem, Registry, Settings};
 
 /// Scores states, checks prune clauses, and says when a goal is reached and how high a
 /// branch's score can go, reading variables from a value slice (indexed by the task's variable
@@ -95,35 +90,16 @@ pub struct ExprEvaluator {
 
 impl ExprEvaluator {
     pub fn new(task: &Task) -> Self {
-        let needs_of = |e: &Option<super::expr::Expr>| {
-            task.vars
-                .needs(e.iter().flat_map(|e| e.used_vars().iter().copied()))
-        };
+        let needs_of = |e: &Option<super::expr::Expr>| task.vars.needs(e.iter().flat_map(|e| e.used_vars().iter().copied()));
         ExprEvaluator {
             score_needs: task.vars.needs(task.score.used_vars().iter().copied()),
-            prune_needs: task.vars.needs(
-                task.prune
-                    .iter()
-                    .flat_map(|c| c.expr.used_vars().iter().copied()),
-            ),
+            prune_needs: task.vars.needs(task.prune.iter().flat_map(|c| c.expr.used_vars().iter().copied())),
             goal_needs: needs_of(&task.goal),
             bound_needs: needs_of(&task.bound),
             score: task.score.clone(),
             prune: task.prune.iter().map(|c| c.expr.clone()).collect(),
-            single_prune: task
-                .prune
-                .iter()
-                .filter(|c| c.expr.code_len() == 1)
-                .map(|c| c.expr.clone())
-                .collect(),
-            any_prune: super::expr::Expr::any(
-                &task
-                    .prune
-                    .iter()
-                    .filter(|c| c.expr.code_len() > 1)
-                    .map(|c| &c.expr)
-                    .collect::<Vec<_>>(),
-            ),
+            single_prune: task.prune.iter().filter(|c| c.expr.code_len() == 1).map(|c| c.expr.clone()).collect(),
+            any_prune: super::expr::Expr::any(&task.prune.iter().filter(|c| c.expr.code_len() > 1).map(|c| &c.expr).collect::<Vec<_>>()),
             goal: task.goal.clone(),
             bound: task.bound.clone(),
         }
@@ -149,9 +125,7 @@ impl Evaluator for ExprEvaluator {
     }
     #[inline]
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
-        if !self.single_prune.iter().any(|e| e.eval_bool(vals))
-            && !self.any_prune.as_ref().is_some_and(|e| e.eval_bool(vals))
-        {
+        if !self.single_prune.iter().any(|e| e.eval_bool(vals)) && !self.any_prune.as_ref().is_some_and(|e| e.eval_bool(vals)) {
             return None;
         }
         self.prune.iter().position(|e| e.eval_bool(vals))
@@ -175,11 +149,7 @@ fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usi
     match (&task.control, input) {
         (Control::Continuous { joints, steps, .. }, Input::Targets(v)) => {
             if v.len() != joints.len() {
-                return Err(format!(
-                    "an input needs {} targets, got {}",
-                    joints.len(),
-                    v.len()
-                ));
+                return Err(format!("an input needs {} targets, got {}", joints.len(), v.len()));
             }
             let mut targets = hold.to_vec();
             for (k, &j) in joints.iter().enumerate() {
@@ -188,23 +158,11 @@ fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usi
             Ok(vec![(targets, *steps)])
         }
         (Control::Discrete { primitives }, Input::Primitive(k)) => {
-            let p = primitives.get(*k).ok_or_else(|| {
-                format!(
-                    "primitive {k} does not exist ({} primitives)",
-                    primitives.len()
-                )
-            })?;
-            Ok(p.phases
-                .iter()
-                .map(|ph| (ph.targets.clone(), ph.steps))
-                .collect())
+            let p = primitives.get(*k).ok_or_else(|| format!("primitive {k} does not exist ({} primitives)", primitives.len()))?;
+            Ok(p.phases.iter().map(|ph| (ph.targets.clone(), ph.steps)).collect())
         }
-        (Control::Continuous { .. }, Input::Primitive(_)) => {
-            Err("this task takes target inputs, not primitives".into())
-        }
-        (Control::Discrete { .. }, Input::Targets(_)) => {
-            Err("this task takes primitive inputs, not targets".into())
-        }
+        (Control::Continuous { .. }, Input::Primitive(_)) => Err("this task takes target inputs, not primitives".into()),
+        (Control::Discrete { .. }, Input::Targets(_)) => Err("this task takes primitive inputs, not targets".into()),
     }
 }
 
@@ -230,22 +188,9 @@ impl<'t, E: Evaluator> TaskProblem<'t, E> {
 impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     /// The problem of a task on `engine`.
     pub fn with_engine(task: &'t Task, eval: E, mut engine: G) -> Self {
-        let needs = eval
-            .score_needs()
-            .union(eval.prune_needs())
-            .union(eval.goal_needs())
-            .union(eval.bound_needs());
+        let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
         engine.track(&needs, false);
-        TaskProblem {
-            engine,
-            scratch: Scratch {
-                vals: vec![0.0; task.vars.len()],
-            },
-            hold: task.hold_targets(),
-            task,
-            eval,
-            needs,
-        }
+        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs }
     }
 
     /// The engine that runs the stages.
@@ -256,8 +201,7 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     /// The first prune clause that holds at `s`, outside a stage (the start).
     fn check_start(&mut self, s: &G::State) -> Option<usize> {
         let vals = &mut self.scratch.vals;
-        self.engine
-            .observe(s, self.eval.prune_needs(), Moment::at(0), &self.hold, vals);
+        self.engine.observe(s, self.eval.prune_needs(), Moment::at(0), &self.hold, vals);
         self.eval.prune(vals)
     }
 }
@@ -281,39 +225,17 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
             return Expansion::Pruned { clause, steps: 0 };
         }
         let vals = &mut self.scratch.vals;
-        self.engine
-            .observe(&s, self.eval.score_needs(), Moment::at(0), &self.hold, vals);
+        self.engine.observe(&s, self.eval.score_needs(), Moment::at(0), &self.hold, vals);
         let score = self.eval.score(vals);
-        Expansion::Survived {
-            state: s,
-            score,
-            steps: 0,
-        }
+        Expansion::Survived { state: s, score, steps: 0 }
     }
 
     fn expand(&mut self, parent: &G::State, input: &Input, depth: u32) -> Expansion<G::State> {
         let Ok(stages) = phases(self.task, &self.hold, input) else {
             return Expansion::Failed { steps: 0 };
         };
-        match run_stage(
-            &mut self.engine,
-            &mut self.eval,
-            parent,
-            &stages,
-            depth,
-            true,
-            &mut self.scratch,
-            &mut Quiet,
-        ) {
-            StageEnd::Survived {
-                state,
-                score,
-                steps,
-            } => Expansion::Survived {
-                state,
-                score,
-                steps,
-            },
+        match run_stage(&mut self.engine, &mut self.eval, parent, &stages, depth, true, &mut self.scratch, &mut Quiet) {
+            StageEnd::Survived { state, score, steps } => Expansion::Survived { state, score, steps },
             StageEnd::Pruned { clause, steps } => Expansion::Pruned { clause, steps },
             StageEnd::Failed { steps, .. } => Expansion::Failed { steps },
         }
@@ -329,13 +251,7 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
             return false;
         }
         let vals = &mut self.scratch.vals;
-        self.engine.observe(
-            state,
-            self.eval.goal_needs(),
-            Moment::at(depth),
-            &self.hold,
-            vals,
-        );
+        self.engine.observe(state, self.eval.goal_needs(), Moment::at(depth), &self.hold, vals);
         self.eval.goal(vals)
     }
 
@@ -344,13 +260,9 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         if !self.eval.has_bound() {
             return None;
         }
-        let moment = Moment {
-            remaining: remaining as f64,
-            ..Moment::at(depth)
-        };
+        let moment = Moment { remaining: remaining as f64, ..Moment::at(depth) };
         let vals = &mut self.scratch.vals;
-        self.engine
-            .observe(state, self.eval.bound_needs(), moment, &self.hold, vals);
+        self.engine.observe(state, self.eval.bound_needs(), moment, &self.hold, vals);
         self.eval.bound(vals)
     }
 }
@@ -390,17 +302,9 @@ impl PlanOptions {
 
 /// Plan a task: the task's planner (default the paper's best-first search) drawing with the
 /// task's input space, either replaced by `opts`.
-pub fn plan<E: Evaluator>(
-    task: &Task,
-    eval: E,
-    opts: &PlanOptions,
-    control: &mut RunControl<'_>,
-) -> Result<PlanResult, TumbleError> {
+pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mut RunControl<'_>) -> Result<PlanResult, TumbleError> {
     if !(opts.seconds.is_finite() && opts.seconds > 0.0) {
-        return Err(TumbleError::input(format!(
-            "seconds must be positive, got {}",
-            opts.seconds
-        )));
+        return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
     }
     // a target depth the search can count in u32 (a plan that long ends on its budgets anyway)
     if opts.seconds / task.stage > MAX_PLAN_STAGES as f64 {
@@ -416,11 +320,7 @@ pub fn plan<E: Evaluator>(
         seed: opts.seed,
         // the task's default budget holds when the caller names neither trials nor a time limit
         budget: Budget {
-            max_trials: if opts.trials.is_none() && opts.time_limit.is_none() {
-                task.trials
-            } else {
-                opts.trials
-            },
+            max_trials: if opts.trials.is_none() && opts.time_limit.is_none() { task.trials } else { opts.trials },
             max_seconds: opts.time_limit,
             max_live_nodes: opts.max_nodes,
         },
@@ -430,12 +330,7 @@ pub fn plan<E: Evaluator>(
     // the task's [search] table gives best-first's settings; the caller's override them
     let mut own = serde_json::Map::new();
     if name == BestFirstPlanner::NAME {
-        let task_own = BestFirstSettings {
-            v_retry: task.v_retry,
-            depth_max: task.depth_max,
-            commit: task.commit,
-            branch_and_bound: true,
-        };
+        let task_own = BestFirstSettings { v_retry: task.v_retry, depth_max: task.depth_max, commit: task.commit, branch_and_bound: true };
         if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(task_own) {
             own = m;
         }
@@ -443,21 +338,13 @@ pub fn plan<E: Evaluator>(
     match &opts.planner_settings {
         None | Some(serde_json::Value::Null) => {}
         Some(serde_json::Value::Object(m)) => own.extend(m.clone()),
-        Some(other) => {
-            return Err(TumbleError::input(format!(
-                "planner settings must be a table of names and values, got {other}"
-            )))
-        }
+        Some(other) => return Err(TumbleError::input(format!("planner settings must be a table of names and values, got {other}"))),
     }
     let planner = Choice::with_settings(name, serde_json::Value::Object(own));
-    let sampler = task
-        .sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref())
-        .map_err(TumbleError::input)?;
+    let sampler = task.sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref()).map_err(TumbleError::input)?;
     let mut problem = TaskProblem::new(task, eval)?;
     let registry = Registry::new();
-    let result = registry
-        .planner(&planner, Some(&sampler), &settings)
-        .and_then(|mut p| p.plan(&mut problem, control));
+    let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(&mut problem, control));
     result.map_err(|e| TumbleError::input(e.to_string()))
 }
 
@@ -508,9 +395,7 @@ impl StageObserver<State> for Recorder<'_> {
     fn after_step(&mut self, s: &State, _ok: bool) {
         // the step's first force evaluation saw the recorded state: its anchors say which
         // points were in the ground there
-        self.r
-            .contact
-            .extend(s.anchors.iter().map(|a| a.active as u8));
+        self.r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
     }
 
     fn servo_torques(&mut self, torque: &[f64]) {
@@ -538,26 +423,12 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
         r.violation = Some((0, c));
     }
     for (i, input) in inputs.iter().enumerate() {
-        let stages = phases(task, &hold, input)
-            .map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
+        let stages = phases(task, &hold, input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
         r.stage_starts.push(r.t.len());
         r.stage_states.push(s.clone());
         let base = r.t.len();
-        let mut rec = Recorder {
-            r: &mut r,
-            nj,
-            base,
-        };
-        let end = run_stage(
-            &mut p.engine,
-            &mut p.eval,
-            &s,
-            &stages,
-            i as u32 + 1,
-            false,
-            &mut p.scratch,
-            &mut rec,
-        );
+        let mut rec = Recorder { r: &mut r, nj, base };
+        let end = run_stage(&mut p.engine, &mut p.eval, &s, &stages, i as u32 + 1, false, &mut p.scratch, &mut rec);
         match end {
             StageEnd::Survived { state, score, .. } => {
                 r.stage_scores.push(score);
@@ -574,19 +445,9 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
     r.t.push(s.t);
     r.q.extend_from_slice(&s.q);
     r.qd.extend_from_slice(&s.qd);
-    let last = r
-        .targets
-        .len()
-        .checked_sub(nj)
-        .map(|k| r.targets[k..].to_vec())
-        .unwrap_or(hold);
+    let last = r.targets.len().checked_sub(nj).map(|k| r.targets[k..].to_vec()).unwrap_or(hold);
     r.targets.extend_from_slice(&last);
-    let last = r
-        .torque
-        .len()
-        .checked_sub(nj)
-        .map(|k| r.torque[k..].to_vec())
-        .unwrap_or_else(|| vec![0.0; nj]);
+    let last = r.torque.len().checked_sub(nj).map(|k| r.torque[k..].to_vec()).unwrap_or_else(|| vec![0.0; nj]);
     r.torque.extend_from_slice(&last);
     let flags = p.engine.simulator().in_contact(&s);
     r.contact.extend(flags.iter().map(|&b| b as u8));

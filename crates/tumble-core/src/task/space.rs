@@ -15,14 +15,7 @@ use crate::model::{Figure, Pair};
 use crate::search::{Adaptive, Choice, Local, Poses, Registry, UniformBox};
 
 /// The keys of `[inputs]` that are not joints: the space and its settings.
-pub(super) const SPACE_KEYS: &[&str] = &[
-    "space",
-    "spread",
-    "elite",
-    "batch",
-    "smoothing",
-    "min_spread",
-];
+pub(super) const SPACE_KEYS: &[&str] = &["space", "spread", "elite", "batch", "smoothing", "min_spread"];
 
 /// One value of `[inputs]`: a joint's range, the space's name, a number or a per-joint table.
 pub(super) enum InputValue {
@@ -52,19 +45,11 @@ impl<'de> Deserialize<'de> for InputValue {
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<InputValue, E> {
                 Ok(InputValue::Text(v.to_string()))
             }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(
-                self,
-                seq: A,
-            ) -> Result<InputValue, A::Error> {
-                Pair::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
-                    .map(InputValue::Range)
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<InputValue, A::Error> {
+                Pair::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(InputValue::Range)
             }
-            fn visit_map<A: serde::de::MapAccess<'de>>(
-                self,
-                map: A,
-            ) -> Result<InputValue, A::Error> {
-                IndexMap::deserialize(serde::de::value::MapAccessDeserializer::new(map))
-                    .map(InputValue::Table)
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<InputValue, A::Error> {
+                IndexMap::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(InputValue::Table)
             }
         }
         d.deserialize_any(Visit)
@@ -109,16 +94,8 @@ pub(super) fn read(
             InputValue::Text(s) => {
                 let known = continuous_spaces();
                 if !known.contains(s) {
-                    let hint = suggest(s, known.iter().map(String::as_str))
-                        .map(|k| format!("; did you mean '{k}'?"))
-                        .unwrap_or_default();
-                    return Err(ctx.err(
-                        v.span(),
-                        format!(
-                            "inputs.space: no input space named '{s}' (known: {}){hint}",
-                            known.join(", ")
-                        ),
-                    ));
+                    let hint = suggest(s, known.iter().map(String::as_str)).map(|k| format!("; did you mean '{k}'?")).unwrap_or_default();
+                    return Err(ctx.err(v.span(), format!("inputs.space: no input space named '{s}' (known: {}){hint}", known.join(", "))));
                 }
                 s.clone()
             }
@@ -126,24 +103,14 @@ pub(super) fn read(
         },
     };
     let mut settings = Map::new();
-    for (key, v) in entries
-        .iter()
-        .filter(|(k, _)| SPACE_KEYS.contains(&k.as_str()) && *k != "space")
-    {
+    for (key, v) in entries.iter().filter(|(k, _)| SPACE_KEYS.contains(&k.as_str()) && *k != "space") {
         let takes = match key.as_str() {
             "spread" => name == Local::NAME || name == Adaptive::NAME,
             _ => name == Adaptive::NAME,
         };
         if !takes {
-            let who = if key == "spread" {
-                "space \"local\" or \"adaptive\""
-            } else {
-                "space \"adaptive\""
-            };
-            return Err(ctx.err(
-                v.span(),
-                format!("inputs.{key} is a setting of {who}, not of space \"{name}\""),
-            ));
+            let who = if key == "spread" { "space \"local\" or \"adaptive\"" } else { "space \"adaptive\"" };
+            return Err(ctx.err(v.span(), format!("inputs.{key} is a setting of {who}, not of space \"{name}\"")));
         }
         let value = match (key.as_str(), v.get_ref()) {
             ("spread" | "min_spread", InputValue::Number(x)) if x.is_finite() && *x >= 0.0 => json!(x),
@@ -180,11 +147,7 @@ pub(super) fn read(
     for p in &figure.poses {
         let mut targets = joints.start.clone();
         for &(j, x) in &p.angles {
-            if let Some(i) = joints
-                .names
-                .iter()
-                .position(|n| *n == figure.joints[j].name)
-            {
+            if let Some(i) = joints.names.iter().position(|n| *n == figure.joints[j].name) {
                 targets[i] = x.clamp(joints.lo[i], joints.hi[i]);
             }
         }
@@ -194,25 +157,14 @@ pub(super) fn read(
         let mut targets = joints.start.clone();
         for (joint, x) in table.get_ref() {
             let Some(i) = joints.names.iter().position(|n| n == joint) else {
-                return Err(not_an_input(
-                    ctx,
-                    x.span(),
-                    &format!("poses.{pose}"),
-                    joint,
-                    &joints.names,
-                ));
+                return Err(not_an_input(ctx, x.span(), &format!("poses.{pose}"), joint, &joints.names));
             };
             let v = ctx.num(x.get_ref(), x.span(), &format!("poses.{pose}.{joint}"))?;
             let (lo, hi) = (joints.lo[i], joints.hi[i]);
             if !(lo..=hi).contains(&v) {
                 return Err(ctx.err(
                     x.span(),
-                    format!(
-                        "poses.{pose}.{joint} = {} is outside its input range [{}, {}]",
-                        show(v),
-                        show(lo),
-                        show(hi)
-                    ),
+                    format!("poses.{pose}.{joint} = {} is outside its input range [{}, {}]", show(v), show(lo), show(hi)),
                 ));
             }
             targets[i] = v;
@@ -231,23 +183,9 @@ pub(super) fn read(
     Ok((Choice::with_settings(name, Value::Object(settings)), out))
 }
 
-fn not_an_input(
-    ctx: &Ctx<'_>,
-    span: std::ops::Range<usize>,
-    what: &str,
-    joint: &str,
-    names: &[&str],
-) -> TumbleError {
-    let hint = suggest(joint, names.iter().copied())
-        .map(|n| format!("; did you mean '{n}'?"))
-        .unwrap_or_default();
-    ctx.err(
-        span,
-        format!(
-            "{what}: '{joint}' is not an input joint (inputs: {}){hint}",
-            names.join(", ")
-        ),
-    )
+fn not_an_input(ctx: &Ctx<'_>, span: std::ops::Range<usize>, what: &str, joint: &str, names: &[&str]) -> TumbleError {
+    let hint = suggest(joint, names.iter().copied()).map(|n| format!("; did you mean '{n}'?")).unwrap_or_default();
+    ctx.err(span, format!("{what}: '{joint}' is not an input joint (inputs: {}){hint}", names.join(", ")))
 }
 
 impl Task {
@@ -257,11 +195,7 @@ impl Task {
         match &self.control {
             Control::Continuous { joints, lo, hi, .. } => {
                 let hold = self.hold_targets();
-                joints
-                    .iter()
-                    .zip(lo.iter().zip(hi))
-                    .map(|(&j, (&lo, &hi))| hold[j].clamp(lo, hi))
-                    .collect()
+                joints.iter().zip(lo.iter().zip(hi)).map(|(&j, (&lo, &hi))| hold[j].clamp(lo, hi)).collect()
             }
             Control::Discrete { .. } => Vec::new(),
         }
@@ -272,11 +206,7 @@ impl Task {
     /// terms: a per-joint table (`spread`, `min_spread`, a pose) as a vector in `[inputs]`
     /// order (a joint left out takes its default: the range's fraction, or its start angle),
     /// `start` for `local` and `adaptive`, the task's poses for `poses`.
-    pub fn sampler_choice(
-        &self,
-        name: Option<&str>,
-        overrides: Option<&Value>,
-    ) -> Result<Choice, String> {
+    pub fn sampler_choice(&self, name: Option<&str>, overrides: Option<&Value>) -> Result<Choice, String> {
         let name = name.unwrap_or(&self.input_space.name);
         let mut settings = match (&self.input_space.settings, name == self.input_space.name) {
             (Value::Object(m), true) => m.clone(),
@@ -285,46 +215,26 @@ impl Task {
         match overrides {
             None | Some(Value::Null) => {}
             Some(Value::Object(m)) => settings.extend(m.clone()),
-            Some(other) => {
-                return Err(format!(
-                    "space settings must be a table of names and values, got {other}"
-                ))
-            }
+            Some(other) => return Err(format!("space settings must be a table of names and values, got {other}")),
         }
         let Control::Continuous { lo, hi, .. } = &self.control else {
             return Ok(Choice::with_settings(name, Value::Object(settings)));
         };
         let names = self.input_joints();
         let start = self.start_targets();
-        let by_joint =
-            |what: &str, table: &Map<String, Value>, default: Vec<f64>| -> Result<Value, String> {
-                let mut v = default;
-                for (joint, x) in table {
-                    let i = names.iter().position(|n| n == joint).ok_or_else(|| {
-                        let hint = suggest(joint, names.iter().map(String::as_str))
-                            .map(|n| format!("; did you mean '{n}'?"))
-                            .unwrap_or_default();
-                        format!(
-                            "{what}: '{joint}' is not an input joint (inputs: {}){hint}",
-                            names.join(", ")
-                        )
-                    })?;
-                    v[i] = x
-                        .as_f64()
-                        .ok_or_else(|| format!("{what}.{joint} must be a number, got {x}"))?;
-                }
-                Ok(json!(v))
-            };
-        let fraction = |f: f64| {
-            lo.iter()
-                .zip(hi)
-                .map(|(a, b)| f * (b - a))
-                .collect::<Vec<f64>>()
+        let by_joint = |what: &str, table: &Map<String, Value>, default: Vec<f64>| -> Result<Value, String> {
+            let mut v = default;
+            for (joint, x) in table {
+                let i = names.iter().position(|n| n == joint).ok_or_else(|| {
+                    let hint = suggest(joint, names.iter().map(String::as_str)).map(|n| format!("; did you mean '{n}'?")).unwrap_or_default();
+                    format!("{what}: '{joint}' is not an input joint (inputs: {}){hint}", names.join(", "))
+                })?;
+                v[i] = x.as_f64().ok_or_else(|| format!("{what}.{joint} must be a number, got {x}"))?;
+            }
+            Ok(json!(v))
         };
-        for (key, f) in [
-            ("spread", crate::search::DEFAULT_SPREAD),
-            ("min_spread", crate::search::DEFAULT_MIN_SPREAD),
-        ] {
+        let fraction = |f: f64| lo.iter().zip(hi).map(|(a, b)| f * (b - a)).collect::<Vec<f64>>();
+        for (key, f) in [("spread", crate::search::DEFAULT_SPREAD), ("min_spread", crate::search::DEFAULT_MIN_SPREAD)] {
             if let Some(Value::Object(table)) = settings.get(key) {
                 let v = by_joint(key, table, fraction(f))?;
                 settings.insert(key.to_string(), v);
@@ -334,9 +244,7 @@ impl Task {
             let mut resolved = Map::new();
             for (pose, p) in poses {
                 let v = match p {
-                    Value::Object(table) => {
-                        by_joint(&format!("poses.{pose}"), table, start.clone())?
-                    }
+                    Value::Object(table) => by_joint(&format!("poses.{pose}"), table, start.clone())?,
                     other => other.clone(),
                 };
                 resolved.insert(pose.clone(), v);
@@ -347,11 +255,7 @@ impl Task {
             settings.insert("start".into(), json!(start));
         }
         if name == Poses::NAME && !settings.contains_key("poses") {
-            let poses: Map<String, Value> = self
-                .poses
-                .iter()
-                .map(|(n, t)| (n.clone(), json!(t)))
-                .collect();
+            let poses: Map<String, Value> = self.poses.iter().map(|(n, t)| (n.clone(), json!(t))).collect();
             settings.insert("poses".into(), Value::Object(poses));
         }
         Ok(Choice::with_settings(name, Value::Object(settings)))

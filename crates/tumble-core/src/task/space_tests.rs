@@ -19,32 +19,18 @@ fn gymnast(inputs: &str, poses: &str) -> String {
 fn bare_gymnast() -> String {
     let src = builtin::figure("gymnast").unwrap();
     let start = src.find("\n[poses]\n").expect("the gymnast has poses");
-    let end = start
-        + src[start + 1..]
-            .find("\n\n")
-            .expect("a blank line after the poses")
-        + 1;
+    let end = start + src[start + 1..].find("\n\n").expect("a blank line after the poses") + 1;
     format!("{}{}", &src[..start], &src[end..])
 }
 
 fn read(src: &str) -> Result<Task, TumbleError> {
-    parse_task(
-        src,
-        "t.toml",
-        &Resolver {
-            figure: Some(("g.toml".into(), bare_gymnast())),
-            ..Resolver::default()
-        },
-    )
+    parse_task(src, "t.toml", &Resolver { figure: Some(("g.toml".into(), bare_gymnast())), ..Resolver::default() })
 }
 
 /// The error names the line holding `needle` and contains every word.
 fn refused(src: &str, needle: &str, words: &[&str]) {
     let e = read(src).expect_err("refused");
-    let line = src[..src.find(needle).expect("needle")]
-        .matches('\n')
-        .count() as u32
-        + 1;
+    let line = src[..src.find(needle).expect("needle")].matches('\n').count() as u32 + 1;
     assert_eq!(e.location.as_ref().map(|l| l.line), Some(line), "{e}");
     for w in words {
         assert!(e.message.contains(w), "{w:?} not in {e}");
@@ -59,10 +45,7 @@ fn flip() -> Task {
 fn the_default_space_is_the_papers_uniform_draw() {
     let t = flip();
     assert_eq!(t.input_space, crate::search::Choice::new("uniform"));
-    assert_eq!(
-        t.sampler_choice(None, None).unwrap(),
-        crate::search::Choice::new("uniform")
-    );
+    assert_eq!(t.sampler_choice(None, None).unwrap(), crate::search::Choice::new("uniform"));
     let luxo = parse_task(builtin::task("luxo").unwrap(), "luxo", &Resolver::default()).unwrap();
     assert_eq!(luxo.input_space.name, "primitives");
     assert!(luxo.poses.is_empty());
@@ -100,171 +83,68 @@ fn poses_leave_out_joints_at_their_start_angles_and_override_the_figures() {
     // a figure's poses, in joint-name terms; the task's of the same name wins
     let fig = bare_gymnast()
         + "\n[poses]\npike = { hip = -2.0, elbow = 1.0 }\ntuck = { knee = 2.0, hip = -2.0 }\n";
-    let resolver = Resolver {
-        figure: Some(("g.toml".into(), fig)),
-        ..Resolver::default()
-    };
+    let resolver = Resolver { figure: Some(("g.toml".into(), fig)), ..Resolver::default() };
     let src = gymnast("space = \"poses\"", "tuck = { knee = 2.3 }");
     let t = parse_task(&src, "t.toml", &resolver).unwrap();
-    assert_eq!(
-        t.poses,
-        vec![
-            ("pike".to_string(), vec![0.1, -2.0]),
-            ("tuck".to_string(), vec![2.3, -0.2])
-        ]
-    );
+    assert_eq!(t.poses, vec![("pike".to_string(), vec![0.1, -2.0]), ("tuck".to_string(), vec![2.3, -0.2])]);
     assert_eq!(t.figure.poses.len(), 2);
 }
 
 #[test]
 fn a_bad_space_or_setting_is_refused_where_it_stands() {
-    refused(
-        &gymnast("space = \"lokal\"", ""),
-        "space =",
-        &["no input space named 'lokal'", "did you mean 'local'?"],
-    );
-    refused(
-        &gymnast("space = 3", ""),
-        "space =",
-        &["inputs.space must be a name"],
-    );
-    refused(
-        &gymnast("spread = 0.3", ""),
-        "spread =",
-        &["inputs.spread is a setting of", "not of space \"uniform\""],
-    );
-    refused(
-        &gymnast("space = \"local\"\nelite = 3", ""),
-        "elite =",
-        &["space \"adaptive\""],
-    );
-    refused(
-        &gymnast("space = \"adaptive\"\nelite = 0", ""),
-        "elite =",
-        &["whole number at least 1"],
-    );
-    refused(
-        &gymnast("space = \"adaptive\"\nsmoothing = 2", ""),
-        "smoothing =",
-        &["from 0 to 1"],
-    );
-    refused(
-        &gymnast("space = \"local\"\nspread = { hipp = 0.3 }", ""),
-        "hipp",
-        &["'hipp' is not an input joint", "did you mean 'hip'?"],
-    );
-    refused(
-        &gymnast("space = \"local\"\nspread = -1", ""),
-        "spread =",
-        &["at least 0"],
-    );
-    refused(
-        &gymnast("sprad = 0.3", ""),
-        "sprad",
-        &["did you mean 'spread'?"],
-    );
+    refused(&gymnast("space = \"lokal\"", ""), "space =", &["no input space named 'lokal'", "did you mean 'local'?"]);
+    refused(&gymnast("space = 3", ""), "space =", &["inputs.space must be a name"]);
+    refused(&gymnast("spread = 0.3", ""), "spread =", &["inputs.spread is a setting of", "not of space \"uniform\""]);
+    refused(&gymnast("space = \"local\"\nelite = 3", ""), "elite =", &["space \"adaptive\""]);
+    refused(&gymnast("space = \"adaptive\"\nelite = 0", ""), "elite =", &["whole number at least 1"]);
+    refused(&gymnast("space = \"adaptive\"\nsmoothing = 2", ""), "smoothing =", &["from 0 to 1"]);
+    refused(&gymnast("space = \"local\"\nspread = { hipp = 0.3 }", ""), "hipp", &["'hipp' is not an input joint", "did you mean 'hip'?"]);
+    refused(&gymnast("space = \"local\"\nspread = -1", ""), "spread =", &["at least 0"]);
+    refused(&gymnast("sprad = 0.3", ""), "sprad", &["did you mean 'spread'?"]);
 }
 
 #[test]
 fn a_bad_pose_is_refused_where_it_stands() {
-    refused(
-        &gymnast("space = \"poses\"", "stand = { knee = 0.0 }"),
-        "space =",
-        &["at least 2", "got 1"],
-    );
-    refused(
-        &gymnast("", "a = { knee = 0.0 }\nb = { elbow = 1.0 }"),
-        "elbow",
-        &["'elbow' is not an input joint", "knee, hip"],
-    );
-    refused(
-        &gymnast("", "a = { knee = 2.6 }"),
-        "knee = 2.6",
-        &["poses.a.knee = 2.6 is outside its input range [0, 2.5]"],
-    );
-    refused(
-        &gymnast("", "a = { knee = \"pie\" }"),
-        "pie",
-        &["poses.a.knee"],
-    );
+    refused(&gymnast("space = \"poses\"", "stand = { knee = 0.0 }"), "space =", &["at least 2", "got 1"]);
+    refused(&gymnast("", "a = { knee = 0.0 }\nb = { elbow = 1.0 }"), "elbow", &["'elbow' is not an input joint", "knee, hip"]);
+    refused(&gymnast("", "a = { knee = 2.6 }"), "knee = 2.6", &["poses.a.knee = 2.6 is outside its input range [0, 2.5]"]);
+    refused(&gymnast("", "a = { knee = \"pie\" }"), "pie", &["poses.a.knee"]);
     // a figure's pose outside the task's range is clipped to it (a task may narrow the range)
     let fig = bare_gymnast() + "\n[poses]\ndeep = { knee = 2.55 }\n";
-    let resolver = Resolver {
-        figure: Some(("g.toml".into(), fig.clone())),
-        ..Resolver::default()
-    };
+    let resolver = Resolver { figure: Some(("g.toml".into(), fig.clone())), ..Resolver::default() };
     let src = gymnast("space = \"poses\"", "a = { knee = 0.0 }");
     let t = parse_task(&src, "t.toml", &resolver).unwrap();
     assert_eq!(t.poses[0], ("deep".to_string(), vec![2.5, -0.2]));
     // the task may replace it
-    let src = gymnast(
-        "space = \"poses\"",
-        "a = { knee = 0.0 }\ndeep = { knee = 2.4 }",
-    );
-    assert_eq!(
-        parse_task(&src, "t.toml", &resolver).unwrap().poses[0].1,
-        vec![2.4, -0.2]
-    );
+    let src = gymnast("space = \"poses\"", "a = { knee = 0.0 }\ndeep = { knee = 2.4 }");
+    assert_eq!(parse_task(&src, "t.toml", &resolver).unwrap().poses[0].1, vec![2.4, -0.2]);
     // a figure's pose is checked against the figure
     let bad = bare_gymnast() + "\n[poses]\nx = { kne = 1.0 }\n";
     let e = crate::model::parse_figure(&bad, "g.toml").unwrap_err();
-    assert!(
-        e.message.contains("'kne' is not a joint") && e.message.contains("did you mean 'knee'?"),
-        "{e}"
-    );
+    assert!(e.message.contains("'kne' is not a joint") && e.message.contains("did you mean 'knee'?"), "{e}");
     let bad = bare_gymnast() + "\n[poses]\nx = { knee = 3.0 }\n";
     let e = crate::model::parse_figure(&bad, "g.toml").unwrap_err();
     assert!(e.message.contains("outside the joint's limits"), "{e}");
     // a discrete task has no poses
     let luxo = builtin::task("luxo").unwrap().to_string() + "\n[poses]\na = { a = 1.0 }\n";
-    assert!(parse_task(&luxo, "t.toml", &Resolver::default())
-        .unwrap_err()
-        .message
-        .contains("continuous"));
+    assert!(parse_task(&luxo, "t.toml", &Resolver::default()).unwrap_err().message.contains("continuous"));
 }
 
 #[test]
 fn a_plan_may_draw_from_another_space_with_settings_by_joint() {
     let t = read(&gymnast("", "")).unwrap();
     let c = t
-        .sampler_choice(
-            Some("poses"),
-            Some(&json!({ "poses": { "a": { "hip": -1.0 }, "b": [2.0, 0.0] } })),
-        )
+        .sampler_choice(Some("poses"), Some(&json!({ "poses": { "a": { "hip": -1.0 }, "b": [2.0, 0.0] } })))
         .unwrap();
-    assert_eq!(
-        c.settings,
-        json!({ "poses": { "a": [0.1, -1.0], "b": [2.0, 0.0] } })
-    );
-    let c = t
-        .sampler_choice(
-            Some("adaptive"),
-            Some(&json!({ "min_spread": { "knee": 0.1 } })),
-        )
-        .unwrap();
-    assert_eq!(
-        c.settings,
-        json!({ "min_spread": [0.1, 0.02 * 2.9], "start": [0.1, -0.2] })
-    );
-    let e = t
-        .sampler_choice(Some("local"), Some(&json!({ "spread": { "neck": 0.1 } })))
-        .unwrap_err();
+    assert_eq!(c.settings, json!({ "poses": { "a": [0.1, -1.0], "b": [2.0, 0.0] } }));
+    let c = t.sampler_choice(Some("adaptive"), Some(&json!({ "min_spread": { "knee": 0.1 } }))).unwrap();
+    assert_eq!(c.settings, json!({ "min_spread": [0.1, 0.02 * 2.9], "start": [0.1, -0.2] }));
+    let e = t.sampler_choice(Some("local"), Some(&json!({ "spread": { "neck": 0.1 } }))).unwrap_err();
     assert!(e.contains("'neck' is not an input joint"), "{e}");
     // the task's own settings go with its own space only
     let t = read(&gymnast("space = \"local\"\nspread = 0.3", "")).unwrap();
-    assert_eq!(
-        t.sampler_choice(Some("adaptive"), None)
-            .unwrap()
-            .settings
-            .get("spread"),
-        None
-    );
-    assert_eq!(
-        t.sampler_choice(None, Some(&json!({ "spread": 0.1 })))
-            .unwrap()
-            .settings["spread"],
-        json!(0.1)
-    );
+    assert_eq!(t.sampler_choice(Some("adaptive"), None).unwrap().settings.get("spread"), None);
+    assert_eq!(t.sampler_choice(None, Some(&json!({ "spread": 0.1 }))).unwrap().settings["spread"], json!(0.1));
 }
 
 #[test]
@@ -273,10 +153,7 @@ fn a_plan_records_the_space_it_drew_from() {
     for (space, settings) in [
         ("local", json!({ "spread": 0.5 })),
         ("adaptive", json!({})),
-        (
-            "poses",
-            json!({ "poses": { "a": { "waist": -2.0 }, "b": { "waist": 2.0 } } }),
-        ),
+        ("poses", json!({ "poses": { "a": { "waist": -2.0 }, "b": { "waist": 2.0 } } })),
     ] {
         let opts = PlanOptions {
             seconds: 2.0,
@@ -290,13 +167,7 @@ fn a_plan_records_the_space_it_drew_from() {
             space: Some(space.into()),
             space_settings: Some(settings),
         };
-        let r = plan(
-            &t,
-            ExprEvaluator::new(&t),
-            &opts,
-            &mut crate::search::Control::new(),
-        )
-        .unwrap();
+        let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut crate::search::Control::new()).unwrap();
         let s = r.planner.sampler.unwrap();
         assert_eq!(s.name, space);
         if space == "poses" {
@@ -305,24 +176,7 @@ fn a_plan_records_the_space_it_drew_from() {
             assert_eq!(s.settings["start"], json!([0.0]));
         }
     }
-    let opts = PlanOptions {
-        seconds: 2.0,
-        seed: 5,
-        trials: Some(10),
-        time_limit: None,
-        trace: false,
-        max_nodes: None,
-        planner: None,
-        planner_settings: None,
-        space: Some("lokal".into()),
-        space_settings: None,
-    };
-    let e = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts,
-        &mut crate::search::Control::new(),
-    )
-    .unwrap_err();
+    let opts = PlanOptions { seconds: 2.0, seed: 5, trials: Some(10), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: Some("lokal".into()), space_settings: None };
+    let e = plan(&t, ExprEvaluator::new(&t), &opts, &mut crate::search::Control::new()).unwrap_err();
     assert!(e.message.contains("did you mean \"local\"?"), "{e}");
 }

@@ -22,10 +22,7 @@ fn luxo_tasks_read_their_goal_and_bound() {
         let t = builtin_task(name);
         assert!(t.goal.is_some() && t.bound.is_some(), "{name}");
         assert_eq!(t.depth_max, 4);
-        assert_eq!(
-            t.primitive_names(),
-            ["hop", "skip", "jump", "stride", "leap"]
-        );
+        assert_eq!(t.primitive_names(), ["hop", "skip", "jump", "stride", "leap"]);
     }
     // the acrobot tasks have neither
     let flip = builtin_task("flip");
@@ -37,16 +34,8 @@ fn commit_reads_first_or_best_and_best_needs_primitives() {
     assert_eq!(builtin_task("luxo-gap").commit, crate::search::Commit::Best);
     assert_eq!(builtin_task("flip").commit, crate::search::Commit::First);
     let e = edited("luxo-gap", "commit = \"best\"", "commit = \"last\"").unwrap_err();
-    assert!(
-        e.message.starts_with("search.commit must be") && e.message.contains("\"last\""),
-        "{e}"
-    );
-    let line = builtin::task("luxo-gap")
-        .unwrap()
-        .lines()
-        .position(|l| l.starts_with("commit ="))
-        .unwrap()
-        + 1;
+    assert!(e.message.starts_with("search.commit must be") && e.message.contains("\"last\""), "{e}");
+    let line = builtin::task("luxo-gap").unwrap().lines().position(|l| l.starts_with("commit =")).unwrap() + 1;
     assert_eq!(e.location.unwrap().line as usize, line);
     let e = edited("flip", "[search]\n", "[search]\ncommit = \"best\"\n").unwrap_err();
     assert!(e.message.contains("[[primitive]]"), "{e}");
@@ -54,53 +43,19 @@ fn commit_reads_first_or_best_and_best_needs_primitives() {
 
 #[test]
 fn remaining_belongs_to_the_bound_alone() {
-    let e = edited(
-        "luxo-gap",
-        "score = \"base_x\"",
-        "score = \"base_x + remaining\"",
-    )
-    .unwrap_err();
-    assert!(
-        e.message.contains("'remaining'") && e.message.starts_with("score"),
-        "{e}"
-    );
-    let line = builtin::task("luxo-gap")
-        .unwrap()
-        .lines()
-        .position(|l| l.starts_with("score ="))
-        .unwrap()
-        + 1;
+    let e = edited("luxo-gap", "score = \"base_x\"", "score = \"base_x + remaining\"").unwrap_err();
+    assert!(e.message.contains("'remaining'") && e.message.starts_with("score"), "{e}");
+    let line = builtin::task("luxo-gap").unwrap().lines().position(|l| l.starts_with("score =")).unwrap() + 1;
     assert_eq!(e.location.unwrap().line as usize, line);
-    let e = edited(
-        "luxo-gap",
-        "pit = \"max(back.y, front.y) < -0.4\"",
-        "pit = \"remaining > 1\"",
-    )
-    .unwrap_err();
+    let e = edited("luxo-gap", "pit = \"max(back.y, front.y) < -0.4\"", "pit = \"remaining > 1\"").unwrap_err();
     assert!(e.message.starts_with("prune.pit"), "{e}");
     let e = edited("luxo-gap", "goal = \"", "goal = \"remaining > 0 or ").unwrap_err();
     assert!(e.message.starts_with("goal"), "{e}");
     // types: a goal is a boolean, a bound a number
-    let e = edited(
-        "luxo-gap",
-        "goal = \"back.x > terrain.end and landed\"",
-        "goal = \"back.x\"",
-    )
-    .unwrap_err();
-    assert!(
-        e.message.starts_with("goal") && e.message.contains("boolean"),
-        "{e}"
-    );
-    let e = edited(
-        "luxo-gap",
-        "bound = \"base_x + 1.0 * remaining\"",
-        "bound = \"remaining > 1\"",
-    )
-    .unwrap_err();
-    assert!(
-        e.message.starts_with("search.bound") && e.message.contains("number"),
-        "{e}"
-    );
+    let e = edited("luxo-gap", "goal = \"back.x > terrain.end and landed\"", "goal = \"back.x\"").unwrap_err();
+    assert!(e.message.starts_with("goal") && e.message.contains("boolean"), "{e}");
+    let e = edited("luxo-gap", "bound = \"base_x + 1.0 * remaining\"", "bound = \"remaining > 1\"").unwrap_err();
+    assert!(e.message.starts_with("search.bound") && e.message.contains("number"), "{e}");
 }
 
 #[test]
@@ -123,17 +78,11 @@ fn each_phase_of_a_primitive_holds_its_targets_for_exactly_0_13_s() {
     assert_eq!(r.stage_starts, [0, 390]);
     let nj = t.figure.joints.len();
     for (stage, input) in inputs.iter().enumerate() {
-        let Input::Primitive(k) = *input else {
-            unreachable!()
-        };
+        let Input::Primitive(k) = *input else { unreachable!() };
         for (i, ph) in primitives[k].phases.iter().enumerate() {
             for row in 0..130 {
                 let at = (stage * 390 + i * 130 + row) * nj;
-                assert_eq!(
-                    &r.targets[at..at + nj],
-                    &ph.targets[..],
-                    "stage {stage} phase {i} row {row}"
-                );
+                assert_eq!(&r.targets[at..at + nj], &ph.targets[..], "stage {stage} phase {i} row {row}");
             }
         }
     }
@@ -160,42 +109,23 @@ fn a_fall_in_the_middle_of_a_jump_prunes_it() {
     let Expansion::Survived { state: start, .. } = problem.start() else {
         panic!("start")
     };
-    let Expansion::Survived {
-        state: end, steps, ..
-    } = problem.expand(&start, &leap, 1)
-    else {
+    let Expansion::Survived { state: end, steps, .. } = problem.expand(&start, &leap, 1) else {
         panic!("the leap falls on level ground")
     };
     assert_eq!(steps, 390);
-    let r = replay(
-        &flat,
-        ExprEvaluator::new(&flat),
-        std::slice::from_ref(&leap),
-    )
-    .unwrap();
+    let r = replay(&flat, ExprEvaluator::new(&flat), std::slice::from_ref(&leap)).unwrap();
     assert!(r.violation.is_none());
     let mut kin = crate::dynamics::Kinematics::new(&flat.figure);
-    let lamp = flat
-        .figure
-        .points
-        .iter()
-        .position(|p| p.name == "lamp")
-        .unwrap();
+    let lamp = flat.figure.points.iter().position(|p| p.name == "lamp").unwrap();
     let pt = |kin: &mut crate::dynamics::Kinematics, q: &[f64]| {
         kin.update(&flat.figure, q, &vec![0.0; q.len()]);
-        kin.point(
-            flat.figure.points[lamp].link,
-            flat.figure.points[lamp].at_local,
-        )
+        kin.point(flat.figure.points[lamp].link, flat.figure.points[lamp].at_local)
     };
     let nq = flat.figure.nq();
     let mid = pt(&mut kin, &r.q[200 * nq..201 * nq]);
     let last = pt(&mut kin, &end.q);
 
-    let resolver = Resolver {
-        terrain: Some(post_at(mid)),
-        ..Resolver::default()
-    };
+    let resolver = Resolver { terrain: Some(post_at(mid)), ..Resolver::default() };
     let posted = parse_task(builtin::task("luxo").unwrap(), "luxo", &resolver).unwrap();
     let mut problem = TaskProblem::new(&posted, ExprEvaluator::new(&posted)).unwrap();
     let Expansion::Survived { state: start, .. } = problem.start() else {
@@ -219,25 +149,8 @@ fn a_fall_in_the_middle_of_a_jump_prunes_it() {
 #[test]
 fn a_goal_ends_a_luxo_plan_past_the_end_of_its_course() {
     let t = builtin_task("luxo-steps");
-    let opts = PlanOptions {
-        seconds: t.duration,
-        seed: 1,
-        trials: Some(100_000),
-        time_limit: None,
-        trace: false,
-        max_nodes: None,
-        planner: None,
-        planner_settings: None,
-        space: None,
-        space_settings: None,
-    };
-    let r = plan(
-        &t,
-        ExprEvaluator::new(&t),
-        &opts,
-        &mut crate::search::Control::new(),
-    )
-    .unwrap();
+    let opts = PlanOptions { seconds: t.duration, seed: 1, trials: Some(100_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
+    let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut crate::search::Control::new()).unwrap();
     assert_eq!(r.status, crate::search::Status::Complete);
     assert!(r.stats.goal_reached);
     assert!((r.inputs.len() as u32) < t.stages_for(t.duration));

@@ -136,14 +136,7 @@ impl Source {
 
     /// Whether the source reads the servos' torques over the stage (`StageServos`).
     fn reads_servos(self) -> bool {
-        matches!(
-            self,
-            Source::Torque(_)
-                | Source::Power(_)
-                | Source::StagePower
-                | Source::StageWork
-                | Source::StageEffort
-        )
+        matches!(self, Source::Torque(_) | Source::Power(_) | Source::StagePower | Source::StageWork | Source::StageEffort)
     }
 }
 
@@ -242,8 +235,7 @@ impl StageStart {
         kin.update(fig, &state.q, &state.qd);
         self.step = state.step;
         self.points.clear();
-        self.points
-            .extend(fig.points.iter().map(|p| kin.point(p.link, p.at_local)));
+        self.points.extend(fig.points.iter().map(|p| kin.point(p.link, p.at_local)));
         self.com = kin.total_com(fig).0;
     }
 }
@@ -268,16 +260,7 @@ const NONE: u32 = u32::MAX;
 enum Read {
     /// point `p` on `link` at `local`: the ids of its x, y, ground, clearance and slope (NONE
     /// for those not read)
-    Point {
-        p: usize,
-        link: usize,
-        local: [f64; 2],
-        x: u32,
-        y: u32,
-        ground: u32,
-        clearance: u32,
-        slope: u32,
-    },
+    Point { p: usize, link: usize, local: [f64; 2], x: u32, y: u32, ground: u32, clearance: u32, slope: u32 },
     /// the variable of this id, by its source
     Other(usize),
 }
@@ -368,16 +351,8 @@ impl Vars {
             add(format!("{}.y", p.name), Source::PointY(i), Ty::Num);
             add(format!("{}.vx", p.name), Source::PointVx(i), Ty::Num);
             add(format!("{}.vy", p.name), Source::PointVy(i), Ty::Num);
-            add(
-                format!("{}.ground", p.name),
-                Source::PointGround(i),
-                Ty::Num,
-            );
-            add(
-                format!("{}.clearance", p.name),
-                Source::PointClearance(i),
-                Ty::Num,
-            );
+            add(format!("{}.ground", p.name), Source::PointGround(i), Ty::Num);
+            add(format!("{}.clearance", p.name), Source::PointClearance(i), Ty::Num);
             add(format!("{}.slope", p.name), Source::PointSlope(i), Ty::Num);
             add(format!("{}.dx", p.name), Source::PointDx(i), Ty::Num);
             add(format!("{}.dy", p.name), Source::PointDy(i), Ty::Num);
@@ -403,11 +378,7 @@ impl Vars {
         for (j, joint) in fig.joints.iter().enumerate() {
             add(format!("{}.target", joint.name), Source::Target(j), Ty::Num);
             add(format!("{}.beyond", joint.name), Source::Beyond(j), Ty::Num);
-            add(
-                format!("{}.dtarget", joint.name),
-                Source::Dtarget(j),
-                Ty::Num,
-            );
+            add(format!("{}.dtarget", joint.name), Source::Dtarget(j), Ty::Num);
             add(format!("{}.torque", joint.name), Source::Torque(j), Ty::Num);
             add(format!("{}.power", joint.name), Source::Power(j), Ty::Num);
         }
@@ -424,12 +395,7 @@ impl Vars {
             sources.push(Source::Remaining);
         }
         let points = fig.points.iter().map(|p| (p.link, p.at_local)).collect();
-        Vars {
-            schema,
-            sources,
-            points,
-            remaining,
-        }
+        Vars { schema, sources, points, remaining }
     }
 
     /// The id of `remaining`, the bound's look-ahead in stages (None if a figure name took it).
@@ -460,9 +426,7 @@ impl Vars {
         });
         let velocities = v.iter().any(|&i| self.sources[i].point_velocity());
         let servos = v.iter().any(|&i| self.sources[i].reads_servos());
-        let dtarget = v
-            .iter()
-            .any(|&i| matches!(self.sources[i], Source::Dtarget(_)));
+        let dtarget = v.iter().any(|&i| matches!(self.sources[i], Source::Dtarget(_)));
         let mut reads: Vec<Read> = Vec::new();
         for &i in &v {
             let (p, slot) = match self.sources[i] {
@@ -476,65 +440,23 @@ impl Vars {
                     continue;
                 }
             };
-            let at = reads
-                .iter()
-                .position(|r| matches!(r, Read::Point { p: q, .. } if *q == p));
+            let at = reads.iter().position(|r| matches!(r, Read::Point { p: q, .. } if *q == p));
             let at = at.unwrap_or_else(|| {
                 let (link, local) = self.points[p];
-                reads.push(Read::Point {
-                    p,
-                    link,
-                    local,
-                    x: NONE,
-                    y: NONE,
-                    ground: NONE,
-                    clearance: NONE,
-                    slope: NONE,
-                });
+                reads.push(Read::Point { p, link, local, x: NONE, y: NONE, ground: NONE, clearance: NONE, slope: NONE });
                 reads.len() - 1
             });
-            if let Read::Point {
-                x,
-                y,
-                ground,
-                clearance,
-                slope,
-                ..
-            } = &mut reads[at]
-            {
+            if let Read::Point { x, y, ground, clearance, slope, .. } = &mut reads[at] {
                 *[x, y, ground, clearance, slope][slot] = i as u32;
             }
         }
-        let coordinates = v.iter().any(|&i| {
-            matches!(
-                self.sources[i],
-                Source::Coord(_) | Source::Rate(_) | Source::Beyond(_)
-            )
-        });
-        Needs {
-            ids: v,
-            reads,
-            kinematics,
-            velocities,
-            motion,
-            servos,
-            dtarget,
-            coordinates,
-        }
+        let coordinates = v.iter().any(|&i| matches!(self.sources[i], Source::Coord(_) | Source::Rate(_) | Source::Beyond(_)));
+        Needs { ids: v, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
     #[allow(clippy::too_many_arguments)]
-    pub fn fill(
-        &self,
-        needs: &Needs,
-        fig: &Figure,
-        ctx: &Context<'_>,
-        kin: &mut Kinematics,
-        state: &State,
-        targets: &[f64],
-        out: &mut [f64],
-    ) {
+    pub fn fill(&self, needs: &Needs, fig: &Figure, ctx: &Context<'_>, kin: &mut Kinematics, state: &State, targets: &[f64], out: &mut [f64]) {
         Vars::measure(needs, fig, kin, state);
         self.fill_measured(needs, fig, ctx, kin, None, state, targets, out);
     }
@@ -586,16 +508,7 @@ impl Vars {
         let mut last: (usize, [f64; 2]) = (usize::MAX, [0.0; 2]);
         for read in &needs.reads {
             let i = match *read {
-                Read::Point {
-                    p,
-                    link,
-                    local,
-                    x,
-                    y,
-                    ground,
-                    clearance,
-                    slope,
-                } => {
+                Read::Point { p, link, local, x, y, ground, clearance, slope } => {
                     let a = k.point(link, local);
                     let mut put = |id: u32, v: f64| {
                         if id != NONE {
@@ -624,27 +537,21 @@ impl Vars {
                 Source::Beyond(j) => {
                     let joint = &fig.joints[j];
                     let phi = state.q[joint.coord];
-                    joint
-                        .limits
-                        .map_or(0.0, |(lo, hi)| (lo - phi).max(phi - hi).max(0.0))
+                    joint.limits.map_or(0.0, |(lo, hi)| (lo - phi).max(phi - hi).max(0.0))
                 }
                 Source::Depth => ctx.depth as f64,
                 Source::Time => state.t,
                 Source::TerrainStart => terrain.points[0][0],
                 Source::TerrainEnd => terrain.points[terrain.points.len() - 1][0],
                 Source::Remaining => ctx.remaining,
-                Source::StageT => ctx
-                    .stage
-                    .map_or(0.0, |st| state.step.saturating_sub(st.step) as f64 * ctx.dt),
+                Source::StageT => ctx.stage.map_or(0.0, |st| state.step.saturating_sub(st.step) as f64 * ctx.dt),
                 Source::StageLast => (ctx.last && ctx.stage.is_some()) as u8 as f64,
                 Source::Torque(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j]),
                 Source::Power(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j] * sv.rate[j]),
                 Source::StagePower => ctx.servos.map_or(0.0, |sv| sv.power()),
                 Source::StageWork => ctx.servos.map_or(0.0, |sv| sv.work),
                 Source::StageEffort => ctx.servos.map_or(0.0, |sv| sv.effort),
-                Source::Dtarget(j) => ctx
-                    .servos
-                    .map_or(0.0, |sv| targets[j] - sv.start_targets[j]),
+                Source::Dtarget(j) => ctx.servos.map_or(0.0, |sv| targets[j] - sv.start_targets[j]),
                 _ => {
                     let mut at = |p: usize| {
                         if last.0 != p {
@@ -656,24 +563,16 @@ impl Vars {
                     match s {
                         Source::PointX(p) => at(p)[0],
                         Source::PointY(p) => at(p)[1],
-                        Source::PointVx(p) => {
-                            k.point_vel(fig.points[p].link, fig.points[p].at_local)[0]
-                        }
-                        Source::PointVy(p) => {
-                            k.point_vel(fig.points[p].link, fig.points[p].at_local)[1]
-                        }
+                        Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
+                        Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
                         Source::PointGround(p) => below(p, at(p)[0]).height,
                         Source::PointClearance(p) => {
                             let a = at(p);
                             a[1] - below(p, a[0]).height
                         }
                         Source::PointSlope(p) => terrain.slope_below(&below(p, at(p)[0])),
-                        Source::PointDx(p) => {
-                            ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0])
-                        }
-                        Source::PointDy(p) => {
-                            ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1])
-                        }
+                        Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
+                        Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
                         Source::ComX
                         | Source::ComY
                         | Source::ComVx
@@ -716,31 +615,12 @@ mod tests {
     fn values(terrain: &Terrain, q: &[f64], names: &[&str]) -> Vec<f64> {
         let fig = parse_figure(crate::builtin::figure("acrobot").unwrap(), "acrobot").unwrap();
         let vars = Vars::new(&fig);
-        let ids: Vec<VarId> = names
-            .iter()
-            .map(|n| vars.schema.lookup(n).unwrap().0)
-            .collect();
+        let ids: Vec<VarId> = names.iter().map(|n| vars.schema.lookup(n).unwrap().0).collect();
         let needs = vars.needs(ids.iter().copied());
         let mut kin = Kinematics::new(&fig);
-        let state = State {
-            step: 0,
-            t: 0.0,
-            q: q.to_vec(),
-            qd: vec![0.0; q.len()],
-            anchors: vec![],
-            targets: vec![],
-        };
+        let state = State { step: 0, t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![], targets: vec![] };
         let mut out = vec![f64::NAN; vars.len()];
-        let ctx = Context {
-            terrain,
-            gravity: 9.81,
-            dt: 0.001,
-            depth: 3,
-            remaining: 2.0,
-            stage: None,
-            last: false,
-            servos: None,
-        };
+        let ctx = Context { terrain, gravity: 9.81, dt: 0.001, depth: 3, remaining: 2.0, stage: None, last: false, servos: None };
         vars.fill(&needs, &fig, &ctx, &mut kin, &state, &[0.0], &mut out);
         ids.iter().map(|id| out[id.0]).collect()
     }
@@ -750,15 +630,7 @@ mod tests {
         // a 45-degree ramp from x = 1 to 2, then a pit from 3 to 4
         let t = Terrain::from_points(
             "ramp",
-            vec![
-                [0.0, 0.0],
-                [1.0, 0.0],
-                [2.0, 1.0],
-                [3.0, 1.0],
-                [3.0, -5.0],
-                [4.0, -5.0],
-                [4.0, 1.0],
-            ],
+            vec![[0.0, 0.0], [1.0, 0.0], [2.0, 1.0], [3.0, 1.0], [3.0, -5.0], [4.0, -5.0], [4.0, 1.0]],
             Ground::default(),
         )
         .unwrap();
@@ -766,46 +638,16 @@ mod tests {
         let v = values(
             &t,
             &[1.5, 0.2, 0.0, 0.0],
-            &[
-                "foot.ground",
-                "foot.clearance",
-                "foot.slope",
-                "joint.slope",
-                "head.ground",
-                "head.clearance",
-                "terrain.start",
-                "terrain.end",
-                "remaining",
-            ],
+            &["foot.ground", "foot.clearance", "foot.slope", "joint.slope", "head.ground", "head.clearance", "terrain.start", "terrain.end", "remaining"],
         );
-        let expect = [
-            0.5,
-            -0.3,
-            std::f64::consts::FRAC_PI_4,
-            0.0,
-            -5.0,
-            5.2,
-            0.0,
-            4.0,
-            2.0,
-        ];
+        let expect = [0.5, -0.3, std::f64::consts::FRAC_PI_4, 0.0, -5.0, 5.2, 0.0, 4.0, 2.0];
         for (got, want) in v.iter().zip(expect) {
             assert!((got - want).abs() < 1e-12, "{v:?}");
         }
         // clearance is negative exactly when the point is in contact
         assert!(t.penetration([1.5, 0.2]).is_some());
-        let com = values(
-            &t,
-            &[1.5, 0.2, 0.0, 0.0],
-            &["com.x", "com.ground", "com.clearance", "com.slope"],
-        );
-        assert!(
-            (com[0] - 2.5).abs() < 1e-12
-                && (com[1] - 1.0).abs() < 1e-12
-                && (com[2] + 0.8).abs() < 1e-12
-                && com[3] == 0.0,
-            "{com:?}"
-        );
+        let com = values(&t, &[1.5, 0.2, 0.0, 0.0], &["com.x", "com.ground", "com.clearance", "com.slope"]);
+        assert!((com[0] - 2.5).abs() < 1e-12 && (com[1] - 1.0).abs() < 1e-12 && (com[2] + 0.8).abs() < 1e-12 && com[3] == 0.0, "{com:?}");
     }
 
     #[test]
@@ -823,11 +665,7 @@ mod tests {
     #[test]
     fn slope_variables_of_a_nan_state_read_nan_not_a_panic() {
         let t = Terrain::from_points("t", vec![[0.0, 0.0], [1.0, 1.0]], Ground::default()).unwrap();
-        let v = values(
-            &t,
-            &[f64::NAN, 0.0, 0.0, 0.0],
-            &["foot.slope", "foot.ground", "com.slope", "head.clearance"],
-        );
+        let v = values(&t, &[f64::NAN, 0.0, 0.0, 0.0], &["foot.slope", "foot.ground", "com.slope", "head.clearance"]);
         assert!(v.iter().all(|x| x.is_nan()), "{v:?}");
     }
 }

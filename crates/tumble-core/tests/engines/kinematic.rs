@@ -18,13 +18,7 @@ pub struct Kinematic<'t> {
 
 impl<'t> Kinematic<'t> {
     pub fn new(task: &'t Task) -> Self {
-        Kinematic {
-            task,
-            dt: task.params.dt,
-            kin: Kinematics::new(&task.figure),
-            stage: StageStart::default(),
-            steps: 0,
-        }
+        Kinematic { task, dt: task.params.dt, kin: Kinematics::new(&task.figure), stage: StageStart::default(), steps: 0 }
     }
 }
 
@@ -32,14 +26,7 @@ impl Engine for Kinematic<'_> {
     type State = State;
 
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
-        Ok(State {
-            step: 0,
-            t: 0.0,
-            q: q.to_vec(),
-            qd: qd.to_vec(),
-            anchors: vec![],
-            targets: vec![],
-        })
+        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![], targets: vec![] })
     }
 
     fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
@@ -63,14 +50,7 @@ impl Engine for Kinematic<'_> {
         Ok(())
     }
 
-    fn observe(
-        &mut self,
-        s: &State,
-        needs: &Needs,
-        moment: Moment,
-        targets: &[f64],
-        out: &mut [f64],
-    ) {
+    fn observe(&mut self, s: &State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
         let ctx = Context {
             terrain: &self.task.terrain,
             gravity: 9.81,
@@ -81,14 +61,6 @@ impl Engine for Kinematic<'_> {
             last: moment.last,
             servos: None,
         };
-        self.task.vars.fill(
-            needs,
-            &self.task.figure,
-            &ctx,
-            &mut self.kin,
-            s,
-            targets,
-            out,
-        );
+        self.task.vars.fill(needs, &self.task.figure, &ctx, &mut self.kin, s, targets, out);
     }
 }

@@ -55,14 +55,7 @@ fn the_registry_lists_the_built_in_and_the_registered_plug_ins() {
     );
     assert_eq!(
         r.sampler_names().collect::<Vec<_>>(),
-        [
-            "adaptive",
-            "local",
-            "local_best",
-            "poses",
-            "primitives",
-            "uniform"
-        ]
+        ["adaptive", "local", "local_best", "poses", "primitives", "uniform"]
     );
 }
 

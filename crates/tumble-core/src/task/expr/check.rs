@@ -185,9 +185,9 @@ pub(crate) fn name_problem(name: &str) -> Option<String> {
     None
 }
 
+use crate::error::suggest;
 #[cfg(test)]
 use crate::error::edit_distance;
-use crate::error::suggest;
 
 fn did_you_mean(s: Option<&str>) -> String {
     s.map(|s| format!(" (did you mean '{s}'?)"))

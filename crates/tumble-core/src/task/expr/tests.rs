@@ -1182,13 +1182,7 @@ fn transcendental_functions_are_libms_bit_for_bit_folded_or_not() {
         assert_eq!(got.to_bits(), want.to_bits(), "{src}");
         assert_eq!(got.to_bits(), bits, "{src}: {:#018X}", got.to_bits());
         // folded: the literal in place of x
-        let folded = compiler()
-            .compile(&src.replace('@', "0.7"), Ty::Num)
-            .unwrap();
-        assert_eq!(
-            folded.constant().map(f64::to_bits),
-            Some(want.to_bits()),
-            "{src} folded"
-        );
+        let folded = compiler().compile(&src.replace('@', "0.7"), Ty::Num).unwrap();
+        assert_eq!(folded.constant().map(f64::to_bits), Some(want.to_bits()), "{src} folded");
     }
 }
