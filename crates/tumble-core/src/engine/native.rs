@@ -138,7 +138,10 @@ impl Engine for NativeEngine<'_> {
         } else {
             Detail::Positions
         };
-        self.sim.fixed_size() && !needs.servos()
+        // with nothing to observe, deferring still pays on a profile (the step's terrain lookups
+        // start where the last step's ended) and not on level ground (nothing to look up)
+        let worth = !needs.is_empty() || self.sim.terrain().level().is_none();
+        self.sim.fixed_size() && !needs.servos() && worth
     }
 
     #[inline]

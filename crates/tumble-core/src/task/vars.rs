@@ -254,6 +254,14 @@ pub struct Vars {
 /// No variable (an unused slot of `Read::Point`).
 const NONE: u32 = u32::MAX;
 
+/// `out[id] = v`, unless `id` is `NONE`.
+#[inline(always)]
+fn put(out: &mut [f64], id: u32, v: f64) {
+    if let Some(o) = out.get_mut(id as usize) {
+        *o = v;
+    }
+}
+
 /// How `fill` computes the variables a `Needs` reads: a named point's position-level variables
 /// together (its position once, the terrain below it once), every other variable alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -288,6 +296,11 @@ pub struct Needs {
 impl Needs {
     pub fn all(vars: &Vars) -> Needs {
         vars.needs((0..vars.sources.len()).map(VarId))
+    }
+
+    /// No variable is read.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
     }
 
     /// Some variable reads the state's coordinates or rates (a coordinate, its rate, a joint's
@@ -495,11 +508,13 @@ impl Vars {
         let terrain = ctx.terrain;
         // the terrain below point p at x: measured at this x already (by this observation or
         // by the step that measured it), or looked up from where p's last lookup ended
-        let mut below = |p: usize, x: f64| match ground.as_deref_mut() {
-            Some(g) if g[p].x.to_bits() == x.to_bits() && !x.is_nan() => g[p],
+        let below = |ground: &mut Option<&mut [Below]>, p: usize, x: f64| match ground.as_deref_mut() {
             Some(g) => {
-                g[p] = terrain.height_near(x, &g[p]);
-                g[p]
+                let gp = &mut g[p];
+                if gp.x.to_bits() != x.to_bits() || x.is_nan() {
+                    *gp = terrain.height_near(x, gp);
+                }
+                *gp
             }
             None => terrain.height_near(x, &Below::default()),
         };
@@ -508,21 +523,16 @@ impl Vars {
         let mut last: (usize, [f64; 2]) = (usize::MAX, [0.0; 2]);
         for read in &needs.reads {
             let i = match *read {
-                Read::Point { p, link, local, x, y, ground, clearance, slope } => {
+                Read::Point { p, link, local, x, y, ground: gid, clearance, slope } => {
                     let a = k.point(link, local);
-                    let mut put = |id: u32, v: f64| {
-                        if id != NONE {
-                            out[id as usize] = v;
-                        }
-                    };
-                    put(x, a[0]);
-                    put(y, a[1]);
-                    if (ground & clearance & slope) != NONE {
-                        let b = below(p, a[0]);
-                        put(ground, b.height);
-                        put(clearance, a[1] - b.height);
+                    put(out, x, a[0]);
+                    put(out, y, a[1]);
+                    if (gid & clearance & slope) != NONE {
+                        let b = below(&mut ground, p, a[0]);
+                        put(out, gid, b.height);
+                        put(out, clearance, a[1] - b.height);
                         if slope != NONE {
-                            put(slope, terrain.slope_below(&b));
+                            put(out, slope, terrain.slope_below(&b));
                         }
                     }
                     continue;
@@ -565,12 +575,12 @@ impl Vars {
                         Source::PointY(p) => at(p)[1],
                         Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
                         Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
-                        Source::PointGround(p) => below(p, at(p)[0]).height,
+                        Source::PointGround(p) => below(&mut ground, p, at(p)[0]).height,
                         Source::PointClearance(p) => {
                             let a = at(p);
-                            a[1] - below(p, a[0]).height
+                            a[1] - below(&mut ground, p, a[0]).height
                         }
-                        Source::PointSlope(p) => terrain.slope_below(&below(p, at(p)[0])),
+                        Source::PointSlope(p) => terrain.slope_below(&below(&mut ground, p, at(p)[0])),
                         Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
                         Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
                         Source::ComX
