@@ -7,7 +7,7 @@
 //! per-step observation and evaluation of the clauses. `tumble bench --only clauses` reports
 //! the ratio of the two step rates.
 
-use super::problem::{Evaluator, ExprEvaluator, TaskProblem};
+use super::problem::{phases, Evaluator, ExprEvaluator, TaskProblem};
 use super::vars::Needs;
 use super::Task;
 use crate::error::TumbleError;
@@ -131,4 +131,25 @@ pub fn clause_cost(task: &Task, inputs: &[Input], repeat: usize) -> Result<Claus
     }
     let rate = |secs: f64| if secs > 0.0 { steps as f64 / secs } else { f64::INFINITY };
     Ok(ClauseCost { steps, repeat, with_clauses: rate(best_with), without_clauses: rate(best_without) })
+}
+
+/// The stages of `inputs` stepped by the task's simulator alone, from the task's start: no
+/// observation, no clauses, no score, no tree; what the physics of a plan costs, for the
+/// benchmarks that split a plan's cost (`benches/instruction_split.sh`). Returns the steps.
+#[inline(never)]
+pub fn bare_rollout(task: &Task, inputs: &[Input]) -> Result<u64, TumbleError> {
+    let mut sim = crate::dynamics::Simulator::new(task.figure.clone(), task.terrain.clone(), task.params)?;
+    sim.set_gains(task.kp, task.kd);
+    let hold = task.hold_targets();
+    let mut s = sim.state(&task.q0, &task.qd0)?;
+    let mut steps = 0u64;
+    for input in inputs {
+        for (targets, n) in phases(task, &hold, input).map_err(TumbleError::input)? {
+            for _ in 0..n {
+                sim.step(&mut s, &targets).map_err(|f| TumbleError::input(format!("the rollout failed: {f:?}")))?;
+                steps += 1;
+            }
+        }
+    }
+    Ok(steps)
 }

@@ -17,7 +17,7 @@ mod vars;
 
 pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
-pub use clause_cost::{clause_cost, ClauseCost};
+pub use clause_cost::{bare_rollout, clause_cost, ClauseCost};
 pub use inputs::parse_inputs;
 pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
 pub use vars::{Context, Needs, StageServos, StageStart, Vars};

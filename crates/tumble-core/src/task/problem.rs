@@ -145,7 +145,7 @@ impl Evaluator for ExprEvaluator {
 }
 
 /// The stages of one input: (servo targets for every joint, steps) per phase.
-fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usize)>, String> {
+pub(super) fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usize)>, String> {
     match (&task.control, input) {
         (Control::Continuous { joints, steps, .. }, Input::Targets(v)) => {
             if v.len() != joints.len() {

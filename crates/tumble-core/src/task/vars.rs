@@ -504,115 +504,150 @@ impl Vars {
         targets: &[f64],
         out: &mut [f64],
     ) {
-        let k = kin;
         let terrain = ctx.terrain;
-        // the terrain below point p at x: measured at this x already (by this observation or
-        // by the step that measured it), or looked up from where p's last lookup ended
-        let below = |ground: &mut Option<&mut [Below]>, p: usize, x: f64| match ground.as_deref_mut() {
-            Some(g) => {
-                let gp = &mut g[p];
-                if gp.x.to_bits() != x.to_bits() || x.is_nan() {
-                    *gp = terrain.height_near(x, gp);
-                }
-                *gp
-            }
-            None => terrain.height_near(x, &Below::default()),
-        };
-        let mut com: Option<([f64; 2], [f64; 2])> = None;
-        // a point's variables have consecutive ids: its position is computed once for all of them
-        let mut last: (usize, [f64; 2]) = (usize::MAX, [0.0; 2]);
+        // what the other variables share within one observation
+        let mut memo = Memo { com: None, last: (usize::MAX, [0.0; 2]) };
         for read in &needs.reads {
-            let i = match *read {
+            match *read {
                 Read::Point { p, link, local, x, y, ground: gid, clearance, slope } => {
-                    let a = k.point(link, local);
+                    let a = kin.point(link, local);
                     put(out, x, a[0]);
                     put(out, y, a[1]);
                     if (gid & clearance & slope) != NONE {
-                        let b = below(&mut ground, p, a[0]);
+                        let b = below(terrain, &mut ground, p, a[0]);
                         put(out, gid, b.height);
                         put(out, clearance, a[1] - b.height);
                         if slope != NONE {
                             put(out, slope, terrain.slope_below(&b));
                         }
                     }
-                    continue;
                 }
-                Read::Other(i) => i,
-            };
-            let s = self.sources[i];
-            out[i] = match s {
-                Source::Coord(k) => state.q[k],
-                Source::Rate(k) => state.qd[k],
-                Source::Target(j) => targets[j],
-                Source::Beyond(j) => {
-                    let joint = &fig.joints[j];
-                    let phi = state.q[joint.coord];
-                    joint.limits.map_or(0.0, |(lo, hi)| (lo - phi).max(phi - hi).max(0.0))
-                }
-                Source::Depth => ctx.depth as f64,
-                Source::Time => state.t,
-                Source::TerrainStart => terrain.points[0][0],
-                Source::TerrainEnd => terrain.points[terrain.points.len() - 1][0],
-                Source::Remaining => ctx.remaining,
-                Source::StageT => ctx.stage.map_or(0.0, |st| state.step.saturating_sub(st.step) as f64 * ctx.dt),
-                Source::StageLast => (ctx.last && ctx.stage.is_some()) as u8 as f64,
-                Source::Torque(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j]),
-                Source::Power(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j] * sv.rate[j]),
-                Source::StagePower => ctx.servos.map_or(0.0, |sv| sv.power()),
-                Source::StageWork => ctx.servos.map_or(0.0, |sv| sv.work),
-                Source::StageEffort => ctx.servos.map_or(0.0, |sv| sv.effort),
-                Source::Dtarget(j) => ctx.servos.map_or(0.0, |sv| targets[j] - sv.start_targets[j]),
-                _ => {
-                    let mut at = |p: usize| {
-                        if last.0 != p {
-                            let pt = &fig.points[p];
-                            last = (p, k.point(pt.link, pt.at_local));
-                        }
-                        last.1
-                    };
-                    match s {
-                        Source::PointX(p) => at(p)[0],
-                        Source::PointY(p) => at(p)[1],
-                        Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
-                        Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
-                        Source::PointGround(p) => below(&mut ground, p, at(p)[0]).height,
-                        Source::PointClearance(p) => {
-                            let a = at(p);
-                            a[1] - below(&mut ground, p, a[0]).height
-                        }
-                        Source::PointSlope(p) => terrain.slope_below(&below(&mut ground, p, at(p)[0])),
-                        Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
-                        Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
-                        Source::ComX
-                        | Source::ComY
-                        | Source::ComVx
-                        | Source::ComVy
-                        | Source::ComGround
-                        | Source::ComClearance
-                        | Source::ComSlope
-                        | Source::ComDx
-                        | Source::ComDy => {
-                            let (c, v) = *com.get_or_insert_with(|| k.total_com(fig));
-                            match s {
-                                Source::ComX => c[0],
-                                Source::ComY => c[1],
-                                Source::ComVx => v[0],
-                                Source::ComVy => v[1],
-                                Source::ComGround => terrain.height(c[0]),
-                                Source::ComClearance => c[1] - terrain.height(c[0]),
-                                Source::ComSlope => terrain.slope(c[0]),
-                                Source::ComDx => ctx.stage.map_or(0.0, |st| c[0] - st.com[0]),
-                                _ => ctx.stage.map_or(0.0, |st| c[1] - st.com[1]),
-                            }
-                        }
-                        Source::L => k.angular_momentum(fig),
-                        Source::Ke => k.kinetic_energy(fig),
-                        Source::Pe => k.potential_energy(fig, ctx.gravity),
-                        _ => unreachable!(),
+                // the coordinates here, the rest out of line: the points above and the
+                // coordinates are the commonest reads by far, and the many other sources would
+                // otherwise set up the whole loop
+                Read::Other(i) => {
+                    out[i] = match self.sources[i] {
+                        Source::Coord(c) => state.q[c],
+                        Source::Rate(c) => state.qd[c],
+                        _ => self.other(i, fig, ctx, kin, &mut ground, state, targets, &mut memo),
                     }
                 }
-            };
+            }
         }
+    }
+
+    /// The variable of id `i`, of a source that `Read::Point` does not group.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn other(
+        &self,
+        i: usize,
+        fig: &Figure,
+        ctx: &Context<'_>,
+        k: &Kinematics,
+        ground: &mut Option<&mut [Below]>,
+        state: &State,
+        targets: &[f64],
+        memo: &mut Memo,
+    ) -> f64 {
+        let terrain = ctx.terrain;
+        let s = self.sources[i];
+        match s {
+            Source::Coord(k) => state.q[k],
+            Source::Rate(k) => state.qd[k],
+            Source::Target(j) => targets[j],
+            Source::Beyond(j) => {
+                let joint = &fig.joints[j];
+                let phi = state.q[joint.coord];
+                joint.limits.map_or(0.0, |(lo, hi)| (lo - phi).max(phi - hi).max(0.0))
+            }
+            Source::Depth => ctx.depth as f64,
+            Source::Time => state.t,
+            Source::TerrainStart => terrain.points[0][0],
+            Source::TerrainEnd => terrain.points[terrain.points.len() - 1][0],
+            Source::Remaining => ctx.remaining,
+            Source::StageT => ctx.stage.map_or(0.0, |st| state.step.saturating_sub(st.step) as f64 * ctx.dt),
+            Source::StageLast => (ctx.last && ctx.stage.is_some()) as u8 as f64,
+            Source::Torque(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j]),
+            Source::Power(j) => ctx.servos.map_or(0.0, |sv| sv.torque[j] * sv.rate[j]),
+            Source::StagePower => ctx.servos.map_or(0.0, |sv| sv.power()),
+            Source::StageWork => ctx.servos.map_or(0.0, |sv| sv.work),
+            Source::StageEffort => ctx.servos.map_or(0.0, |sv| sv.effort),
+            Source::Dtarget(j) => ctx.servos.map_or(0.0, |sv| targets[j] - sv.start_targets[j]),
+            _ => {
+                let last = &mut memo.last;
+                let mut at = |p: usize| {
+                    if last.0 != p {
+                        let pt = &fig.points[p];
+                        *last = (p, k.point(pt.link, pt.at_local));
+                    }
+                    last.1
+                };
+                match s {
+                    Source::PointX(p) => at(p)[0],
+                    Source::PointY(p) => at(p)[1],
+                    Source::PointVx(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[0],
+                    Source::PointVy(p) => k.point_vel(fig.points[p].link, fig.points[p].at_local)[1],
+                    Source::PointGround(p) => below(terrain, ground, p, at(p)[0]).height,
+                    Source::PointClearance(p) => {
+                        let a = at(p);
+                        a[1] - below(terrain, ground, p, a[0]).height
+                    }
+                    Source::PointSlope(p) => terrain.slope_below(&below(terrain, ground, p, at(p)[0])),
+                    Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
+                    Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
+                    Source::ComX
+                    | Source::ComY
+                    | Source::ComVx
+                    | Source::ComVy
+                    | Source::ComGround
+                    | Source::ComClearance
+                    | Source::ComSlope
+                    | Source::ComDx
+                    | Source::ComDy => {
+                        let (c, v) = *memo.com.get_or_insert_with(|| k.total_com(fig));
+                        match s {
+                            Source::ComX => c[0],
+                            Source::ComY => c[1],
+                            Source::ComVx => v[0],
+                            Source::ComVy => v[1],
+                            Source::ComGround => terrain.height(c[0]),
+                            Source::ComClearance => c[1] - terrain.height(c[0]),
+                            Source::ComSlope => terrain.slope(c[0]),
+                            Source::ComDx => ctx.stage.map_or(0.0, |st| c[0] - st.com[0]),
+                            _ => ctx.stage.map_or(0.0, |st| c[1] - st.com[1]),
+                        }
+                    }
+                    Source::L => k.angular_momentum(fig),
+                    Source::Ke => k.kinetic_energy(fig),
+                    Source::Pe => k.potential_energy(fig, ctx.gravity),
+                    _ => unreachable!(),
+                }
+            }
+        }
+    }
+}
+
+/// What the variables of one observation share: the centre of mass and its velocity, once
+/// computed, and the last point's position.
+struct Memo {
+    com: Option<([f64; 2], [f64; 2])>,
+    last: (usize, [f64; 2]),
+}
+
+/// The terrain below point `p` at `x`: measured at this x already (by this observation or by the
+/// step that measured it), or looked up from where p's last lookup ended.
+#[inline(always)]
+fn below(terrain: &Terrain, ground: &mut Option<&mut [Below]>, p: usize, x: f64) -> Below {
+    match ground.as_deref_mut() {
+        Some(g) => {
+            let gp = &mut g[p];
+            if gp.x.to_bits() != x.to_bits() || x.is_nan() {
+                *gp = terrain.height_near(x, gp);
+            }
+            *gp
+        }
+        None => terrain.height_near(x, &Below::default()),
     }
 }
 
