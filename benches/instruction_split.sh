@@ -4,14 +4,16 @@
 # their course ends, the gymnast's back tuck with its own budget cut to 200,000 trials), and the
 # plan's stages are then stepped 10 times by the simulator alone (`tumble_core::task::
 # bare_rollout`: no observation, clause, score or tree). Each function's own instructions are
-# put in one of these groups, by its name:
-#   physics      dynamics:: and contact:: (the step, servos, contacts, terrain)
+# put in one of these groups:
+#   physics      the step: dynamics, servos, contacts, terrain
 #   evaluation   the prune clauses, score, goal and bound, and the variables they read
-#   stage runner engine:: (the stage loop and the native engine's glue)
+#   stage runner the stage loop and the native engine's glue (engine/, the task's problem)
 #   sampling     the samplers and their random streams
-#   tree, heap   search:: (Figure 5's loop, the tree, the frontier)
+#   tree, heap   the rest of search/: Figure 5's loop, the tree, the frontier
 #   memory       allocation, copies and clones
 #   other        anything else
+# Our own code counts by the file it comes from, inlined or not; the standard library's and
+# other crates' code by the function of ours it was inlined into.
 #
 #   benches/instruction_split.sh [TASK ...]      (default: flip luxo-gaps hop)
 #
@@ -39,25 +41,42 @@ for task in "${tasks[@]}"; do
   python3 - "$task" "$plan_steps" "$roll_steps" "$tmp/planning.txt" "$tmp/rollout.txt" <<'PY'
 import re, sys
 task, plan_steps, roll_steps, plan_file, roll_file = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5]
-GROUPS = [
+ORDER = ["physics", "evaluation", "stage runner", "sampling", "tree, heap", "memory", "other"]
+# our own code by the file it comes from (inlined code keeps its file); the rest (the standard
+# library, rand, libc) by the function it was inlined into
+FILES = [
+    ("physics", ("dynamics/", "contact/")),
+    ("evaluation", ("task/expr/", "task/vars.rs")),
+    ("stage runner", ("engine/",)),
+    ("sampling", ("search/sampler", "search/uniform_box", "search/poses", "search/local", "search/adaptive", "search/primitives")),
+    ("tree, heap", ("search/",)),
+]
+FUNCTIONS = [
     ("memory", r"malloc|free|realloc|_int_|__rust_(alloc|dealloc|realloc)|raw_vec|memcpy|memmove|memset|[Cc]lone"),
     ("evaluation", r"task::vars|task::expr|Evaluator|observe|fill_measured|Vars::|Needs::"),
     ("physics", r"dynamics::|contact::"),
-    ("stage runner", r"engine::"),
-    ("sampling", r"search::(sampler|uniform_box|poses|local|adaptive|primitives)|rand|NodeRng|[Cc]ha[Cc]ha|[Pp]cg|Sampler"),
-    ("tree, heap", r"search::|BinaryHeap|heap"),
+    ("sampling", r"search::(sampler|uniform_box|poses|local|adaptive|primitives)|Sampler"),
+    ("stage runner", r"engine::|TaskProblem|run_stage"),
+    ("tree, heap", r"search::|BinaryHeap"),
 ]
+def group(file, fn):
+    if "tumble-core/src/" in file:
+        rel = file.split("tumble-core/src/", 1)[1]
+        for g, prefixes in FILES:
+            if rel.startswith(prefixes):
+                return g
+    return next((g for g, pat in FUNCTIONS if re.search(pat, fn)), "other")
 def split(path):
     total, by = 0, {}
     for line in open(path):
         m = re.match(r"\s*([\d,]+)\s+(\S.*)$", line)
-        if not m or "PROGRAM TOTALS" in line:
+        if not m or "PROGRAM TOTALS" in line or ":" not in m.group(2):
             continue
-        ir, where = int(m.group(1).replace(",", "")), m.group(2)
-        fn = where.split(":", 1)[1] if ":" in where else where
-        fn = re.sub(r"\s*\[.*\]$", "", fn)
-        group = next((g for g, pat in GROUPS if re.search(pat, fn)), "other")
-        by[group] = by.get(group, 0) + ir
+        ir = int(m.group(1).replace(",", ""))
+        file, fn = m.group(2).split(":", 1)
+        fn = re.sub(r"\s*\[[^\]]*\]$", "", fn)
+        g = group(file, fn)
+        by[g] = by.get(g, 0) + ir
         total += ir
     return total, by
 pt, pb = split(plan_file)
@@ -65,7 +84,7 @@ rt, rb = split(roll_file)
 print(f"{task}: planning {pt / plan_steps:,.0f} instructions per simulated step ({plan_steps:,} steps); "
       f"the same stages by the simulator alone {rt / roll_steps:,.0f} ({roll_steps:,} steps): "
       f"planning keeps {100 * (rt / roll_steps) / (pt / plan_steps):.0f}% of the rollout's rate")
-for g in [g for g, _ in GROUPS] + ["other"]:
+for g in ORDER:
     if pb.get(g, 0) or rb.get(g, 0):
         print(f"  {g:<13} planning {pb.get(g, 0) / plan_steps:7,.0f} ({100 * pb.get(g, 0) / pt:4.1f}%)   rollout {rb.get(g, 0) / roll_steps:7,.0f}")
 PY
