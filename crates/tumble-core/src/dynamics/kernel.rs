@@ -196,6 +196,10 @@ pub(super) struct Ctx<'a> {
 pub(super) struct Publish<'a> {
     pub kin: &'a mut Kinematics,
     pub ground: &'a mut [Below],
+    /// the coordinates and rates of the state the step starts from, when these have its
+    /// length (else they are left as they are)
+    pub q: &'a mut [f64],
+    pub qd: &'a mut [f64],
     /// how much of `kin` to write
     pub detail: Detail,
 }
@@ -658,6 +662,13 @@ pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
 ) -> Result<(), Fault> {
     let mut q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
     let mut qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
+    let mut publish = publish;
+    if let Some(p) = publish.as_deref_mut() {
+        if p.q.len() == N && p.qd.len() == N {
+            p.q.copy_from_slice(&q);
+            p.qd.copy_from_slice(&qd);
+        }
+    }
     let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors, publish);
     s.q.copy_from_slice(&q);
     s.qd.copy_from_slice(&qd);

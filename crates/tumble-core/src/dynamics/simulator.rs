@@ -311,18 +311,24 @@ impl Simulator {
     /// can be observed after the step from it, from what the step computed anyway. Nothing is
     /// written unless `fixed_size()`. The same state results, bit for bit, as from `step`.
     #[inline]
-    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below], detail: Detail) -> Result<(), Fault> {
+    /// `q` and `qd`, when of the state's length, get the coordinates and rates it starts from.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below], q: &mut [f64], qd: &mut [f64], detail: Detail) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
             if kin.angle.len() == plan.nl && ground.len() == self.model.figure.points.len() {
                 let cx = self.model.ctx(plan);
                 let params = &self.model.params;
-                let publish = Some(&mut Publish { kin, ground, detail });
+                let publish = Some(&mut Publish { kin, ground, q, qd, detail });
                 return sized!(plan, step_state(&cx, params, s, targets, publish), {
                     debug_assert!(false, "a fixed-size figure without a kernel instance: nothing measured");
                     self.step_general(s, targets)
                 });
             }
             debug_assert!(false, "step_observing with kinematics or ground of another figure: nothing measured");
+        }
+        if q.len() == s.q.len() && qd.len() == s.qd.len() {
+            q.copy_from_slice(&s.q);
+            qd.copy_from_slice(&s.qd);
         }
         self.step_general(s, targets)
     }

@@ -84,7 +84,8 @@ impl<'t> NativeEngine<'t> {
             }
         }
         if deferred {
-            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, self.detail)?;
+            let (q, qd) = if self.keep_coordinates { (&mut self.before.q[..], &mut self.before.qd[..]) } else { (&mut [][..], &mut [][..]) };
+            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, q, qd, self.detail)?;
         } else {
             // the observation of `s` (after the last step) measured its link frames and the
             // terrain's height below its points: the step reuses them
@@ -148,11 +149,10 @@ impl Engine for NativeEngine<'_> {
     fn step_deferred(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
         self.before.step = s.step;
         self.before.t = s.t;
-        if self.keep_coordinates {
-            self.before.q.clear();
-            self.before.q.extend_from_slice(&s.q);
-            self.before.qd.clear();
-            self.before.qd.extend_from_slice(&s.qd);
+        if self.keep_coordinates && self.before.q.len() != s.q.len() {
+            // sized once; the step copies the coordinates and rates it starts from
+            self.before.q.resize(s.q.len(), 0.0);
+            self.before.qd.resize(s.qd.len(), 0.0);
         }
         self.advance(s, targets, true)
     }

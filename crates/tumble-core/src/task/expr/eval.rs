@@ -171,6 +171,11 @@ pub(crate) enum Instr {
     AndJump(u32),
     /// if acc is true jump (keeping it) else pop
     OrJump(u32),
+    /// v = vars[i] op c; if v is true, push v and jump, else go on (a whole `x < c or ...`
+    /// operand and its jump in one instruction)
+    OrIf(BinOp, u32, f64, u32),
+    /// v = vars[i] op c; if v is false, push v and jump, else go on
+    AndIf(BinOp, u32, f64, u32),
     /// c = acc; pop; if c is false jump
     JumpIfFalse(u32),
     Jump(u32),
@@ -247,6 +252,8 @@ impl Program {
             code.extend(p.code.iter().map(|&ins| match ins {
                 Instr::AndJump(t) => Instr::AndJump(t + base),
                 Instr::OrJump(t) => Instr::OrJump(t + base),
+                Instr::OrIf(op, i, c, t) => Instr::OrIf(op, i, c, t + base),
+                Instr::AndIf(op, i, c, t) => Instr::AndIf(op, i, c, t + base),
                 Instr::JumpIfFalse(t) => Instr::JumpIfFalse(t + base),
                 Instr::Jump(t) => Instr::Jump(t + base),
                 other => other,
@@ -371,6 +378,24 @@ fn exec<const N: usize, T: Tracer>(code: &[Instr], vars: &[f64], t: &mut T) -> f
                     acc = st[sp];
                 }
             }
+            Instr::OrIf(op, i, c, to) => {
+                let v = op.apply(load(vars, i, t), c);
+                if v != 0.0 {
+                    st[sp] = acc;
+                    sp += 1;
+                    acc = v;
+                    pc = to as usize;
+                }
+            }
+            Instr::AndIf(op, i, c, to) => {
+                let v = op.apply(load(vars, i, t), c);
+                if v == 0.0 {
+                    st[sp] = acc;
+                    sp += 1;
+                    acc = v;
+                    pc = to as usize;
+                }
+            }
             Instr::JumpIfFalse(to) => {
                 let c = acc;
                 sp -= 1;
@@ -383,6 +408,22 @@ fn exec<const N: usize, T: Tracer>(code: &[Instr], vars: &[f64], t: &mut T) -> f
         }
     }
     acc
+}
+
+/// The operands of a chain of `and` (or of `or`), left to right, through any nesting of the
+/// same operation.
+fn chain<'n>(n: &'n TNode, is_and: bool, out: &mut Vec<&'n TNode>) {
+    match n {
+        TNode::And(a, b) if is_and => {
+            chain(a, is_and, out);
+            chain(b, is_and, out);
+        }
+        TNode::Or(a, b) if !is_and => {
+            chain(a, is_and, out);
+            chain(b, is_and, out);
+        }
+        _ => out.push(n),
+    }
 }
 
 struct Gen {
@@ -410,9 +451,12 @@ impl Gen {
     fn patch(&mut self, at: usize) {
         let to = self.here();
         match &mut self.code[at] {
-            Instr::AndJump(t) | Instr::OrJump(t) | Instr::JumpIfFalse(t) | Instr::Jump(t) => {
-                *t = to
-            }
+            Instr::AndJump(t)
+            | Instr::OrJump(t)
+            | Instr::OrIf(_, _, _, t)
+            | Instr::AndIf(_, _, _, t)
+            | Instr::JumpIfFalse(t)
+            | Instr::Jump(t) => *t = to,
             other => unreachable!("patching {other:?}"),
         }
     }
@@ -460,17 +504,38 @@ impl Gen {
                 self.emit(Instr::Clamp);
                 self.depth -= 2;
             }
-            TNode::And(a, b) | TNode::Or(a, b) => {
-                self.gen(a);
-                let j = self.code.len();
-                self.emit(if matches!(n, TNode::And(..)) {
-                    Instr::AndJump(0)
-                } else {
-                    Instr::OrJump(0)
-                });
-                self.depth -= 1;
-                self.gen(b);
-                self.patch(j);
+            TNode::And(..) | TNode::Or(..) => {
+                // `a or b or c`, however nested, as one chain: every operand but the last
+                // followed by a jump to the chain's end, which keeps the first true (`or`) or
+                // false (`and`) value; a comparison of a variable with a constant and its jump
+                // are one instruction. (The same value as nesting: the first operand that
+                // decides, else the last.)
+                let is_and = matches!(n, TNode::And(..));
+                let mut operands = Vec::new();
+                chain(n, is_and, &mut operands);
+                let (last, rest) = operands.split_last().expect("a chain has two operands");
+                let mut jumps = Vec::with_capacity(rest.len());
+                for &op in rest {
+                    match *op {
+                        TNode::Bin(bop, ref x, ref c) if matches!((&**x, &**c), (TNode::Var(_), TNode::Num(_))) => {
+                            let (&TNode::Var(i), &TNode::Num(c)) = (&**x, &**c) else { unreachable!() };
+                            jumps.push(self.code.len());
+                            self.emit(if is_and { Instr::AndIf(bop, i, c, 0) } else { Instr::OrIf(bop, i, c, 0) });
+                            // it pushes one value only when it jumps
+                            self.max = self.max.max(self.depth + 1);
+                        }
+                        _ => {
+                            self.gen(op);
+                            jumps.push(self.code.len());
+                            self.emit(if is_and { Instr::AndJump(0) } else { Instr::OrJump(0) });
+                            self.depth -= 1;
+                        }
+                    }
+                }
+                self.gen(last);
+                for j in jumps {
+                    self.patch(j);
+                }
             }
             TNode::If(c, a, b) => {
                 self.gen(c);

@@ -968,12 +968,26 @@ fn fused_instructions() {
         .unwrap();
     assert_eq!(
         p.program().code(),
+        [Instr::AndIf(B::Gt, fx, 0.5, 2), Instr::VarConst(B::Gt, cx, 0.0)]
+    );
+    // a chain, however nested, jumps to its one end; an operand that is not a comparison of a
+    // variable with a constant keeps its own jump
+    let p = c
+        .compile("foot.x < 0 or (com.x < 0 or foot.x > com.x) or com.x > 1", Ty::Bool)
+        .unwrap();
+    assert_eq!(
+        p.program().code(),
         [
-            Instr::VarConst(B::Gt, fx, 0.5),
-            Instr::AndJump(3),
-            Instr::VarConst(B::Gt, cx, 0.0),
+            Instr::OrIf(B::Lt, fx, 0.0, 5),
+            Instr::OrIf(B::Lt, cx, 0.0, 5),
+            Instr::VarVar(B::Gt, fx, cx),
+            Instr::OrJump(5),
+            Instr::VarConst(B::Gt, cx, 1.0),
         ]
     );
+    for (f, x, want) in [(-1.0, 2.0, 1.0), (0.5, -1.0, 1.0), (0.5, 0.2, 1.0), (0.5, 2.0, 1.0), (0.5, 0.7, 0.0)] {
+        assert_eq!(p.eval_num(&vals(&[("foot.x", f), ("com.x", x)])), want, "foot.x {f}, com.x {x}");
+    }
 }
 
 #[test]
