@@ -187,6 +187,8 @@ pub(crate) const MAX_STACK: usize = 256;
 #[derive(Clone, Debug)]
 pub(crate) struct Program {
     code: Box<[Instr]>,
+    /// the checked tree it was generated from (for `any`)
+    tree: std::sync::Arc<TNode>,
     /// Largest number of values live at once (the array size needed).
     stack: usize,
 }
@@ -234,39 +236,21 @@ impl Program {
         }
         Ok(Program {
             code: g.code.into_boxed_slice(),
+            tree: std::sync::Arc::new(node.clone()),
             stack: g.max,
         })
     }
 
     /// One program that is true when any of `programs` is (each read as `value != 0.0`):
-    /// `p1 or p2 or ...`, the programs' code one after another, each but the last followed by
-    /// a jump to the end that keeps a true value, their own jumps moved with them. It runs one
-    /// interpreter loop where the programs run one each, and stops at the first that holds.
-    /// `None` for no programs.
+    /// `p1 or p2 or ...` generated as one `or` chain from their trees, so that the chains
+    /// inside them join it (`a < 0 or b < 0` in one clause and `c < 0` in another are three
+    /// fused comparisons). It runs one interpreter loop where the programs run one each, and
+    /// stops at the first operand that holds. `None` for no programs (or, were it possible, a
+    /// joined program deeper than the stack allows).
     pub(crate) fn any(programs: &[&Program]) -> Option<Program> {
-        let joins = programs.len().checked_sub(1)?;
-        let end = programs.iter().map(|p| p.code.len()).sum::<usize>() + joins;
-        let mut code = Vec::with_capacity(end);
-        for (k, p) in programs.iter().enumerate() {
-            let base = code.len() as u32;
-            code.extend(p.code.iter().map(|&ins| match ins {
-                Instr::AndJump(t) => Instr::AndJump(t + base),
-                Instr::OrJump(t) => Instr::OrJump(t + base),
-                Instr::OrIf(op, i, c, t) => Instr::OrIf(op, i, c, t + base),
-                Instr::AndIf(op, i, c, t) => Instr::AndIf(op, i, c, t + base),
-                Instr::JumpIfFalse(t) => Instr::JumpIfFalse(t + base),
-                Instr::Jump(t) => Instr::Jump(t + base),
-                other => other,
-            }));
-            if k < joins {
-                code.push(Instr::OrJump(end as u32));
-            }
-        }
-        debug_assert_eq!(code.len(), end);
-        Some(Program {
-            code: code.into_boxed_slice(),
-            stack: programs.iter().map(|p| p.stack).max().unwrap_or(0),
-        })
+        let (first, rest) = programs.split_first()?;
+        let tree = rest.iter().fold(TNode::clone(&first.tree), |acc, p| TNode::Or(Box::new(acc), Box::new(TNode::clone(&p.tree))));
+        Program::generate(&tree).ok()
     }
 
     pub(crate) fn len(&self) -> usize {
@@ -602,6 +586,7 @@ mod tests {
                 Instr::BinVar(BinOp::Mul, 1),
             ]
             .into(),
+            tree: std::sync::Arc::new(TNode::Num(0.0)),
             stack: 1,
         };
         assert_eq!(p.run(&[2.0, 3.0]), 9.0);
