@@ -64,7 +64,6 @@ fn a_toy_engine_plans_through_the_same_seam() {
 /// gives the replay's states and contact flags bit for bit.
 #[test]
 fn a_rollout_of_a_plans_targets_is_its_replay() {
-    use tumble_core::dynamics::Simulator;
     for name in ["flip", "hop", "luxo-gaps", "gymnast-back-tuck"] {
         let t = task(name);
         let opts = PlanOptions { seconds: 2.0, seed: 2, trials: Some(20_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
@@ -72,8 +71,7 @@ fn a_rollout_of_a_plans_targets_is_its_replay() {
         assert!(!r.inputs.is_empty(), "{name}");
         let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
         assert!(rep.fault.is_none(), "{name}");
-        let mut sim = Simulator::new(t.figure.clone(), t.terrain.clone(), t.params).unwrap();
-        sim.set_gains(t.kp, t.kd);
+        let mut sim = t.simulator().unwrap();
         let mut s = sim.state(&t.q0, &t.qd0).unwrap();
         let nj = t.figure.joints.len();
         let steps = rep.t.len() - 1;

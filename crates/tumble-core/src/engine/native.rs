@@ -2,7 +2,7 @@
 //! `contact/`), observed through the task's variables (`task/vars.rs`).
 
 use super::{Engine, Moment};
-use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, Params, Simulator, State};
+use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, Simulator, State};
 use crate::contact::Below;
 use crate::error::TumbleError;
 use crate::task::{Context, Needs, StageServos, StageStart, Task, Vars};
@@ -45,8 +45,7 @@ pub struct NativeEngine<'t> {
 impl<'t> NativeEngine<'t> {
     /// The engine of a task: its figure, terrain, integration settings and gains.
     pub fn new(task: &'t Task) -> Result<Self, TumbleError> {
-        let mut sim = Simulator::new(task.figure.clone(), task.terrain.clone(), Params { ..task.params })?;
-        sim.set_gains(task.kp, task.kd);
+        let sim = task.simulator()?;
         let nj = task.figure.joints.len();
         Ok(NativeEngine {
             task,

@@ -138,8 +138,7 @@ pub fn clause_cost(task: &Task, inputs: &[Input], repeat: usize) -> Result<Claus
 /// benchmarks that split a plan's cost (`benches/instruction_split.sh`). Returns the steps.
 #[inline(never)]
 pub fn bare_rollout(task: &Task, inputs: &[Input]) -> Result<u64, TumbleError> {
-    let mut sim = crate::dynamics::Simulator::new(task.figure.clone(), task.terrain.clone(), task.params)?;
-    sim.set_gains(task.kp, task.kd);
+    let mut sim = task.simulator()?;
     let hold = task.hold_targets();
     let mut s = sim.state(&task.q0, &task.qd0)?;
     let mut steps = 0u64;

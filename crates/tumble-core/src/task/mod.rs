@@ -23,7 +23,7 @@ pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, T
 pub use vars::{Context, Needs, StageServos, StageStart, Vars};
 
 use crate::contact::Terrain;
-use crate::dynamics::Params;
+use crate::dynamics::{Params, Simulator};
 use crate::model::Figure;
 use crate::search::{Choice, Commit, ControlSpace};
 use expr::Expr;
@@ -122,6 +122,14 @@ impl Task {
             j.servo.kd = self.kd.unwrap_or(j.servo.kd);
         }
         fig
+    }
+
+    /// The task's simulator: its figure on its terrain, with its integration settings and servo
+    /// gains.
+    pub fn simulator(&self) -> Result<Simulator, crate::error::TumbleError> {
+        let mut sim = Simulator::new(self.figure.clone(), self.terrain.clone(), self.params)?;
+        sim.set_gains(self.kp, self.kd);
+        Ok(sim)
     }
 
     /// The servo targets that hold the start state's joint angles.

@@ -245,12 +245,13 @@ impl Program {
     /// `p1 or p2 or ...` generated as one `or` chain from their trees, so that the chains
     /// inside them join it (`a < 0 or b < 0` in one clause and `c < 0` in another are three
     /// fused comparisons). It runs one interpreter loop where the programs run one each, and
-    /// stops at the first operand that holds. `None` for no programs (or, were it possible, a
-    /// joined program deeper than the stack allows).
+    /// stops at the first operand that holds. `None` for no programs.
     pub(crate) fn any(programs: &[&Program]) -> Option<Program> {
         let (first, rest) = programs.split_first()?;
         let tree = rest.iter().fold(TNode::clone(&first.tree), |acc, p| TNode::Or(Box::new(acc), Box::new(TNode::clone(&p.tree))));
-        Program::generate(&tree).ok()
+        // every operand of the joined chain starts at depth 0, as in its own program, so the
+        // deepest program's stack is enough and the only refusal cannot happen
+        Some(Program::generate(&tree).expect("programs that fit the stack fit it joined"))
     }
 
     pub(crate) fn len(&self) -> usize {
