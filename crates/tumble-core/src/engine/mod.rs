@@ -70,6 +70,13 @@ pub trait Engine {
     /// servo torques when `torques`. Kept or not, the states are the same. Default: nothing.
     fn track(&mut self, _needs: &Needs, _torques: bool) {}
 
+    /// The servo targets in force at `s` (one per joint: those its last step held, or the
+    /// start's), if the engine keeps them; a task whose stages ramp (`[search] ramp`) needs
+    /// them. Default: none.
+    fn targets_in_force<'a>(&'a self, _s: &'a Self::State) -> Option<&'a [f64]> {
+        None
+    }
+
     /// The servo torques the last step applied (one per joint, N m), if the engine keeps them.
     fn servo_torques(&self) -> Option<&[f64]> {
         None

@@ -35,7 +35,7 @@ pub struct NativeEngine<'t> {
     track_servos: bool,
     /// the stage's sums are read (not only the torques, for a replay)
     track_sums: bool,
-    /// keep the targets in each state (`j.dtarget`)
+    /// keep the targets in each state (`j.dtarget`, a ramping task's stages)
     track_targets: bool,
     servos: StageServos,
     /// the start's targets: its joint angles
@@ -61,7 +61,7 @@ impl<'t> NativeEngine<'t> {
             rate: vec![0.0; nj],
             track_servos: false,
             track_sums: false,
-            track_targets: false,
+            track_targets: task.ramps(),
             servos: StageServos { torque: vec![0.0; nj], rate: vec![0.0; nj], start_targets: task.hold_targets(), ..Default::default() },
             hold: task.hold_targets(),
             sim,
@@ -167,7 +167,11 @@ impl Engine for NativeEngine<'_> {
     fn track(&mut self, needs: &Needs, torques: bool) {
         self.track_servos = needs.servos() || torques;
         self.track_sums = needs.servos();
-        self.track_targets = needs.dtarget();
+        self.track_targets = needs.dtarget() || self.task.ramps();
+    }
+
+    fn targets_in_force<'a>(&'a self, s: &'a State) -> Option<&'a [f64]> {
+        self.track_targets.then(|| if s.targets.is_empty() { &self.hold[..] } else { &s.targets[..] })
     }
 
     fn servo_torques(&self) -> Option<&[f64]> {

@@ -7,7 +7,7 @@
 //! per-step observation and evaluation of the clauses. `tumble bench --only clauses` reports
 //! the ratio of the two step rates.
 
-use super::problem::{phases, Evaluator, ExprEvaluator, TaskProblem};
+use super::problem::{last_targets, phases, Evaluator, ExprEvaluator, TaskProblem};
 use super::vars::Needs;
 use super::Task;
 use crate::error::TumbleError;
@@ -142,8 +142,11 @@ pub fn bare_rollout(task: &Task, inputs: &[Input]) -> Result<u64, TumbleError> {
     let hold = task.hold_targets();
     let mut s = sim.state(&task.q0, &task.qd0)?;
     let mut steps = 0u64;
+    let mut from = hold.clone();
     for input in inputs {
-        for (targets, n) in phases(task, &hold, input).map_err(TumbleError::input)? {
+        let stages = phases(task, &hold, &from, input).map_err(TumbleError::input)?;
+        from = last_targets(&stages, &from);
+        for (targets, n) in stages {
             for _ in 0..n {
                 sim.step(&mut s, &targets).map_err(|f| TumbleError::input(format!("the rollout failed: {f:?}")))?;
                 steps += 1;

@@ -209,6 +209,7 @@ struct StartFile {
 #[serde(deny_unknown_fields)]
 struct SearchFile {
     stage: Option<Spanned<f64>>,
+    ramp: Option<Spanned<f64>>,
     depth_max: Option<Spanned<u32>>,
     v_retry: Option<Spanned<f64>>,
     bound: Option<Spanned<String>>,
@@ -447,7 +448,18 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             let input_joints = InputJoints { names, lo: &lo, hi: &hi, start };
             (input_space, poses) = space::read(&ctx, inputs, &input_joints, &figure, &f.poses)?;
             let space = ControlSpace::Continuous { lo: lo.clone(), hi: hi.clone() };
-            (Control::Continuous { joints, lo, hi, steps }, space, steps as f64 * dt)
+            let ramp = match &f.search.ramp {
+                None => 0,
+                Some(r) if *r.get_ref() == 0.0 => 0,
+                Some(r) => {
+                    let n = ctx.steps(r, dt, "search.ramp")?;
+                    if n > steps {
+                        return Err(ctx.err(r.span(), format!("search.ramp {} s is longer than the stage ({} s)", show(*r.get_ref()), show(steps as f64 * dt))));
+                    }
+                    n
+                }
+            };
+            (Control::Continuous { joints, lo, hi, steps, ramp }, space, steps as f64 * dt)
         }
         (None, false) => {
             if let Some((name, p)) = f.poses.first() {
@@ -455,6 +467,9 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             }
             if let Some(s) = &f.search.stage {
                 return Err(ctx.err(s.span(), "search.stage is for continuous inputs; a primitive's phases set its duration"));
+            }
+            if let Some(s) = &f.search.ramp {
+                return Err(ctx.err(s.span(), "search.ramp is for continuous inputs; a primitive's phases set its targets"));
             }
             let mut prims = Vec::new();
             for sp in &f.primitives {

@@ -49,8 +49,10 @@ pub struct Primitive {
 pub enum Control {
     /// Targets for `joints` (indices into the figure's joints), drawn in `[lo, hi]` by the
     /// task's input space and held for one stage of `steps` steps; the other joints hold their
-    /// start angles.
-    Continuous { joints: Vec<usize>, lo: Vec<f64>, hi: Vec<f64>, steps: usize },
+    /// start angles. With `ramp` > 0 (`[search] ramp`), the targets move in a straight line from
+    /// those in force where the stage begins to the drawn ones over the stage's first `ramp`
+    /// steps, then hold.
+    Continuous { joints: Vec<usize>, lo: Vec<f64>, hi: Vec<f64>, steps: usize, ramp: usize },
     /// Named primitives.
     Discrete { primitives: Vec<Primitive> },
 }
@@ -135,6 +137,12 @@ impl Task {
     /// The servo targets that hold the start state's joint angles.
     pub fn hold_targets(&self) -> Vec<f64> {
         self.figure.joint_angles(&self.q0).to_vec()
+    }
+
+    /// Whether a stage's targets ramp from those in force where it begins (`[search] ramp`):
+    /// then a stage's phases depend on the targets its parent ended with.
+    pub fn ramps(&self) -> bool {
+        matches!(self.control, Control::Continuous { ramp, .. } if ramp > 0)
     }
 
     pub fn clause_names(&self) -> Vec<String> {

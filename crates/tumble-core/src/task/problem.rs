@@ -144,10 +144,12 @@ impl Evaluator for ExprEvaluator {
     }
 }
 
-/// The stages of one input: (servo targets for every joint, steps) per phase.
-pub(super) fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usize)>, String> {
+/// The stages of one input: (servo targets for every joint, steps) per phase. `hold` gives the
+/// joints that take no input their targets; `from` is the targets in force where the stage
+/// begins (the parent stage's last), which a ramping task's targets start from.
+pub(super) fn phases(task: &Task, hold: &[f64], from: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usize)>, String> {
     match (&task.control, input) {
-        (Control::Continuous { joints, steps, .. }, Input::Targets(v)) => {
+        (Control::Continuous { joints, steps, ramp, .. }, Input::Targets(v)) => {
             if v.len() != joints.len() {
                 return Err(format!("an input needs {} targets, got {}", joints.len(), v.len()));
             }
@@ -155,7 +157,19 @@ pub(super) fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Ve
             for (k, &j) in joints.iter().enumerate() {
                 targets[j] = v[k];
             }
-            Ok(vec![(targets, *steps)])
+            if *ramp == 0 {
+                return Ok(vec![(targets, *steps)]);
+            }
+            // a straight line from `from` to the drawn targets over `ramp` steps, then held
+            let mut out = Vec::with_capacity(ramp + 1);
+            for k in 1..=*ramp {
+                let w = k as f64 / *ramp as f64;
+                out.push((from.iter().zip(&targets).map(|(a, b)| a + w * (b - a)).collect(), 1));
+            }
+            if *steps > *ramp {
+                out.push((targets, steps - ramp));
+            }
+            Ok(out)
         }
         (Control::Discrete { primitives }, Input::Primitive(k)) => {
             let p = primitives.get(*k).ok_or_else(|| format!("primitive {k} does not exist ({} primitives)", primitives.len()))?;
@@ -164,6 +178,11 @@ pub(super) fn phases(task: &Task, hold: &[f64], input: &Input) -> Result<Vec<(Ve
         (Control::Continuous { .. }, Input::Primitive(_)) => Err("this task takes target inputs, not primitives".into()),
         (Control::Discrete { .. }, Input::Targets(_)) => Err("this task takes primitive inputs, not targets".into()),
     }
+}
+
+/// The targets in force after the stages of `stages` ran (their last phase's), or `from`.
+pub(super) fn last_targets(stages: &[(Vec<f64>, usize)], from: &[f64]) -> Vec<f64> {
+    stages.last().map_or_else(|| from.to_vec(), |(t, _)| t.clone())
 }
 
 /// The search problem of a task: its stages run by an engine (the native one unless given
@@ -231,7 +250,16 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
     }
 
     fn expand(&mut self, parent: &G::State, input: &Input, depth: u32) -> Expansion<G::State> {
-        let Ok(stages) = phases(self.task, &self.hold, input) else {
+        let from = if self.task.ramps() {
+            match self.engine.targets_in_force(parent) {
+                Some(t) => t,
+                // an engine that does not keep the targets cannot run a ramping task's stages
+                None => return Expansion::Failed { steps: 0 },
+            }
+        } else {
+            &self.hold
+        };
+        let Ok(stages) = phases(self.task, &self.hold, from, input) else {
             return Expansion::Failed { steps: 0 };
         };
         match run_stage(&mut self.engine, &mut self.eval, parent, &stages, depth, true, &mut self.scratch, &mut Quiet) {
@@ -422,8 +450,10 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
     if let Some(c) = p.check_start(&s) {
         r.violation = Some((0, c));
     }
+    let mut from = hold.clone();
     for (i, input) in inputs.iter().enumerate() {
-        let stages = phases(task, &hold, input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
+        let stages = phases(task, &hold, &from, input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
+        from = last_targets(&stages, &from);
         r.stage_starts.push(r.t.len());
         r.stage_states.push(s.clone());
         let base = r.t.len();
