@@ -18,6 +18,7 @@ from tumble.motion import Motion
 from tumble.planning import Plan, plan, replay
 from tumble.analysis import summary as analyze
 from tumble._core import Task
+from tumble import export
 
 __all__ = [
     "__version__",
@@ -44,4 +45,5 @@ __all__ = [
     "TaskError",
     "MotionError",
     "InputError",
+    "export",
 ]

@@ -152,6 +152,14 @@ class Motion:
         return (m.com if name == "com" else m.points[name])[:, 2:4].copy()
 
     # -- files ------------------------------------------------------------------------------
+    def export(self, path: PathLike, to: str | None = None) -> Path:
+        """Write the motion as BVH, CSV, glTF (.glb) or a MuJoCo model with a keyframe per
+        frame (`to`: "bvh", "csv", "gltf", "mjcf"; default from the suffix of `path`); see
+        docs/exports.md."""
+        from tumble.export import export
+
+        return export(self, path, to)
+
     def to_dict(self) -> dict:
         d = dict(self.meta)
         d["frames"] = dict(self.meta["frames"])

@@ -161,3 +161,55 @@ fn a_goal_ends_a_luxo_plan_past_the_end_of_its_course() {
     let q = &rp.q[rp.q.len() - nq..];
     assert!(q[0] > 4.2, "{q:?}");
 }
+
+#[test]
+fn a_ramping_stage_moves_its_targets_in_a_straight_line_then_holds_them() {
+    let t = edited("flip", "stage = 0.2\n", "stage = 0.2\nramp = 0.1\n").unwrap();
+    let Control::Continuous { steps, ramp, .. } = &t.control else { panic!("continuous") };
+    assert_eq!((*steps, *ramp), (200, 100));
+    assert!(t.ramps() && !builtin_task("flip").ramps());
+    let hold = t.hold_targets();
+    let inputs = [Input::Targets(vec![1.5]), Input::Targets(vec![-2.0])];
+    let r = replay(&t, ExprEvaluator::new(&t), &inputs).unwrap();
+    assert_eq!(r.stage_starts, [0, 200]);
+    let nj = t.figure.joints.len();
+    assert_eq!(nj, 1);
+    // stage 0 from the start's angle to 1.5, stage 1 from 1.5 to -2.0, each over 100 steps
+    for (stage, (from, to)) in [(hold[0], 1.5), (1.5, -2.0)].into_iter().enumerate() {
+        for row in 0..200 {
+            let w = ((row + 1) as f64 / 100.0).min(1.0);
+            let want = from + w * (to - from);
+            let got = r.targets[stage * 200 + row];
+            assert!((got - want).abs() < 1e-12, "stage {stage} row {row}: {got} against {want}");
+        }
+    }
+    // the search's expansions run the same stages: the same end states, bit for bit
+    let mut p = TaskProblem::new(&t, ExprEvaluator::new(&t)).unwrap();
+    let Expansion::Survived { state: s0, .. } = p.start() else { panic!("start") };
+    let Expansion::Survived { state: s1, .. } = p.expand(&s0, &inputs[0], 1) else { panic!("stage 1") };
+    let Expansion::Survived { state: s2, .. } = p.expand(&s1, &inputs[1], 2) else { panic!("stage 2") };
+    assert_eq!(&r.q[200 * s1.q.len()..201 * s1.q.len()], &s1.q[..]);
+    assert_eq!(&r.q[400 * s2.q.len()..401 * s2.q.len()], &s2.q[..]);
+    // without the ramp the same inputs give another motion
+    let held = builtin_task("flip");
+    let h = replay(&held, ExprEvaluator::new(&held), &inputs).unwrap();
+    assert_ne!(h.q[400 * s2.q.len()..401 * s2.q.len()], s2.q[..]);
+    assert!(h.targets[..200].iter().all(|&x| x == 1.5));
+    // a ramp as long as the stage never holds; zero is the paper's held targets
+    let whole = edited("flip", "stage = 0.2\n", "stage = 0.2\nramp = 0.2\n").unwrap();
+    assert!(matches!(whole.control, Control::Continuous { ramp: 200, .. }));
+    let zero = edited("flip", "stage = 0.2\n", "stage = 0.2\nramp = 0\n").unwrap();
+    assert!(!zero.ramps());
+}
+
+#[test]
+fn a_ramp_must_fit_its_stage_and_belongs_to_continuous_inputs() {
+    let e = edited("flip", "stage = 0.2\n", "stage = 0.2\nramp = 0.3\n").unwrap_err();
+    assert!(e.message.starts_with("search.ramp 0.3 s is longer than the stage"), "{e}");
+    let e = edited("flip", "stage = 0.2\n", "stage = 0.2\nramp = -0.1\n").unwrap_err();
+    assert!(e.message.starts_with("search.ramp"), "{e}");
+    let e = edited("flip", "stage = 0.2\n", "stage = 0.2\nramp = 0.0005\n").unwrap_err();
+    assert!(e.message.contains("whole number"), "{e}");
+    let e = edited("luxo-gap", "[search]\n", "[search]\nramp = 0.1\n").unwrap_err();
+    assert!(e.message.starts_with("search.ramp is for continuous inputs"), "{e}");
+}
