@@ -102,7 +102,7 @@ def test_bvh_forward_kinematics_put_every_joint_where_the_motion_does(motions, n
     # the named points at a link's origin are the BVH's joints
     at_origin = [(p["name"], fig["links"][p["link"]]["name"]) for p in fig["points"] if list(p["at"]) == [0.0, 0.0]]
     assert at_origin
-    for k in range(0, len(m.t), max(1, len(m.t) // 40)) if len(m.t) > 80 else range(len(m.t)):
+    for k in range(len(m.t)):
         root.loadPose(k)
         for i, link in enumerate(fig["links"]):
             pos = joints[link["name"]].PositionWorld
