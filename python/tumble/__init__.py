@@ -15,7 +15,7 @@ from tumble.resources import builtin_names, load_figure, load_terrain
 from tumble.simulator import Measures, Rollout, Simulator
 from tumble.task import load_task, tasks
 from tumble.motion import Motion
-from tumble.planning import Plan, plan, replay
+from tumble.planning import Plan, plan, plan_many, replay
 from tumble.analysis import summary as analyze
 from tumble._core import Task
 from tumble import export
@@ -32,6 +32,7 @@ __all__ = [
     "load_task",
     "tasks",
     "plan",
+    "plan_many",
     "Plan",
     "replay",
     "Motion",

@@ -93,14 +93,32 @@ def _writable(out: Path) -> None:
     check_writable(out)
 
 
+def seed_list(x: str) -> list[int]:
+    """An argument type: seeds as ``1-20``, ``1,3,5`` or a mix (``1-3,7``), in that order."""
+    out: list[int] = []
+    try:
+        for part in x.split(","):
+            lo, dash, hi = part.strip().partition("-")
+            a = seed(lo)
+            b = seed(hi) if dash else a
+            if b < a:
+                raise argparse.ArgumentTypeError(f"a seed range runs upwards, got '{part}'")
+            if b - a >= 100_000:
+                raise argparse.ArgumentTypeError(f"at most 100,000 seeds in a range, got '{part}'")
+            out += range(a, b + 1)
+    except argparse.ArgumentTypeError as e:
+        raise argparse.ArgumentTypeError(f"--seeds: {e}") from None
+    if len(set(out)) != len(out):
+        raise argparse.ArgumentTypeError(f"--seeds names a seed twice: '{x}'")
+    return out
+
+
 def cmd_plan(a: argparse.Namespace) -> int:
     import tumble
 
     task = tumble.load_task(a.task)
     if a.terrain is not None:
         task = tumble.task.on_terrain(task, a.terrain)  # a broken course fails here, before planning
-    out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
-    _writable(out)  # before the planning, not after
     space_settings = None
     if a.space_settings is not None:
         from tumble.errors import InputError
@@ -109,9 +127,13 @@ def cmd_plan(a: argparse.Namespace) -> int:
             space_settings = json.loads(a.space_settings)
         except json.JSONDecodeError as e:
             raise InputError(f"--space-settings must be a JSON object: {e}") from None
-    p = tumble.plan(task, seconds=a.seconds, seed=a.seed, trials=a.trials, time_limit=a.time_limit,
-                    trace=a.trace, max_nodes=a.max_nodes, space=a.space, space_settings=space_settings,
-                    progress=not a.quiet and sys.stderr.isatty() or a.progress)
+    options = dict(seconds=a.seconds, trials=a.trials, time_limit=a.time_limit, trace=a.trace, max_nodes=a.max_nodes,
+                   space=a.space, space_settings=space_settings)
+    if a.seeds is not None:
+        return _plan_seeds(task, a, options)
+    out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
+    _writable(out)  # before the planning, not after
+    p = tumble.plan(task, seed=a.seed, progress=not a.quiet and sys.stderr.isatty() or a.progress, **options)
     # What was planned is written even if Ctrl-C comes again while it is written.
     from tumble.resources import sigint_deferred
 
@@ -124,6 +146,31 @@ def cmd_plan(a: argparse.Namespace) -> int:
     if p.status == "complete":
         return EXIT_OK
     return EXIT_INTERRUPTED if p.status == "interrupted" else EXIT_INCOMPLETE
+
+
+def _plan_seeds(task, a: argparse.Namespace, options: dict) -> int:
+    """`tumble plan TASK --seeds ...`: one plan per seed on `--workers` threads, each written to
+    DIR/<task>-seed<N>.json (the same file `tumble plan TASK --seed N` writes)."""
+    import tumble
+    from tumble.resources import sigint_deferred
+
+    folder = Path(a.output) if a.output else Path(".")
+    if folder.suffix.lower() in (".json", ".npz"):
+        from tumble.errors import InputError
+
+        raise InputError(f"with --seeds, -o is a folder for the files <task>-seed<N>.json, not '{folder}'")
+    outs = [folder / f"{task.name}-seed{s}.json" for s in a.seeds]
+    for out in outs:
+        _writable(out)
+    plans = tumble.plan_many(a.seeds, task=task, workers=a.workers, **options)
+    with sigint_deferred() as interrupted:
+        for p, out in zip(plans, outs):
+            p.motion.save(out)
+            print(p.summary())
+            print(f"wrote {out}")
+    if interrupted or any(p.ctrl_c or p.status == "interrupted" for p in plans):
+        return EXIT_INTERRUPTED
+    return EXIT_OK if all(p.status == "complete" for p in plans) else EXIT_INCOMPLETE
 
 
 def cmd_replay(a: argparse.Namespace) -> int:
@@ -205,6 +252,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("task", help="a built-in task name (see `tumble tasks`) or a task .toml file")
     p.add_argument("--seconds", type=positive, default=None, help="motion length to plan, s (default: the task's)")
     p.add_argument("--seed", type=seed, default=0, help=f"random seed, 0 to {U64_MAX} (default 0)")
+    p.add_argument("--seeds", type=seed_list, default=None, metavar="LIST",
+                   help="plan every seed of LIST (1-20, 1,3,5) instead, -o a folder for <task>-seed<N>.json")
+    p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
+                   help="plans at once with --seeds, each on its own thread (default: every core)")
     p.add_argument("--trials", type=trials, default=None,
                    help="trial budget (default: the task's [search] trials, if it names one and no --time-limit is given)")
     p.add_argument("--time-limit", type=positive, default=None, help="wall-clock budget, s")
@@ -217,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--space-settings", metavar="JSON", default=None,
                    help='the space\'s settings as a JSON object, e.g. \'{"spread": 0.3}\'')
     p.add_argument("--trace", action="store_true", help="record every trial (for the viewer)")
-    p.add_argument("-o", "--output", help="motion file to write (.json or .npz)")
+    p.add_argument("-o", "--output", help="motion file to write (.json or .npz); with --seeds, a folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--progress", action="store_true", help="a progress bar even when stderr is not a terminal")
     p.set_defaults(func=cmd_plan)

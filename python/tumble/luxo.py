@@ -13,6 +13,7 @@ import re
 import statistics
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -182,7 +183,7 @@ def agree_until_goal(a: list, b: list, depth_max: int) -> bool:
     return a[:n] == b[:n]
 
 
-def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
+def experiment(quick: bool = False, seeds: list[int] | None = None, pmap: Callable | None = None) -> dict:
     """The Luxo experiment's rows (docs/luxo.md says what each checks):
 
     - ``primitives``: each jump measured from a standing start;
@@ -196,14 +197,20 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
     - ``gap_takeoff``: the jump that carried the lamp over the `gap` pit, seeds 1-10 (1-3);
     - ``figure5``: every plan above again with Figure 5's commitment rule (`commit = "first"`),
       with and without the bound: crossings, trials, stages.
+
+    `pmap(f, items)` runs the plans (default: one after another; `Context.map` runs them on
+    several threads): the rows are the same either way.
     """
+    if pmap is None:
+        def pmap(f, items):
+            return [f(x) for x in items]
     seeds = seeds or ([1, 2] if quick else [1, 2, 3, 4, 5])
     n_gen = 6 if quick else 20
     out: dict = {"primitives": measure_primitives(), "courses": [], "generated": []}
     plans: list[tuple[_core.Task, str, int, CourseRun]] = []
     for course, name in COURSES.items():
         tk = load_task(name)
-        runs = [run(tk, course, s) for s in seeds]
+        runs = pmap(lambda s, tk=tk, course=course: run(tk, course, s), seeds)
         plans += [(tk, course, r.seed, r) for r in runs]
         out["courses"].append({
             "course": course,
@@ -219,26 +226,30 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
             "sim_ratio": statistics.median(r.sim_ratio for r in runs),
             "stages": statistics.median(r.stages for r in runs),
         })
-    for g in range(1, n_gen + 1):
+    def rugged(g: int) -> tuple:
         tk = generated_task(g)
         r = run(tk, f"rugged-{g}", 1)
+        return tk, r, (None if r.crossed else run(tk, r.course, 1, depth_max=6).crossed)
+
+    for tk, r, remedy in pmap(rugged, list(range(1, n_gen + 1))):
         plans.append((tk, r.course, 1, r))
-        row = {"course": r.course, "crossed": r.crossed, "status": r.status, "trials": r.trials,
-               "fall_share": r.fall_share, "seconds": r.seconds, "remedy": None}
-        if not r.crossed:
-            row["remedy"] = run(tk, r.course, 1, depth_max=6).crossed
-        out["generated"].append(row)
+        out["generated"].append({"course": r.course, "crossed": r.crossed, "status": r.status, "trials": r.trials,
+                                 "fall_share": r.fall_share, "seconds": r.seconds, "remedy": remedy})
 
     def compare(rule: str | None) -> dict:
         """Every plan again, without the bound (and, for `rule`, with that commitment rule)."""
         row = {"plans": len(plans), "crossed_with": 0, "crossed_without": 0, "lost": [], "trials_with": 0,
                "trials_without": 0, "nodes_set_aside": 0, "bound_exceeded": 0, "identical": 0, "same_until_goal": 0,
                "largest_gain": float("-inf"), "stages": []}
-        for tk, course, seed, r in plans:
+        change = {"branch_and_bound": False} if rule is None else {"branch_and_bound": False, "commit": rule}
+
+        def again(p: tuple) -> tuple:
+            tk, course, seed, r = p
             if rule is not None:
                 r = run(tk, course, seed, replay=False, commit=rule)
-            change = {"branch_and_bound": False} if rule is None else {"branch_and_bound": False, "commit": rule}
-            plain = run(tk, course, seed, replay=False, gains=rule is None, **change)
+            return tk, r, run(tk, course, seed, replay=False, gains=rule is None, **change)
+
+        for tk, r, plain in pmap(again, plans):
             row["trials_with"] += r.trials
             row["trials_without"] += plain.trials
             row["nodes_set_aside"] += r.bound_cuts
@@ -259,8 +270,9 @@ def experiment(quick: bool = False, seeds: list[int] | None = None) -> dict:
     gap = load_task(COURSES["gap"])
     lip = max(x for x, y in gap.terrain.points if y < -1)  # the pit's far edge
     gap_runs = {seed: r for _, course, seed, r in plans if course == "gap"}  # planned above
-    out["gap_takeoff"] = {s: takeoff_jump((gap_runs.get(s) or run(gap, "gap", s, replay=False)).motion, lip)
-                          for s in range(1, 4 if quick else 11)}
+    takeoff_seeds = list(range(1, 4 if quick else 11))
+    jumps = pmap(lambda s: takeoff_jump((gap_runs.get(s) or run(gap, "gap", s, replay=False)).motion, lip), takeoff_seeds)
+    out["gap_takeoff"] = dict(zip(takeoff_seeds, jumps))
     out["branch_and_bound"] = [compare(None)]
     out["figure5"] = [compare("first")]
     return out

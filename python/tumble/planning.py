@@ -261,6 +261,80 @@ def plan(
                 infeasible=meta["plan"]["infeasible"], task=tk, ctrl_c=bool(ctrl_c))
 
 
+def default_workers() -> int:
+    """The cores this process may run on: the default of every ``workers`` argument."""
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _job(item: object, task: object) -> dict:
+    """One job of :func:`plan_many` as :func:`plan`'s arguments."""
+    if isinstance(item, Mapping):
+        job = dict(item)
+        if "task" not in job:
+            if task is None:
+                raise InputError(f"plan_many: job {item!r} names no task and no task= was given")
+            job["task"] = task
+        return job
+    if isinstance(item, tuple) and len(item) == 2:
+        return {"task": item[0], "seed": item[1]}
+    if isinstance(item, (int, np.integer)) and not isinstance(item, bool):
+        if task is None:
+            raise InputError(f"plan_many: seed {item!r} needs task=")
+        return {"task": task, "seed": int(item)}
+    return {"task": item}
+
+
+def plan_many(
+    jobs: Sequence[object],
+    *,
+    task: _core.Task | PathLike | None = None,
+    workers: int | None = None,
+    **options: object,
+) -> list[Plan]:
+    """Independent plans on `workers` threads (default: every core), in the order of `jobs`.
+
+    Each job is a seed (of `task`), a task (a Task, a name or a path; with ``seed`` from
+    `options`, default 0), a ``(task, seed)`` pair, or a dict of :func:`plan`'s arguments. The
+    other `options` go to every plan (``trials``, ``seconds``, ``space`` ...). The search runs
+    without Python's lock, so the plans use the cores at once; each is a pure function of its
+    task, seed and budget, so the plans, and the files written from them, are the same as
+    planning them one by one (their timings aside). Ctrl-C stops every plan still running: each
+    ends ``"interrupted"`` with its best partial motion.
+
+    >>> plans = plan_many([1, 2, 3], task="flip", seconds=2, workers=2)
+    >>> [p.status for p in plans]
+    ['complete', 'complete', 'complete']
+    """
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    if workers is None:
+        workers = default_workers()
+    _whole("workers", workers, 1)
+    if "progress" in options:
+        raise InputError("plan_many reports no progress: plan one at a time for a progress bar or callback")
+    specs = [{**options, **_job(item, task)} for item in jobs]
+    stop = threading.Event()
+
+    def one(spec: dict) -> Plan:
+        return plan(progress=lambda _: not stop.is_set(), **spec)
+
+    with ThreadPoolExecutor(max_workers=min(workers, max(1, len(specs)))) as pool:
+        futures = [pool.submit(one, spec) for spec in specs]
+        try:
+            return [f.result() for f in futures]
+        except BaseException:
+            stop.set()
+            for f in futures:
+                f.cancel()
+            raise
+
+
 def replay(
     motion: Motion,
     *,

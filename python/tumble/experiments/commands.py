@@ -16,7 +16,9 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     from tumble.experiments.report import VERDICT, claims_of, write
 
     seeds = list(range(1, a.seeds + 1)) if a.seeds else (QUICK_SEEDS if a.quick else FULL_SEEDS)
-    ctx = Context(seeds=seeds, quick=a.quick, out=Path(a.output))
+    from tumble.planning import default_workers
+
+    ctx = Context(seeds=seeds, quick=a.quick, out=Path(a.output), workers=a.workers or default_workers())
     command = "tumble reproduce" + (" --quick" if a.quick else "") + f" -o {a.output}" + (f" --seeds {a.seeds}" if a.seeds else "")
     command += "".join(f" --only {n}" for n in a.only or [])
     t0 = time.perf_counter()
@@ -42,4 +44,6 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", default="reproduction", help="folder to write into (default reproduction/)")
     p.add_argument("--seeds", type=whole(1, 10_000, "a number of seeds"), default=None, help="use seeds 1..N instead")
     p.add_argument("--only", action="append", metavar="EXPERIMENT", help="run only this experiment (repeatable)")
+    p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
+                   help="plans at once, each on its own thread (default: every core); the report is the same")
     p.set_defaults(func=cmd_reproduce)

@@ -17,15 +17,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from tumble.task import load_task
 from tumble.experiments.registry import Claim, Context, Outcome, Run, Table, experiment
 
 #: The input spaces compared, the paper's first.
 SPACES = ("uniform", "local", "poses", "adaptive")
 
-#: gymnast task -> (the analysis judgment that decides success, full length s, quick length s)
+#: gymnast task -> the analysis judgment that decides success (each planned for its duration)
 GYMNAST_TASKS = {
-    "gymnast-back-tuck": ("back_tuck", 3.2, 3.2),
-    "gymnast-kip-up": ("kip_up", 3.6, 3.6),
+    "gymnast-back-tuck": "back_tuck",
+    "gymnast-kip-up": "kip_up",
 }
 
 #: Gymnast tasks issue 13 asks for that are not built yet (reported as missing, not hidden).
@@ -87,9 +88,10 @@ def gymnast(ctx: Context) -> Outcome:
     best: dict[str, tuple[int, str, float, float]] = {}
     smooth: dict[tuple[str, str], float] = {}
     every: list[Run] = []
-    for task, (key, full, quick) in GYMNAST_TASKS.items():
+    for task, key in GYMNAST_TASKS.items():
+        seconds = load_task(task).duration
         for space in SPACES:
-            runs = ctx.runs(task, ctx.length(full, quick), space, trials)
+            runs = ctx.runs(task, seconds, space, trials)
             every += runs
             ok = [judged(r, key) for r in runs]
             wall = _median(r.stats["wall_seconds"] for r in runs)
@@ -106,7 +108,7 @@ def gymnast(ctx: Context) -> Outcome:
         f"{trials:,} trials per plan; success is the analysis's judgment of the task (docs/analysis.md); "
         "complete means the search reached the planned length."))
 
-    for task, (key, _, _) in GYMNAST_TASKS.items():
+    for task in GYMNAST_TASKS:
         ok, space, wall, sm = best[task]
         floor = 10 if task == "gymnast-back-tuck" else 8
         out.claims.append(Claim(

@@ -36,7 +36,7 @@ def luxo_terrain(ctx: Context) -> Outcome:
     from tumble import luxo
 
     seeds = ctx.seeds[:5]
-    rows = luxo.experiment(ctx.quick, seeds)
+    rows = luxo.experiment(ctx.quick, seeds, pmap=ctx.map)
     out = Outcome()
 
     prims = rows["primitives"]

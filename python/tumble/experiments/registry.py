@@ -92,6 +92,9 @@ class Context:
     quick: bool
     out: Path
     log: Callable[[str], None] = field(default=lambda s: print(s, file=sys.stderr, flush=True))
+    #: plans at once (threads; a plan runs without Python's lock), 1: one after another. The
+    #: runs are the same either way; only the wall times are measured under load.
+    workers: int = 1
     _runs: dict = field(default_factory=dict, repr=False)
 
     def length(self, full: float, quick: float) -> float:
@@ -108,8 +111,26 @@ class Context:
         key = (task, float(seconds), space, trials, tuple(seeds))
         if key not in self._runs:
             done = {r.seed: r for k, rs in self._runs.items() if k[:4] == key[:4] for r in rs}
-            self._runs[key] = [done.get(seed) or self._plan(task, float(seconds), seed, space, trials) for seed in seeds]
+            todo = [seed for seed in seeds if seed not in done]
+            new = self.map(lambda seed: self._plan(task, float(seconds), seed, space, trials), todo)
+            for r in new:
+                self.log(f"  {task}{f' ({space})' if space else ''} {r.seconds:g} s seed {r.seed}: {r.status}, "
+                         f"{r.stats['trials']:,} trials, {r.stats['wall_seconds']:.2f} s; "
+                         f"{r.analysis['somersaults']['count']} somersaults, "
+                         f"{r.analysis['hops']['count'] if r.analysis['hops'] else 0} hops")
+            done.update(zip(todo, new))
+            self._runs[key] = [done[seed] for seed in seeds]
         return self._runs[key]
+
+    def map(self, f: Callable, items: list) -> list:
+        """`f` over `items` on `workers` threads, the results in the order of `items` (`f` must
+        not log: its caller logs the results in order)."""
+        if self.workers <= 1 or len(items) <= 1:
+            return [f(x) for x in items]
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=min(self.workers, len(items))) as pool:
+            return list(pool.map(f, items))
 
     def more_seeds(self, factor: int) -> list[int]:
         """The run's seeds and as many again `factor - 1` times over, continuing after the
@@ -140,9 +161,6 @@ class Context:
         p = tumble.plan(task, seconds=seconds, seed=seed, trials=trials, **kw)
         a = analyze(p.motion)
         r = tumble.replay(p.motion)
-        self.log(f"  {task}{f' ({space})' if space else ''} {seconds:g} s seed {seed}: {p.status}, "
-                 f"{p.stats['trials']:,} trials, {p.stats['wall_seconds']:.2f} s; "
-                 f"{a['somersaults']['count']} somersaults, {a['hops']['count'] if a['hops'] else 0} hops")
         return Run(task, seed, seconds, p.status, p.stats, p.motion, a, r, space)
 
 
