@@ -34,8 +34,10 @@ def test_a_callable_sees_the_effort_variables_with_the_expressions_values(tmp_pa
     assert seen == set(EFFORT)
     assert a.inputs == b.inputs
     assert np.array_equal(a.motion.q, b.motion.q)
-    # and the term changes the plan
-    assert tumble.plan(tumble.load_task("flip"), seconds=1.2, seed=5).inputs != a.inputs
+    # and the term changes the plans (on some seeds: a short plan may choose the same either way)
+    frugal, plain = _flip_with(tmp_path, expr), tumble.load_task("flip")
+    assert any(tumble.plan(plain, seconds=1.2, seed=s).inputs != tumble.plan(frugal, seconds=1.2, seed=s).inputs
+               for s in range(1, 9))
 
 
 def test_a_replay_records_the_applied_servo_torques_within_their_limits(tmp_path):

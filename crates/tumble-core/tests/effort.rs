@@ -29,7 +29,8 @@ fn digest(inputs: &[Input]) -> u64 {
 }
 
 /// The flip task reads none of the new variables: its plan is the one it was before they
-/// existed, bit for bit (the digest was taken on the commit before them).
+/// existed, bit for bit (the digest was taken on the commit before them, and taken again when
+/// the search's stream keys changed: `search/sampler.rs`).
 #[test]
 fn the_flip_plan_is_unchanged_by_the_effort_variables() {
     let t = task("flip");
@@ -39,7 +40,7 @@ fn the_flip_plan_is_unchanged_by_the_effort_variables() {
     assert_eq!(digest(&r.inputs), FLIP_DIGEST);
 }
 
-const FLIP_DIGEST: u64 = 0x57a6f2fd3422b447;
+const FLIP_DIGEST: u64 = 0xa211e59a050931cd;
 
 /// Planning speed of the flip task, simulated steps per second of stage simulation and of
 /// wall time (not a test: `cargo test --profile test-opt --test effort speed -- --ignored

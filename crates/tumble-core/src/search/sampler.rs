@@ -7,8 +7,13 @@
 //!
 //! ```text
 //! key(start)  = splitmix64(seed)
-//! key(a . k)  = splitmix64(key(a) ^ splitmix64(k))
+//! key(a . k)  = splitmix64(splitmix64(key(a)) ^ k)
 //! ```
+//!
+//! (The parent's key is mixed before the expansion number joins it. An earlier form,
+//! `splitmix64(key(a) ^ splitmix64(k))`, collapsed: expansion `seed` of the start had the key
+//! `splitmix64(0)` whatever the seed, and so did the first child of a node with that key, so
+//! every seed shared one subtree of identical draws.)
 //!
 //! The draw of expansion a . k uses a generator seeded with key(a . k) alone, and the child it
 //! makes, if it survives, keeps that key as its own. A sampler's per-node memo changes only
@@ -45,7 +50,7 @@ impl NodeKey {
 
     /// The key of expansion `k` (from 0) of this node, and of the child it makes.
     pub fn child(self, k: u32) -> Self {
-        NodeKey(splitmix64(self.0 ^ splitmix64(u64::from(k))))
+        NodeKey(splitmix64(splitmix64(self.0) ^ u64::from(k)))
     }
 
     /// The generator of this key's stream.

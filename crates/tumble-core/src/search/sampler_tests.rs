@@ -116,7 +116,7 @@ fn each_variant_is_deterministic_for_a_seed_and_records_its_settings() {
 fn each_variant_draws_the_same_at_a_tree_position_whatever_the_order() {
     for (name, settings) in variants() {
         let (mut common, mut moved) = (0, 0);
-        for seed in 0..4 {
+        for seed in 0..16 {
             let (c, m) = compare(
                 &plan_with_sampler(name, &settings, -4.0, seed),
                 &plan_with_sampler(name, &settings, -0.5, seed),

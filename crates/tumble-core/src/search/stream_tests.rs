@@ -200,7 +200,7 @@ fn a_tree_position_draws_the_same_targets_whatever_the_retry_penalty() {
         hi: vec![1.0],
     };
     let (mut common, mut moved) = (0, 0);
-    for seed in 0..6 {
+    for seed in 0..30 {
         let run = |v_retry| {
             let mut config = traced(40, 4, seed, Commit::First, true);
             config.own.v_retry = v_retry;
@@ -261,7 +261,28 @@ fn golden_node_keys_and_streams() {
     let root = NodeKey::root(42);
     let u: f64 = root.child(0).rng().random();
     assert_eq!(root.0, 0xbdd7_3226_2feb_6e95);
-    assert_eq!(root.child(0).0, 0xccf7_d166_7ea4_1d4d);
-    assert_eq!(root.child(0).child(1).0, 0xdd51_368f_be0e_d322);
-    assert_eq!(u, 0.6339843599689836);
+    assert_eq!(root.child(0).0, 0x6310_bf04_d820_7f46);
+    assert_eq!(root.child(0).child(1).0, 0x551f_a157_c7e9_d792);
+    assert_eq!(u, 0.24001107379499353);
+}
+
+/// Seeds do not share subtrees: the keys of the first expansions of the start and of the chains
+/// of first children below them are all distinct across seeds (the earlier mixing gave
+/// expansion `seed` of every seed's start the same key, and its first children that key again).
+#[test]
+fn no_two_seeds_share_a_node_key() {
+    let mut seen = std::collections::HashMap::new();
+    for seed in 0..64u64 {
+        let root = NodeKey::root(seed);
+        assert!(seen.insert(root.0, (seed, u32::MAX, 0)).is_none());
+        for k in 0..64u32 {
+            let mut key = root.child(k);
+            for depth in 1..=20 {
+                if let Some(other) = seen.insert(key.0, (seed, k, depth)) {
+                    panic!("seed {seed}, expansion {k}, depth {depth} has the key of {other:?}");
+                }
+                key = key.child(0);
+            }
+        }
+    }
 }

@@ -1021,13 +1021,13 @@ fn golden_inputs_for_a_seed() {
         .iter()
         .fold(0u64, |h, r| splitmix(h ^ target(&r.input).to_bits()));
     // the first is the start's expansion 0: -2.5 + 5 u, u the first draw of key(42) . 0's
-    // stream (0.6339843599689836, pinned in stream_tests.rs)
+    // stream (0.24001107379499353, pinned in stream_tests.rs)
     assert_eq!(
         first,
-        [0.6699217998449178, -1.9927693934250035, -1.92250502419453]
+        [-1.2999446310250322, -1.6869984125565574, -2.0176399805397423]
     );
-    assert_eq!(digest, 0xe715_a22d_ff6b_d1e0);
-    assert_eq!(result.stats.trials, 59);
+    assert_eq!(digest, 0xe1d9_9feb_d90f_294f);
+    assert_eq!(result.stats.trials, 87);
     let mut s = settings(30, 8, 42);
     s.common.trace = true;
     let discrete = plan(Toy::new(ControlSpace::Discrete { count: 7 }, 0.4, 2.0), s);
@@ -1035,8 +1035,8 @@ fn golden_inputs_for_a_seed() {
         .iter()
         .map(|r| target(&r.input) as usize)
         .collect();
-    assert_eq!(primitives, [4, 0, 0, 2, 3, 6, 0, 2]);
-    assert_eq!(discrete.stats.trials, 73);
+    assert_eq!(primitives, [1, 5, 5, 0, 6, 1, 3, 0]);
+    assert_eq!(discrete.stats.trials, 77);
 }
 
 #[test]
