@@ -252,6 +252,9 @@ def test_export_refuses_what_it_cannot_write(motions, tmp_path):
     r = subprocess.run([sys.executable, "-m", "tumble", "export", "acrobot", "--to", "bvh", "-o", str(tmp_path / "a.bvh")],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "a figure exports only to mjcf" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "tumble", "export", str(tmp_path / "missing.json"), "--to", "csv"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "missing.json" in r.stderr and "No such file" in r.stderr, r.stderr
     m.save(tmp_path / "flip.json")
     r = subprocess.run([sys.executable, "-m", "tumble", "export", str(tmp_path / "flip.json"), "--to", "csv"],
                        capture_output=True, text=True)

@@ -9,8 +9,9 @@ from tumble.export import SUFFIX
 
 
 def _is_motion(arg: str) -> bool:
-    p = Path(arg)
-    return p.suffix.lower() in (".json", ".npz") and p.is_file()
+    """A motion file by its suffix (a figure is a name or a .toml): a missing one is an error
+    about the motion, not about a figure."""
+    return Path(arg).suffix.lower() in (".json", ".npz")
 
 
 def cmd_export(a: argparse.Namespace) -> int:
