@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import tumble
-from tumble.export.kinematics import link_poses, point_positions
+from tumble.render.scene import Skeleton
 
 PINNED_TASK = """
 name = "pinned-swing"
@@ -46,17 +46,17 @@ NAMES = ["flip", "pinned", "luxo", "gymnast"]
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_the_exporters_kinematics_put_every_point_where_the_simulator_does(motions, name):
+def test_the_kinematics_the_tests_compare_with_put_every_point_where_the_simulator_does(motions, name):
     m = motions[name]
-    fig = m.figure.to_dict()
-    mine = point_positions(fig, m.q)
+    sk = Skeleton.from_figure(m.figure)
+    mine = sk.nodes_at(m.q)
     for p in m.point_names:
-        np.testing.assert_allclose(mine[p], m.point(p), atol=1e-12, err_msg=p)
+        np.testing.assert_allclose(mine[:, sk.node_of(p)], m.point(p), atol=1e-12, err_msg=p)
 
 
 def _origins(m):
     fig = m.figure.to_dict()
-    origin, angle = link_poses(fig, m.q)
+    origin, angle = Skeleton.from_figure(fig).link_frames(m.q)
     return fig, origin, angle
 
 

@@ -201,9 +201,7 @@ def experiment(quick: bool = False, seeds: list[int] | None = None, pmap: Callab
     `pmap(f, items)` runs the plans (default: one after another; `Context.map` runs them on
     several threads): the rows are the same either way.
     """
-    if pmap is None:
-        def pmap(f, items):
-            return [f(x) for x in items]
+    pmap = pmap or (lambda f, items: [f(x) for x in items])
     seeds = seeds or ([1, 2] if quick else [1, 2, 3, 4, 5])
     n_gen = 6 if quick else 20
     out: dict = {"primitives": measure_primitives(), "courses": [], "generated": []}

@@ -21,7 +21,6 @@ from tumble.errors import InputError
 from tumble.export.bvh import to_bvh
 from tumble.export.csv import to_csv
 from tumble.export.gltf import to_glb
-from tumble.export.kinematics import link_poses
 from tumble.export.mjcf import figure_to_mjcf, to_mjcf
 from tumble.resources import PathLike, write_atomic
 
@@ -65,4 +64,4 @@ def export_figure(figure, path: PathLike, to: str | None = None) -> Path:
     return write_atomic(path, figure_to_mjcf(as_figure(figure)))
 
 
-__all__ = ["export", "export_figure", "format_for", "link_poses", "to_bvh", "to_csv", "to_glb", "to_mjcf", "figure_to_mjcf"]
+__all__ = ["export", "export_figure", "format_for", "to_bvh", "to_csv", "to_glb", "to_mjcf", "figure_to_mjcf"]

@@ -112,19 +112,15 @@ def to_glb(motion) -> bytes:
     channels, samplers = [], []
 
     def animate(node: int, path: str, values: np.ndarray, kind: str) -> None:
+        """An animation channel of `node`, whose rest value is the motion's first frame's."""
         samplers.append({"input": times, "output": buf.add(values.astype(np.float32), kind), "interpolation": "LINEAR"})
         channels.append({"sampler": len(samplers) - 1, "target": {"node": node, "path": path}})
+        nodes[node][path] = values[0].tolist()
 
-    xyz = np.column_stack([root_xy, np.zeros(len(root_xy))])
-    animate(link_node[root], "translation", xyz, "VEC3")
+    animate(link_node[root], "translation", np.column_stack([root_xy, np.zeros(len(root_xy))]), "VEC3")
     animate(link_node[root], "rotation", _quat_z(root_angle), "VEC4")
     for joint in fig["joints"]:
         animate(link_node[joint["child"]], "rotation", _quat_z(motion.q[:, joint["coord"]]), "VEC4")
-    # the rest pose is the motion's first frame
-    nodes[link_node[root]]["translation"] = xyz[0].tolist()
-    nodes[link_node[root]]["rotation"] = _quat_z(root_angle[:1])[0].tolist()
-    for joint in fig["joints"]:
-        nodes[link_node[joint["child"]]]["rotation"] = _quat_z(motion.q[:1, joint["coord"]])[0].tolist()
 
     doc = {
         "asset": {"version": "2.0", "generator": "tumble"},
@@ -134,7 +130,7 @@ def to_glb(motion) -> bytes:
         "meshes": meshes,
         "materials": material,
         "animations": [{"name": motion.name, "channels": channels, "samplers": samplers}],
-        "buffers": [{"byteLength": len(buf.data)}],
+        "buffers": [{"byteLength": 0}],  # set below, once the chunk is padded
         "bufferViews": buf.views,
         "accessors": buf.accessors,
     }

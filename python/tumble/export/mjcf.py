@@ -63,8 +63,8 @@ def _ground(world: ET.Element, terrain) -> None:
                       pos=_plane(cx, cy), euler=_vec(0.0, -math.degrees(angle), 0.0), friction=friction)
 
 
-def _model(fig: dict, name: str, terrain=None) -> tuple[ET.Element, ET.Element]:
-    """The model's tree and its worldbody."""
+def _model(fig: dict, name: str, terrain=None) -> ET.Element:
+    """The model's tree."""
     mj = ET.Element("mujoco", model=name)
     ET.SubElement(mj, "compiler", angle="radian", autolimits="true")
     ET.SubElement(mj, "option", timestep="0.001", gravity="0 0 -9.81")
@@ -86,10 +86,12 @@ def _model(fig: dict, name: str, terrain=None) -> tuple[ET.Element, ET.Element]:
     by_link = {j["child"]: j for j in fig["joints"]}
     actuators = ET.SubElement(mj, "actuator")
 
+    root = root_index(fig)
+
     def body(parent: ET.Element, link: int, pos) -> None:
         spec = fig["links"][link]
         b = ET.SubElement(parent, "body", name=spec["name"], pos=_plane(*pos))
-        if link == root_index(fig):
+        if link == root:
             if fig["pinned"] is None:
                 ET.SubElement(b, "joint", name=fig["coord_names"][0], type="slide", axis="1 0 0")
                 ET.SubElement(b, "joint", name=fig["coord_names"][1], type="slide", axis="0 0 1")
@@ -119,11 +121,10 @@ def _model(fig: dict, name: str, terrain=None) -> tuple[ET.Element, ET.Element]:
         for j in children(fig, link):
             body(b, fig["joints"][j]["child"], fig["joints"][j]["at"])
 
-    root = root_index(fig)
     body(world, root, fig["pinned"] if fig["pinned"] is not None else (0.0, 0.0))
     if not len(actuators):
         mj.remove(actuators)
-    return mj, world
+    return mj
 
 
 def _text(mj: ET.Element) -> str:
@@ -134,14 +135,14 @@ def _text(mj: ET.Element) -> str:
 def figure_to_mjcf(figure, terrain=None) -> str:
     """A figure's MuJoCo model (the ground a plane at 0 unless a terrain is given)."""
     fig = figure.to_dict()
-    mj, _ = _model(fig, fig["name"], terrain)
+    mj = _model(fig, fig["name"], terrain)
     return _text(mj)
 
 
 def to_mjcf(motion) -> str:
     """The model of the motion's figure on its terrain, with one keyframe per frame."""
     fig = motion.figure.to_dict()
-    mj, _ = _model(fig, motion.name, motion.terrain)
+    mj = _model(fig, motion.name, motion.terrain)
     mj.find("option").set("timestep", _f(motion.meta["task"]["settings"]["dt"]))
     keys = ET.SubElement(mj, "keyframe")
     for t, q, qd in zip(motion.t, motion.q, motion.qd):

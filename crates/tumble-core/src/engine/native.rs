@@ -171,7 +171,7 @@ impl Engine for NativeEngine<'_> {
     }
 
     fn targets_in_force<'a>(&'a self, s: &'a State) -> Option<&'a [f64]> {
-        self.track_targets.then(|| if s.targets.is_empty() { &self.hold[..] } else { &s.targets[..] })
+        self.track_targets.then(|| in_force(s, &self.hold))
     }
 
     fn servo_torques(&self) -> Option<&[f64]> {
@@ -180,8 +180,7 @@ impl Engine for NativeEngine<'_> {
 
     fn begin_stage(&mut self, s: &State) {
         if self.track_servos || self.track_targets {
-            // the targets in force here: the parent stage's, or the start's
-            let parent = if s.targets.is_empty() { &self.hold } else { &s.targets };
+            let parent = in_force(s, &self.hold);
             self.servos.begin(parent);
         }
         self.stage.set(&self.task.figure, &mut self.kin, s);
@@ -200,6 +199,12 @@ impl Engine for NativeEngine<'_> {
         Vars::measure(needs, fig, &mut self.kin, s);
         self.task.vars.fill_measured(needs, fig, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
     }
+}
+
+/// The targets in force at `s`, when states keep them: those its last step held, or at the start
+/// (no step yet) `hold`, the start's.
+fn in_force<'a>(s: &'a State, hold: &'a [f64]) -> &'a [f64] {
+    if s.targets.is_empty() { hold } else { &s.targets }
 }
 
 /// Where an observed state stands, for the variables that are not the state's own.

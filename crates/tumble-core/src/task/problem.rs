@@ -148,36 +148,63 @@ impl Evaluator for ExprEvaluator {
 /// joints that take no input their targets; `from` is the targets in force where the stage
 /// begins (the parent stage's last), which a ramping task's targets start from.
 pub(super) fn phases(task: &Task, hold: &[f64], from: &[f64], input: &Input) -> Result<Vec<(Vec<f64>, usize)>, String> {
+    let mut out = Vec::new();
+    fill_phases(task, hold, from, input, &mut Vec::new(), &mut out)?;
+    Ok(out)
+}
+
+/// [`phases`] into `out`, reusing its vectors and `drawn` (scratch for the targets of every
+/// joint): the search's expansions call it for every trial, a ramp with one phase per step.
+pub(super) fn fill_phases(
+    task: &Task,
+    hold: &[f64],
+    from: &[f64],
+    input: &Input,
+    drawn: &mut Vec<f64>,
+    out: &mut Vec<(Vec<f64>, usize)>,
+) -> Result<(), String> {
+    let mut used = 0;
+    let mut put = |targets: &mut dyn Iterator<Item = f64>, steps: usize| {
+        if let Some((t, n)) = out.get_mut(used) {
+            t.clear();
+            t.extend(targets);
+            *n = steps;
+        } else {
+            out.push((targets.collect(), steps));
+        }
+        used += 1;
+    };
     match (&task.control, input) {
         (Control::Continuous { joints, steps, ramp, .. }, Input::Targets(v)) => {
             if v.len() != joints.len() {
                 return Err(format!("an input needs {} targets, got {}", joints.len(), v.len()));
             }
-            let mut targets = hold.to_vec();
+            // the drawn targets, and the held ones for the joints that take no input
+            drawn.clear();
+            drawn.extend_from_slice(hold);
             for (k, &j) in joints.iter().enumerate() {
-                targets[j] = v[k];
-            }
-            if *ramp == 0 {
-                return Ok(vec![(targets, *steps)]);
+                drawn[j] = v[k];
             }
             // a straight line from `from` to the drawn targets over `ramp` steps, then held
-            let mut out = Vec::with_capacity(ramp + 1);
             for k in 1..=*ramp {
                 let w = k as f64 / *ramp as f64;
-                out.push((from.iter().zip(&targets).map(|(a, b)| a + w * (b - a)).collect(), 1));
+                put(&mut from.iter().zip(drawn.iter()).map(|(a, b)| a + w * (b - a)), 1);
             }
             if *steps > *ramp {
-                out.push((targets, steps - ramp));
+                put(&mut drawn.iter().copied(), steps - ramp);
             }
-            Ok(out)
         }
         (Control::Discrete { primitives }, Input::Primitive(k)) => {
             let p = primitives.get(*k).ok_or_else(|| format!("primitive {k} does not exist ({} primitives)", primitives.len()))?;
-            Ok(p.phases.iter().map(|ph| (ph.targets.clone(), ph.steps)).collect())
+            for ph in &p.phases {
+                put(&mut ph.targets.iter().copied(), ph.steps);
+            }
         }
-        (Control::Continuous { .. }, Input::Primitive(_)) => Err("this task takes target inputs, not primitives".into()),
-        (Control::Discrete { .. }, Input::Targets(_)) => Err("this task takes primitive inputs, not targets".into()),
+        (Control::Continuous { .. }, Input::Primitive(_)) => return Err("this task takes target inputs, not primitives".into()),
+        (Control::Discrete { .. }, Input::Targets(_)) => return Err("this task takes primitive inputs, not targets".into()),
     }
+    out.truncate(used);
+    Ok(())
 }
 
 /// The targets in force after the stages of `stages` ran (their last phase's), or `from`.
@@ -195,6 +222,9 @@ pub struct TaskProblem<'t, E: Evaluator, G: Engine = NativeEngine<'t>> {
     hold: Vec<f64>,
     /// everything the evaluator reads
     needs: Needs,
+    /// the phases of the stage being expanded and its drawn targets (reused)
+    stages: Vec<(Vec<f64>, usize)>,
+    drawn: Vec<f64>,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
@@ -209,7 +239,7 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     pub fn with_engine(task: &'t Task, eval: E, mut engine: G) -> Self {
         let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
         engine.track(&needs, false);
-        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs }
+        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new() }
     }
 
     /// The engine that runs the stages.
@@ -259,10 +289,10 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         } else {
             &self.hold
         };
-        let Ok(stages) = phases(self.task, &self.hold, from, input) else {
+        if fill_phases(self.task, &self.hold, from, input, &mut self.drawn, &mut self.stages).is_err() {
             return Expansion::Failed { steps: 0 };
-        };
-        match run_stage(&mut self.engine, &mut self.eval, parent, &stages, depth, true, &mut self.scratch, &mut Quiet) {
+        }
+        match run_stage(&mut self.engine, &mut self.eval, parent, &self.stages, depth, true, &mut self.scratch, &mut Quiet) {
             StageEnd::Survived { state, score, steps } => Expansion::Survived { state, score, steps },
             StageEnd::Pruned { clause, steps } => Expansion::Pruned { clause, steps },
             StageEnd::Failed { steps, .. } => Expansion::Failed { steps },
