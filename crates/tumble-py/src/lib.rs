@@ -211,6 +211,10 @@ impl PyFigure {
             x.set_item("kd", j.servo.kd)?;
             x.set_item("torque_limit", j.servo.torque_limit)?;
             x.set_item("limits", j.limits)?;
+            x.set_item("armature", j.armature)?;
+            x.set_item("damping", j.damping)?;
+            x.set_item("stiffness", j.stiffness)?;
+            x.set_item("spring_angle", j.spring_angle)?;
             x.set_item("coord", j.coord)?;
             joints.append(x)?;
         }

@@ -103,6 +103,11 @@ def _model(fig: dict, name: str, terrain=None) -> ET.Element:
             attrs = {"name": joint["name"], "type": "hinge", "axis": AXIS}
             if joint["limits"] is not None:
                 attrs["range"] = _vec(*joint["limits"])
+            for key in ("armature", "damping", "stiffness"):
+                if joint.get(key):
+                    attrs[key] = repr(joint[key])
+            if joint.get("stiffness"):
+                attrs["springref"] = repr(joint["spring_angle"])
             ET.SubElement(b, "joint", **attrs)
             motor = {"name": joint["name"], "joint": joint["name"]}
             if joint["torque_limit"] is not None:

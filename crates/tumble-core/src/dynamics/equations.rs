@@ -97,6 +97,10 @@ pub fn mass_matrix_and_bias(fig: &Figure, topo: &Topology, kin: &Kinematics, gra
             }
         }
     }
+    // a joint's armature: rotor inertia on its own coordinate's diagonal
+    for j in &fig.joints {
+        m[j.coord * n + j.coord] += j.armature;
+    }
 }
 
 /// Solve `m x = b` in place (b becomes x) by Cholesky factorization of the symmetric positive

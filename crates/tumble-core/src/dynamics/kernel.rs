@@ -142,6 +142,10 @@ impl Plan {
         if !(total > 0.0) {
             return None;
         }
+        // a joint's armature: rotor inertia on its own coordinate's diagonal
+        for (j, joint) in fig.joints.iter().enumerate() {
+            p.ibar[j + 1][j + 1] += joint.armature;
+        }
         p.inv_mass = 1.0 / total;
         Some(p)
     }
@@ -345,12 +349,13 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
         let (phi, phid) = (q[c], qd[c]);
         let (servo, d_servo) = servo_torque_damping(&cx.servos[i - 1], targets[i - 1], phi, phid);
         let (limit, d_limit) = limit_torque_damping(&cx.fig.joints[i - 1], &cx.fig.limit_spring, phi, phid);
-        let mut tau = servo + limit;
+        let (passive, d_passive) = cx.fig.joints[i - 1].passive_torque_damping(phi, phid);
+        let mut tau = servo + limit + passive;
         if let Some(extra) = extra_torque {
             tau += extra[i - 1];
         }
         gen_r[i] = tau;
-        damping[i] = d_servo + d_limit;
+        damping[i] = d_servo + d_limit + d_passive;
     }
 
     // M and the weight and velocity terms, link by link: the centre of mass of link i has the

@@ -204,7 +204,16 @@ impl Kinematics {
                 let v = self.com_vel[i];
                 0.5 * l.mass * (v[0] * v[0] + v[1] * v[1]) + 0.5 * l.inertia * self.omega[i] * self.omega[i]
             })
-            .sum()
+            .sum::<f64>()
+            + fig
+                .joints
+                .iter()
+                .map(|j| {
+                    // the rotor's energy: the joint's rate is the child's spin relative to the parent's
+                    let w = self.omega[j.child] - self.omega[j.parent];
+                    0.5 * j.armature * w * w
+                })
+                .sum::<f64>()
     }
 
     /// Gravitational potential energy, J, zero at y = 0.

@@ -132,6 +132,10 @@ mod tests {
             servo: Servo { kp: 0.0, kd: 0.0, torque_limit: None, max_speed: None },
             limits: Some((-1.0, 1.0)),
             coord: 3,
+            armature: 0.0,
+            damping: 0.0,
+            stiffness: 0.0,
+            spring_angle: 0.0,
         };
         let sp = LimitSpring { stiffness: 100.0, damping: 10.0 };
         assert_eq!(limit_torque(&j, &sp, 0.0, 5.0), 0.0);

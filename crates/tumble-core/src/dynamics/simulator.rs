@@ -512,6 +512,8 @@ impl Simulator {
                 let over = if phi < lo { lo - phi } else if phi > hi { phi - hi } else { 0.0 };
                 e += 0.5 * fig.limit_spring.stiffness * over * over;
             }
+            let d = s.q[j.coord] - j.spring_angle;
+            e += 0.5 * j.stiffness * d * d;
         }
         (e, kinetic)
     }
@@ -616,12 +618,13 @@ fn accelerations(
         let (phi, phid) = (q[joint.coord], qd[joint.coord]);
         let (servo, d_servo) = servo_torque_damping(&model.servos[j], targets[j], phi, phid);
         let (limit, d_limit) = limit_torque_damping(joint, &fig.limit_spring, phi, phid);
-        let mut tau = servo + limit;
+        let (passive, d_passive) = joint.passive_torque_damping(phi, phid);
+        let mut tau = servo + limit + passive;
         if let Some(extra) = extra_torque {
             tau += extra[j];
         }
         ws.gen[joint.coord] += tau;
-        ws.damping[joint.coord] += d_servo + d_limit;
+        ws.damping[joint.coord] += d_servo + d_limit + d_passive;
     }
 
     // contact forces, mapped through the points' Jacobians

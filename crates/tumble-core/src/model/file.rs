@@ -33,6 +33,30 @@ struct FigureFile {
     /// named key poses: joint name to target angle (a number or a constant expression)
     #[serde(default)]
     poses: IndexMap<String, IndexMap<String, Spanned<crate::task::Num>>>,
+    /// the map to the MuJoCo model the figure was imported from
+    mjcf: Option<Spanned<MjcfFile>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MjcfFile {
+    model: String,
+    timestep: Option<f64>,
+    #[serde(default)]
+    joints: IndexMap<String, Spanned<MjcfJointFile>>,
+    #[serde(default)]
+    points: IndexMap<String, Spanned<String>>,
+    #[serde(default)]
+    geoms: IndexMap<String, Spanned<Vec<String>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MjcfJointFile {
+    coord: String,
+    sign: f64,
+    offset: f64,
+    qpos0: f64,
 }
 
 #[derive(Deserialize)]
@@ -123,6 +147,13 @@ struct JointFile {
     torque_limit: Option<Spanned<f64>>,
     max_speed: Option<Spanned<f64>>,
     limits: Option<Spanned<Pair>>,
+    /// rotor inertia added at the joint, kg m^2 (default 0)
+    armature: Option<Spanned<f64>>,
+    /// passive viscous damping, N m s/rad (default 0)
+    damping: Option<Spanned<f64>>,
+    /// a passive spring, N m/rad (default 0), towards `spring_angle` (rad, default 0)
+    stiffness: Option<Spanned<f64>>,
+    spring_angle: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -166,6 +197,14 @@ impl Ctx<'_> {
         let x = *v.get_ref();
         if !(x.is_finite() && x >= 0.0) {
             return Err(self.err(v.span(), format!("{owner}: {what} must be zero or more and finite, got {}", show(x))));
+        }
+        Ok(x)
+    }
+
+    fn finite(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
+        let x = *v.get_ref();
+        if !x.is_finite() {
+            return Err(self.err(v.span(), format!("{owner}: {what} must be finite, got {}", show(x))));
         }
         Ok(x)
     }
@@ -303,6 +342,10 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         at: V2,
         servo: Servo,
         limits: Option<(f64, f64)>,
+        armature: f64,
+        damping: f64,
+        stiffness: f64,
+        spring_angle: f64,
     }
     let mut js: Vec<J> = Vec::new();
     let mut parent_of: Vec<Option<usize>> = vec![None; file_links.len()];
@@ -364,7 +407,34 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             }
             None => None,
         };
-        js.push(J { name: j.name.get_ref().clone(), parent, child, at, servo: Servo { kp, kd, torque_limit, max_speed }, limits });
+        let armature = match &j.armature {
+            Some(v) => ctx.non_negative(v, "armature", &owner)?,
+            None => 0.0,
+        };
+        let damping = match &j.damping {
+            Some(v) => ctx.non_negative(v, "damping", &owner)?,
+            None => 0.0,
+        };
+        let stiffness = match &j.stiffness {
+            Some(v) => ctx.non_negative(v, "stiffness", &owner)?,
+            None => 0.0,
+        };
+        let spring_angle = match &j.spring_angle {
+            Some(v) => ctx.finite(v, "spring_angle", &owner)?,
+            None => 0.0,
+        };
+        js.push(J {
+            name: j.name.get_ref().clone(),
+            parent,
+            child,
+            at,
+            servo: Servo { kp, kd, torque_limit, max_speed },
+            limits,
+            armature,
+            damping,
+            stiffness,
+            spring_angle,
+        });
     }
     for (i, p) in parent_of.iter().enumerate() {
         if i != root_link && p.is_none() {
@@ -416,6 +486,10 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             servo: j.servo,
             limits: j.limits,
             coord: base + ji,
+            armature: j.armature,
+            damping: j.damping,
+            stiffness: j.stiffness,
+            spring_angle: j.spring_angle,
         });
     }
 
@@ -443,7 +517,12 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         Some(b) => new_index[link_of(b, "body")?],
         None => 0,
     };
+    let mjcf = match &f.mjcf {
+        Some(m) => Some(mjcf_map(&ctx, m, &root, &joints, &points)?),
+        None => None,
+    };
     Ok(Figure {
+        mjcf,
         poses,
         name: f.name,
         description: f.description,
@@ -455,6 +534,50 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
         limit_spring,
         source: src.to_string(),
     })
+}
+
+/// The `[mjcf]` table: every joint maps to a coordinate by a sign of +-1 and finite numbers,
+/// every point and geom to points of the figure (a geom's to contact points).
+fn mjcf_map(ctx: &Ctx, m: &Spanned<MjcfFile>, root: &Root, joints: &[Joint], points: &[Point]) -> Result<super::Mjcf, TumbleError> {
+    let f = m.get_ref();
+    let mut coords: Vec<String> = match root {
+        Root::Free => vec!["x".into(), "y".into(), "theta".into()],
+        Root::Pinned { .. } => vec!["theta".into()],
+    };
+    coords.extend(joints.iter().map(|j| j.name.clone()));
+    let mut out = super::Mjcf { model: f.model.clone(), timestep: f.timestep, ..Default::default() };
+    if let Some(dt) = f.timestep {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ctx.err(m.span(), format!("[mjcf] timestep must be positive, got {}", show(dt))));
+        }
+    }
+    for (name, j) in &f.joints {
+        let v = j.get_ref();
+        let coord = coords.iter().position(|c| *c == v.coord).ok_or_else(|| {
+            ctx.err(j.span(), format!("[mjcf] joint '{name}': no coordinate '{}' (the figure has {})", v.coord, coords.join(", ")))
+        })?;
+        if !(v.sign == 1.0 || v.sign == -1.0) || !v.offset.is_finite() || !v.qpos0.is_finite() {
+            return Err(ctx.err(j.span(), format!("[mjcf] joint '{name}': sign must be 1 or -1 and offset and qpos0 finite")));
+        }
+        out.joints.push(super::MjcfJoint { name: name.clone(), coord, sign: v.sign, offset: v.offset, qpos0: v.qpos0 });
+    }
+    for (name, p) in &f.points {
+        match points.iter().position(|q| q.name == *p.get_ref()) {
+            Some(i) => out.points.push((name.clone(), i)),
+            None => return Err(ctx.err(p.span(), format!("[mjcf] point '{name}': '{}' is not a point of the figure", p.get_ref()))),
+        }
+    }
+    for (name, g) in &f.geoms {
+        let mut ids = Vec::new();
+        for p in g.get_ref() {
+            match points.iter().position(|q| q.name == *p && q.contact) {
+                Some(i) => ids.push(i),
+                None => return Err(ctx.err(g.span(), format!("[mjcf] geom '{name}': '{p}' is not a contact point of the figure"))),
+            }
+        }
+        out.geoms.push((name.clone(), ids));
+    }
+    Ok(out)
 }
 
 /// The `[poses]` table: every joint named is a joint of the figure, every angle finite and

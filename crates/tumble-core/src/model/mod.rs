@@ -98,6 +98,25 @@ pub struct Joint {
     pub limits: Option<(f64, f64)>,
     /// index of this joint's angle in q
     pub coord: usize,
+    /// rotor inertia reflected to the joint, kg m^2: added to the mass matrix's diagonal at the
+    /// joint's coordinate (MuJoCo's `armature`)
+    pub armature: f64,
+    /// passive viscous damping, N m s/rad: a torque `-damping phidot` that no torque limit
+    /// bounds (MuJoCo's joint `damping`)
+    pub damping: f64,
+    /// a passive spring, N m/rad, towards `spring_angle` (rad): a torque
+    /// `-stiffness (phi - spring_angle)` (MuJoCo's joint `stiffness` and `springref`)
+    pub stiffness: f64,
+    pub spring_angle: f64,
+}
+
+impl Joint {
+    /// The passive torque at angle `phi` and rate `phid`, N m: the spring and the damping (no
+    /// torque limit bounds them), and its damping for the implicit step.
+    #[inline(always)]
+    pub fn passive_torque_damping(&self, phi: f64, phid: f64) -> (f64, f64) {
+        (-self.stiffness * (phi - self.spring_angle) - self.damping * phid, self.damping)
+    }
 }
 
 /// A named key pose: target angles for some of the joints.
@@ -152,6 +171,56 @@ pub struct Figure {
     pub poses: Vec<Pose>,
     /// the TOML source the figure was read from (carried into motion files)
     pub source: String,
+    /// how the figure maps to the MuJoCo model it was imported from (`[mjcf]`), if it was
+    pub mjcf: Option<Mjcf>,
+}
+
+/// One MuJoCo joint as a coordinate of an imported figure:
+/// `qpos = qpos0 + sign * (q[coord] - offset)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MjcfJoint {
+    pub name: String,
+    /// index into q
+    pub coord: usize,
+    /// +1 or -1
+    pub sign: f64,
+    pub offset: f64,
+    pub qpos0: f64,
+}
+
+impl MjcfJoint {
+    /// MuJoCo's qpos from the figure's coordinate.
+    #[inline]
+    pub fn qpos(&self, q: f64) -> f64 {
+        self.qpos0 + self.sign * (q - self.offset)
+    }
+
+    /// The figure's coordinate from MuJoCo's qpos.
+    #[inline]
+    pub fn coordinate(&self, qpos: f64) -> f64 {
+        self.offset + self.sign * (qpos - self.qpos0)
+    }
+}
+
+/// An imported figure's map to its MuJoCo model (the importer writes it: docs/mujoco.md).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Mjcf {
+    /// the model's file name
+    pub model: String,
+    /// the model's own time step, s
+    pub timestep: Option<f64>,
+    /// every MuJoCo joint, in the model's order
+    pub joints: Vec<MjcfJoint>,
+    /// every body (its origin) and site: its name and the figure's point (an index into points)
+    pub points: Vec<(String, usize)>,
+    /// every geom that touches the floor: its name and its contact points (indices into points)
+    pub geoms: Vec<(String, Vec<usize>)>,
+}
+
+impl Mjcf {
+    pub fn joint(&self, name: &str) -> Option<&MjcfJoint> {
+        self.joints.iter().find(|j| j.name == name)
+    }
 }
 
 impl Figure {
