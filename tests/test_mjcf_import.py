@@ -143,3 +143,101 @@ armature = 0.5
     # the rotor's share: 0.5 armature (relative rate)^2
     bare = tumble.Simulator(tumble.Figure.from_toml(src.replace("armature = 0.5", ""), "bare"))
     assert float(e[0].kinetic_energy[0] - bare.measure(q0, qd0).kinetic_energy[0]) == pytest.approx(0.5 * 0.5 * 16.0, rel=1e-12)
+
+
+HOPPER_TASK = """
+name = "hopper-names"
+figure = "mjcf:gymnasium:envs/mujoco/assets/hopper.xml"
+engine = "native"
+terrain = "flat"
+duration = 0.6
+score = "torso.z + depth"
+[servo]
+kp = 300.0
+kd = 30.0
+[start]
+qpos = { rootz = 1.21, thigh_joint = -0.3 }
+qvel = { rootx = 0.5 }
+[search]
+stage = 0.1
+[inputs]
+thigh_joint = [-1.0, 0.0]
+leg_joint = [-1.0, 0.0]
+foot_joint = [-0.5, 0.5]
+[prune]
+fell = "torso_geom.contact or thigh_geom.contact"
+"""
+
+
+def test_a_task_names_mujocos_joints_bodies_and_geoms_on_the_native_engine(tmp_path):
+    """Every state's MuJoCo-named variables are MuJoCo's own quantities: the joints' qpos and
+    qvel, each body's position (z up) as MuJoCo's forward kinematics puts it, the inputs' targets
+    in MuJoCo's angles; the start is set by qpos and qvel."""
+    task_file = tmp_path / "hopper.toml"
+    task_file.write_text(HOPPER_TASK)
+    task = tumble.load_task(task_file)
+    assert {"torso.z", "foot.vz", "rooty", "thigh_joint.target", "foot_geom.contact", "com.z", "L.y"} <= set(task.variables)
+    seen = []
+
+    def record(v):
+        seen.append(dict(v))
+        return False
+
+    plan = tumble.plan(task, seed=3, prune=[record])
+    assert plan.status == "complete" and len(seen) > 100
+    m = mujoco.MjModel.from_xml_path(str(gym("hopper.xml")))
+    d = mujoco.MjData(m)
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+    torso, foot = (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in ("torso", "foot"))
+    for v in seen[::7]:
+        d.qpos[:] = [v[n] for n in names]
+        d.qvel[:] = [v[n + ".v"] for n in names]
+        mujoco.mj_forward(m, d)
+        assert v["torso.x"] == pytest.approx(d.xpos[torso][0], abs=1e-9)
+        assert v["torso.z"] == pytest.approx(d.xpos[torso][2], abs=1e-9)
+        assert v["foot.z"] == pytest.approx(d.xpos[foot][2], abs=1e-9)
+        assert v["com.z"] == pytest.approx(d.subtree_com[0][2], abs=1e-9)
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, foot, vel, 0)  # at the body frame
+        assert v["foot.vz"] == pytest.approx(vel[5], abs=1e-9)
+        assert -1.0 - 1e-12 <= v["thigh_joint.target"] <= 1e-12
+    first = seen[0]
+    assert first["rootz"] == pytest.approx(1.21) and first["thigh_joint"] == pytest.approx(-0.3, abs=0.05)
+
+
+def test_inputs_of_a_joint_turning_about_plus_y_are_mujocos_angles(tmp_path):
+    """HalfCheetah's hinges turn about +y, against the figure's counter-clockwise: an input
+    range in MuJoCo's angles becomes the mirrored range of the figure's, and every target a
+    plan draws reads back, as `bthigh.target`, inside the range given."""
+    src = f"""
+name = "cheetah-names"
+figure = "mjcf:gymnasium:envs/mujoco/assets/half_cheetah.xml"
+engine = "native"
+terrain = "flat"
+duration = 0.4
+score = "torso.x + depth"
+[servo]
+kp = 100.0
+kd = 5.0
+[search]
+stage = 0.1
+[inputs]
+bthigh = [-0.5, 0.9]
+fthigh = [-0.9, 0.6]
+[prune]
+flipped = "abs(rooty) > 2"
+"""
+    task_file = tmp_path / "cheetah.toml"
+    task_file.write_text(src)
+    task = tumble.load_task(task_file)
+    import json
+
+    space = json.loads(task.control_space)["continuous"]
+    lo, hi = space["lo"], space["hi"]
+    j = tomllib.loads(task.figure.source)["mjcf"]["joints"]["bthigh"]
+    assert j["sign"] == -1.0
+    ends = sorted(j["offset"] - (v - j["qpos0"]) for v in (-0.5, 0.9))
+    assert (lo[0], hi[0]) == (pytest.approx(ends[0], abs=1e-12), pytest.approx(ends[1], abs=1e-12))
+    targets = []
+    tumble.plan(task, seed=1, prune=[lambda v: targets.append(v["bthigh.target"]) or False])
+    assert targets and min(targets) >= -0.5 - 1e-12 and max(targets) <= 0.9 + 1e-12 and max(targets) > 0.5

@@ -48,7 +48,9 @@ def samples(motion: Motion, full_rate: bool = True) -> tuple[dict[str, np.ndarra
     frames = {"t": motion.t, "q": motion.q, "qd": motion.qd, "contact": motion.contact, "targets": motion.targets}
     if not full_rate or not motion.inputs:
         return frames, "frames"
-    r = _core.replay(motion.task, json.dumps(motion.inputs))
+    from tumble.engines import engine_for
+
+    r = _core.replay(motion.task, json.dumps(motion.inputs), engine=engine_for(motion.task))
     every = motion.meta.get("frames", {}).get("every")
     if r["fault"] is not None or every is None:
         return frames, "frames"

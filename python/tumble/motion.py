@@ -106,7 +106,7 @@ class Motion:
             fig = (tk["figure"]["label"], tk["figure"]["source"])
             ter = tk.get("terrain")
             terrain = (ter["label"], ter["source"]) if ter and ter.get("source") else None
-            self._task = task_from_sources(tk["source"], tk["file"], fig, terrain)
+            self._task = task_from_sources(tk["source"], tk["file"], fig, terrain, tk.get("engine"))
         return self._task
 
     @property
@@ -553,7 +553,9 @@ def state_from_dict(d: dict) -> _core.State:
 
 def build_motion(task: _core.Task, inputs_json: str, meta: dict, fps: float = DEFAULT_FPS) -> Motion:
     """Replay ``inputs`` from the task's start and sample the states at ``fps``."""
-    r = _core.replay(task, inputs_json)
+    from tumble.engines import engine_for
+
+    r = _core.replay(task, inputs_json, engine=engine_for(task))
     if r["fault"] is not None:
         raise MotionError(f"the plan's inputs fail on replay at row {r['fault'][0]}: {r['fault'][1]}")
     every = frames_every(task.dt, fps)
@@ -582,6 +584,7 @@ def task_meta(task: _core.Task) -> dict:
         "primitives": task.primitives,
         "prune": [name for name, _ in task.prune],
         "score": task.score,
+        "engine": task.engine,
         "settings": {
             "dt": task.dt, "integrator": task.integrator, "kp": kp, "kd": kd, "stage": task.stage,
             "depth_max": task.depth_max, "v_retry": task.v_retry, "commit": task.commit,

@@ -10,6 +10,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from tumble import _core
+from tumble.engines import engine_for
 from tumble.errors import InputError
 from tumble.motion import DEFAULT_FPS, Motion, build_motion, figure_meta, task_meta
 from tumble.resources import PathLike, sigint_deferred
@@ -215,7 +216,8 @@ def plan(
     try:
         r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, prune, goal, bound, max_nodes,
                        planner, json.dumps(planner_settings) if planner_settings else None,
-                       space, json.dumps(dict(space_settings)) if space_settings is not None else None)
+                       space, json.dumps(dict(space_settings)) if space_settings is not None else None,
+                       engine_for(tk))
     finally:
         if bar is not None:
             bar.close()
@@ -360,7 +362,7 @@ def replay(
     planned_with = (motion.meta.get("plan") or {}).get("callables") or {}
     prune = list(prune) if prune is not None else None
     clauses_checked = "prune" not in planned_with or prune is not None
-    r = _core.replay(tk, json.dumps(motion.inputs), score, prune, goal, bound)
+    r = _core.replay(tk, json.dumps(motion.inputs), score, prune, goal, bound, engine=engine_for(tk))
     every = motion.meta["frames"]["every"]
     n_steps = len(r["t"]) - 1
     rows = frame_rows(n_steps, every)

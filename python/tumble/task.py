@@ -10,22 +10,25 @@ from tumble.errors import TaskError
 from tumble.resources import PathLike, builtin_source, builtin_names
 
 
-def load_task(name_or_path: PathLike) -> _core.Task:
+def load_task(name_or_path: PathLike, *, engine: str | None = None) -> _core.Task:
     """Load a task: a built-in name (``"flip"``, ``"cartwheel"``, ``"forward-flip"``, ``"hop"``,
     ...) or a path to a task TOML file. The figure and terrain it names are resolved as
-    built-ins or relative to the task file's folder.
+    built-ins or relative to the task file's folder. ``engine`` ("native" or "mujoco")
+    replaces the task's own.
 
     >>> task = load_task("flip")
     >>> task.name, task.stage, task.gains
     ('flip', 0.2, (200.0, 20.0))
     """
     if isinstance(name_or_path, _core.Task):
-        return name_or_path
+        if engine is None or engine == name_or_path.engine:
+            return name_or_path
+        return rebuild(name_or_path, engine=engine)
     s = os.fspath(name_or_path)
     if not (s.endswith(".toml") or os.sep in s):
         src = builtin_source("tasks", s)
         if src is not None:
-            return _core.Task.from_toml(src, f"<builtin task {s}>")
+            return _from_toml(src, f"<builtin task {s}>", None, engine)
     path = Path(s)
     if path.is_dir():
         raise TaskError(f"{path}: is a directory, not a task file")
@@ -36,22 +39,42 @@ def load_task(name_or_path: PathLike) -> _core.Task:
         src = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise TaskError(f"{path}: cannot read: {e}") from None
-    return _core.Task.from_toml(src, str(path), base_dir=str(path.parent))
+    return _from_toml(src, str(path), str(path.parent), engine)
 
 
-def task_from_sources(source: str, file: str, figure: tuple[str, str], terrain: tuple[str, str] | None) -> _core.Task:
+def _from_toml(src: str, file: str, base_dir: str | None, engine: str | None = None) -> _core.Task:
+    """A task from its source; a figure ``"mjcf:..."`` is a MuJoCo model, imported here (the
+    figure's source then travels with the task and its motions: tumble.mjcf)."""
+    figure = None
+    if "mjcf:" in src:
+        import tomllib
+
+        try:
+            spec = tomllib.loads(src).get("figure")
+        except tomllib.TOMLDecodeError:
+            spec = None  # the core says what is wrong, with the place
+        if isinstance(spec, str) and spec.startswith("mjcf:"):
+            from tumble.mjcf import import_mjcf, resolve
+
+            figure = (spec, import_mjcf(resolve(spec, base_dir)))
+    return _core.Task.from_toml(src, file, base_dir=base_dir, figure=figure, engine=engine)
+
+
+def task_from_sources(source: str, file: str, figure: tuple[str, str], terrain: tuple[str, str] | None,
+                      engine: str | None = None) -> _core.Task:
     """Rebuild a task from the sources a motion file carries."""
-    return _core.Task.from_toml(source, file, figure=figure, terrain=terrain)
+    return _core.Task.from_toml(source, file, figure=figure, terrain=terrain, engine=engine)
 
 
-def rebuild(task: _core.Task, *, source: str | None = None, terrain: tuple[str, str] | None = None) -> _core.Task:
+def rebuild(task: _core.Task, *, source: str | None = None, terrain: tuple[str, str] | None = None,
+            engine: str | None = None) -> _core.Task:
     """`task` read again from `source` (default: its own) with `terrain` ((name, source);
     default: its own) in place of its terrain; the figure's and terrain's sources travel with
     it, so nothing is looked up again."""
     if terrain is None and task.terrain.source:
         terrain = (task.terrain.name, task.terrain.source)
     return task_from_sources(task.source if source is None else source, task.file,
-                             (task.figure.name, task.figure.source), terrain)
+                             (task.figure.name, task.figure.source), terrain, engine or task.engine)
 
 
 def tasks() -> list[tuple[str, str]]:

@@ -112,6 +112,7 @@ fn builtin_resolver(src: &str) -> Resolver {
         base_dir: None,
         figure: Some((format!("<builtin figure {}>", figure.0), figure.1.to_string())),
         terrain: Some((format!("<builtin terrain {}>", terrain.0), terrain.1.to_string())),
+        engine: None,
     }
 }
 

@@ -15,6 +15,7 @@ use tumble_core::model::{parse_figure, Figure, Root};
 use tumble_core::search::{Control, Input, Progress};
 use tumble_core::task::{self, parse_task, Evaluator, ExprEvaluator, Needs, PlanOptions, Resolver, Task};
 
+use tumble_core::engine::{ForeignEngine, Obs, StageBackend};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -324,7 +325,7 @@ impl PyState {
             return Err(input_err("a state's anchors must be finite"));
         }
         let anchors = anchors.into_iter().map(|(active, x, y)| Anchor { active, at: [x, y] }).collect();
-        Ok(PyState { inner: State { step, t, q, qd, anchors, targets: Vec::new() } })
+        Ok(PyState { inner: State { step, t, q, qd, anchors, targets: Vec::new(), ext: Vec::new() } })
     }
     #[getter]
     fn step(&self) -> u64 {
@@ -511,9 +512,9 @@ impl PyTask {
     /// Parse a task from TOML source. `base_dir` resolves relative figure and terrain paths;
     /// `figure` and `terrain`, as (label, source), replace what the task names.
     #[staticmethod]
-    #[pyo3(signature = (src, file, base_dir=None, figure=None, terrain=None))]
-    fn from_toml(src: &str, file: &str, base_dir: Option<String>, figure: Option<(String, String)>, terrain: Option<(String, String)>) -> PyResult<Self> {
-        let resolver = Resolver { base_dir: base_dir.map(Into::into), figure, terrain };
+    #[pyo3(signature = (src, file, base_dir=None, figure=None, terrain=None, engine=None))]
+    fn from_toml(src: &str, file: &str, base_dir: Option<String>, figure: Option<(String, String)>, terrain: Option<(String, String)>, engine: Option<String>) -> PyResult<Self> {
+        let resolver = Resolver { base_dir: base_dir.map(Into::into), figure, terrain, engine };
         guard(|| parse_task(src, file, &resolver))?.map(|inner| PyTask { inner }).map_err(to_py)
     }
 
@@ -578,6 +579,11 @@ impl PyTask {
     #[getter]
     fn v_retry(&self) -> f64 {
         self.inner.v_retry
+    }
+    /// What simulates the task: "native" or "mujoco" (`engine`).
+    #[getter]
+    fn engine(&self) -> &str {
+        &self.inner.engine
     }
     /// The planner the task names (`[search] planner`, default "best_first").
     #[getter]
@@ -715,13 +721,24 @@ impl PyEvaluator {
         })
     }
 
+    /// Callables see only the variables `available` marks (an engine that cannot compute the
+    /// others: MuJoCo's).
+    fn only(&mut self, task: &Task, available: &[bool]) {
+        self.all = task.vars.needs((0..available.len()).filter(|&i| available[i]).map(task::expr::VarId));
+        for (n, a) in self.names.iter_mut().zip(available) {
+            if !a {
+                n.clear();
+            }
+        }
+    }
+
     fn call(&mut self, f: &Py<PyAny>, vals: &[f64]) -> Option<Py<PyAny>> {
         if self.error.is_some() {
             return None;
         }
         Python::attach(|py| {
             let d = PyDict::new(py);
-            for (n, v) in self.names.iter().zip(vals) {
+            for (n, v) in self.names.iter().zip(vals).filter(|(n, _)| !n.is_empty()) {
                 d.set_item(n, v).ok()?;
             }
             match f.call1(py, (d,)) {
@@ -812,12 +829,61 @@ fn inputs_from_json(task: &Task, s: &str, file: &str) -> PyResult<Vec<Input>> {
     guard(|| task::parse_inputs(task, s, file))?.map_err(to_py)
 }
 
+/// A foreign engine's stages run by a Python object (tumble.mjcf.engine.MujocoEngine):
+/// `start(qpos, qvel) -> (state, obs)` and `rollout(state, ctrl, steps) -> (states, obs)`,
+/// numpy arrays; it describes itself by `sources` (JSON: an `Obs` or null per task variable),
+/// `controls`, `contacts`, `nstate` and `nobs`. Each call takes the GIL for its own length
+/// (MuJoCo's rollout releases it again while it simulates).
+struct PyBackend {
+    obj: Py<PyAny>,
+}
+
+impl PyBackend {
+    fn call(&self, name: &str, args: impl for<'py> FnOnce(Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>>) -> Result<(Vec<f64>, Vec<f64>), String> {
+        Python::attach(|py| -> PyResult<(Vec<f64>, Vec<f64>)> {
+            let r = self.obj.bind(py).call_method1(name, args(py)?)?;
+            let (a, b): (PyReadonlyArray1<f64>, PyReadonlyArray1<f64>) = r.extract()?;
+            Ok((a.as_slice()?.to_vec(), b.as_slice()?.to_vec()))
+        })
+        .map_err(|e| e.to_string())
+    }
+}
+
+impl StageBackend for PyBackend {
+    fn start(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String> {
+        self.call("start", |py| pyo3::types::PyTuple::new(py, [PyArray1::from_slice(py, qpos), PyArray1::from_slice(py, qvel)]))
+    }
+
+    fn rollout(&mut self, state: &[f64], ctrl: &[f64], steps: usize, states: &mut Vec<f64>, obs: &mut Vec<f64>) -> Result<(), String> {
+        let (a, b) = self.call("rollout_flat", |py| {
+            let s = PyArray1::from_slice(py, state).into_any();
+            let c = PyArray1::from_slice(py, ctrl).into_any();
+            pyo3::types::PyTuple::new(py, [s, c, steps.into_pyobject(py)?.into_any()])
+        })?;
+        *states = a;
+        *obs = b;
+        Ok(())
+    }
+}
+
+/// The foreign engine a Python backend describes, for `task`.
+fn foreign_engine<'t>(py: Python<'_>, task: &'t Task, obj: Py<PyAny>) -> PyResult<ForeignEngine<'t, PyBackend>> {
+    let b = obj.bind(py);
+    let sources: String = b.getattr("sources")?.extract()?;
+    let sources: Vec<Option<Obs>> = serde_json::from_str(&sources).map_err(|e| input_err(format!("engine sources: {e}")))?;
+    let controls: Vec<usize> = b.getattr("controls")?.extract()?;
+    let contacts: Vec<Option<usize>> = b.getattr("contacts")?.extract()?;
+    let nstate: usize = b.getattr("nstate")?.extract()?;
+    let nobs: usize = b.getattr("nobs")?.extract()?;
+    ForeignEngine::new(task, PyBackend { obj }, sources, controls, contacts, nstate, nobs).map_err(to_py)
+}
+
 /// Plan a task. Returns a dict: status, infeasible, inputs, stats, trace (plain Python values;
 /// trace None unless asked for), interrupted (Ctrl-C stopped it). Releases the GIL; `progress(dict) -> bool` is called
 /// about every 0.1 s (False stops). An exception raised by a callable, the progress callback
 /// included, is raised to the caller; only Ctrl-C counts as an interruption.
 #[pyfunction]
-#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES), planner=None, planner_settings=None, space=None, space_settings=None))]
+#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES), planner=None, planner_settings=None, space=None, space_settings=None, engine=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -837,8 +903,10 @@ fn plan<'py>(
     planner_settings: Option<&str>,
     space: Option<String>,
     space_settings: Option<&str>,
+    engine: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
+    let foreign = engine.map(|e| foreign_engine(py, t, e)).transpose()?;
     let planner_settings = planner_settings
         .map(serde_json::from_str::<serde_json::Value>)
         .transpose()
@@ -848,7 +916,10 @@ fn plan<'py>(
         .transpose()
         .map_err(|e| input_err(format!("space settings: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
-    let eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop.clone())?;
+    let mut eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop.clone())?;
+    if let Some(f) = &foreign {
+        eval.only(t, &f.available());
+    }
     let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes, planner, planner_settings, space, space_settings };
     let (result, err, interrupted) = py.detach(move || {
         // Ctrl-C (an interruption) and an exception of the callback (an error) are told apart
@@ -887,7 +958,10 @@ fn plan<'py>(
         let mut eval = eval;
         let r = guard(|| {
             let mut control = Control::new().with_interrupt(stop).with_progress(&mut cb);
-            task::plan(t, &mut eval, &opts, &mut control)
+            match foreign {
+                Some(engine) => task::plan_on(t, &mut eval, &opts, &mut control, engine),
+                None => task::plan(t, &mut eval, &opts, &mut control),
+            }
         });
         (r, eval.error.take().or(callback_error), interrupted)
     });
@@ -909,7 +983,7 @@ fn plan<'py>(
 /// Re-simulate a plan's inputs (JSON) from the task's start, every step; returns arrays and
 /// the first prune violation and fault, if any. The callables are those the plan was made with.
 #[pyfunction]
-#[pyo3(signature = (task, inputs, score=None, prune=None, goal=None, bound=None, file="<inputs>"))]
+#[pyo3(signature = (task, inputs, score=None, prune=None, goal=None, bound=None, file="<inputs>", engine=None))]
 #[allow(clippy::too_many_arguments)]
 fn replay<'py>(
     py: Python<'py>,
@@ -920,12 +994,22 @@ fn replay<'py>(
     goal: Option<Py<PyAny>>,
     bound: Option<Py<PyAny>>,
     file: &str,
+    engine: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
     let inputs = inputs_from_json(t, inputs, file)?;
     let stop = Arc::new(AtomicBool::new(false));
     let mut eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop)?;
-    let r = py.detach(|| guard(|| task::replay(t, &mut eval, &inputs)));
+    let foreign = engine.map(|e| foreign_engine(py, t, e)).transpose()?;
+    if let Some(f) = &foreign {
+        eval.only(t, &f.available());
+    }
+    let r = py.detach(|| {
+        guard(|| match foreign {
+            Some(engine) => task::replay_on(t, &mut eval, &inputs, engine),
+            None => task::replay(t, &mut eval, &inputs),
+        })
+    });
     if let Some(e) = eval.error.take() {
         return Err(e);
     }

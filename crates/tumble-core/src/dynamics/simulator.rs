@@ -269,7 +269,7 @@ impl Simulator {
         if q.iter().chain(qd).any(|x| !x.is_finite()) {
             return Err(TumbleError::input("q and qd must be finite"));
         }
-        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()], targets: Vec::new() })
+        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![Anchor::default(); self.n_contacts()], targets: Vec::new(), ext: Vec::new() })
     }
 
     /// Advance `s` by one time step holding the servo targets (one per joint). On a fault the

@@ -21,6 +21,9 @@ pub struct State {
     /// engine keeps them only for a task that reads `j.dtarget`: they are the parent stage's
     /// targets when a child stage begins here)
     pub targets: Vec<f64>,
+    /// what an engine other than the native one keeps beyond q and qd (the MuJoCo engine: its
+    /// whole physics state and the observation of it); empty for the native engine
+    pub ext: Vec<f64>,
 }
 
 /// Why a step was rejected.

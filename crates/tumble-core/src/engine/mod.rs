@@ -13,8 +13,10 @@
 //! (a fall mid-stage is a fall); at the end the engine's energy guard is checked and the state
 //! scored.
 
+mod foreign;
 mod native;
 
+pub use foreign::{ForeignEngine, Obs, StageBackend};
 pub use native::NativeEngine;
 
 use crate::dynamics::Fault;
@@ -56,6 +58,26 @@ pub trait Engine {
     /// Note the start of a stage at `s` (what stage-relative variables measure from, and where
     /// the energy guard starts).
     fn begin_stage(&mut self, s: &Self::State);
+
+    /// Before a stage from `start` of `phases` (targets, steps) is stepped: an engine that
+    /// simulates a whole stage in one call (MuJoCo's `rollout`) runs it here, and its `step`
+    /// then walks through the result. A fault here fails the stage before its first step.
+    /// Default: nothing.
+    fn prepare(&mut self, _start: &Self::State, _phases: &[(Vec<f64>, usize)]) -> Result<(), Fault> {
+        Ok(())
+    }
+
+    /// Whether the engine can compute every variable in `needs`, or the first it cannot, named
+    /// (a plan or replay refuses to start then). Default: all.
+    fn supports(&self, _needs: &Needs) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Which contact points touch the ground at `s` (the figure's contact-point order), for a
+    /// replay's record. Default: the state's contact anchors that are active.
+    fn in_contact(&mut self, s: &crate::dynamics::State) -> Vec<bool> {
+        s.anchors.iter().map(|a| a.active).collect()
+    }
 
     /// The stage's energy check at its end state `s`: a fault when the stage gained more
     /// energy than its actuators supplied (a blow-up under the speed limit).
@@ -164,6 +186,9 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
     observer: &mut O,
 ) -> StageEnd<E::State> {
     let total: u64 = phases.iter().map(|(_, n)| *n as u64).sum();
+    if let Err(fault) = engine.prepare(start, phases) {
+        return StageEnd::Failed { fault, steps: 0 };
+    }
     engine.begin_stage(start);
     let mut s = start.clone();
     let mut steps = 0u64;

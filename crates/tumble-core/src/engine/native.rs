@@ -51,7 +51,7 @@ impl<'t> NativeEngine<'t> {
             task,
             kin: Kinematics::new(&task.figure),
             ground: vec![Below::default(); task.figure.points.len()],
-            before: State { step: 0, t: 0.0, q: Vec::new(), qd: Vec::new(), anchors: Vec::new(), targets: Vec::new() },
+            before: State { step: 0, t: 0.0, q: Vec::new(), qd: Vec::new(), anchors: Vec::new(), targets: Vec::new(), ext: Vec::new() },
             keep_coordinates: true,
             detail: Detail::Motion,
             stage: StageStart::default(),
@@ -176,6 +176,10 @@ impl Engine for NativeEngine<'_> {
 
     fn servo_torques(&self) -> Option<&[f64]> {
         self.track_servos.then_some(&self.servos.torque[..])
+    }
+
+    fn in_contact(&mut self, s: &State) -> Vec<bool> {
+        self.sim.in_contact(s)
     }
 
     fn begin_stage(&mut self, s: &State) {

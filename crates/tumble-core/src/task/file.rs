@@ -45,6 +45,9 @@ pub mod limits {
 }
 use limits::*;
 
+/// The engines a task may name.
+pub const ENGINES: &[&str] = &["native", "mujoco"];
+
 /// Where a task's figure and terrain come from: built-in names, files beside the task, or
 /// sources given outright (a motion file carries them, so it never depends on files that may
 /// change).
@@ -56,6 +59,8 @@ pub struct Resolver {
     pub figure: Option<(String, String)>,
     /// (label, TOML source) used instead of resolving the task's `terrain`
     pub terrain: Option<(String, String)>,
+    /// the engine used instead of the task's own (`engine`): "native" or "mujoco"
+    pub engine: Option<String>,
 }
 
 impl Resolver {
@@ -116,13 +121,15 @@ struct TaskFile {
     description: String,
     figure: Spanned<String>,
     terrain: Option<Spanned<String>>,
+    /// what simulates it: "native" (tumble's own) or "mujoco" (an imported figure's model)
+    engine: Option<Spanned<String>>,
     duration: Option<Spanned<f64>>,
     score: Spanned<String>,
     goal: Option<Spanned<String>>,
     #[serde(default)]
     sim: SimFile,
     servo: Option<ServoFile>,
-    start: Spanned<StartFile>,
+    start: Option<Spanned<StartFile>>,
     #[serde(default)]
     search: SearchFile,
     inputs: Option<Spanned<IndexMap<String, Spanned<InputValue>>>>,
@@ -201,8 +208,11 @@ impl Num {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct StartFile {
-    q: Spanned<Vec<Num>>,
+    q: Option<Spanned<Vec<Num>>>,
     qd: Option<Spanned<Vec<Num>>>,
+    /// an imported figure's start by MuJoCo's joints (the rest at the model's reference pose)
+    qpos: Option<Spanned<IndexMap<String, Spanned<Num>>>>,
+    qvel: Option<Spanned<IndexMap<String, Spanned<Num>>>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -332,8 +342,30 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         }
     };
 
+    // the engine: an imported figure's task runs on MuJoCo unless it says otherwise
+    let engine = match (&resolver.engine, &f.engine) {
+        (Some(e), _) => e.clone(),
+        (None, Some(e)) => e.get_ref().clone(),
+        (None, None) if figure.mjcf.is_some() => "mujoco".to_string(),
+        (None, None) => "native".to_string(),
+    };
+    let engine_span = f.engine.as_ref().map_or(f.figure.span(), |e| e.span());
+    if !ENGINES.contains(&engine.as_str()) {
+        return Err(ctx.err(engine_span, format!("engine must be one of {}, got '{engine}'", ENGINES.join(", "))));
+    }
+    if engine == "mujoco" && figure.mjcf.is_none() {
+        return Err(ctx.err(engine_span, "engine \"mujoco\" needs a MuJoCo model: figure = \"mjcf:MODEL.xml\""));
+    }
+
     // simulation
     let mut params = Params::default();
+    if engine == "mujoco" {
+        // MuJoCo steps at the model's own time step and with its own integrator
+        if let Some(dt) = &f.sim.dt {
+            return Err(ctx.err(dt.span(), "sim.dt: the MuJoCo engine steps at the model's own time step"));
+        }
+        params.dt = figure.mjcf.as_ref().and_then(|m| m.timestep).unwrap_or(0.002);
+    }
     if let Some(dt) = &f.sim.dt {
         let v = ctx.positive(dt, "sim.dt")?;
         if !(MIN_DT..=MAX_DT).contains(&v) {
@@ -367,12 +399,46 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         }
         v.get_ref().iter().enumerate().map(|(i, n)| ctx.num(n, v.span(), &format!("{what}[{i}] ({})", names[i]))).collect()
     };
-    let start = f.start.get_ref();
-    let q0 = read_vec(&start.q, "start.q")?;
-    let qd0 = match &start.qd {
+    let no_start = StartFile { q: None, qd: None, qpos: None, qvel: None };
+    let start = f.start.as_ref().map_or(&no_start, |s| s.get_ref());
+    let start_span = f.start.as_ref().map_or(0..0, |s| s.span());
+    let mut q0 = match (&start.q, &figure.mjcf) {
+        (Some(q), _) => read_vec(q, "start.q")?,
+        // an imported figure starts at the model's reference pose
+        (None, Some(m)) => {
+            let mut q = vec![0.0; nq];
+            for j in &m.joints {
+                q[j.coord] = j.coordinate(j.qpos0);
+            }
+            q
+        }
+        (None, None) => return Err(ctx.err(start_span, "a task needs [start] q = [...] (the figure's coordinates)")),
+    };
+    let mut qd0 = match &start.qd {
         Some(v) => read_vec(v, "start.qd")?,
         None => vec![0.0; nq],
     };
+    for (table, what) in [(&start.qpos, "qpos"), (&start.qvel, "qvel")] {
+        let Some(table) = table else { continue };
+        let Some(m) = &figure.mjcf else {
+            return Err(ctx.err(table.span(), format!("start.{what} names MuJoCo joints: only for a figure imported from MuJoCo (mjcf:)")));
+        };
+        if start.q.is_some() {
+            return Err(ctx.err(table.span(), format!("start: give q or qpos, not both")));
+        }
+        for (name, v) in table.get_ref() {
+            let Some(j) = m.joint(name) else {
+                let known: Vec<&str> = m.joints.iter().map(|j| j.name.as_str()).collect();
+                return Err(ctx.err(v.span(), format!("start.{what}.{name}: no joint '{name}' in {} (joints: {})", m.model, known.join(", "))));
+            };
+            let x = ctx.num(v.get_ref(), v.span(), &format!("start.{what}.{name}"))?;
+            if what == "qpos" {
+                q0[j.coord] = j.coordinate(x);
+            } else {
+                qd0[j.coord] = j.sign * x;
+            }
+        }
+    }
     let hold: Vec<f64> = figure.joint_angles(&q0).to_vec();
 
     // search settings
@@ -416,7 +482,9 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                 if SPACE_KEYS.contains(&name.as_str()) {
                     continue;
                 }
-                let j = figure.joint_index(name).ok_or_else(|| {
+                // an imported figure's inputs are MuJoCo's joints, in MuJoCo's angles
+                let mj = figure.mjcf.as_ref().and_then(|m| m.joint(name)).filter(|j| j.coord >= figure.base_dofs());
+                let j = mj.map(|j| j.coord - figure.base_dofs()).or_else(|| figure.joint_index(name)).ok_or_else(|| {
                     let known: Vec<&str> = figure.joints.iter().map(|j| j.name.as_str()).collect();
                     let hint = suggest(name, known.iter().chain(SPACE_KEYS).copied())
                         .map(|k| format!("; did you mean '{k}'?"))
@@ -436,6 +504,13 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                         format!("inputs.{name} must be [low, high], finite with low <= high, got [{}, {}]", show(a), show(b)),
                     ));
                 }
+                let (a, b) = match mj {
+                    Some(m) => {
+                        let (x, y) = (m.coordinate(a), m.coordinate(b));
+                        (x.min(y), x.max(y))
+                    }
+                    None => (a, b),
+                };
                 joints.push(j);
                 lo.push(a);
                 hi.push(b);
@@ -639,6 +714,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         bound,
         commit,
         planner,
+        engine,
         lets,
         vars,
         input_space,

@@ -19,7 +19,7 @@ pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
 pub use clause_cost::{bare_rollout, clause_cost, ClauseCost};
 pub use inputs::parse_inputs;
-pub use problem::{plan, replay, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
+pub use problem::{plan, plan_on, replay, replay_on, Evaluator, ExprEvaluator, PlanOptions, Replay, TaskProblem};
 pub use vars::{Context, Needs, StageServos, StageStart, Vars};
 
 use crate::contact::Terrain;
@@ -110,6 +110,9 @@ pub struct Task {
     pub commit: Commit,
     /// The planner by its registry name (`[search] planner`; default "best_first").
     pub planner: String,
+    /// What simulates it: "native" or "mujoco" (`engine`; an imported figure's default is
+    /// "mujoco").
+    pub engine: String,
     /// the `let` definitions, in order (name, source)
     pub lets: Vec<(String, String)>,
     pub vars: Vars,

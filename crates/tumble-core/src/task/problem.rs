@@ -361,6 +361,19 @@ impl PlanOptions {
 /// Plan a task: the task's planner (default the paper's best-first search) drawing with the
 /// task's input space, either replaced by `opts`.
 pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mut RunControl<'_>) -> Result<PlanResult, TumbleError> {
+    plan_on(task, eval, opts, control, NativeEngine::new(task)?)
+}
+
+/// The problem of a task on `engine`, once the engine can compute every variable the
+/// evaluator reads.
+fn problem_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, engine: G) -> Result<TaskProblem<'_, E, G>, TumbleError> {
+    let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
+    engine.supports(&needs).map_err(|name| TumbleError::input(format!("task '{}': variable '{name}' is not available on the {} engine", task.name, task.engine)))?;
+    Ok(TaskProblem::with_engine(task, eval, engine))
+}
+
+/// `plan` on another engine than the native one (a foreign engine: MuJoCo).
+pub fn plan_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, opts: &PlanOptions, control: &mut RunControl<'_>, engine: G) -> Result<PlanResult, TumbleError> {
     if !(opts.seconds.is_finite() && opts.seconds > 0.0) {
         return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
     }
@@ -400,7 +413,7 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
     }
     let planner = Choice::with_settings(name, serde_json::Value::Object(own));
     let sampler = task.sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref()).map_err(TumbleError::input)?;
-    let mut problem = TaskProblem::new(task, eval)?;
+    let mut problem = problem_on(task, eval, engine)?;
     let registry = Registry::new();
     let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(&mut problem, control));
     result.map_err(|e| TumbleError::input(e.to_string()))
@@ -470,7 +483,12 @@ impl StageObserver<State> for Recorder<'_> {
 /// Re-simulate `inputs` from the task's start with the search's own stage runner, checking the
 /// prune clauses at every step, and record every state.
 pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Replay, TumbleError> {
-    let mut p = TaskProblem::new(task, eval)?;
+    replay_on(task, eval, inputs, NativeEngine::new(task)?)
+}
+
+/// `replay` on another engine than the native one.
+pub fn replay_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, inputs: &[Input], engine: G) -> Result<Replay, TumbleError> {
+    let mut p = problem_on(task, eval, engine)?;
     // the engine keeps the applied torques too, for the record (the states are the same)
     p.engine.track(&p.needs, true);
     let mut s = p.engine.start(&task.q0, &task.qd0)?;
@@ -507,9 +525,11 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
     r.qd.extend_from_slice(&s.qd);
     let last = r.targets.len().checked_sub(nj).map(|k| r.targets[k..].to_vec()).unwrap_or(hold);
     r.targets.extend_from_slice(&last);
+    // an engine that does not keep the servo torques leaves them unknown
+    r.torque.resize(r.targets.len() - nj, f64::NAN);
     let last = r.torque.len().checked_sub(nj).map(|k| r.torque[k..].to_vec()).unwrap_or_else(|| vec![0.0; nj]);
     r.torque.extend_from_slice(&last);
-    let flags = p.engine.simulator().in_contact(&s);
+    let flags = p.engine.in_contact(&s);
     r.contact.extend(flags.iter().map(|&b| b as u8));
     Ok(r)
 }

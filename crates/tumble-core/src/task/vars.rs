@@ -88,6 +88,10 @@ enum Source {
     StagePower,
     StageWork,
     StageEffort,
+    /// whether any contact point of an imported figure's geom (`Vars::geoms`) is in contact
+    GeomContact(usize),
+    /// a MuJoCo name of an imported figure: `offset + scale * source` (`Vars::aliases`)
+    Alias(usize),
 }
 
 impl Source {
@@ -101,7 +105,8 @@ impl Source {
     fn positions_only(self) -> bool {
         matches!(
             self,
-            Source::PointX(_)
+            Source::GeomContact(_)
+                | Source::PointX(_)
                 | Source::PointY(_)
                 | Source::PointGround(_)
                 | Source::PointClearance(_)
@@ -245,6 +250,10 @@ impl StageStart {
 pub struct Vars {
     pub schema: Schema,
     sources: Vec<Source>,
+    /// an imported figure's MuJoCo names: (source, scale, offset)
+    aliases: Vec<(Source, f64, f64)>,
+    /// an imported figure's geoms: their contact points
+    geoms: Vec<Vec<usize>>,
     /// per named point: its link and its position on the link
     points: Vec<(usize, [f64; 2])>,
     /// the id of `remaining`, unless a figure's name took it
@@ -296,6 +305,11 @@ pub struct Needs {
 impl Needs {
     pub fn all(vars: &Vars) -> Needs {
         vars.needs((0..vars.sources.len()).map(VarId))
+    }
+
+    /// The ids of the variables read, ascending.
+    pub fn ids(&self) -> &[usize] {
+        &self.ids
     }
 
     /// No variable is read.
@@ -359,6 +373,56 @@ impl Vars {
                 sources.push(s);
             }
         };
+        // An imported figure's MuJoCo names first: where a name is both MuJoCo's and the
+        // figure's (a joint of the same name), it means MuJoCo's quantity, in MuJoCo's units
+        // and axes (z up), so that one task reads the same on either engine.
+        let mut aliases = Vec::new();
+        let mut geoms = Vec::new();
+        if let Some(m) = &fig.mjcf {
+            let mut alias = |name: String, s: Source, scale: f64, offset: f64, ty: Ty| {
+                add(name, Source::Alias(aliases.len()), ty);
+                aliases.push((s, scale, offset));
+            };
+            for (name, p) in &m.points {
+                let p = *p;
+                for (suffix, s) in [
+                    ("x", Source::PointX(p)),
+                    ("z", Source::PointY(p)),
+                    ("vx", Source::PointVx(p)),
+                    ("vz", Source::PointVy(p)),
+                    ("dx", Source::PointDx(p)),
+                    ("dz", Source::PointDy(p)),
+                    ("ground", Source::PointGround(p)),
+                    ("clearance", Source::PointClearance(p)),
+                ] {
+                    alias(format!("{name}.{suffix}"), s, 1.0, 0.0, Ty::Num);
+                }
+            }
+            for (suffix, s) in [("z", Source::ComY), ("vz", Source::ComVy), ("dz", Source::ComDy)] {
+                alias(format!("com.{suffix}"), s, 1.0, 0.0, Ty::Num);
+            }
+            // MuJoCo's angular momentum about +y; the figure's L turns about -y
+            alias("L.y".into(), Source::L, -1.0, 0.0, Ty::Num);
+            let base = fig.base_dofs();
+            for j in &m.joints {
+                let (c, k) = (j.coord, j.sign);
+                let at = j.qpos0 - k * j.offset;
+                alias(j.name.clone(), Source::Coord(c), k, at, Ty::Num);
+                alias(format!("{}.v", j.name), Source::Rate(c), k, 0.0, Ty::Num);
+                if c >= base {
+                    let n = c - base;
+                    alias(format!("{}.target", j.name), Source::Target(n), k, at, Ty::Num);
+                    alias(format!("{}.dtarget", j.name), Source::Dtarget(n), k, 0.0, Ty::Num);
+                    alias(format!("{}.torque", j.name), Source::Torque(n), k, 0.0, Ty::Num);
+                    alias(format!("{}.power", j.name), Source::Power(n), 1.0, 0.0, Ty::Num);
+                    alias(format!("{}.beyond", j.name), Source::Beyond(n), 1.0, 0.0, Ty::Num);
+                }
+            }
+            for (name, pts) in &m.geoms {
+                add(format!("{name}.contact"), Source::GeomContact(geoms.len()), Ty::Bool);
+                geoms.push(pts.clone());
+            }
+        }
         for (i, p) in fig.points.iter().enumerate() {
             add(format!("{}.x", p.name), Source::PointX(i), Ty::Num);
             add(format!("{}.y", p.name), Source::PointY(i), Ty::Num);
@@ -408,7 +472,7 @@ impl Vars {
             sources.push(Source::Remaining);
         }
         let points = fig.points.iter().map(|p| (p.link, p.at_local)).collect();
-        Vars { schema, sources, points, remaining }
+        Vars { schema, sources, aliases, geoms, points, remaining }
     }
 
     /// The id of `remaining`, the bound's look-ahead in stages (None if a figure name took it).
@@ -432,14 +496,19 @@ impl Vars {
         let mut v: Vec<usize> = ids.into_iter().map(|i| i.0).collect();
         v.sort_unstable();
         v.dedup();
-        let kinematics = v.iter().any(|&i| self.sources[i].needs_kinematics());
+        // what a variable reads: an alias reads its source
+        let src = |i: usize| match self.sources[i] {
+            Source::Alias(k) => self.aliases[k].0,
+            s => s,
+        };
+        let kinematics = v.iter().any(|&i| src(i).needs_kinematics());
         let motion = v.iter().any(|&i| {
-            let s = self.sources[i];
+            let s = src(i);
             s.needs_kinematics() && !s.positions_only() && !s.point_velocity()
         });
-        let velocities = v.iter().any(|&i| self.sources[i].point_velocity());
-        let servos = v.iter().any(|&i| self.sources[i].reads_servos());
-        let dtarget = v.iter().any(|&i| matches!(self.sources[i], Source::Dtarget(_)));
+        let velocities = v.iter().any(|&i| src(i).point_velocity());
+        let servos = v.iter().any(|&i| src(i).reads_servos());
+        let dtarget = v.iter().any(|&i| matches!(src(i), Source::Dtarget(_)));
         let mut reads: Vec<Read> = Vec::new();
         for &i in &v {
             let (p, slot) = match self.sources[i] {
@@ -463,7 +532,7 @@ impl Vars {
                 *[x, y, ground, clearance, slope][slot] = i as u32;
             }
         }
-        let coordinates = v.iter().any(|&i| matches!(self.sources[i], Source::Coord(_) | Source::Rate(_) | Source::Beyond(_)));
+        let coordinates = v.iter().any(|&i| matches!(src(i), Source::Coord(_) | Source::Rate(_) | Source::Beyond(_)));
         Needs { ids: v, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
     }
 
@@ -529,19 +598,19 @@ impl Vars {
                     out[i] = match self.sources[i] {
                         Source::Coord(c) => state.q[c],
                         Source::Rate(c) => state.qd[c],
-                        _ => self.other(i, fig, ctx, kin, &mut ground, state, targets, &mut memo),
+                        s => self.other(s, fig, ctx, kin, &mut ground, state, targets, &mut memo),
                     }
                 }
             }
         }
     }
 
-    /// The variable of id `i`, of a source that `Read::Point` does not group.
+    /// The value of source `s` (one that `Read::Point` does not group).
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     fn other(
         &self,
-        i: usize,
+        s: Source,
         fig: &Figure,
         ctx: &Context<'_>,
         k: &Kinematics,
@@ -551,8 +620,11 @@ impl Vars {
         memo: &mut Memo,
     ) -> f64 {
         let terrain = ctx.terrain;
-        let s = self.sources[i];
         match s {
+            Source::Alias(a) => {
+                let (base, scale, offset) = self.aliases[a];
+                offset + scale * self.other(base, fig, ctx, k, ground, state, targets, memo)
+            }
             Source::Coord(k) => state.q[k],
             Source::Rate(k) => state.qd[k],
             Source::Target(j) => targets[j],
@@ -594,6 +666,11 @@ impl Vars {
                         a[1] - below(terrain, ground, p, a[0]).height
                     }
                     Source::PointSlope(p) => terrain.slope_below(&below(terrain, ground, p, at(p)[0])),
+                    Source::GeomContact(g) => self.geoms[g].iter().any(|&p| {
+                        let pt = &fig.points[p];
+                        let a = k.point(pt.link, pt.at_local);
+                        a[1] < below(terrain, ground, p, a[0]).height
+                    }) as u8 as f64,
                     Source::PointDx(p) => ctx.stage.map_or(0.0, |st| at(p)[0] - st.points[p][0]),
                     Source::PointDy(p) => ctx.stage.map_or(0.0, |st| at(p)[1] - st.points[p][1]),
                     Source::ComX
@@ -663,7 +740,7 @@ mod tests {
         let ids: Vec<VarId> = names.iter().map(|n| vars.schema.lookup(n).unwrap().0).collect();
         let needs = vars.needs(ids.iter().copied());
         let mut kin = Kinematics::new(&fig);
-        let state = State { step: 0, t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![], targets: vec![] };
+        let state = State { step: 0, t: 0.0, q: q.to_vec(), qd: vec![0.0; q.len()], anchors: vec![], targets: vec![], ext: vec![] };
         let mut out = vec![f64::NAN; vars.len()];
         let ctx = Context { terrain, gravity: 9.81, dt: 0.001, depth: 3, remaining: 2.0, stage: None, last: false, servos: None };
         vars.fill(&needs, &fig, &ctx, &mut kin, &state, &[0.0], &mut out);

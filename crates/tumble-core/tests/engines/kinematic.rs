@@ -26,7 +26,7 @@ impl Engine for Kinematic<'_> {
     type State = State;
 
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
-        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![], targets: vec![] })
+        Ok(State { step: 0, t: 0.0, q: q.to_vec(), qd: qd.to_vec(), anchors: vec![], targets: vec![], ext: vec![] })
     }
 
     fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {

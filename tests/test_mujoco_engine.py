@@ -1,0 +1,125 @@
+"""The MuJoCo engine (issue 14): a task on an imported model simulated by MuJoCo itself, one
+``mujoco.rollout`` per stage, its variables MuJoCo's own, deterministic for a seed, replayed bit
+for bit, and the same stages in plain MuJoCo give the same states."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import tumble
+
+mujoco = pytest.importorskip("mujoco")
+pytest.importorskip("gymnasium")
+
+from tumble.mjcf.engine import MujocoEngine, prepared_spec  # noqa: E402
+
+TASK = """
+name = "hopper-stand-mj"
+figure = "mjcf:gymnasium:envs/mujoco/assets/hopper.xml"
+terrain = "flat"
+duration = 0.6
+score = "torso.z + depth"
+[servo]
+kp = 300.0
+kd = 30.0
+[start]
+qpos = { rootz = 1.23, thigh_joint = -0.2 }
+[search]
+stage = 0.1
+[inputs]
+thigh_joint = [-0.6, 0.0]
+leg_joint = [-0.6, 0.0]
+foot_joint = [-0.4, 0.4]
+[prune]
+fell = "torso_geom.contact or thigh_geom.contact or torso.z < 1.0"
+"""
+
+
+@pytest.fixture
+def task(tmp_path):
+    f = tmp_path / "stand.toml"
+    f.write_text(TASK)
+    return tumble.load_task(f)
+
+
+def test_an_imported_figures_task_runs_on_mujoco_at_the_models_step(task):
+    assert task.engine == "mujoco" and task.dt == 0.002
+    native = tumble.load_task(task.file, engine="native")
+    assert native.engine == "native" and native.dt == 0.001
+
+
+def test_a_plan_is_deterministic_and_replays_bit_for_bit(task, tmp_path):
+    a = tumble.plan(task, seed=4)
+    b = tumble.plan(task, seed=4)
+    assert a.status == "complete" and a.inputs == b.inputs
+    assert a.motion.meta["task"]["engine"] == "mujoco"
+    out = tmp_path / "m.json"
+    a.motion.save(out)
+    r = subprocess.run([sys.executable, "-m", "tumble", "replay", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_the_variables_are_mujocos_and_plain_mujoco_gives_the_same_states(task):
+    """Every step the search checked: its MuJoCo-named variables equal what plain MuJoCo
+    computes at that state, and stepping the plan's controls in plain MuJoCo from the start
+    reproduces the motion's coordinates."""
+    seen = []
+    p = tumble.plan(task, seed=2, prune=[lambda v: seen.append(dict(v)) or False])
+    assert p.status == "complete" and seen
+    spec, _ = prepared_spec(task)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    for v in seen[::17]:
+        d.qpos[:] = [v[n] for n in names]
+        d.qvel[:] = [v[n + ".v"] for n in names]
+        mujoco.mj_forward(m, d)
+        assert v["torso.z"] == d.xpos[torso][2]
+        assert v["com.x"] == pytest.approx(d.subtree_com[1][0], abs=1e-12)
+    # the controls each step held: the targets as MuJoCo's angles (the servo's ctrl)
+    eng = MujocoEngine(task)
+    r = tumble._core.replay(task, json.dumps(p.inputs), engine=eng)
+    steps = len(r["t"]) - 1
+    targets = r["targets"][:steps]
+    import tomllib
+
+    jm = tomllib.loads(task.figure.source)["mjcf"]["joints"]
+    ctrl = np.array([[jm[n]["qpos0"] + jm[n]["sign"] * (row[k] - jm[n]["offset"]) for k, n in
+                      enumerate(["thigh_joint", "leg_joint", "foot_joint"])] for row in targets])
+    state0, _ = eng.start(_qpos0(task, names, jm), np.zeros(m.nv))
+    d2 = mujoco.MjData(m)
+    mujoco.mj_setState(m, d2, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    qpos = []
+    for row in ctrl:
+        d2.ctrl[:] = row
+        mujoco.mj_step(m, d2)
+        qpos.append(d2.qpos.copy())
+    coords = task.figure.coord_names
+    got = np.array([[jm[n]["qpos0"] + jm[n]["sign"] * (q[coords.index(jm[n]["coord"])] - jm[n]["offset"]) for n in names]
+                    for q in r["q"][1:]])
+    # (the motion keeps the figure's coordinates: MuJoCo's, mapped there and back, to rounding)
+    assert np.abs(np.array(qpos) - got).max() < 1e-12
+
+
+def _qpos0(task, names, jm):
+    coords = task.figure.coord_names
+    q0 = task.q0
+    return np.array([jm[n]["qpos0"] + jm[n]["sign"] * (q0[coords.index(jm[n]["coord"])] - jm[n]["offset"]) for n in names])
+
+
+def test_a_variable_mujoco_cannot_give_is_refused_by_name(tmp_path):
+    f = tmp_path / "ke.toml"
+    f.write_text(TASK.replace('score = "torso.z + depth"', 'score = "KE + depth"'))
+    with pytest.raises(tumble.InputError, match="'KE' is not available on the mujoco engine"):
+        tumble.plan(tumble.load_task(f), seed=1, trials=5)
+
+
+def test_the_same_task_plans_on_the_native_engine(task):
+    p = tumble.plan(tumble.load_task(task.file, engine="native"), seed=1)
+    assert p.status == "complete" and p.motion.meta["task"]["engine"] == "native"
