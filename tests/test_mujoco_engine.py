@@ -123,3 +123,27 @@ def test_a_variable_mujoco_cannot_give_is_refused_by_name(tmp_path):
 def test_the_same_task_plans_on_the_native_engine(task):
     p = tumble.plan(tumble.load_task(task.file, engine="native"), seed=1)
     assert p.status == "complete" and p.motion.meta["task"]["engine"] == "native"
+
+
+def test_the_servos_are_tumbles_pd_law_clipped_at_the_motors_range(task):
+    """The prepared model's actuators apply kp (target - q) - kd qdot at each joint, the
+    target being the control, clipped to the motor's torque (gear x its control range)."""
+    spec, _ = prepared_spec(task)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    kp, kd = task.gains
+    rng = np.random.default_rng(5)
+    clipped = 0
+    for _ in range(20):
+        d.qpos[:] = m.qpos0 + rng.uniform(-0.3, 0.3, m.nq)
+        d.qvel[:] = rng.normal(0, 2, m.nv)
+        d.ctrl[:] = rng.uniform(-0.5, 0.5, m.nu)
+        mujoco.mj_forward(m, d)
+        for a in range(m.nu):
+            j = m.actuator_trnid[a][0]
+            q, qd = d.qpos[m.jnt_qposadr[j]], d.qvel[m.jnt_dofadr[j]]
+            raw = kp * (d.ctrl[a] - q) - kd * qd
+            clipped += abs(raw) > 200.0
+            want = np.clip(raw, -200.0, 200.0)
+            assert d.qfrc_actuator[m.jnt_dofadr[j]] == pytest.approx(want, rel=1e-12, abs=1e-9)
+    assert 0 < clipped < 60  # both sides of the clip were tried

@@ -61,7 +61,7 @@ def prepared_spec(task):
         gain = np.zeros(10)
         gain[0] = kp / g
         bias = np.zeros(10)
-        bias[1], bias[2] = -kp / g, -kd / g**2
+        bias[1], bias[2] = -kp / g**2, -kd / g**2
         act.gainprm = gain
         act.biasprm = bias
         act.gear = np.array([1.0, 0, 0, 0, 0, 0]) * float(model.actuator_gear[a][0])
