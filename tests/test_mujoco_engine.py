@@ -71,8 +71,8 @@ def test_the_variables_are_mujocos_and_plain_mujoco_gives_the_same_states(task):
     seen = []
     p = tumble.plan(task, seed=2, prune=[lambda v: seen.append(dict(v)) or False])
     assert p.status == "complete" and seen
-    spec, _ = prepared_spec(task)
-    m = spec.compile()
+    eng = MujocoEngine(task)
+    m = eng.model
     d = mujoco.MjData(m)
     names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
     torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
@@ -83,7 +83,6 @@ def test_the_variables_are_mujocos_and_plain_mujoco_gives_the_same_states(task):
         assert v["torso.z"] == d.xpos[torso][2]
         assert v["com.x"] == pytest.approx(d.subtree_com[1][0], abs=1e-12)
     # the controls each step held: the targets as MuJoCo's angles (the servo's ctrl)
-    eng = MujocoEngine(task)
     r = tumble._core.replay(task, json.dumps(p.inputs), engine=eng)
     steps = len(r["t"]) - 1
     targets = r["targets"][:steps]
@@ -147,3 +146,46 @@ def test_the_servos_are_tumbles_pd_law_clipped_at_the_motors_range(task):
             want = np.clip(raw, -200.0, 200.0)
             assert d.qfrc_actuator[m.jnt_dofadr[j]] == pytest.approx(want, rel=1e-12, abs=1e-9)
     assert 0 < clipped < 60  # both sides of the clip were tried
+
+
+REPLAY_IN_PLAIN_MUJOCO = """
+import sys
+import mujoco
+import numpy as np
+d = sys.argv[1]
+m = mujoco.MjModel.from_xml_path(d + "/model.xml")
+data = mujoco.MjData(m)
+qpos, qvel, ctrl = (np.load(f"{d}/{n}.npy") for n in ("qpos", "qvel", "ctrl"))
+data.qpos[:], data.qvel[:] = qpos[0], qvel[0]
+rows = [data.qpos.copy()]
+for c in ctrl:
+    data.ctrl[:] = c
+    mujoco.mj_step(m, data)
+    rows.append(data.qpos.copy())
+assert "tumble" not in sys.modules
+print("identical" if np.array_equal(np.array(rows), qpos) else "differs")
+"""
+
+
+def test_export_to_mujoco_replays_in_plain_mujoco_bit_for_bit(task, tmp_path):
+    p = tumble.plan(task, seed=3)
+    motion = tmp_path / "m.json"
+    p.motion.save(motion)
+    out = tmp_path / "mj"
+    r = subprocess.run([sys.executable, "-m", "tumble", "export", str(motion), "--to", "mujoco", "-o", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    info = json.loads((out / "export.json").read_text())
+    assert info["kind"] == "dynamic" and info["steps"] == round(0.6 / 0.002)
+    assert np.load(out / "qpos.npy").shape == (info["steps"] + 1, 6)
+    r = subprocess.run([sys.executable, "-c", REPLAY_IN_PLAIN_MUJOCO, str(out)], capture_output=True, text=True,
+                       cwd=tmp_path)
+    assert r.stdout.strip() == "identical", r.stdout + r.stderr
+
+
+def test_export_of_a_native_plan_is_kinematic_and_says_so(task, tmp_path):
+    p = tumble.plan(tumble.load_task(task.file, engine="native"), seed=1)
+    out = p.motion.export(tmp_path / "mj", to="mujoco")
+    info = json.loads((out / "export.json").read_text())
+    assert info["kind"] == "kinematic" and not (out / "ctrl.npy").exists()
+    assert np.load(out / "qpos.npy").shape == (len(p.motion.t), 6)

@@ -116,7 +116,7 @@ def seed_list(x: str) -> list[int]:
 def cmd_plan(a: argparse.Namespace) -> int:
     import tumble
 
-    task = tumble.load_task(a.task)
+    task = tumble.load_task(a.task, engine=a.engine)
     if a.terrain is not None:
         task = tumble.task.on_terrain(task, a.terrain)  # a broken course fails here, before planning
     space_settings = None
@@ -267,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the input space instead of the task's: uniform (the paper's), local, poses or adaptive")
     p.add_argument("--space-settings", metavar="JSON", default=None,
                    help='the space\'s settings as a JSON object, e.g. \'{"spread": 0.3}\'')
+    p.add_argument("--engine", choices=["native", "mujoco"], default=None,
+                   help="what simulates it (default: the task's; a task on an imported MuJoCo model runs on either)")
     p.add_argument("--trace", action="store_true", help="record every trial (for the viewer)")
     p.add_argument("-o", "--output", help="motion file to write (.json or .npz); with --seeds, a folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -25,7 +25,7 @@ from tumble.export.mjcf import figure_to_mjcf, to_mjcf
 from tumble.resources import PathLike, write_atomic
 
 #: Format name to file suffix.
-SUFFIX = {"bvh": ".bvh", "csv": ".csv", "gltf": ".glb", "mjcf": ".xml"}
+SUFFIX = {"bvh": ".bvh", "csv": ".csv", "gltf": ".glb", "mjcf": ".xml", "mujoco": ""}
 #: File suffix to format name.
 FORMAT_OF = {".bvh": "bvh", ".csv": "csv", ".glb": "gltf", ".gltf": "gltf", ".xml": "mjcf", ".mjcf": "mjcf"}
 
@@ -45,8 +45,12 @@ def format_for(path: PathLike | None, to: str | None) -> str:
 
 def export(motion, path: PathLike, to: str | None = None) -> Path:
     """Write `motion` to `path` as `to` ("bvh", "csv", "gltf" or "mjcf"; default: from the
-    suffix of `path`). Returns the path."""
+    suffix of `path`; "mujoco": a folder for MuJoCo alone, export/mujoco.py). Returns the path."""
     fmt = format_for(path, to)
+    if fmt == "mujoco":
+        from tumble.export.mujoco import to_mujoco_dir
+
+        return to_mujoco_dir(motion, Path(path))
     if fmt == "gltf" and Path(path).suffix.lower() == ".gltf":
         raise InputError(f"{path}: tumble writes glTF as one binary file: name it .glb")
     data = {"bvh": to_bvh, "csv": to_csv, "gltf": to_glb, "mjcf": to_mjcf}[fmt](motion)

@@ -22,11 +22,14 @@ def cmd_export(a: argparse.Namespace) -> int:
     if _is_motion(a.source):
         m = tumble.Motion.load(a.source)
         if fmt is None:
-            raise tumble.InputError("give --to (bvh, csv, gltf, mjcf) or -o FILE with one of their suffixes")
-        out = Path(a.output) if a.output else Path(a.source).with_suffix(SUFFIX[fmt])
+            raise tumble.InputError("give --to (bvh, csv, gltf, mjcf, mujoco) or -o FILE with one of their suffixes")
+        src = Path(a.source)
+        out = Path(a.output) if a.output else src.with_suffix(SUFFIX[fmt]) if SUFFIX[fmt] else src.with_name(src.stem + "-mujoco")
         export(m, out, fmt)
     else:
         fmt = fmt or "mjcf"
+        if fmt == "mujoco":
+            raise tumble.InputError("--to mujoco writes a motion planned on an imported MuJoCo model; a figure exports --to mjcf")
         out = Path(a.output) if a.output else Path(Path(a.source).stem + SUFFIX[fmt])
         export_figure(a.source, out, fmt)
     print(f"wrote {out}")

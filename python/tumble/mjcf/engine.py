@@ -129,7 +129,13 @@ class MujocoEngine:
         self._mujoco, self._rollout = mujoco, rollout
         self.task = task
         self.spec, layout = prepared_spec(task)
-        self.model = self.spec.compile()
+        # the model as its XML says it, so that what `tumble export --to mujoco` writes is the
+        # very model the plan was made with (XML prints numbers to its own precision)
+        self.xml = self.spec.to_xml()
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError:  # assets beside the model file (meshes): its compiled form
+            self.model, self.xml = self.spec.compile(), None
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.version = mujoco.__version__
@@ -151,7 +157,10 @@ class MujocoEngine:
         for var in task.variables:
             sources.append(self._source(var, layout, joint_ids, native_joint, off))
         self.sources = json.dumps(sources)
-        self.controls = [native_joint[mujoco.mj_id2name(m, O.mjOBJ_JOINT, int(m.actuator_trnid[a][0]))] for a in range(m.nu)]
+        actuated = [mujoco.mj_id2name(m, O.mjOBJ_JOINT, int(m.actuator_trnid[a][0])) for a in range(m.nu)]
+        self.controls = [native_joint[n] for n in actuated]
+        # per control, how the core turns the figure's target into it: qpos0 + sign (t - offset)
+        self._ctrl_map = [(fig["joints"][n]["qpos0"], fig["joints"][n]["sign"], fig["joints"][n]["offset"]) for n in actuated]
         point_geom = {p: g for g, pts in fig.get("geoms", {}).items() for p in pts}
         self.contacts = [off + layout["contact"][point_geom[p]] if point_geom.get(p) in layout["contact"] else None
                          for p in task.figure.contact_names]
@@ -202,6 +211,10 @@ class MujocoEngine:
         if field == "contact" and name in layout["contact"]:
             return {"positive": off + layout["contact"][name]}
         return None
+
+    def ctrl(self, targets) -> np.ndarray:
+        """The controls of a row of the figure's servo targets, as the core computes them."""
+        return np.array([q0 + sign * (targets[n] - off) for n, (q0, sign, off) in zip(self.controls, self._ctrl_map)])
 
     def _observe(self, qpos, qvel, sensors) -> np.ndarray:
         return np.concatenate([qpos, qvel, sensors])
