@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 
@@ -78,8 +79,18 @@ def rebuild(task: _core.Task, *, source: str | None = None, terrain: tuple[str, 
 
 
 def tasks() -> list[tuple[str, str]]:
-    """(name, description) of every built-in task."""
-    return [(name, load_task(name).description) for name in builtin_names("tasks")]
+    """(name, description) of every built-in task (a task on a MuJoCo model is described from
+    its file when MuJoCo is not installed)."""
+    out = []
+    for name in builtin_names("tasks"):
+        src = builtin_source("tasks", name) or ""
+        if 'figure = "mjcf:' in src and importlib.util.find_spec("mujoco") is None:
+            import tomllib
+
+            out.append((name, tomllib.loads(src).get("description", "") + " [needs tumble[mujoco]]"))
+        else:
+            out.append((name, load_task(name).description))
+    return out
 
 
 def on_terrain(task: _core.Task | PathLike, terrain: PathLike | _core.Terrain) -> _core.Task:

@@ -25,6 +25,7 @@ pub const TASKS: &[(&str, &str)] = &[
     ("triple-flip", include_str!("../../../tasks/triple-flip.toml")),
     ("forward-flip", include_str!("../../../tasks/forward-flip.toml")),
     ("hop", include_str!("../../../tasks/hop.toml")),
+    ("hopper-hop", include_str!("../../../tasks/hopper-hop.toml")),
     ("luxo", include_str!("../../../tasks/luxo.toml")),
     ("luxo-steps", include_str!("../../../tasks/luxo-steps.toml")),
     ("luxo-slopes", include_str!("../../../tasks/luxo-slopes.toml")),

@@ -368,7 +368,8 @@ fn absurdly_many_inputs_are_refused_with_the_limit() {
 
 #[test]
 fn every_builtin_task_still_loads() {
-    for (name, src) in builtin::TASKS {
+    // a task on a MuJoCo model (figure = "mjcf:...") needs the Python importer: tests/test_tasks.py
+    for (name, src) in builtin::TASKS.iter().filter(|(_, s)| !s.contains("figure = \"mjcf:")) {
         task(src, name);
     }
 }

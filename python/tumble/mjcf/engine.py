@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -43,13 +44,17 @@ def prepared_spec(task):
     """The task's model with tumble's servos and sensors (an ``mujoco.MjSpec``), and the
     layout of what the sensors give: {kind: {name: first column of sensordata}}."""
     mujoco = _mujoco()
-    spec = mujoco.MjSpec.from_file(str(model_path(task)))
+    with warnings.catch_warnings():  # a model's deprecated attributes: MuJoCo says so itself
+        warnings.simplefilter("ignore")
+        spec = mujoco.MjSpec.from_file(str(model_path(task)))
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)
     kp, kd = task.gains
     if kp is None:
         raise InputError(f"task '{task.name}': the MuJoCo engine draws servo targets: give [servo] kp and kd")
     kd = kd or 0.0
-    model = spec.compile()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = spec.compile()
     for a, act in enumerate(spec.actuators):
         g = float(model.actuator_gear[a][0]) * float(model.actuator_gainprm[a][0])
         if g == 0:
@@ -131,11 +136,13 @@ class MujocoEngine:
         self.spec, layout = prepared_spec(task)
         # the model as its XML says it, so that what `tumble export --to mujoco` writes is the
         # very model the plan was made with (XML prints numbers to its own precision)
-        self.xml = self.spec.to_xml()
-        try:
-            self.model = mujoco.MjModel.from_xml_string(self.xml)
-        except ValueError:  # assets beside the model file (meshes): its compiled form
-            self.model, self.xml = self.spec.compile(), None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self.xml = self.spec.to_xml()
+            try:
+                self.model = mujoco.MjModel.from_xml_string(self.xml)
+            except ValueError:  # assets beside the model file (meshes): its compiled form
+                self.model, self.xml = self.spec.compile(), None
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.version = mujoco.__version__
@@ -170,6 +177,8 @@ class MujocoEngine:
         if var in GENERIC:
             return GENERIC[var]
         name, _, field = var.rpartition(".")
+        if field == "contact":  # a geom's (a joint or body may share its name)
+            return {"positive": off + layout["contact"][name]} if name in layout["contact"] else None
         if var in joint_ids:
             return {"col": int(m.jnt_qposadr[joint_ids[var]])}
         if name in joint_ids:
@@ -208,8 +217,6 @@ class MujocoEngine:
             if field in ("dx", "dy", "dz"):
                 return {"delta": off + layout["pos"][name] + axis[field[1]]}
             return None
-        if field == "contact" and name in layout["contact"]:
-            return {"positive": off + layout["contact"][name]}
         return None
 
     def ctrl(self, targets) -> np.ndarray:

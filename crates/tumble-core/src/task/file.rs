@@ -520,7 +520,11 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             }
             let names: Vec<&str> = joints.iter().map(|&j| figure.joints[j].name.as_str()).collect();
             let start = joints.iter().zip(lo.iter().zip(&hi)).map(|(&j, (&a, &b))| hold[j].clamp(a, b)).collect();
-            let input_joints = InputJoints { names, lo: &lo, hi: &hi, start };
+            let mjcf = joints
+                .iter()
+                .map(|&j| figure.mjcf.as_ref().and_then(|m| m.joints.iter().find(|mj| mj.coord == figure.joints[j].coord)).cloned())
+                .collect();
+            let input_joints = InputJoints { names, lo: &lo, hi: &hi, start, mjcf };
             (input_space, poses) = space::read(&ctx, inputs, &input_joints, &figure, &f.poses)?;
             let space = ControlSpace::Continuous { lo: lo.clone(), hi: hi.clone() };
             let ramp = match &f.search.ramp {

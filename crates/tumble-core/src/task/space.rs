@@ -66,6 +66,9 @@ pub(super) struct InputJoints<'a> {
     pub hi: &'a [f64],
     /// the start's targets: the start angles of the input joints, clipped to their ranges
     pub start: Vec<f64>,
+    /// an imported figure's map of each input joint from MuJoCo's angle (a task's poses are
+    /// in MuJoCo's angles, as its inputs are)
+    pub mjcf: Vec<Option<crate::model::MjcfJoint>>,
 }
 
 /// The sampler names a continuous `[inputs] space` may take.
@@ -160,6 +163,7 @@ pub(super) fn read(
                 return Err(not_an_input(ctx, x.span(), &format!("poses.{pose}"), joint, &joints.names));
             };
             let v = ctx.num(x.get_ref(), x.span(), &format!("poses.{pose}.{joint}"))?;
+            let v = joints.mjcf[i].as_ref().map_or(v, |m| m.coordinate(v));
             let (lo, hi) = (joints.lo[i], joints.hi[i]);
             if !(lo..=hi).contains(&v) {
                 return Err(ctx.err(
