@@ -140,6 +140,7 @@ def analyze(motion: Motion, *, full_rate: bool = True, **settings: Any) -> dict:
         path_length=float(np.sum(np.abs(np.diff(com_x)))) if len(com_x) > 1 else 0.0,
         rotation_turns=a["rotation"],
         contact_share={c["name"]: c["share"] for c in a["contacts"]},
+        geoms=geom_contact(motion.task.figure.source, a["contacts"], a["duration"]),
     )
     return a
 
@@ -166,8 +167,13 @@ def describe(a: dict, somersault_lines: int = 12) -> str:
         f"rotation ({a['body']}) {a['rotation']:+.2f} turns",
     ]
     parts = []
-    for c in a["contacts"]:
-        parts.append(f"{c['name']} {100 * c['share']:.0f}% ({len(c['intervals'])} intervals, lowest {c['min_clearance']:+.3f} m)")
+    geoms = a.get("geoms")
+    if geoms:  # a MuJoCo model's points are its geoms' ends: say it by geom
+        for g, share in geoms.items():
+            parts.append(f"{g} {100 * share:.0f}%")
+    else:
+        for c in a["contacts"]:
+            parts.append(f"{c['name']} {100 * c['share']:.0f}% ({len(c['intervals'])} intervals, lowest {c['min_clearance']:+.3f} m)")
     lines.append("  time in contact: " + "; ".join(parts))
     lines.append(
         f"  flights: {len(a['flights'])} (and {a['bounces']} bounce{'' if a['bounces'] == 1 else 's'} under "
@@ -197,13 +203,15 @@ def describe(a: dict, somersault_lines: int = 12) -> str:
             f"{c['middle_contact']:.3f} s{low}"
         )
     h = a["hops"]
-    if h is not None:
+    if h is not None and a.get("models") is None:  # a model's hopping is judged below
         lines.append(
             f"  hops ({h['point']}): {h['count']}, {h['distance']:+.2f} m in the air, progress {h['progress']:+.2f} m, "
             f"largest rotation in a hop {h['max_rotation']:.2f} turns"
         )
     if a.get("gymnastics") is not None:
         lines.extend(describe_gymnastics(a["gymnastics"]))
+    if a.get("models") is not None:
+        lines.extend(describe_models(a["models"]))
     lines.append(describe_limits(a["limits"]))
     return "\n".join(lines)
 
@@ -225,6 +233,34 @@ def describe_gymnastics(g: dict) -> list[str]:
         ("flips", f, f"{f['landed']} back somersaults landed on the feet in {f['duration']:.2f} s{planned}"),
     ]
     return ["  gymnastics:"] + [f"    {name}: {_verdict(j, d)}" for name, j, d in details]
+
+
+def describe_models(m: dict) -> list[str]:
+    """Lines for people: a MuJoCo model's judgments (docs/mujoco.md)."""
+    b, h = m["backflip"], m["hopping"]
+    return [f"  MuJoCo model (feet: {', '.join(m['feet']) or 'none'}):",
+            f"    backflip: {'yes' if b['done'] else 'no'} ({b['why']})",
+            f"    hopping: {'yes' if h['done'] else 'no'} ({h['why']})"]
+
+
+def geom_contact(figure_source: str, contacts: list[dict], duration: float) -> dict[str, float] | None:
+    """Share of the time each geom of an imported figure touches the floor (any of its points)."""
+    import tomllib
+
+    geoms = tomllib.loads(figure_source).get("mjcf", {}).get("geoms")
+    if not geoms or duration <= 0:
+        return None
+    by_name = {c["name"]: c for c in contacts}
+    out = {}
+    for g, pts in geoms.items():
+        spans = sorted(tuple(iv) for p in pts if p in by_name for iv in by_name[p]["intervals"])
+        total, end = 0.0, -float("inf")
+        for t0, t1 in spans:
+            if t1 > end:
+                total += t1 - max(t0, end)
+                end = t1
+        out[g] = total / duration
+    return out
 
 
 def describe_limits(lim: dict) -> str:

@@ -25,6 +25,7 @@
 //! - gymnastics (figures with heel, toe and hand contact points): a standing back tuck, a back
 //!   handspring, a kip-up and back tucks in a row judged, each with the numbers that decided it
 //!   (gymnastics.rs);
+//! - MuJoCo models (imported figures): a backflip and hopping judged (models.rs);
 //! - limits reached: joints beyond their limits, servos at their torque limits (limits.rs).
 
 mod cartwheel;
@@ -32,12 +33,15 @@ mod contact;
 mod gymnastics;
 mod hop;
 mod limits;
+mod models;
 mod rotation;
 mod series;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
 mod gymnastics_tests;
+#[cfg(test)]
+mod models_tests;
 
 use serde::{Deserialize, Serialize};
 
@@ -50,6 +54,7 @@ pub use contact::{Flight, PointContact, Stance};
 pub use gymnastics::{BackHandspring, BackTuck, Flips, Gymnastics, KipUp, Standing, Touch};
 pub use hop::{Hop, Hops};
 pub use limits::{AngleLimit, Limits, TorqueLimit};
+pub use models::{Backflip, Hopping, Models};
 pub use rotation::{Direction, Somersault, Somersaults};
 
 use series::Series;
@@ -112,6 +117,9 @@ pub struct Settings {
     pub min_flips: usize,
     /// the duration `flips` must last, s (None: not checked); `tumble.analyze` sets the plan's
     pub planned_duration: Option<f64>,
+    /// largest distance of a MuJoCo model's body angle from its start's (modulo whole turns)
+    /// that is upright, rad (Gymnasium's Hopper is healthy within 0.2; a hop leans more)
+    pub pitch_tolerance: f64,
 }
 
 impl Default for Settings {
@@ -131,6 +139,7 @@ impl Default for Settings {
             lying_tolerance: 0.5,
             min_flips: 3,
             planned_duration: None,
+            pitch_tolerance: 0.6,
         }
     }
 }
@@ -192,6 +201,8 @@ pub struct Analysis {
     pub joints: Vec<JointRange>,
     /// None unless the figure has heel, toe and hand contact points
     pub gymnastics: Option<Gymnastics>,
+    /// None unless the figure was imported from a MuJoCo model
+    pub models: Option<Models>,
     pub limits: Limits,
     pub settings: Settings,
 }
@@ -223,6 +234,7 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
     let hops = hop::point(&s, settings)?.map(|p| hop::analyze(&s, p, &flights, &stances));
 
     let gymnastics = gymnastics::analyze(&s, &flights, facing, settings);
+    let models = models::analyze(figure, &s, &flights, facing, settings);
     let limits = limits::analyze(figure, &s, samples);
 
     let joints = figure
@@ -254,6 +266,7 @@ pub fn analyze(figure: &Figure, terrain: &Terrain, samples: &Samples<'_>, settin
         hops,
         joints,
         gymnastics,
+        models,
         limits,
         settings: settings.clone(),
     })
@@ -281,6 +294,7 @@ fn check_settings(s: &Settings) -> Result<(), TumbleError> {
         ("stand_time", s.stand_time),
         ("lying_tolerance", s.lying_tolerance),
         ("planned_duration", s.planned_duration.unwrap_or(0.0)),
+        ("pitch_tolerance", s.pitch_tolerance),
     ];
     for (name, v) in named {
         if !(v.is_finite() && v >= 0.0) {
