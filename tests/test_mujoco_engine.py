@@ -189,3 +189,22 @@ def test_export_of_a_native_plan_is_kinematic_and_says_so(task, tmp_path):
     info = json.loads((out / "export.json").read_text())
     assert info["kind"] == "kinematic" and not (out / "ctrl.npy").exists()
     assert np.load(out / "qpos.npy").shape == (len(p.motion.t), 6)
+
+
+@pytest.mark.parametrize("name", ["hopper-hop", "hopper-backflip", "walker-backflip", "cheetah-backflip"])
+def test_every_builtin_mujoco_task_plans_on_both_engines(name):
+    """Each loads on MuJoCo by default and on the native import, and every variable its
+    expressions read is one the MuJoCo engine gives (a plan would refuse to start otherwise)."""
+    t = tumble.load_task(name)
+    assert t.engine == "mujoco" and dict(tumble.tasks())[name]
+    for task in (t, tumble.load_task(name, engine="native")):
+        p = tumble.plan(task, seed=1, trials=30)
+        assert p.stats["trials"] == 30 and p.motion.meta["task"]["engine"] == task.engine
+
+
+def test_hopper_hop_is_judged_as_hopping(tmp_path):
+    p = tumble.plan("hopper-hop", engine="native", seconds=3.0, seed=1)
+    assert p.status == "complete"
+    a = tumble.analyze(p.motion)
+    assert a["models"]["feet"] == ["foot_geom"] and a["models"]["hopping"]["off_feet"] is None
+    assert a["models"]["hopping"]["flights"] >= 3 and not a["models"]["backflip"]["done"]

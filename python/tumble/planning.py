@@ -133,6 +133,7 @@ def plan(
     space: str | None = None,
     space_settings: Mapping[str, object] | None = None,
     fps: float = DEFAULT_FPS,
+    engine: str | None = None,
     **planner_settings: object,
 ) -> Plan:
     """Plan a motion with the best-first search of Huang & van de Panne (1996).
@@ -175,12 +176,14 @@ def plan(
         terrain: a course to plan on instead of the task's terrain: a Terrain, a built-in
             terrain name, a terrain ``.toml`` file or a text file of "x y" points.
         fps: frame rate of the motion's sampled states.
+        engine: "native" or "mujoco" in place of the task's own (a task on an imported MuJoCo
+            model runs on either: docs/mujoco.md).
 
     >>> p = plan("flip", seconds=2, seed=1)
     >>> p.status, p.motion.duration
     ('complete', 2.0)
     """
-    tk = load_task(task)
+    tk = load_task(task, engine=engine)
     if terrain is not None:
         from tumble.task import on_terrain
 
