@@ -364,6 +364,18 @@ def import_mjcf(model: str | Path, *, name: str | None = None) -> str:
         if b in frames.origin:
             site = _name(m, obj.mjOBJ_SITE, s, f"site{s}")
             mj_points.append((site, point(site, b, d.site_xpos[s], False)))
+    # every capsule, sphere and box in the plane, for drawing (the figure's [mjcf] shapes)
+    shapes: list[str] = []
+    for b in order:
+        for g in range(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b]):
+            c3, R, size, t = np.asarray(d.geom_xpos[g]), np.asarray(d.geom_xmat[g]).reshape(3, 3), m.geom_size[g], int(m.geom_type[g])
+            if t in (CAPSULE, SPHERE):
+                h = float(size[1]) if t == CAPSULE else 0.0
+                ends = [frames.local(b, c3 + s * h * R[:, 2]) for s in (1.0, -1.0)]
+                shapes.append(f'{{ link = "{link_names[b]}", a = {pair(ends[0])}, b = {pair(ends[1])}, r = {num(size[0])} }}')
+            elif t == BOX:
+                corners = [frames.local(b, c3 + R @ (np.array(k) * size)) for k in ((1, 0, 1), (1, 0, -1), (-1, 0, -1), (-1, 0, 1))]
+                shapes.append(f'{{ link = "{link_names[b]}", poly = [' + ", ".join(pair(p) for p in corners) + "] }")
     for b in order:
         for g in range(m.body_geomadr[b], m.body_geomadr[b] + m.body_geomnum[b]):
             if not touches_floor(g):
@@ -398,6 +410,11 @@ def import_mjcf(model: str | Path, *, name: str | None = None) -> str:
     w("[mjcf]")
     w(f'model = "{path.name}"')
     w(f"timestep = {num(m.opt.timestep)}")
+    w("# the geoms in each link's frame, for drawing: capsules (a sphere's ends coincide) and boxes")
+    w("shapes = [")
+    for sh in shapes:
+        w(f"  {sh},")
+    w("]")
     w("")
     w("# qpos = qpos0 + sign * (coordinate - offset)")
     w("[mjcf.joints]")

@@ -170,7 +170,15 @@ class _Painter:
         nodes = sc.nodes[f]
         col = rgb("figure")
         lw = 4 * SS
-        segs = [(nodes[a], nodes[b]) for a, b in sc.skeleton.segments]
+        segments = sc.skeleton.segments
+        if sc.shapes is not None:
+            # a MuJoCo model: its geoms on the x-z plane; its capsule-end points are not stubs
+            fill = tuple(int(round(0.45 * c + 0.55 * s)) for c, s in zip(col, rgb("sky")))
+            for outline in sc.shapes:
+                d.polygon([px(*p) for p in outline[f]], fill=fill, outline=col, width=2 * SS)
+            ends = set(sc.skeleton.contact_nodes)
+            segments = [s for s in segments if not (ends & set(s))]
+        segs = [(nodes[a], nodes[b]) for a, b in segments]
         if sc.foot is not None:
             segs.append(tuple(sc.foot[f]))
         for a, b in segs:

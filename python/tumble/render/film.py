@@ -163,6 +163,15 @@ def _draw_pose(ax, scene: Scene, frame: int, color: str, lw_px: float, z: float,
     sk = scene.skeleton
     nodes = scene.nodes[frame]
     segs = sk.segments if segments is None else segments
+    if scene.shapes is not None and segments is None:
+        # a MuJoCo model: its geoms, projected on the x-z plane, behind its skeleton's axes
+        for outline in scene.shapes:
+            p = outline[frame]
+            ax.fill(p[:, 0], p[:, 1], facecolor=mix(color, "sky", 0.55), edgecolor=color, lw=_px(lw_px * 0.5),
+                    zorder=z - 0.002)
+        # its many capsule-end contact points are drawn as the shapes, not as stubs to each
+        ends = set(sk.contact_nodes)
+        segs = [s for s in sk.segments if not (ends & set(s))]
     for a, b in segs:
         ax.plot([nodes[a, 0], nodes[b, 0]], [nodes[a, 1], nodes[b, 1]], color=color, lw=_px(lw_px),
                 solid_capstyle="round", zorder=z)

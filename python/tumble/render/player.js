@@ -8,7 +8,7 @@
   const COLOR = {
     sky: "#f7f9fc", figure: "#1b2a41", contact: "#e03a2f", com: "#1f9e89", groundLine: "#6b5a48",
     groundFill: "#e8e0d2", tick: "#b3a58f", text: "#333333", explored: "#3d7dd8", pruned: "#e4572e",
-    commanded: "#e4572e", actual: "#1b2a41", grid: "#e3e6eb",
+    commanded: "#e4572e", actual: "#1b2a41", grid: "#e3e6eb", figureLight: "#a9b4c4",
   };
   const SPEEDS = [0.1, 0.25, 0.5, 1, 2, 4];
 
@@ -163,11 +163,31 @@
     }
   }
 
+  // a MuJoCo model's geoms, projected on the x-z plane: each outline turned by its link's frame
+  const SH = D.shapes;
+  const HIDE = new Set(SH ? SH.hide_nodes : []);
+  function drawShapes(ctx, f) {
+    if (!SH) return;
+    ctx.fillStyle = COLOR.figureLight; ctx.strokeStyle = COLOR.figure; ctx.lineWidth = 1.5;
+    SH.links.forEach((link, s) => {
+      const i = 3 * (f * SH.nlinks + link);
+      const x0 = SH.frames[i], y0 = SH.frames[i + 1], c = Math.cos(SH.frames[i + 2]), sn = Math.sin(SH.frames[i + 2]);
+      const pts = SH.outlines[s];
+      ctx.beginPath();
+      for (let k = 0; k < pts.length; k += 2) {
+        const [u, v] = toCanvas(x0 + c * pts[k] - sn * pts[k + 1], y0 + sn * pts[k] + c * pts[k + 1], f);
+        if (k) ctx.lineTo(u, v); else ctx.moveTo(u, v);
+      }
+      ctx.closePath(); ctx.fill(); ctx.stroke();
+    });
+  }
+
   function drawFigure(ctx, f, nodesOf, color, width, alpha) {
     ctx.globalAlpha = alpha;
     ctx.strokeStyle = color; ctx.fillStyle = color; ctx.lineWidth = width; ctx.lineCap = "round";
     ctx.beginPath();
     for (const [a, b] of SK.segments) {
+      if (HIDE.has(a) || HIDE.has(b)) continue;  // a model's capsule ends: drawn as its shapes
       const pa = nodesOf(a), pb = nodesOf(b);
       const [ua, va] = toCanvas(pa[0], pa[1], f), [ub, vb] = toCanvas(pb[0], pb[1], f);
       ctx.moveTo(ua, va); ctx.lineTo(ub, vb);
@@ -213,7 +233,8 @@
       }
     }
 
-    drawFigure(ctx, f, (k) => node(f, k), COLOR.figure, 4, 1);
+    drawShapes(ctx, f);
+    drawFigure(ctx, f, (k) => node(f, k), COLOR.figure, SH ? 2.5 : 4, 1);
     if (D.foot) {
       const i = 4 * f;
       const [ua, va] = toCanvas(D.foot[i], D.foot[i + 1]), [ub, vb] = toCanvas(D.foot[i + 2], D.foot[i + 3]);
@@ -229,10 +250,13 @@
     }
     ctx.fillStyle = COLOR.figure;
     for (let k = 0; k < N; k++) {
+      if (HIDE.has(k)) continue;
       const [u, v] = toCanvas(...node(f, k));
       ctx.beginPath(); ctx.arc(u, v, 3.2, 0, 2 * Math.PI); ctx.fill();
     }
     for (let i = 0; i < C; i++) {
+      // a model's many capsule-end points: only those touching the floor are marked
+      if (SH && !inContact(f, i)) continue;
       const [u, v] = toCanvas(...node(f, SK.contact[i]));
       ctx.beginPath(); ctx.arc(u, v, 6, 0, 2 * Math.PI);
       if (inContact(f, i)) {

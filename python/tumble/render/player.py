@@ -58,6 +58,21 @@ def tip_nodes(sk) -> list[int]:
     return tips or list(range(len(sk.nodes)))
 
 
+def _shapes(motion, sk) -> dict | None:
+    """A MuJoCo model's geoms for the player: each shape's link and outline in the link's
+    frame, and every frame's link frames (x, y, angle), which the player turns them by."""
+    from tumble.render.scene import shape_outlines
+
+    shapes = shape_outlines(motion.figure)
+    if not shapes:
+        return None
+    origin, angle = sk.link_frames(motion.q)
+    frames = np.concatenate([origin, angle[..., None]], axis=-1)  # (frames, links, 3)
+    hidden = sorted(set(sk.contact_nodes))
+    return {"links": [link for link, _ in shapes], "outlines": [_r(p) for _, p in shapes],
+            "frames": _r(frames), "nlinks": len(sk.links), "hide_nodes": hidden}
+
+
 def player_data(motion, *, ghosts: int = 12) -> dict:
     """Everything the player draws, as plain JSON-ready data. ``ghosts``: at most this many
     search branches per stage (0: none)."""
@@ -109,6 +124,7 @@ def player_data(motion, *, ghosts: int = 12) -> dict:
         "com": _r(scene.com),
         "contact": scene.contact.astype(int).ravel().tolist(),
         "foot": _r(scene.foot) if scene.foot is not None else None,
+        "shapes": _shapes(motion, sk),
         "head": _r(scene.head) if scene.head is not None else None,
         "inputs": {
             "names": list(input_joints),

@@ -236,6 +236,48 @@ def cosmetic_head(sk: Skeleton, figure, q) -> np.ndarray | None:
     return np.column_stack([centre, np.full(len(a), r)])
 
 
+def shape_outlines(figure) -> list[tuple[int, np.ndarray]]:
+    """A figure imported from MuJoCo: its geoms as (link, outline in the link's frame): a
+    capsule's (a sphere's, when its ends coincide) and a box's, from the figure's ``[mjcf]
+    shapes`` (docs/mujoco.md). Empty for another figure."""
+    import tomllib
+
+    source = getattr(figure, "source", "") or ""
+    if "[mjcf]" not in source:
+        return []
+    names = [link["name"] for link in (figure.to_dict() if hasattr(figure, "to_dict") else figure)["links"]]
+    out = []
+    for sh in tomllib.loads(source).get("mjcf", {}).get("shapes", []):
+        link = names.index(sh["link"])
+        if "poly" in sh:
+            out.append((link, np.asarray(sh["poly"], dtype=float)))
+            continue
+        a, b, r = np.asarray(sh["a"], float), np.asarray(sh["b"], float), float(sh["r"])
+        d = b - a
+        u = d / np.linalg.norm(d) if np.linalg.norm(d) > 1e-12 else np.array([1.0, 0.0])
+        base = np.arctan2(u[1], u[0])
+        cap_b = [b + r * np.array([np.cos(base + s), np.sin(base + s)]) for s in np.linspace(-np.pi / 2, np.pi / 2, 9)]
+        cap_a = [a + r * np.array([np.cos(base + s), np.sin(base + s)]) for s in np.linspace(np.pi / 2, 3 * np.pi / 2, 9)]
+        out.append((link, np.array(cap_b + cap_a)))
+    return out
+
+
+def model_shapes(sk: Skeleton, figure, q) -> list | None:
+    """The outlines of a MuJoCo model's geoms in every pose: per shape (frames, points, 2),
+    in drawing order; None for a figure that has none."""
+    shapes = shape_outlines(figure)
+    if not shapes:
+        return None
+    origin, angle = sk.link_frames(q)
+    out = []
+    for link, poly in shapes:
+        ca, sa = np.cos(angle[:, link])[:, None], np.sin(angle[:, link])[:, None]
+        x = origin[:, link, 0][:, None] + ca * poly[None, :, 0] - sa * poly[None, :, 1]
+        y = origin[:, link, 1][:, None] + sa * poly[None, :, 0] + ca * poly[None, :, 1]
+        out.append(np.stack([x, y], axis=-1))
+    return out
+
+
 def terrain_outline(terrain, x0: float, x1: float) -> np.ndarray:
     """The terrain's surface over [x0, x1] as a polyline (n, 2): the vertices inside the window
     and the surface heights at its two ends (walls keep both of their vertices)."""
@@ -298,6 +340,7 @@ class Scene:
     foot: np.ndarray | None = None  # (frames, 2, 2): the cosmetic foot's heel and toe, m
     stage_starts: tuple[float, ...] = ()  # s: when each planned stage began
     head: np.ndarray | None = None  # (frames, 3): the cosmetic head's centre and radius, m
+    shapes: list | None = None  # a MuJoCo model's geoms: per shape, (frames, points, 2) outlines, m
 
     @classmethod
     def of(cls, motion) -> "Scene":
@@ -305,7 +348,8 @@ class Scene:
         contact = np.asarray(motion.contact, dtype=bool).reshape(len(motion.t), -1)
         starts = tuple(float(x) for x in (motion.meta or {}).get("stage_starts", ()))
         return cls(motion.name, np.asarray(motion.t), sk, sk.nodes_at(motion.q), motion.point("com"), contact,
-                   motion.terrain, cosmetic_foot(sk, motion.q), starts, cosmetic_head(sk, motion.figure, motion.q))
+                   motion.terrain, cosmetic_foot(sk, motion.q), starts, cosmetic_head(sk, motion.figure, motion.q),
+                   model_shapes(sk, motion.figure, motion.q))
 
     @property
     def grounded(self) -> bool:

@@ -48,6 +48,10 @@ struct MjcfFile {
     points: IndexMap<String, Spanned<String>>,
     #[serde(default)]
     geoms: IndexMap<String, Spanned<Vec<String>>>,
+    /// the geoms' shapes, for drawing only (the renderer reads them from the source)
+    #[serde(default)]
+    #[allow(dead_code)]
+    shapes: Vec<toml::Value>,
 }
 
 #[derive(Deserialize)]
