@@ -17,13 +17,12 @@ from __future__ import annotations
 import json
 import math
 import tomllib
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from tumble.errors import InputError
-from tumble.mjcf.importer import _mujoco, resolve
+from tumble.mjcf.importer import _mujoco, quiet, resolve
 
 #: Names the task language gives stage and search quantities, and their sources.
 GENERIC = {"depth": "depth", "t": "time", "stage.t": "stage_t", "stage.last": "stage_last", "remaining": "remaining"}
@@ -44,16 +43,14 @@ def prepared_spec(task):
     """The task's model with tumble's servos and sensors (an ``mujoco.MjSpec``), and the
     layout of what the sensors give: {kind: {name: first column of sensordata}}."""
     mujoco = _mujoco()
-    with warnings.catch_warnings():  # a model's deprecated attributes: MuJoCo says so itself
-        warnings.simplefilter("ignore")
+    with quiet(mujoco):  # a model's deprecated attributes: used as they are
         spec = mujoco.MjSpec.from_file(str(model_path(task)))
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)
     kp, kd = task.gains
     if kp is None:
         raise InputError(f"task '{task.name}': the MuJoCo engine draws servo targets: give [servo] kp and kd")
     kd = kd or 0.0
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    with quiet(mujoco):
         model = spec.compile()
     for a, act in enumerate(spec.actuators):
         g = float(model.actuator_gear[a][0]) * float(model.actuator_gainprm[a][0])
@@ -136,8 +133,7 @@ class MujocoEngine:
         self.spec, layout = prepared_spec(task)
         # the model as its XML says it, so that what `tumble export --to mujoco` writes is the
         # very model the plan was made with (XML prints numbers to its own precision)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
+        with quiet(mujoco):
             self.xml = self.spec.to_xml()
             try:
                 self.model = mujoco.MjModel.from_xml_string(self.xml)

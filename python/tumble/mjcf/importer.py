@@ -21,9 +21,11 @@ geoms (cylinders, meshes, ...) give none: the figure's description lists them.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +51,20 @@ def _mujoco():
     except ImportError as e:
         raise InputError("MuJoCo models need the optional extra: pip install 'tumble[mujoco]'") from e
     return mujoco
+
+
+@contextlib.contextmanager
+def quiet(mujoco):
+    """MuJoCo's own warnings (a model's deprecated attributes, printed to the terminal and to
+    MUJOCO_LOG.TXT) kept to themselves while a model loads: the model is used as it is."""
+    before = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: None)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        mujoco.set_mju_user_warning(before)
 
 
 def resolve(spec: str, base_dir: str | Path | None = None) -> Path:
@@ -103,7 +119,8 @@ def import_mjcf(model: str | Path, *, name: str | None = None) -> str:
     mujoco = _mujoco()
     path = Path(model)
     try:
-        m = mujoco.MjModel.from_xml_path(str(path))
+        with quiet(mujoco):
+            m = mujoco.MjModel.from_xml_path(str(path))
     except (ValueError, FileNotFoundError) as e:
         raise InputError(f"{path}: MuJoCo cannot load it: {str(e).strip().splitlines()[0] if str(e).strip() else e}") from e
     d = mujoco.MjData(m)
