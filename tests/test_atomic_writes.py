@@ -205,8 +205,10 @@ def test_sigkill_at_any_moment_leaves_the_old_motion_or_the_whole_new_one(tmp_pa
 def test_ctrl_c_while_planning_writes_the_partial_motion_and_exits_130(tmp_path):
     out = tmp_path / "long.json"
     # an hour of flips: far longer than the second before the Ctrl-C (600 s now plan in 2 s)
+    # as from a terminal, even when the tests run where SIGINT is ignored (nohup, a background job)
     p = subprocess.Popen([sys.executable, "-m", "tumble", "plan", "flip", "--seconds", "3600", "--progress",
-                          "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                          "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     wait_for(p, b"flip")  # the progress bar: the search is running
     time.sleep(1.0)
     p.send_signal(signal.SIGINT)

@@ -85,8 +85,11 @@ def test_a_tampered_motion_fails_replay_with_exit_1(tmp_path):
 
 def test_ctrl_c_interrupts_with_130_and_writes_the_partial_motion(tmp_path):
     out = tmp_path / "long.json"
+    # Ctrl-C as a terminal sends it, even when the tests run where SIGINT is ignored (nohup, a
+    # shell's background job): the child starts with the default disposition, as from a terminal
     p = subprocess.Popen([sys.executable, "-m", "tumble", "plan", "hop", "--seconds", "100000", "-o", str(out)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(3.0)
     p.send_signal(signal.SIGINT)
     stdout, stderr = p.communicate(timeout=60)
