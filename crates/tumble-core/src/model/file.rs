@@ -205,6 +205,11 @@ impl Ctx<'_> {
         Ok(x)
     }
 
+    /// An optional number of zero or more: 0 when it is not given.
+    fn zero_or_more(&self, v: &Option<Spanned<f64>>, what: &str, owner: &str) -> Result<f64, TumbleError> {
+        v.as_ref().map_or(Ok(0.0), |v| self.non_negative(v, what, owner))
+    }
+
     fn finite(&self, v: &Spanned<f64>, what: &str, owner: &str) -> Result<f64, TumbleError> {
         let x = *v.get_ref();
         if !x.is_finite() {
@@ -379,14 +384,8 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             Some(p) => ctx.finite_pos(p, "at", &owner)?,
             None => [file_links[parent].length, 0.0],
         };
-        let kp = match &j.kp {
-            Some(v) => ctx.non_negative(v, "kp", &owner)?,
-            None => 0.0,
-        };
-        let kd = match &j.kd {
-            Some(v) => ctx.non_negative(v, "kd", &owner)?,
-            None => 0.0,
-        };
+        let kp = ctx.zero_or_more(&j.kp, "kp", &owner)?;
+        let kd = ctx.zero_or_more(&j.kd, "kd", &owner)?;
         let torque_limit = match &j.torque_limit {
             Some(v) => Some(ctx.positive(v, "torque_limit", &owner)?),
             None => None,
@@ -411,18 +410,9 @@ pub fn parse_figure(src: &str, file: &str) -> Result<Figure, TumbleError> {
             }
             None => None,
         };
-        let armature = match &j.armature {
-            Some(v) => ctx.non_negative(v, "armature", &owner)?,
-            None => 0.0,
-        };
-        let damping = match &j.damping {
-            Some(v) => ctx.non_negative(v, "damping", &owner)?,
-            None => 0.0,
-        };
-        let stiffness = match &j.stiffness {
-            Some(v) => ctx.non_negative(v, "stiffness", &owner)?,
-            None => 0.0,
-        };
+        let armature = ctx.zero_or_more(&j.armature, "armature", &owner)?;
+        let damping = ctx.zero_or_more(&j.damping, "damping", &owner)?;
+        let stiffness = ctx.zero_or_more(&j.stiffness, "stiffness", &owner)?;
         let spring_angle = match &j.spring_angle {
             Some(v) => ctx.finite(v, "spring_angle", &owner)?,
             None => 0.0,
