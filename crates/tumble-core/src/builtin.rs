@@ -63,8 +63,12 @@ mod tests {
             assert_eq!(&f.name, name);
         }
         for (name, src) in TASKS {
-            let t = crate::task::parse_task(src, name, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
-            assert_eq!(&t.name, name);
+            match crate::task::parse_task(src, name, &Default::default()) {
+                Ok(t) => assert_eq!(&t.name, name),
+                // a task on a MuJoCo model needs the Python importer (tests/test_mujoco_engine.py)
+                Err(e) if src.contains("figure = \"mjcf:") => assert!(e.to_string().contains("is a MuJoCo model"), "{e}"),
+                Err(e) => panic!("{e}"),
+            }
         }
         for (name, src) in TERRAINS {
             let t = Terrain::parse(src, name).unwrap_or_else(|e| panic!("{e}"));

@@ -68,6 +68,9 @@ impl Resolver {
         if let Some(g) = given {
             return Ok(g.clone());
         }
+        if kind == "figure" && name.starts_with("mjcf:") {
+            return Err(format!("figure '{name}' is a MuJoCo model: tumble's Python package imports it (tumble.load_task, with the extra tumble[mujoco])"));
+        }
         let builtin = match kind {
             "figure" => builtin::figure(name),
             _ => builtin::terrain(name),
