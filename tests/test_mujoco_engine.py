@@ -208,3 +208,17 @@ def test_hopper_hop_is_judged_as_hopping(tmp_path):
     a = tumble.analyze(p.motion)
     assert a["models"]["feet"] == ["foot_geom"] and a["models"]["hopping"]["off_feet"] is None
     assert a["models"]["hopping"]["flights"] >= 3 and not a["models"]["backflip"]["done"]
+
+
+def test_a_replay_on_another_mujoco_version_is_refused_in_one_line(task, tmp_path):
+    p = tumble.plan(task, seed=1)
+    assert p.motion.meta["plan"]["mujoco"] == mujoco.__version__
+    f = tmp_path / "old.json"
+    p.motion.save(f)
+    import json as _json
+
+    data = _json.loads(f.read_text())
+    data["plan"]["mujoco"] = "1.0.0"
+    f.write_text(_json.dumps(data))
+    r = subprocess.run([sys.executable, "-m", "tumble", "replay", str(f)], capture_output=True, text=True)
+    assert r.returncode == 1 and "planned with MuJoCo 1.0.0" in r.stderr and len(r.stderr.strip().splitlines()) == 1

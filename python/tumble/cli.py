@@ -176,8 +176,14 @@ def _plan_seeds(task, a: argparse.Namespace, options: dict) -> int:
 def cmd_replay(a: argparse.Namespace) -> int:
     import tumble
 
+    from tumble.planning import OtherMujoco
+
     m = tumble.Motion.load(a.motion)
-    r = tumble.replay(m)
+    try:
+        r = tumble.replay(m)
+    except OtherMujoco as e:  # it cannot be checked here: a failed check, not bad input
+        say_error(str(e))
+        return EXIT_CHECK
     ok = r["identical"] and r["violation"] is None
     if r["identical"]:
         print(f"{a.motion}: {r['frames']} frames re-simulated bit for bit from {len(m.inputs)} inputs")

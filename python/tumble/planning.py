@@ -252,6 +252,8 @@ def plan(
             "status": status,
             "infeasible": r["infeasible"],
             "callables": _callables_meta(score, prune, goal, bound),
+            # a MuJoCo plan is a pure function of its inputs for one MuJoCo version only
+            "mujoco": _mujoco_version() if tk.engine == "mujoco" else None,
         },
         "inputs": inputs,
         "stats": saved_stats,
@@ -340,6 +342,16 @@ def plan_many(
             raise
 
 
+class OtherMujoco(InputError):
+    """A MuJoCo-planned motion replayed with another MuJoCo version: refused, it would drift."""
+
+
+def _mujoco_version() -> str:
+    import mujoco
+
+    return mujoco.__version__
+
+
 def replay(
     motion: Motion,
     *,
@@ -362,6 +374,10 @@ def replay(
     from tumble.motion import frame_rows
 
     tk = motion.task
+    planned_on = (motion.meta.get("plan") or {}).get("mujoco")
+    if tk.engine == "mujoco" and planned_on and planned_on != _mujoco_version():
+        raise OtherMujoco(f"{motion.name}: planned with MuJoCo {planned_on}, this is MuJoCo {_mujoco_version()}: "
+                         f"a replay would drift, not reproduce it (install mujoco=={planned_on})")
     planned_with = (motion.meta.get("plan") or {}).get("callables") or {}
     prune = list(prune) if prune is not None else None
     clauses_checked = "prune" not in planned_with or prune is not None
