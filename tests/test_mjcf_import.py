@@ -241,3 +241,19 @@ flipped = "abs(rooty) > 2"
     targets = []
     tumble.plan(task, seed=1, prune=[lambda v: targets.append(v["bthigh.target"]) or False])
     assert targets and min(targets) >= -0.5 - 1e-12 and max(targets) <= 0.9 + 1e-12 and max(targets) > 0.5
+
+
+def test_a_task_on_an_imported_figure_file_runs_natively_with_mujocos_names(tmp_path):
+    """`tumble import-mjcf` then a task on the written file: tumble's engine by default (the
+    MuJoCo engine needs the model itself), MuJoCo's names still readable."""
+    (tmp_path / "hopper.toml").write_text(import_mjcf(gym("hopper.xml")))
+    task_file = tmp_path / "t.toml"
+    task_file.write_text(HOPPER_TASK.replace('figure = "mjcf:gymnasium:envs/mujoco/assets/hopper.xml"\nengine = "native"',
+                                             'figure = "hopper.toml"'))
+    task = tumble.load_task(task_file)
+    assert task.engine == "native" and "torso.z" in task.variables
+    assert tumble.plan(task, seed=1).status == "complete"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(task_file.read_text().replace('figure = "hopper.toml"', 'figure = "hopper.toml"\nengine = "mujoco"'))
+    with pytest.raises(tumble.TaskError, match="needs a MuJoCo model"):
+        tumble.load_task(bad)

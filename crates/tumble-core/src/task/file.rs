@@ -345,18 +345,20 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         }
     };
 
-    // the engine: an imported figure's task runs on MuJoCo unless it says otherwise
+    // the engine: a task on a MuJoCo model (figure = "mjcf:...") runs on MuJoCo unless it says
+    // otherwise; one on a figure file (an import written by `tumble import-mjcf` included) on
+    // tumble's own
     let engine = match (&resolver.engine, &f.engine) {
         (Some(e), _) => e.clone(),
         (None, Some(e)) => e.get_ref().clone(),
-        (None, None) if figure.mjcf.is_some() => "mujoco".to_string(),
+        (None, None) if f.figure.get_ref().starts_with("mjcf:") => "mujoco".to_string(),
         (None, None) => "native".to_string(),
     };
     let engine_span = f.engine.as_ref().map_or(f.figure.span(), |e| e.span());
     if !ENGINES.contains(&engine.as_str()) {
         return Err(ctx.err(engine_span, format!("engine must be one of {}, got '{engine}'", ENGINES.join(", "))));
     }
-    if engine == "mujoco" && figure.mjcf.is_none() {
+    if engine == "mujoco" && !(figure.mjcf.is_some() && f.figure.get_ref().starts_with("mjcf:")) {
         return Err(ctx.err(engine_span, "engine \"mujoco\" needs a MuJoCo model: figure = \"mjcf:MODEL.xml\""));
     }
 
