@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from tumble.errors import InputError
-from tumble.mjcf.importer import _mujoco, quiet, resolve
+from tumble.mjcf.importer import _mujoco, floor_geoms, quiet, resolve, touches
 
 #: Names the task language gives stage and search quantities, and their sources.
 GENERIC = {"depth": "depth", "t": "time", "stage.t": "stage_t", "stage.last": "stage_last", "remaining": "remaining"}
@@ -66,7 +66,6 @@ def prepared_spec(task):
         bias[1], bias[2] = -kp / g**2, -kd / g**2
         act.gainprm = gain
         act.biasprm = bias
-        act.gear = np.array([1.0, 0, 0, 0, 0, 0]) * float(model.actuator_gear[a][0])
         if math.isfinite(lo):
             # the motor's force range, which the old gain of 1 made its control range
             act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -104,15 +103,14 @@ def prepared_spec(task):
         name = mujoco.mj_id2name(model, O.mjOBJ_JOINT, j)
         if name and name not in layout["torque"]:
             add("torque", name, S.mjSENS_JOINTACTFRC, O.mjOBJ_JOINT, name, 1)
-    floors = [g for g in range(model.ngeom) if model.geom_bodyid[g] == 0 and model.geom_type[g] == int(mujoco.mjtGeom.mjGEOM_PLANE)]
+    floors = floor_geoms(mujoco, model)[:1]  # the contact sensors are against the first floor
     if floors:
         floor = mujoco.mj_id2name(model, O.mjOBJ_GEOM, floors[0])
         for g in range(model.ngeom):
             name = mujoco.mj_id2name(model, O.mjOBJ_GEOM, g)
             if model.geom_bodyid[g] == 0 or not name or not floor:
                 continue
-            touches = (model.geom_contype[g] & model.geom_conaffinity[floors[0]]) or (model.geom_conaffinity[g] & model.geom_contype[floors[0]])
-            if touches:
+            if touches(model, g, floors):
                 s = add("contact", name, S.mjSENS_CONTACT, O.mjOBJ_GEOM, name, 1, reftype=O.mjOBJ_GEOM, refname=floor)
                 s.intprm[0] = 1  # the number of contacts found
                 s.intprm[2] = 1
@@ -141,7 +139,6 @@ class MujocoEngine:
                 self.model, self.xml = self.spec.compile(), None
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self.version = mujoco.__version__
         if m.nq != m.nv:
             raise InputError(f"task '{task.name}': the MuJoCo engine runs planar imported models (nq = nv), got nq {m.nq}, nv {m.nv}")
         self._full = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -219,9 +216,6 @@ class MujocoEngine:
         """The controls of a row of the figure's servo targets, as the core computes them."""
         return np.array([q0 + sign * (targets[n] - off) for n, (q0, sign, off) in zip(self.controls, self._ctrl_map)])
 
-    def _observe(self, qpos, qvel, sensors) -> np.ndarray:
-        return np.concatenate([qpos, qvel, sensors])
-
     def start(self, qpos, qvel):
         mj, m, d = self._mujoco, self.model, self.data
         mj.mj_resetData(m, d)
@@ -230,7 +224,7 @@ class MujocoEngine:
         mj.mj_forward(m, d)
         state = np.empty(self.nstate)
         mj.mj_getState(m, d, state, self._full)
-        return state, self._observe(d.qpos, d.qvel, d.sensordata)
+        return state, np.concatenate([d.qpos, d.qvel, d.sensordata])
 
     def rollout(self, state, ctrl):
         """``steps`` states after the steps holding each row of ``ctrl`` (steps x nu), and the

@@ -67,6 +67,20 @@ def quiet(mujoco):
         mujoco.set_mju_user_warning(before)
 
 
+def floor_geoms(mujoco, m) -> list[int]:
+    """A compiled model's floor: the planes on its world body."""
+    plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
+    return [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0 and int(m.geom_type[g]) == plane]
+
+
+def touches(m, g, floors: list[int]) -> bool:
+    """Whether geom g can collide with one of the `floors` (by contype and conaffinity); with
+    no floor, whether it collides at all."""
+    if not floors:
+        return bool(m.geom_contype[g] or m.geom_conaffinity[g])
+    return any((m.geom_contype[g] & m.geom_conaffinity[f]) or (m.geom_conaffinity[g] & m.geom_contype[f]) for f in floors)
+
+
 def resolve(spec: str, base_dir: str | Path | None = None) -> Path:
     """The MJCF file a task's ``figure = "mjcf:..."`` names: ``mjcf:PATH`` (relative to the
     task's folder) or ``mjcf:PACKAGE:PATH`` (a file inside an installed package, e.g.
@@ -127,8 +141,8 @@ def import_mjcf(model: str | Path, *, name: str | None = None) -> str:
     mujoco.mj_resetData(m, d)
     mujoco.mj_kinematics(m, d)
     obj = mujoco.mjtObj
-    PLANE, SPHERE, CAPSULE, BOX = (int(t) for t in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_SPHERE,
-                                                      mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_BOX))
+    SPHERE, CAPSULE, BOX = (int(t) for t in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE,
+                                             mujoco.mjtGeom.mjGEOM_BOX))
     jt = mujoco.mjtJoint
     jtype = {int(jt.mjJNT_FREE): "free joint", int(jt.mjJNT_BALL): "ball joint", int(jt.mjJNT_SLIDE): "slide",
              int(jt.mjJNT_HINGE): "hinge"}
@@ -194,14 +208,10 @@ def import_mjcf(model: str | Path, *, name: str | None = None) -> str:
     if m.neq or m.ntendon:
         raise PlanarityError(f"{path.name}: equality constraints and tendons are not imported")
 
-    # the floor: planes on the world body
-    floors = [g for g in range(m.ngeom) if m.geom_bodyid[g] == 0 and int(m.geom_type[g]) == PLANE]
+    floors = floor_geoms(mujoco, m)
 
     def touches_floor(g):
-        if not floors:
-            return bool(m.geom_contype[g] or m.geom_conaffinity[g])
-        return any((m.geom_contype[g] & m.geom_conaffinity[f]) or (m.geom_conaffinity[g] & m.geom_contype[f])
-                   for f in floors)
+        return touches(m, g, floors)
 
     # link frames at the reference pose
     frames = _Frames()

@@ -12,7 +12,7 @@
 
 use serde::Deserialize;
 
-use super::{Engine, Moment};
+use super::{in_force, Engine, Moment};
 use crate::contact::Anchor;
 use crate::dynamics::{Fault, State};
 use crate::error::TumbleError;
@@ -230,7 +230,7 @@ impl<B: StageBackend> Engine for ForeignEngine<'_, B> {
         self.stage_obs.clear();
         self.stage_obs.extend_from_slice(obs);
         self.stage_targets.clear();
-        self.stage_targets.extend_from_slice(if s.targets.is_empty() { &self.hold } else { &s.targets });
+        self.stage_targets.extend_from_slice(in_force(s, &self.hold));
     }
 
     fn end_stage(&mut self, _s: &State) -> Result<(), Fault> {
@@ -280,7 +280,7 @@ impl<B: StageBackend> Engine for ForeignEngine<'_, B> {
     }
 
     fn targets_in_force<'a>(&'a self, s: &'a State) -> Option<&'a [f64]> {
-        Some(if s.targets.is_empty() { &self.hold } else { &s.targets })
+        Some(in_force(s, &self.hold))
     }
 
     fn supports(&self, needs: &Needs) -> Result<(), String> {

@@ -122,6 +122,16 @@ pub trait Engine {
     fn observe_before(&mut self, _needs: &Needs, _moment: Moment, _targets: &[f64], _out: &mut [f64]) {}
 }
 
+/// The targets in force at `s`, when states keep them: those its last step held, or at the start
+/// (no step yet) `hold`, the start's.
+pub(crate) fn in_force<'a>(s: &'a crate::dynamics::State, hold: &'a [f64]) -> &'a [f64] {
+    if s.targets.is_empty() {
+        hold
+    } else {
+        &s.targets
+    }
+}
+
 /// How a stage ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StageEnd<S> {

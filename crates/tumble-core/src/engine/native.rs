@@ -1,7 +1,7 @@
 //! The native engine: tumble's own planar dynamics and penalty contact (`dynamics/`,
 //! `contact/`), observed through the task's variables (`task/vars.rs`).
 
-use super::{Engine, Moment};
+use super::{in_force, Engine, Moment};
 use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, Simulator, State};
 use crate::contact::Below;
 use crate::error::TumbleError;
@@ -203,12 +203,6 @@ impl Engine for NativeEngine<'_> {
         Vars::measure(needs, fig, &mut self.kin, s);
         self.task.vars.fill_measured(needs, fig, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
     }
-}
-
-/// The targets in force at `s`, when states keep them: those its last step held, or at the start
-/// (no step yet) `hold`, the start's.
-fn in_force<'a>(s: &'a State, hold: &'a [f64]) -> &'a [f64] {
-    if s.targets.is_empty() { hold } else { &s.targets }
 }
 
 /// Where an observed state stands, for the variables that are not the state's own.

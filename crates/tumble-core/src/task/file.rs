@@ -429,7 +429,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             return Err(ctx.err(table.span(), format!("start.{what} names MuJoCo joints: only for a figure imported from MuJoCo (mjcf:)")));
         };
         if start.q.is_some() {
-            return Err(ctx.err(table.span(), format!("start: give q or qpos, not both")));
+            return Err(ctx.err(table.span(), "start: give q or qpos, not both"));
         }
         for (name, v) in table.get_ref() {
             let Some(j) = m.joint(name) else {
@@ -482,7 +482,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         (Some(inputs), true) => {
             let stage_v = f.search.stage.clone().unwrap_or_else(|| Spanned::new(0..0, 0.2));
             let steps = ctx.steps(&stage_v, dt, "search.stage")?;
-            let (mut joints, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut joints, mut lo, mut hi, mut mjcf) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for (name, value) in inputs.get_ref() {
                 if SPACE_KEYS.contains(&name.as_str()) {
                     continue;
@@ -519,16 +519,13 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
                 joints.push(j);
                 lo.push(a);
                 hi.push(b);
+                mjcf.push(mj.cloned());
             }
             if joints.is_empty() {
                 return Err(ctx.err(inputs.span(), "[inputs] must give a range for at least one joint"));
             }
             let names: Vec<&str> = joints.iter().map(|&j| figure.joints[j].name.as_str()).collect();
             let start = joints.iter().zip(lo.iter().zip(&hi)).map(|(&j, (&a, &b))| hold[j].clamp(a, b)).collect();
-            let mjcf = joints
-                .iter()
-                .map(|&j| figure.mjcf.as_ref().and_then(|m| m.joints.iter().find(|mj| mj.coord == figure.joints[j].coord)).cloned())
-                .collect();
             let input_joints = InputJoints { names, lo: &lo, hi: &hi, start, mjcf };
             (input_space, poses) = space::read(&ctx, inputs, &input_joints, &figure, &f.poses)?;
             let space = ControlSpace::Continuous { lo: lo.clone(), hi: hi.clone() };

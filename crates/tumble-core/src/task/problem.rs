@@ -367,9 +367,9 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
 /// The problem of a task on `engine`, once the engine can compute every variable the
 /// evaluator reads.
 fn problem_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, engine: G) -> Result<TaskProblem<'_, E, G>, TumbleError> {
-    let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
-    engine.supports(&needs).map_err(|name| TumbleError::input(format!("task '{}': variable '{name}' is not available on the {} engine", task.name, task.engine)))?;
-    Ok(TaskProblem::with_engine(task, eval, engine))
+    let p = TaskProblem::with_engine(task, eval, engine);
+    p.engine.supports(&p.needs).map_err(|name| TumbleError::input(format!("task '{}': variable '{name}' is not available on the {} engine", task.name, task.engine)))?;
+    Ok(p)
 }
 
 /// `plan` on another engine than the native one (a foreign engine: MuJoCo).
