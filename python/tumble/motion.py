@@ -115,6 +115,12 @@ class Motion:
 
     @property
     def terrain(self) -> _core.Terrain:
+        """The ground it moved on: the task's, or for a tracked motion its world's."""
+        world = (self.meta.get("track") or {}).get("world")
+        if world is not None:
+            if getattr(self, "_world_terrain", None) is None:
+                self._world_terrain = _core.world_terrain(self.task, json.dumps(world))
+            return self._world_terrain
         return self.task.terrain
 
     def simulator(self):
@@ -266,7 +272,9 @@ class Motion:
 
 #: The per-frame arrays of a motion file.
 ARRAYS = ("t", "q", "qd", "targets", "contact")
-STATUSES = ("complete", "budget_exhausted", "interrupted", "infeasible")
+STATUSES = ("complete", "budget_exhausted", "interrupted", "infeasible",
+            # how a tracked motion's run in its world ended (tumble track)
+            "pruned", "failed", "incomplete", "out_of_inputs")
 
 
 def _no_constant(name: str):
@@ -558,6 +566,12 @@ def build_motion(task: _core.Task, inputs_json: str, meta: dict, fps: float = DE
     r = _core.replay(task, inputs_json, engine=engine_for(task))
     if r["fault"] is not None:
         raise MotionError(f"the plan's inputs fail on replay at row {r['fault'][0]}: {r['fault'][1]}")
+    return motion_from_replay(task, r, meta, fps)
+
+
+def motion_from_replay(task: _core.Task, r: dict, meta: dict, fps: float = DEFAULT_FPS) -> Motion:
+    """A motion of a replay's rows (``_core.replay``'s dict, or a world's run), sampled at
+    ``fps``."""
     every = frames_every(task.dt, fps)
     n_steps = len(r["t"]) - 1
     rows = frame_rows(n_steps, every)

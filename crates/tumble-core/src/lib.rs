@@ -11,3 +11,4 @@ pub mod fuzz;
 pub mod model;
 pub mod search;
 pub mod task;
+pub mod track;

@@ -19,6 +19,8 @@ use tumble_core::engine::{ForeignEngine, Obs, StageBackend};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+mod track;
+
 create_exception!(_core, TumbleErrorPy, PyValueError, "Base class of tumble's errors.");
 create_exception!(_core, FigureError, TumbleErrorPy, "A figure file or figure value is invalid.");
 create_exception!(_core, TerrainError, TumbleErrorPy, "A terrain file or terrain value is invalid.");
@@ -1014,22 +1016,7 @@ fn replay<'py>(
         return Err(e);
     }
     let r = r?.map_err(to_py)?;
-    let rows = r.t.len();
-    let (n, nj, nc) = (t.figure.nq(), t.figure.joints.len(), t.figure.contact_points().len());
-    let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_vec(py, r.t))?;
-    d.set_item("q", PyArray1::from_vec(py, r.q).reshape([rows, n])?)?;
-    d.set_item("qd", PyArray1::from_vec(py, r.qd).reshape([rows, n])?)?;
-    d.set_item("targets", PyArray1::from_vec(py, r.targets).reshape([rows, nj])?)?;
-    d.set_item("torque", PyArray1::from_vec(py, r.torque).reshape([rows, nj])?)?;
-    let contact: Vec<bool> = r.contact.into_iter().map(|c| c != 0).collect();
-    d.set_item("contact", PyArray1::from_vec(py, contact).reshape([rows, nc])?)?;
-    d.set_item("stage_starts", r.stage_starts)?;
-    let states: Vec<PyState> = r.stage_states.into_iter().map(|inner| PyState { inner }).collect();
-    d.set_item("stage_states", states)?;
-    d.set_item("violation", r.violation.map(|(row, c)| (row, t.prune[c].name.clone())))?;
-    d.set_item("fault", r.fault)?;
-    Ok(d)
+    track::replay_dict(py, t, r)
 }
 
 /// What a task's prune clauses cost: a plan's inputs (JSON) run again through the search's
@@ -1081,6 +1068,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(replay, m)?)?;
+    m.add_function(wrap_pyfunction!(track::track, m)?)?;
+    m.add_function(wrap_pyfunction!(track::replay_world, m)?)?;
+    m.add_function(wrap_pyfunction!(track::world_terrain, m)?)?;
     m.add_function(wrap_pyfunction!(clause_cost, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(_force_internal_error, m)?)?;

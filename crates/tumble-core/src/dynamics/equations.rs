@@ -56,9 +56,11 @@ impl Topology {
     }
 }
 
-/// Fill the mass matrix `m` (n x n, row-major) and add gravity and the velocity terms to `gen`.
+/// Fill the mass matrix `m` (n x n, row-major) and add the weights and the velocity terms to
+/// `gen`; `field` is (the horizontal field `Params::field_x`, +x, and gravity's magnitude, along
+/// -y), m/s^2.
 #[inline]
-pub fn mass_matrix_and_bias(fig: &Figure, topo: &Topology, kin: &Kinematics, gravity: f64, m: &mut [f64], gen: &mut [f64]) {
+pub fn mass_matrix_and_bias(fig: &Figure, topo: &Topology, kin: &Kinematics, field: [f64; 2], m: &mut [f64], gen: &mut [f64]) {
     let n = gen.len();
     m.iter_mut().for_each(|x| *x = 0.0);
     // Jacobian columns of the centre of mass: (q index, jx, jy, rotational)
@@ -80,8 +82,8 @@ pub fn mass_matrix_and_bias(fig: &Figure, topo: &Topology, kin: &Kinematics, gra
         let ii = link.inertia;
         // m_i (g - b_i): the force the link's weight and its velocity terms apply at c_i
         let b = kin.com_bias[i];
-        let fx = -mi * b[0];
-        let fy = mi * (-gravity - b[1]);
+        let fx = mi * (field[0] - b[0]);
+        let fy = mi * (-field[1] - b[1]);
         for a in 0..nc {
             let (ka, ax, ay, ra) = cols[a];
             gen[ka] += ax * fx + ay * fy;

@@ -183,6 +183,8 @@ pub(super) struct Ctx<'a> {
     pub servos: &'a [Servo],
     pub terrain: &'a Terrain,
     pub gravity: f64,
+    /// the horizontal field (`Params::field_x`), m/s^2
+    pub field_x: f64,
     /// link frames measured at some state (an observation's): where a link angle is bit for
     /// bit the one a force evaluation needs, its sine and cosine are taken from here rather
     /// than computed again (the same function of the same bits, so the same values)
@@ -372,7 +374,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     for i in 0..L {
         let mi = plan.mass[i];
         let bias = kin.com_bias[i];
-        let f = [-mi * bias[0], mi * (-cx.gravity - bias[1])];
+        let f = [mi * (cx.field_x - bias[0]), mi * (-cx.gravity - bias[1])];
         let mut col = [[0.0; 2]; L];
         for k in 0..L {
             if plan.on_path::<C>(i, k) {

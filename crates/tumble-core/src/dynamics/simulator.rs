@@ -51,6 +51,9 @@ pub struct Params {
     /// the servos' and limit springs' damping taken at the end of each step (kernel.rs): stable
     /// for light links under strong servos; false gives the explicit step of round 1
     pub implicit: bool,
+    /// a horizontal acceleration every link's mass feels, m/s^2 (+x): a push through the
+    /// centre of mass, as closed loop's world applies one (`track/`); 0 elsewhere
+    pub field_x: f64,
 }
 
 impl Params {
@@ -63,7 +66,7 @@ impl Params {
 
 impl Default for Params {
     fn default() -> Self {
-        Params { dt: 0.001, integrator: Integrator::Euler, gravity: GRAVITY, max_speed: 1e3, implicit: true }
+        Params { dt: 0.001, integrator: Integrator::Euler, gravity: GRAVITY, max_speed: 1e3, implicit: true, field_x: 0.0 }
     }
 }
 
@@ -130,6 +133,7 @@ impl Model {
             servos: &self.servos,
             terrain: &self.terrain,
             gravity: self.params.gravity,
+            field_x: self.params.field_x,
             frames: None,
             ground: None,
         }
@@ -240,6 +244,12 @@ impl Simulator {
 
     pub fn params(&self) -> &Params {
         &self.model.params
+    }
+
+    /// Set the horizontal field every link's mass feels from the next step on (m/s^2; see
+    /// [`Params::field_x`]).
+    pub fn set_field_x(&mut self, a: f64) {
+        self.model.params.field_x = a;
     }
 
     pub fn nq(&self) -> usize {
@@ -553,7 +563,7 @@ impl Simulator {
         let zero = vec![0.0; q.len()];
         ws.kin.update(&model.figure, q, &zero);
         ws.gen.iter_mut().for_each(|g| *g = 0.0);
-        mass_matrix_and_bias(&model.figure, &model.topo, &ws.kin, model.params.gravity, &mut ws.m, &mut ws.gen);
+        mass_matrix_and_bias(&model.figure, &model.topo, &ws.kin, [model.params.field_x, model.params.gravity], &mut ws.m, &mut ws.gen);
         ws.m.clone()
     }
 
@@ -642,7 +652,7 @@ fn accelerations(
     }
 
     // (M + h D) qddot = Q - h(q, qdot): the damping implicit over the step (kernel.rs)
-    mass_matrix_and_bias(fig, &model.topo, &ws.kin, model.params.gravity, &mut ws.m, &mut ws.gen);
+    mass_matrix_and_bias(fig, &model.topo, &ws.kin, [model.params.field_x, model.params.gravity], &mut ws.m, &mut ws.gen);
     let n = ws.gen.len();
     for (c, d) in ws.damping.iter().enumerate() {
         ws.m[c * n + c] += h * d;

@@ -165,8 +165,55 @@ impl<P: Problem> BestFirst<P> {
             if self.own.commit == Commit::First {
                 self.frontier.raise(self.tree.root_node().value);
             }
-            self.frontier.push(&self.tree, root);
+            let path = self.follow_warm_start();
+            if self.status.is_some() {
+                return;
+            }
+            for slot in std::iter::once(root).chain(path) {
+                let node = self.tree.node(slot);
+                if node.exhausted {
+                    continue;
+                }
+                if slot == root {
+                    self.frontier.push(&self.tree, root);
+                } else {
+                    self.place(slot);
+                }
+            }
         }
+    }
+
+    /// The problem's suggested path ([`Problem::warm_start`]: closed loop's last plan), expanded
+    /// from the root stage by stage before the first choice, each stage a trial counted and
+    /// charged v_retry like any other, until a stage is pruned, the path ends or the plan does.
+    /// Its nodes join the frontier afterwards (the caller places them), so the search goes on
+    /// from the whole path as if it had drawn it. At most depth_max stages (no commitment) and
+    /// the trial budget are followed. Returns the path's nodes.
+    fn follow_warm_start(&mut self) -> Vec<Slot> {
+        let mut path = self.problem.warm_start();
+        let most = self.own.depth_max.min(self.settings.target_depth) as usize;
+        let budget = self.settings.budget.max_trials.map_or(usize::MAX, |t| t as usize);
+        path.truncate(most.min(budget));
+        let mut at = self.tree.root();
+        let mut nodes = Vec::new();
+        for input in path {
+            let expansion = self.simulate(at, &input);
+            let child = self.insert_unplaced(at, input, expansion);
+            let node = self.tree.node_mut(at);
+            node.score += self.own.v_retry;
+            node.n_children += 1;
+            if self.sampler_exhausted(at) {
+                self.tree.node_mut(at).exhausted = true;
+            }
+            let Some(child) = child else { break };
+            nodes.push(child);
+            if let Some(status) = self.reached_end(child) {
+                self.finish(status);
+                break;
+            }
+            at = child;
+        }
+        nodes
     }
 
     /// Runs one trial; returns the status once the plan has ended (and on every later call).
@@ -281,6 +328,13 @@ impl<P: Problem> BestFirst<P> {
     /// surviving stage enters the tree and the frontier, a pruned or failed one is dropped.
     /// Returns the child if it entered the tree.
     fn insert(&mut self, best: Slot, input: Input, expansion: Expansion<P::State>) -> Option<Slot> {
+        let child = self.insert_unplaced(best, input, expansion)?;
+        self.place(child);
+        Some(child)
+    }
+
+    /// `insert` without placing the child in the frontier.
+    fn insert_unplaced(&mut self, best: Slot, input: Input, expansion: Expansion<P::State>) -> Option<Slot> {
         let outcome = match expansion {
             Expansion::Survived { score, .. } => TrialOutcome::Survived {
                 child: self.tree.next_id(),
@@ -307,7 +361,6 @@ impl<P: Problem> BestFirst<P> {
         let child = self.tree.insert(best, state, score, input);
         let live = self.tree.live() as u64;
         self.stats.peak_live_nodes = self.stats.peak_live_nodes.max(live);
-        self.place(child);
         Some(child)
     }
 

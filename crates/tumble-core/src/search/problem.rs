@@ -123,6 +123,12 @@ pub trait Problem {
     fn bound(&mut self, _state: &Self::State, _depth: u32, _remaining: u32) -> Option<f64> {
         None
     }
+
+    /// A path from the start worth trying first (closed loop's replan: the rest of the last
+    /// plan); a planner may follow it before it draws anything. Default: none.
+    fn warm_start(&mut self) -> Vec<Input> {
+        Vec::new()
+    }
 }
 
 impl<P: Problem + ?Sized> Problem for &mut P {
@@ -159,5 +165,9 @@ impl<P: Problem + ?Sized> Problem for &mut P {
 
     fn bound(&mut self, state: &Self::State, depth: u32, remaining: u32) -> Option<f64> {
         (**self).bound(state, depth, remaining)
+    }
+
+    fn warm_start(&mut self) -> Vec<Input> {
+        (**self).warm_start()
     }
 }

@@ -155,7 +155,7 @@ pub(super) fn phases(task: &Task, hold: &[f64], from: &[f64], input: &Input) -> 
 
 /// [`phases`] into `out`, reusing its vectors and `drawn` (scratch for the targets of every
 /// joint): the search's expansions call it for every trial, a ramp with one phase per step.
-pub(super) fn fill_phases(
+pub fn fill_phases(
     task: &Task,
     hold: &[f64],
     from: &[f64],
@@ -225,6 +225,12 @@ pub struct TaskProblem<'t, E: Evaluator, G: Engine = NativeEngine<'t>> {
     /// the phases of the stage being expanded and its drawn targets (reused)
     stages: Vec<(Vec<f64>, usize)>,
     drawn: Vec<f64>,
+    /// where the search starts instead of the task's start (closed loop's replans), and its
+    /// depth: the search's depths count from it, the task's expressions see absolute ones
+    from: Option<G::State>,
+    depth0: u32,
+    /// the path to try first from the start (closed loop: the rest of the last plan)
+    warm: Vec<Input>,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
@@ -239,7 +245,22 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     pub fn with_engine(task: &'t Task, eval: E, mut engine: G) -> Self {
         let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
         engine.track(&needs, false);
-        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new() }
+        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new() }
+    }
+
+    /// The same problem searched from `state`, `depth` stages after the task's start (a
+    /// receding-horizon replan): the search's depth 0 is `state`, and the score, goal and bound
+    /// read `depth` plus the search's depth.
+    pub fn starting_at(mut self, state: G::State, depth: u32) -> Self {
+        self.from = Some(state);
+        self.depth0 = depth;
+        self
+    }
+
+    /// The same problem suggesting `path` from its start to a planner ([`Problem::warm_start`]).
+    pub fn with_warm_start(mut self, path: Vec<Input>) -> Self {
+        self.warm = path;
+        self
     }
 
     /// The engine that runs the stages.
@@ -250,7 +271,7 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     /// The first prune clause that holds at `s`, outside a stage (the start).
     fn check_start(&mut self, s: &G::State) -> Option<usize> {
         let vals = &mut self.scratch.vals;
-        self.engine.observe(s, self.eval.prune_needs(), Moment::at(0), &self.hold, vals);
+        self.engine.observe(s, self.eval.prune_needs(), Moment::at(self.depth0), &self.hold, vals);
         self.eval.prune(vals)
     }
 }
@@ -267,14 +288,18 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
     }
 
     fn start(&mut self) -> Expansion<G::State> {
-        let Ok(s) = self.engine.start(&self.task.q0, &self.task.qd0) else {
-            return Expansion::Failed { steps: 0 };
+        let s = match &self.from {
+            Some(s) => s.clone(),
+            None => match self.engine.start(&self.task.q0, &self.task.qd0) {
+                Ok(s) => s,
+                Err(_) => return Expansion::Failed { steps: 0 },
+            },
         };
         if let Some(clause) = self.check_start(&s) {
             return Expansion::Pruned { clause, steps: 0 };
         }
         let vals = &mut self.scratch.vals;
-        self.engine.observe(&s, self.eval.score_needs(), Moment::at(0), &self.hold, vals);
+        self.engine.observe(&s, self.eval.score_needs(), Moment::at(self.depth0), &self.hold, vals);
         let score = self.eval.score(vals);
         Expansion::Survived { state: s, score, steps: 0 }
     }
@@ -292,7 +317,7 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         if fill_phases(self.task, &self.hold, from, input, &mut self.drawn, &mut self.stages).is_err() {
             return Expansion::Failed { steps: 0 };
         }
-        match run_stage(&mut self.engine, &mut self.eval, parent, &self.stages, depth, true, &mut self.scratch, &mut Quiet) {
+        match run_stage(&mut self.engine, &mut self.eval, parent, &self.stages, self.depth0 + depth, true, &mut self.scratch, &mut Quiet) {
             StageEnd::Survived { state, score, steps } => Expansion::Survived { state, score, steps },
             StageEnd::Pruned { clause, steps } => Expansion::Pruned { clause, steps },
             StageEnd::Failed { steps, .. } => Expansion::Failed { steps },
@@ -309,8 +334,12 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
             return false;
         }
         let vals = &mut self.scratch.vals;
-        self.engine.observe(state, self.eval.goal_needs(), Moment::at(depth), &self.hold, vals);
+        self.engine.observe(state, self.eval.goal_needs(), Moment::at(self.depth0 + depth), &self.hold, vals);
         self.eval.goal(vals)
+    }
+
+    fn warm_start(&mut self) -> Vec<Input> {
+        self.warm.clone()
     }
 
     /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
@@ -318,7 +347,7 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         if !self.eval.has_bound() {
             return None;
         }
-        let moment = Moment { remaining: remaining as f64, ..Moment::at(depth) };
+        let moment = Moment { remaining: remaining as f64, ..Moment::at(self.depth0 + depth) };
         let vals = &mut self.scratch.vals;
         self.engine.observe(state, self.eval.bound_needs(), moment, &self.hold, vals);
         self.eval.bound(vals)
@@ -374,6 +403,29 @@ fn problem_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, engi
 
 /// `plan` on another engine than the native one (a foreign engine: MuJoCo).
 pub fn plan_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, opts: &PlanOptions, control: &mut RunControl<'_>, engine: G) -> Result<PlanResult, TumbleError> {
+    plan_from(task, eval, opts, control, engine, None)
+}
+
+/// Where a plan starts other than at the task's start: a receding-horizon replan.
+#[derive(Debug, Clone)]
+pub struct Resume {
+    /// the state, and its depth: stages after the task's start (what `depth` reads)
+    pub state: State,
+    pub depth: u32,
+    /// a path from it the planner may try first (the rest of the last plan)
+    pub warm: Vec<Input>,
+}
+
+/// `plan_on` from `start` rather than the task's start, `opts.seconds` beyond it (closed
+/// loop's replans); the result's inputs start there.
+pub fn plan_from<E: Evaluator, G: Engine<State = State>>(
+    task: &Task,
+    eval: E,
+    opts: &PlanOptions,
+    control: &mut RunControl<'_>,
+    engine: G,
+    start: Option<Resume>,
+) -> Result<PlanResult, TumbleError> {
     if !(opts.seconds.is_finite() && opts.seconds > 0.0) {
         return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
     }
@@ -414,6 +466,9 @@ pub fn plan_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, opt
     let planner = Choice::with_settings(name, serde_json::Value::Object(own));
     let sampler = task.sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref()).map_err(TumbleError::input)?;
     let mut problem = problem_on(task, eval, engine)?;
+    if let Some(r) = start {
+        problem = problem.starting_at(r.state, r.depth).with_warm_start(r.warm);
+    }
     let registry = Registry::new();
     let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(&mut problem, control));
     result.map_err(|e| TumbleError::input(e.to_string()))
@@ -435,6 +490,8 @@ pub struct Replay {
     pub torque: Vec<f64>,
     /// rows x contact points
     pub contact: Vec<u8>,
+    /// the inputs the stages ran, one per stage
+    pub inputs: Vec<Input>,
     /// the row each input's stage starts at
     pub stage_starts: Vec<usize>,
     /// the whole state (anchors and step count included) where each input's stage starts
@@ -488,25 +545,48 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
 
 /// `replay` on another engine than the native one.
 pub fn replay_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, inputs: &[Input], engine: G) -> Result<Replay, TumbleError> {
+    run_inputs(task, eval, engine, None, false, &mut |k, _| inputs.get(k).cloned())
+}
+
+/// Run stages from `start` (a state and its depth; the task's start when None) on `engine`, each stage's input from
+/// `source` (given the stage's index and the state it starts from; None ends the run), with
+/// the search's own stage runner, checking the prune clauses at every step, and record every
+/// state. With `stop_at_violation` the run ends with the stage in which a clause first held
+/// (closed loop: the figure has fallen), else it runs on (a replay shows the whole plan).
+pub fn run_inputs<E: Evaluator, G: Engine<State = State>>(
+    task: &Task,
+    eval: E,
+    engine: G,
+    start: Option<(State, u32)>,
+    stop_at_violation: bool,
+    source: &mut dyn FnMut(usize, &State) -> Option<Input>,
+) -> Result<Replay, TumbleError> {
     let mut p = problem_on(task, eval, engine)?;
     // the engine keeps the applied torques too, for the record (the states are the same)
     p.engine.track(&p.needs, true);
-    let mut s = p.engine.start(&task.q0, &task.qd0)?;
+    let (mut s, first) = match start {
+        Some(start) => start,
+        None => (p.engine.start(&task.q0, &task.qd0)?, 0),
+    };
+    p.depth0 = first;
     let mut r = Replay::default();
     let hold = p.hold.clone();
     let nj = task.figure.joints.len();
     if let Some(c) = p.check_start(&s) {
         r.violation = Some((0, c));
     }
-    let mut from = hold.clone();
-    for (i, input) in inputs.iter().enumerate() {
-        let stages = phases(task, &hold, &from, input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
+    let mut from = crate::engine::in_force(&s, &hold).to_vec();
+    let mut i = 0;
+    while !(stop_at_violation && r.violation.is_some()) {
+        let Some(input) = source(i, &s) else { break };
+        let stages = phases(task, &hold, &from, &input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
         from = last_targets(&stages, &from);
+        r.inputs.push(input);
         r.stage_starts.push(r.t.len());
         r.stage_states.push(s.clone());
         let base = r.t.len();
         let mut rec = Recorder { r: &mut r, nj, base };
-        let end = run_stage(&mut p.engine, &mut p.eval, &s, &stages, i as u32 + 1, false, &mut p.scratch, &mut rec);
+        let end = run_stage(&mut p.engine, &mut p.eval, &s, &stages, first + i as u32 + 1, false, &mut p.scratch, &mut rec);
         match end {
             StageEnd::Survived { state, score, .. } => {
                 r.stage_scores.push(score);
@@ -519,6 +599,7 @@ pub fn replay_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, i
                 return Ok(r);
             }
         }
+        i += 1;
     }
     r.t.push(s.t);
     r.q.extend_from_slice(&s.q);
