@@ -89,6 +89,7 @@ def track(
     nominal_trials: int | None = None,
     open_loop: bool = True,
     policy: "PolicyFn | PathLike | None" = None,
+    planner_task: "_core.Task | PathLike | None" = None,
     fps: float = DEFAULT_FPS,
 ) -> Tracked:
     """Track a task in a disturbed world: replan every stage from the world's state (closed
@@ -113,6 +114,8 @@ def track(
         open_loop: also plan the nominal motion and replay it in the world.
         policy: a learned policy instead of replanning (a ``policy.npz`` from ``tumble learn``,
             a :class:`tumble.learn.Policy`, or a callable ``(k, t, q, qd) -> input``).
+        planner_task: plan with this task instead of `task` (the same figure, inputs and
+            stages): its clauses, score or model may differ, e.g. clauses with safety margins.
         fps: frame rate of the motions.
     """
     tk = load_task(task)
@@ -134,7 +137,8 @@ def track(
             raise InputError(f"{name} must be a whole number at least 1, got {v!r}")
     replan_s = None if replan_ms is None else _nonneg("replan_ms", replan_ms, positive=True) / 1000.0
     fn, policy_name = _policy_fn(policy, tk)
-    r = _core.track(tk, secs, seed, json.dumps(dist), h, replan_trials, replan_s, nominal_trials, open_loop, fn)
+    model = load_task(planner_task) if planner_task is not None else None
+    r = _core.track(tk, secs, seed, json.dumps(dist), h, replan_trials, replan_s, nominal_trials, open_loop, fn, model)
     world = json.loads(r["world"])
     choose_ms = np.asarray(r["choose_seconds"], dtype=np.float64) * 1000.0
     closed = _run_summary(r["closed"])
@@ -151,6 +155,7 @@ def track(
         "horizon_stages": h if h is not None else tk.depth_max + 1,
         "replan_trials": replan_trials if replan_trials is not None or replan_ms is not None else 2000,
         "replan_ms": replan_ms,
+        "planner_task": model.name if model is not None else None,
     }
     nominal = None
     if r["nominal"] is not None:

@@ -19,6 +19,7 @@ use tumble_core::engine::{ForeignEngine, Obs, StageBackend};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+mod envs;
 mod track;
 
 create_exception!(_core, TumbleErrorPy, PyValueError, "Base class of tumble's errors.");
@@ -1065,6 +1066,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulator>()?;
     m.add_class::<PyState>()?;
     m.add_class::<PyTask>()?;
+    m.add_class::<envs::PyEnvs>()?;
     m.add_function(wrap_pyfunction!(builtins, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(replay, m)?)?;

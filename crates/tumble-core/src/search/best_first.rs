@@ -187,11 +187,12 @@ impl<P: Problem> BestFirst<P> {
     /// from the root stage by stage before the first choice, each stage a trial counted and
     /// charged v_retry like any other, until a stage is pruned, the path ends or the plan does.
     /// Its nodes join the frontier afterwards (the caller places them), so the search goes on
-    /// from the whole path as if it had drawn it. At most depth_max stages (no commitment) and
-    /// the trial budget are followed. Returns the path's nodes.
+    /// from the whole path as if it had drawn it. At most the window (depth_max + 1 stages: a
+    /// path that reaches the target there ends the plan before any commitment) and the trial
+    /// budget are followed. Returns the path's nodes.
     fn follow_warm_start(&mut self) -> Vec<Slot> {
         let mut path = self.problem.warm_start();
-        let most = self.own.depth_max.min(self.settings.target_depth) as usize;
+        let most = self.own.depth_max.saturating_add(1).min(self.settings.target_depth) as usize;
         let budget = self.settings.budget.max_trials.map_or(usize::MAX, |t| t as usize);
         path.truncate(most.min(budget));
         let mut at = self.tree.root();

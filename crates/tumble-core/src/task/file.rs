@@ -144,6 +144,18 @@ struct TaskFile {
     lets: IndexMap<String, Spanned<String>>,
     #[serde(default)]
     prune: IndexMap<String, Spanned<String>>,
+    #[serde(default)]
+    track: TrackFile,
+}
+
+/// `[track]`: how closed loop plans the task (`tumble track`).
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct TrackFile {
+    /// prune clauses the planner uses instead of those of the same name in `[prune]`: safety
+    /// margins, so that a plan does not graze a clause the world, a little different, crosses
+    #[serde(default)]
+    prune: IndexMap<String, Spanned<String>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -629,6 +641,17 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         let expr = compiler.compile(src_e.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(src_e.span(), &format!("prune.{name}"), &e))?;
         prune.push(Clause { name: name.clone(), expr });
     }
+    let mut track_prune = (!f.track.prune.is_empty()).then(|| prune.clone());
+    for (name, src_e) in &f.track.prune {
+        let Some(k) = f.prune.get_index_of(name) else {
+            let hint = crate::error::suggest(name, f.prune.keys().map(|k| k.as_str())).map(|k| format!("; did you mean '{k}'?")).unwrap_or_default();
+            return Err(ctx.err(src_e.span(), format!("track.prune.{name}: [prune] has no clause '{name}' to replace{hint}")));
+        };
+        let expr = compiler.compile(src_e.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(src_e.span(), &format!("track.prune.{name}"), &e))?;
+        if let Some(t) = track_prune.as_mut() {
+            t[k] = Clause { name: name.clone(), expr };
+        }
+    }
     let goal = match &f.goal {
         Some(g) => Some(compiler.compile(g.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(g.span(), "goal", &e))?),
         None => None,
@@ -716,6 +739,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         space,
         score,
         prune,
+        track_prune,
         goal,
         bound,
         commit,

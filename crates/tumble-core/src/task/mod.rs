@@ -19,7 +19,7 @@ pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
 pub use clause_cost::{bare_rollout, clause_cost, ClauseCost};
 pub use inputs::parse_inputs;
-pub use problem::{fill_phases, plan, plan_from, plan_on, replay, replay_on, run_inputs, Evaluator, ExprEvaluator, PlanOptions, Replay, Resume, TaskProblem};
+pub use problem::{fill_phases, plan, plan_from, plan_on, replay, replay_on, run_inputs, Evaluator, ExprEvaluator, PlanOptions, Replay, Resume, TaskProblem, plan_problem};
 pub use vars::{Context, Needs, StageServos, StageStart, Vars};
 
 use crate::contact::Terrain;
@@ -101,6 +101,10 @@ pub struct Task {
     pub poses: Vec<(String, Vec<f64>)>,
     pub score: Expr,
     pub prune: Vec<Clause>,
+    /// The clauses closed loop's planner uses (`[track.prune]` replacing clauses of `[prune]`
+    /// by name; None without `[track.prune]`): tighter ones leave a margin for the world's
+    /// differences.
+    pub track_prune: Option<Vec<Clause>>,
     /// A boolean: a stage that ends where it holds completes the plan (`goal` in the file).
     pub goal: Option<Expr>,
     /// A number: an upper bound on the score `remaining` stages below a node, for branch and

@@ -295,8 +295,12 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
                 Err(_) => return Expansion::Failed { steps: 0 },
             },
         };
-        if let Some(clause) = self.check_start(&s) {
-            return Expansion::Pruned { clause, steps: 0 };
+        // a resumed start is where the world is: the world judged it, with its own clauses (the
+        // planner's may be stricter, to keep a margin ahead; they cannot undo the present)
+        if self.from.is_none() {
+            if let Some(clause) = self.check_start(&s) {
+                return Expansion::Pruned { clause, steps: 0 };
+            }
         }
         let vals = &mut self.scratch.vals;
         self.engine.observe(&s, self.eval.score_needs(), Moment::at(self.depth0), &self.hold, vals);
@@ -426,6 +430,16 @@ pub fn plan_from<E: Evaluator, G: Engine<State = State>>(
     engine: G,
     start: Option<Resume>,
 ) -> Result<PlanResult, TumbleError> {
+    let mut problem = problem_on(task, eval, engine)?;
+    if let Some(r) = start {
+        problem = problem.starting_at(r.state, r.depth).with_warm_start(r.warm);
+    }
+    plan_problem(task, opts, control, &mut problem)
+}
+
+/// Plan `problem`, a problem of `task` (its own, or one built around it: closed loop's robust
+/// replans), with the task's planner and input space, either replaced by `opts`.
+pub fn plan_problem(task: &Task, opts: &PlanOptions, control: &mut RunControl<'_>, problem: &mut dyn Problem<State = State>) -> Result<PlanResult, TumbleError> {
     if !(opts.seconds.is_finite() && opts.seconds > 0.0) {
         return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
     }
@@ -465,12 +479,8 @@ pub fn plan_from<E: Evaluator, G: Engine<State = State>>(
     }
     let planner = Choice::with_settings(name, serde_json::Value::Object(own));
     let sampler = task.sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref()).map_err(TumbleError::input)?;
-    let mut problem = problem_on(task, eval, engine)?;
-    if let Some(r) = start {
-        problem = problem.starting_at(r.state, r.depth).with_warm_start(r.warm);
-    }
     let registry = Registry::new();
-    let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(&mut problem, control));
+    let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(problem, control));
     result.map_err(|e| TumbleError::input(e.to_string()))
 }
 

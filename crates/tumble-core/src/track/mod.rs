@@ -14,23 +14,30 @@
 //! replayed in the same world. Both runs use [`run_inputs`], the stage runner replay uses, so a
 //! tracked motion replays bit for bit from its inputs and its [`World`].
 
+mod envs;
+mod robust;
 mod world;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+pub use envs::{Envs, StepOutcome};
+pub use robust::{RobustProblem, Scenarios};
 pub use world::{Disturbances, Push, World, WorldEngine};
 
 use crate::dynamics::State;
-use crate::engine::NativeEngine;
 use crate::error::TumbleError;
 use crate::search::{splitmix64, Control, Input, PlanResult, Problem};
-use crate::task::{plan, plan_from, run_inputs, ExprEvaluator, PlanOptions, Replay, Resume, Task, TaskProblem};
+use crate::task::{plan, plan_problem, run_inputs, ExprEvaluator, PlanOptions, Replay, Task, TaskProblem};
 
 /// How to track a task.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct TrackOptions {
+    /// the task the planner plans with, when not the tracked task itself (the same figure,
+    /// inputs and stages; its model, clauses or score may differ: a planner with safety
+    /// margins, or a wrong model)
+    pub planner_task: Option<Task>,
     /// how long the world runs, s
     pub seconds: f64,
     /// the world's draws and the replans' seeds come from it
@@ -45,6 +52,8 @@ pub struct TrackOptions {
     pub nominal_trials: Option<u64>,
     /// also make the nominal plan and replay it in the world (open loop)
     pub open_loop: bool,
+    /// replan robustly: a stage must survive the disturbances' scenarios too (`robust.rs`)
+    pub robust: bool,
 }
 
 /// Trials a replan may spend when the options name no budget.
@@ -53,6 +62,7 @@ pub const DEFAULT_REPLAN_TRIALS: u64 = 2000;
 impl TrackOptions {
     pub fn new(seconds: f64, seed: u64) -> Self {
         TrackOptions {
+            planner_task: None,
             seconds,
             seed,
             disturbances: Disturbances::default(),
@@ -61,6 +71,7 @@ impl TrackOptions {
             replan_seconds: None,
             nominal_trials: None,
             open_loop: true,
+            robust: true,
         }
     }
 }
@@ -115,8 +126,10 @@ pub struct TrackResult {
     pub nominal: Option<PlanResult>,
     /// wall time of each stage's choice (a replan, or the policy's call), s
     pub choose_seconds: Vec<f64>,
-    /// trials each replan spent (empty for another controller)
+    /// trials each replan spent, and how many stages its path reached (empty for another
+    /// controller)
     pub replan_trials: Vec<u64>,
+    pub replan_reach: Vec<u32>,
     /// the closed loop's wall time, world simulation included, s
     pub wall_seconds: f64,
 }
@@ -137,7 +150,13 @@ pub struct Replanner<'t> {
     seed: u64,
     tail: std::collections::VecDeque<Input>,
     pub trials: Vec<u64>,
+    /// stages each replan's path reached (the horizon when it completed)
+    pub reach: Vec<u32>,
     interrupt: Option<Arc<AtomicBool>>,
+    /// the world's ground, when it is not the model's
+    ground: Option<crate::contact::Terrain>,
+    /// the scenarios a robust replan checks its stages in
+    scenarios: Option<Scenarios>,
 }
 
 impl<'t> Replanner<'t> {
@@ -156,13 +175,47 @@ impl<'t> Replanner<'t> {
             space: None,
             space_settings: None,
         };
-        Replanner { task, opts, horizon, total: task.stages_for(o.seconds), seed: o.seed, tail: Default::default(), trials: Vec::new(), interrupt }
+        Replanner { task, opts, horizon, total: task.stages_for(o.seconds), seed: o.seed, tail: Default::default(), trials: Vec::new(), reach: Vec::new(), interrupt, ground: None, scenarios: None }
     }
 
     /// Start from a nominal plan: the first replan follows it, and so does every later one
     /// as long as the world keeps to it.
     pub fn follow(&mut self, nominal: &[Input]) {
         self.tail = nominal.iter().cloned().collect();
+    }
+
+    /// Plan on the model's ground where the world's differs (terrain noise): each replan starts
+    /// from the world's state moved up or down by how far the model's ground lies from the
+    /// world's below the points touching it. A figure feels the ground it stands on, not the
+    /// ground ahead.
+    pub fn robust_to(&mut self, d: &Disturbances) -> Result<(), TumbleError> {
+        let sc = Scenarios::new(self.task, d)?;
+        self.scenarios = (!sc.is_empty()).then_some(sc);
+        Ok(())
+    }
+
+    pub fn feel_ground(&mut self, world: crate::contact::Terrain) {
+        self.ground = Some(world);
+    }
+
+    /// The world's state as the model should see it: with a free root, shifted vertically so
+    /// that the points touching the world's ground touch the model's (see `feel_ground`).
+    fn in_model(&self, s: &State) -> State {
+        let Some(world) = &self.ground else { return s.clone() };
+        if !matches!(self.task.figure.root, crate::model::Root::Free) {
+            return s.clone();
+        }
+        let touching: Vec<f64> = s.anchors.iter().filter(|a| a.active).map(|a| self.task.terrain.height(a.at[0]) - world.height(a.at[0])).collect();
+        if touching.is_empty() {
+            return s.clone();
+        }
+        let dy = touching.iter().sum::<f64>() / touching.len() as f64;
+        let mut m = s.clone();
+        m.q[1] += dy;
+        for a in &mut m.anchors {
+            a.at[1] += dy;
+        }
+        m
     }
 
     /// The input of stage `k` from `s`.
@@ -176,9 +229,14 @@ impl<'t> Replanner<'t> {
             control = control.with_interrupt(f.clone());
         }
         let warm: Vec<Input> = self.tail.iter().cloned().collect();
-        let from = Resume { state: s.clone(), depth: k as u32, warm };
-        let r = plan_from(self.task, ExprEvaluator::new(self.task), &opts, &mut control, NativeEngine::new(self.task)?, Some(from))?;
+        let at = self.in_model(s);
+        let model = TaskProblem::new(self.task, ExprEvaluator::new(self.task))?.starting_at(at.clone(), k as u32).with_warm_start(warm);
+        let r = match &self.scenarios {
+            Some(sc) => plan_problem(self.task, &opts, &mut control, &mut RobustProblem::new(model, sc, &at, k as u32)?)?,
+            None => plan_problem(self.task, &opts, &mut control, &mut { model })?,
+        };
         self.trials.push(r.stats.trials);
+        self.reach.push(r.inputs.len() as u32);
         if let Some(first) = r.inputs.first() {
             // a plan that kept to the last one's path as far as it followed it keeps all of
             // it, beyond its own horizon too (the nominal plan in an undisturbed world)
@@ -275,6 +333,19 @@ pub fn track(
         }
     }
     let world = World::draw(task, &opts.disturbances, opts.seed, opts.seconds)?;
+    // the planner's task: the caller's, or this one with its [track.prune] clauses
+    let margins;
+    let model = match &opts.planner_task {
+        Some(m) => {
+            compatible(task, m)?;
+            m
+        }
+        None if task.track_prune.is_some() => {
+            margins = Task { prune: task.track_prune.clone().unwrap_or_default(), ..task.clone() };
+            &margins
+        }
+        None => task,
+    };
     // the nominal plan: open loop's inputs, and where closed loop's replanning starts from
     let nominal = if opts.open_loop {
         let popts = PlanOptions {
@@ -293,13 +364,19 @@ pub fn track(
         if let Some(f) = &interrupt {
             control = control.with_interrupt(f.clone());
         }
-        Some(plan(task, ExprEvaluator::new(task), &popts, &mut control)?)
+        Some(plan(model, ExprEvaluator::new(model), &popts, &mut control)?)
     } else {
         None
     };
-    let mut replanner = Replanner::new(task, opts, interrupt.clone());
+    let mut replanner = Replanner::new(model, opts, interrupt.clone());
     if let Some(n) = &nominal {
         replanner.follow(&n.inputs);
+    }
+    if world.terrain_noise > 0.0 {
+        replanner.feel_ground(world.task(task)?.terrain);
+    }
+    if opts.robust {
+        replanner.robust_to(&opts.disturbances)?;
     }
     let mut error: Option<TumbleError> = None;
     let mut choose_seconds = Vec::new();
@@ -334,5 +411,24 @@ pub fn track(
         None => None,
     };
     let replan_trials = std::mem::take(&mut replanner.trials);
-    Ok(TrackResult { world, closed, open, nominal, choose_seconds, replan_trials, wall_seconds })
+    let replan_reach = std::mem::take(&mut replanner.reach);
+    Ok(TrackResult { world, closed, open, nominal, choose_seconds, replan_trials, replan_reach, wall_seconds })
+}
+
+/// Whether a planner's task can steer the tracked one: the same coordinates, joints, inputs
+/// and stages.
+fn compatible(task: &Task, model: &Task) -> Result<(), TumbleError> {
+    let what = if task.figure.nq() != model.figure.nq() || task.figure.joints.len() != model.figure.joints.len() {
+        Some("figure")
+    } else if task.space != model.space || task.primitive_names() != model.primitive_names() {
+        Some("inputs")
+    } else if task.stage != model.stage || task.params.dt != model.params.dt {
+        Some("stage or time step")
+    } else {
+        None
+    };
+    match what {
+        Some(w) => Err(TumbleError::input(format!("the planner's task '{}' has another {w} than the tracked task '{}'", model.name, task.name))),
+        None => Ok(()),
+    }
 }

@@ -217,6 +217,9 @@ pub struct WorldEngine<'t> {
     late: std::collections::VecDeque<Vec<f64>>,
     delay_steps: usize,
     pushed: bool,
+    /// a push of this acceleration over this many steps from the start of every stage (a
+    /// robust replan's scenario), m/s^2
+    stage_push: Option<(f64, u64)>,
 }
 
 impl<'t> WorldEngine<'t> {
@@ -241,7 +244,19 @@ impl<'t> WorldEngine<'t> {
             late: std::iter::repeat_n(hold, delay_steps).collect(),
             delay_steps,
             pushed: false,
+            stage_push: None,
         })
+    }
+
+    /// The engine of `world_task` with a push of `impulse` N s over `seconds` at the start of
+    /// every stage, and no other disturbance: a scenario a robust replan checks its stages in.
+    pub fn pushing_each_stage(world_task: &'t Task, impulse: f64, seconds: f64) -> Result<Self, TumbleError> {
+        let mut e = WorldEngine::new(world_task, &World::default())?;
+        let dt = world_task.params.dt;
+        let mass: f64 = world_task.figure.links.iter().map(|l| l.mass).sum();
+        let n = ((seconds / dt).round() as u64).max(1);
+        e.stage_push = Some((impulse / (n as f64 * dt) / mass, n));
+        Ok(e)
     }
 }
 
@@ -266,6 +281,9 @@ impl Engine for WorldEngine<'_> {
 
     fn begin_stage(&mut self, s: &State) {
         self.pushed = false;
+        if let Some((a, n)) = self.stage_push {
+            self.pushes = vec![(s.step, s.step + n, a)];
+        }
         self.inner.begin_stage(s);
     }
 

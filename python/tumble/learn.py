@@ -1,0 +1,274 @@
+"""A controller learned from plans: the paper's future work ("using the successful solutions as
+training data for producing a true closed-loop controller").
+
+:func:`learn` plans a task for many seeds, gathers (state at a stage's start, the input the plan
+committed there) pairs, and fits a small feed-forward network in numpy: two tanh layers, Adam,
+squared error on the targets scaled to [-1, 1] (continuous inputs) or cross-entropy over the
+primitives (discrete). ``augment`` adds, per plan, closed-loop runs under pushes whose replanned
+pairs show the network states off the planned paths (DAgger's idea: learn from the states the
+controller will meet, labelled by the expert, here the replanner). A :class:`Policy` then runs
+closed loop with no search: ``tumble track TASK --policy policy.npz``.
+
+The features are the state without what the task does not care about: the root's horizontal
+position is left out (a hop is the same hop a metre further on) and the root's angle enters as
+its sine and cosine (a somersault later is the same pose).
+
+>>> import tumble
+>>> from tumble.learn import learn
+>>> pol = learn("hop", seeds=[1, 2], seconds=2, epochs=5)
+>>> pol.meta["fit"]["plans"]
+2
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from tumble import _core
+from tumble.errors import InputError
+from tumble.resources import PathLike, write_atomic
+from tumble.task import load_task
+
+FORMAT = "tumble-policy"
+VERSION = 1
+
+
+def features(task: _core.Task, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """The policy's view of states (rows of q, qd): for a free root, q without x and with the
+    root angle as (sin, cos), then qd; for a pinned root, the joint angles as they are."""
+    q = np.atleast_2d(np.asarray(q, dtype=np.float64))
+    qd = np.atleast_2d(np.asarray(qd, dtype=np.float64))
+    if task.figure.pinned is None:
+        # coordinates x, y, theta_root, joints...
+        th = q[:, 2:3]
+        return np.hstack([q[:, 1:2], np.sin(th), np.cos(th), q[:, 3:], qd])
+    return np.hstack([q, qd])
+
+
+class Policy:
+    """A feed-forward policy: ``features -> tanh -> tanh -> input``."""
+
+    def __init__(self, weights: dict[str, np.ndarray], meta: dict) -> None:
+        self.w = weights
+        self.meta = meta
+
+    @property
+    def discrete(self) -> bool:
+        return self.meta["kind"] == "discrete"
+
+    def raw(self, x: np.ndarray) -> np.ndarray:
+        w = self.w
+        z = (x - w["mean"]) / w["std"]
+        h = np.tanh(z @ w["W1"] + w["b1"])
+        h = np.tanh(h @ w["W2"] + w["b2"])
+        return h @ w["W3"] + w["b3"]
+
+    def act(self, task: _core.Task, q: np.ndarray, qd: np.ndarray) -> Any:
+        """The input for one state: a list of targets, or a primitive's index."""
+        out = self.raw(features(task, q, qd))[0]
+        if self.discrete:
+            return int(np.argmax(out))
+        lo, hi = self.w["lo"], self.w["hi"]
+        u = np.clip(out, -1.0, 1.0)
+        return (lo + (u + 1.0) * 0.5 * (hi - lo)).tolist()
+
+    def controller(self, task: _core.Task):
+        """A callable ``(k, t, q, qd) -> input`` for :func:`tumble.track`."""
+        if task.input_joints != self.meta["input_joints"] or task.primitives != self.meta["primitives"]:
+            raise InputError(f"this policy was learned for task '{self.meta['task']}' (inputs {self.meta['input_joints'] or self.meta['primitives']}), "
+                             f"not for '{task.name}'")
+
+        def policy(k: int, t: float, q: np.ndarray, qd: np.ndarray) -> Any:
+            return self.act(task, q, qd)
+
+        policy.__name__ = "policy"
+        return policy
+
+    def save(self, path: PathLike) -> Path:
+        import io
+
+        buf = io.BytesIO()
+        np.savez(buf, metadata=np.array(json.dumps({"format": FORMAT, "version": VERSION, **self.meta})), **self.w)
+        p = Path(path)
+        write_atomic(p, buf.getvalue())
+        return p
+
+    @classmethod
+    def load(cls, path: PathLike) -> "Policy":
+        p = Path(path)
+        try:
+            z = np.load(p, allow_pickle=False)
+            meta = json.loads(str(z["metadata"]))
+            weights = {k: z[k] for k in z.files if k != "metadata"}
+        except FileNotFoundError:
+            raise InputError(f"{p}: no such policy file") from None
+        except Exception as e:  # noqa: BLE001 - numpy and zipfile raise many kinds
+            raise InputError(f"{p}: not a tumble policy file ({type(e).__name__})") from None
+        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+            raise InputError(f"{p}: not a tumble policy file")
+        if meta.get("version") != VERSION:
+            raise InputError(f"{p}: policy format version {meta.get('version')!r} is not supported (reads {VERSION})")
+        missing = [k for k in ("W1", "b1", "W2", "b2", "W3", "b3", "mean", "std") if k not in weights]
+        if missing:
+            raise InputError(f"{p}: policy file without {', '.join(missing)}")
+        meta = {k: v for k, v in meta.items() if k not in ("format", "version")}
+        return cls(weights, meta)
+
+
+def _pairs(task: _core.Task, motion) -> tuple[np.ndarray, np.ndarray]:
+    """(features, inputs) at every stage start of a motion."""
+    states = motion.meta.get("stage_states") or []
+    n = min(len(states), len(motion.inputs))
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros((0,))
+    q = np.array([states[k]["q"] for k in range(n)], dtype=np.float64)
+    qd = np.array([states[k]["qd"] for k in range(n)], dtype=np.float64)
+    x = features(task, q, qd)
+    ins = motion.inputs[:n]
+    if "primitive" in ins[0]:
+        y = np.array([i["primitive"] for i in ins], dtype=np.int64)
+    else:
+        y = np.array([i["targets"] for i in ins], dtype=np.float64)
+    return x, y
+
+
+def _fit(x: np.ndarray, y: np.ndarray, discrete: bool, n_out: int, hidden: int, epochs: int, seed: int,
+         test: np.ndarray) -> tuple[dict, float, float]:
+    """Adam on minibatches; returns the weights and the train and held-out errors (mean squared
+    error of the scaled targets, or the misclassified share)."""
+    rng = np.random.default_rng(seed)
+    mean = x.mean(axis=0)
+    std = x.std(axis=0) + 1e-6
+    d = x.shape[1]
+    w = {
+        "W1": rng.normal(0, 1 / math.sqrt(d), (d, hidden)), "b1": np.zeros(hidden),
+        "W2": rng.normal(0, 1 / math.sqrt(hidden), (hidden, hidden)), "b2": np.zeros(hidden),
+        "W3": rng.normal(0, 1 / math.sqrt(hidden), (hidden, n_out)) * 0.1, "b3": np.zeros(n_out),
+    }
+    m = {k: np.zeros_like(v) for k, v in w.items()}
+    v = {k: np.zeros_like(a) for k, a in w.items()}
+    train = ~test
+    xt, yt = (x[train] - mean) / std, y[train]
+    lr, b1, b2, step = 3e-3, 0.9, 0.999, 0
+    batch = min(256, max(1, len(xt)))
+    for _ in range(epochs):
+        order = rng.permutation(len(xt))
+        for s in range(0, len(xt), batch):
+            idx = order[s:s + batch]
+            z = xt[idx]
+            h1 = np.tanh(z @ w["W1"] + w["b1"])
+            h2 = np.tanh(h1 @ w["W2"] + w["b2"])
+            out = h2 @ w["W3"] + w["b3"]
+            if discrete:
+                p = np.exp(out - out.max(axis=1, keepdims=True))
+                p /= p.sum(axis=1, keepdims=True)
+                g = p
+                g[np.arange(len(idx)), yt[idx]] -= 1.0
+                g /= len(idx)
+            else:
+                g = 2.0 * (out - yt[idx]) / len(idx)
+            grads = {"W3": h2.T @ g, "b3": g.sum(0)}
+            g2 = (g @ w["W3"].T) * (1 - h2 ** 2)
+            grads["W2"], grads["b2"] = h1.T @ g2, g2.sum(0)
+            g1 = (g2 @ w["W2"].T) * (1 - h1 ** 2)
+            grads["W1"], grads["b1"] = z.T @ g1, g1.sum(0)
+            step += 1
+            for k in w:
+                m[k] = b1 * m[k] + (1 - b1) * grads[k]
+                v[k] = b2 * v[k] + (1 - b2) * grads[k] ** 2
+                w[k] -= lr * (m[k] / (1 - b1 ** step)) / (np.sqrt(v[k] / (1 - b2 ** step)) + 1e-8)
+    w["mean"], w["std"] = mean, std
+
+    def error(mask: np.ndarray) -> float:
+        if not mask.any():
+            return float("nan")
+        pol = Policy(w, {"kind": "discrete" if discrete else "continuous"})
+        out = pol.raw(x[mask])
+        if discrete:
+            return float(np.mean(np.argmax(out, axis=1) != y[mask]))
+        return float(np.mean((np.clip(out, -1, 1) - y[mask]) ** 2))
+
+    return w, error(train), error(test)
+
+
+def learn(
+    task: _core.Task | PathLike,
+    *,
+    seeds: Sequence[int] = tuple(range(1, 201)),
+    seconds: float | None = None,
+    hidden: int = 64,
+    epochs: int = 300,
+    workers: int | None = None,
+    augment: int = 0,
+    push: float = 15.0,
+) -> Policy:
+    """Plan `task` for every seed and fit a policy to the (state, committed input) pairs of the
+    complete plans (and, with `augment`, of that many closed-loop runs per seed under pushes of
+    `push` N s). Deterministic for its arguments."""
+    from tumble.planning import plan_many
+    from tumble.track import track
+
+    tk = load_task(task)
+    seeds = list(seeds)
+    if not seeds:
+        raise InputError("learn needs at least one seed")
+    secs = tk.duration if seconds is None else float(seconds)
+    plans = plan_many(seeds, task=tk, seconds=secs, workers=workers)
+    xs, ys, groups = [], [], []
+    used = 0
+    for i, p in enumerate(plans):
+        if p.status != "complete":
+            continue
+        used += 1
+        x, y = _pairs(tk, p.motion)
+        xs.append(x)
+        ys.append(y)
+        groups += [i] * len(x)
+    for i, s in enumerate(seeds[: len(seeds)] if augment else []):
+        for a in range(augment):
+            r = track(tk, seconds=secs, seed=s * 1000 + a, push=push, open_loop=False)
+            x, y = _pairs(tk, r.motion)
+            # the stages before the world's fall, whose inputs the replanner chose
+            xs.append(x)
+            ys.append(y)
+            groups += [i] * len(x)
+    if not xs or sum(len(x) for x in xs) == 0:
+        raise InputError(f"task '{tk.name}': no complete plan among {len(seeds)} seeds to learn from")
+    x = np.vstack(xs)
+    discrete = bool(tk.primitives)
+    if discrete:
+        y = np.concatenate(ys).astype(np.int64)
+        n_out = len(tk.primitives)
+        lo = hi = np.zeros(0)
+    else:
+        space = json.loads(tk.control_space)["continuous"]
+        lo, hi = np.asarray(space["lo"], dtype=np.float64), np.asarray(space["hi"], dtype=np.float64)
+        y = (2.0 * (np.vstack(ys) - lo) / np.where(hi > lo, hi - lo, 1.0)) - 1.0
+        n_out = len(lo)
+    g = np.asarray(groups)
+    # one plan in ten is held out (every plan's stages together)
+    test = (g % 10) == 9 if len(set(groups)) >= 10 else np.zeros(len(g), dtype=bool)
+    w, train_err, test_err = _fit(x, y, discrete, n_out, hidden, epochs, seed=seeds[0], test=test)
+    w["lo"], w["hi"] = lo, hi
+    meta = {
+        "task": tk.name,
+        "kind": "discrete" if discrete else "continuous",
+        "input_joints": list(tk.input_joints),
+        "primitives": list(tk.primitives),
+        "features": "free root: y, sin(theta), cos(theta), joint angles, all rates" if tk.figure.pinned is None else "q, qd",
+        "fit": {
+            "plans": used, "seeds": len(seeds), "pairs": int(len(x)), "augment": augment, "hidden": hidden,
+            "epochs": epochs, "train_error": train_err, "test_error": test_err,
+            "scale": 1.0 if not discrete else float(n_out),
+            "error_is": "misclassified share" if discrete else "mean squared error of the targets scaled to [-1, 1]",
+        },
+    }
+    return Policy(w, meta)
+
+
+__all__ = ["Policy", "learn", "features"]
