@@ -16,6 +16,7 @@ from tumble.simulator import Measures, Rollout, Simulator
 from tumble.task import load_task, tasks
 from tumble.motion import Motion
 from tumble.planning import Plan, plan, plan_many, replay
+from tumble.track import Tracked, track
 from tumble.analysis import summary as analyze
 from tumble._core import Task
 from tumble import export
@@ -35,6 +36,8 @@ __all__ = [
     "plan_many",
     "Plan",
     "replay",
+    "track",
+    "Tracked",
     "Motion",
     "analyze",
     "load_figure",

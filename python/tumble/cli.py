@@ -192,11 +192,17 @@ def cmd_replay(a: argparse.Namespace) -> int:
     else:
         k, t, what = r["mismatch"]
         print(f"{a.motion}: replay differs from the stored states at frame {k} (t = {t}) in {what}")
+    tracked = m.meta.get("track")
     if r["violation"] is None:
         print("no prune clause is violated at any step")
     else:
         t, clause = r["violation"]
         print(f"prune clause '{clause}' holds at t = {t:.3f} s")
+        # a tracked motion that fell records its fall: reproducing it is the check
+        recorded = (tracked or {}).get(f"{tracked['loop']}_loop" if tracked else "", {}) or {}
+        if tracked and recorded.get("clause") == clause and abs(recorded.get("seconds", -1) - t) < 1e-9:
+            print(f"as the tracked run recorded: the world's {tracked['loop']}-loop run ended there")
+            ok = r["identical"]
     return EXIT_OK if ok else EXIT_CHECK
 
 

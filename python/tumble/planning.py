@@ -381,7 +381,13 @@ def replay(
     planned_with = (motion.meta.get("plan") or {}).get("callables") or {}
     prune = list(prune) if prune is not None else None
     clauses_checked = "prune" not in planned_with or prune is not None
-    r = _core.replay(tk, json.dumps(motion.inputs), score, prune, goal, bound, engine=engine_for(tk))
+    if motion.meta.get("track") is not None:
+        # a tracked motion: the world's run again, in the world it records
+        from tumble.track import replay_world
+
+        r = replay_world(motion)
+    else:
+        r = _core.replay(tk, json.dumps(motion.inputs), score, prune, goal, bound, engine=engine_for(tk))
     every = motion.meta["frames"]["every"]
     n_steps = len(r["t"]) - 1
     rows = frame_rows(n_steps, every)

@@ -214,4 +214,99 @@ def replay_world(motion: Motion) -> dict:
                               float(motion.meta["plan"]["seconds"]), str(motion.path or "<motion>"))
 
 
-__all__ = ["Tracked", "track", "replay_world"]
+def sweep(
+    task: _core.Task | PathLike,
+    *,
+    pushes: list[float],
+    seeds: list[int],
+    seconds: float = 30.0,
+    every: float = 2.0,
+    mass_error: float = 0.0,
+    policy: PathLike | None = None,
+    workers: int | None = None,
+    out: PathLike | None = None,
+) -> dict:
+    """Closed loop, open loop and (with `policy`) a learned policy against push size: every
+    push size and seed tracked; returns (and with `out`, writes) the runs, a Markdown table of
+    successes and the median time survived, and a plot (``sweep.png``)."""
+    from concurrent.futures import ThreadPoolExecutor
+    from pathlib import Path
+
+    from tumble.planning import default_workers
+
+    tk = load_task(task)
+    pol = None
+    if policy is not None:
+        from tumble.learn import Policy
+
+        pol = Policy.load(policy)
+    jobs = [(p, s) for p in pushes for s in seeds]
+
+    def one(job: tuple[float, int]) -> dict:
+        push, seed = job
+        r = track(tk, seconds=seconds, seed=seed, push=push, every=every, mass_error=mass_error)
+        row = {"push": push, "seed": seed, "closed_loop": r.closed_loop, "open_loop": r.open_loop,
+               "pushes": len(r.pushes), "realtime_factor": r.realtime_factor, "replan_ms": r.replan_ms}
+        if pol is not None:
+            row["policy"] = track(tk, seconds=seconds, seed=seed, push=push, every=every, mass_error=mass_error,
+                                  policy=pol, open_loop=False).closed_loop
+        return row
+
+    with ThreadPoolExecutor(max_workers=workers or default_workers()) as ex:
+        runs = list(ex.map(one, jobs))
+    kinds = ["closed_loop", "open_loop"] + (["policy"] if pol is not None else [])
+    summary = []
+    for push in pushes:
+        rows = [r for r in runs if r["push"] == push]
+        entry = {"push": push, "runs": len(rows)}
+        for k in kinds:
+            entry[k] = {
+                "complete": sum(r[k]["status"] == "complete" for r in rows),
+                "median_seconds": float(np.median([r[k]["seconds"] for r in rows])),
+            }
+        summary.append(entry)
+    names = {"closed_loop": "closed loop", "open_loop": "open loop", "policy": "learned policy"}
+    head = "| push (N s) | " + " | ".join(f"{names[k]}: complete | {names[k]}: median s" for k in kinds) + " |"
+    lines = [head, "|" + "---|" * (1 + 2 * len(kinds))]
+    for e in summary:
+        cells = [f"{e[k]['complete']}/{e['runs']} | {e[k]['median_seconds']:.1f}" for k in kinds]
+        lines.append(f"| {e['push']:g} | " + " | ".join(cells) + " |")
+    table = "\n".join(lines)
+    result = {"task": tk.name, "seconds": seconds, "every": every, "mass_error": mass_error, "seeds": list(seeds),
+              "policy": str(policy) if policy is not None else None, "summary": summary, "runs": runs, "table": table}
+    if out is not None:
+        from tumble.resources import write_atomic
+
+        o = Path(out)
+        o.mkdir(parents=True, exist_ok=True)
+        write_atomic(o / "sweep.json", json.dumps({k: v for k, v in result.items() if k != "table"}, indent=1))
+        cmd = f"tumble track-sweep {tk.name} --pushes {','.join(f'{p:g}' for p in pushes)} --seconds {seconds:g}"
+        write_atomic(o / "sweep.md", f"# {tk.name}: success against push size\n\n"
+                     f"{len(seeds)} seeds, {seconds:g} s runs, a push every {every:g} s on average"
+                     f"{f', mass error {mass_error:g}' if mass_error else ''}.\n\n{table}\n\nMade by `{cmd}`.\n")
+        _plot(summary, kinds, names, tk.name, len(seeds), o / "sweep.png")
+    return result
+
+
+def _plot(summary: list[dict], kinds: list[str], names: dict, task: str, n: int, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=120)
+    x = [e["push"] for e in summary]
+    for k, style in zip(kinds, ("o-", "s--", "^-.")):
+        ax.plot(x, [e[k]["complete"] / e["runs"] for e in summary], style, label=names[k])
+    ax.set_xlabel("push impulse, N s (every 2 s on average)")
+    ax.set_ylabel(f"complete (share of {n} seeds)")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title(f"{task}: success against push size")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+__all__ = ["Tracked", "track", "replay_world", "sweep"]

@@ -66,6 +66,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", required=True, help="the policy file to write (.npz)")
     p.add_argument("--json", action="store_true", help="print the fit's summary as JSON")
     p.set_defaults(func=cmd_learn)
+    register_sweep(sub)
 
 
 def cmd_track(a: argparse.Namespace) -> int:
@@ -121,4 +122,46 @@ def cmd_learn(a: argparse.Namespace) -> int:
         print(f"{pol.meta['task']}: {s['pairs']} (state, input) pairs from {s['plans']} plans; "
               f"fit error {s['train_error']:.4f} (train), {s['test_error']:.4f} (held out), input range {s['scale']:.3f}")
         print(f"wrote {a.output}", file=sys.stderr)
+    return EXIT_OK
+
+
+def register_sweep(sub) -> None:
+    from tumble.cli import positive, seed_list, whole
+
+    p = sub.add_parser("track-sweep", help="closed loop, open loop and a learned policy against push size, over seeds",
+                       description="Track a task for every push size and seed: closed loop (replanning), open loop (the "
+                                   "nominal plan replayed) and, with --policy, the learned policy; write the success table "
+                                   "(sweep.md), the runs (sweep.json) and a plot of success against push size (sweep.png).")
+    p.add_argument("task")
+    p.add_argument("--pushes", default="0,15,30,45,60", help="push sizes, N s, comma-separated (default 0,15,30,45,60)")
+    p.add_argument("--seeds", type=seed_list, default=list(range(1, 11)), metavar="LIST", help="seeds (default 1-10)")
+    p.add_argument("--seconds", type=positive, default=30.0, help="how long each run lasts, s (default 30)")
+    p.add_argument("--every", type=positive, default=2.0, help="mean interval between pushes, s (default 2)")
+    p.add_argument("--mass-error", type=float, default=0.0, metavar="FRACTION")
+    p.add_argument("--policy", default=None, metavar="POLICY.npz", help="a learned policy to sweep too")
+    p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None, help="runs at once (default: every core)")
+    p.add_argument("--quick", action="store_true", help="pushes 0,15,30, seeds 1-2, 10 s: a first look")
+    p.add_argument("-o", "--output", required=True, help="folder to write into")
+    p.set_defaults(func=cmd_sweep)
+
+
+def cmd_sweep(a: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from tumble.cli import EXIT_OK
+    from tumble.errors import InputError
+    from tumble.track import sweep
+
+    try:
+        pushes = [float(x) for x in a.pushes.split(",")]
+    except ValueError:
+        raise InputError(f"--pushes: push sizes are numbers separated by commas, got '{a.pushes}'") from None
+    seeds, seconds = a.seeds, a.seconds
+    if a.quick:
+        pushes, seeds, seconds = [0.0, 15.0, 30.0], [1, 2], 10.0
+    out = Path(a.output)
+    res = sweep(a.task, pushes=pushes, seeds=seeds, seconds=seconds, every=a.every, mass_error=a.mass_error,
+                policy=a.policy, workers=a.workers, out=out)
+    print(res["table"])
+    print(f"wrote {out / 'sweep.md'}, {out / 'sweep.json'} and {out / 'sweep.png'}", file=sys.stderr)
     return EXIT_OK

@@ -6,7 +6,7 @@
   const D = JSON.parse(document.getElementById("tumble-data").textContent);
   const $ = (id) => document.getElementById(id);
   const COLOR = {
-    sky: "#f7f9fc", figure: "#1b2a41", contact: "#e03a2f", com: "#1f9e89", groundLine: "#6b5a48",
+    sky: "#f7f9fc", figure: "#1b2a41", contact: "#e03a2f", com: "#1f9e89", groundLine: "#6b5a48", push: "#f08c00",
     groundFill: "#e8e0d2", tick: "#b3a58f", text: "#333333", explored: "#3d7dd8", pruned: "#e4572e",
     commanded: "#e4572e", actual: "#1b2a41", grid: "#e3e6eb", figureLight: "#a9b4c4",
   };
@@ -196,6 +196,26 @@
     ctx.globalAlpha = 1;
   }
 
+  // A tracked motion's pushes: an arrow into the centre of mass from the side it came from,
+  // its length growing with the impulse, shown while the push lasts and fading for 0.4 s after.
+  function drawPushes(ctx, cu, cv) {
+    for (const p of (D.pushes || [])) {
+      const age = st.time - p.t;
+      if (age < 0 || age > p.seconds + 0.4) continue;
+      const alpha = age <= p.seconds ? 1 : 1 - (age - p.seconds) / 0.4;
+      const dir = p.impulse > 0 ? 1 : -1;
+      const len = Math.min(160, 40 + 2.5 * Math.abs(p.impulse));
+      const tail = cu - dir * (len + 10), tip = cu - dir * 10;
+      ctx.save();
+      ctx.globalAlpha = alpha; ctx.strokeStyle = COLOR.push; ctx.fillStyle = COLOR.push; ctx.lineWidth = 4;
+      ctx.beginPath(); ctx.moveTo(tail, cv); ctx.lineTo(tip - dir * 10, cv); ctx.stroke();
+      ctx.beginPath(); ctx.moveTo(tip, cv); ctx.lineTo(tip - dir * 14, cv - 8); ctx.lineTo(tip - dir * 14, cv + 8); ctx.closePath(); ctx.fill();
+      ctx.font = "12px sans-serif"; ctx.textAlign = "center";
+      ctx.fillText(`${Math.abs(p.impulse).toFixed(0)} N s`, (tail + tip) / 2, cv - 10);
+      ctx.restore();
+    }
+  }
+
   function drawView() {
     const ctx = vctx, f = st.frame;
     ctx.clearRect(0, 0, cam.w, cam.h);
@@ -267,6 +287,7 @@
       }
     }
     const [cu, cv] = toCanvas(...com(f));
+    drawPushes(ctx, cu, cv);
     ctx.beginPath(); ctx.arc(cu, cv, 6, 0, 2 * Math.PI); ctx.fillStyle = "#ffffff"; ctx.fill();
     ctx.strokeStyle = COLOR.com; ctx.lineWidth = 1.5; ctx.stroke();
     ctx.fillStyle = COLOR.com;

@@ -141,6 +141,8 @@ def player_data(motion, *, ghosts: int = 12) -> dict:
             "yhi": float(nodes[..., 1].max()) + 0.35,
         },
         "ghosts": None,
+        # a tracked motion's pushes: drawn as arrows at the centre of mass when they hit
+        "pushes": ((motion.meta.get("track") or {}).get("world") or {}).get("pushes") or [],
     }
     if ghosts > 0:
         from tumble.render.ghosts import ghost_branches
