@@ -4,9 +4,10 @@ training data for producing a true closed-loop controller").
 :func:`learn` plans a task for many seeds, gathers (state at a stage's start, the input the plan
 committed there) pairs, and fits a small feed-forward network in numpy: two tanh layers, Adam,
 squared error on the targets scaled to [-1, 1] (continuous inputs) or cross-entropy over the
-primitives (discrete). ``augment`` adds, per plan, closed-loop runs under pushes whose replanned
-pairs show the network states off the planned paths (DAgger's idea: learn from the states the
-controller will meet, labelled by the expert, here the replanner). A :class:`Policy` then runs
+primitives (discrete). ``dagger`` rounds then run the fitted policy closed loop, label the states
+it reaches with the input a replan from each would commit, and fit again (DAgger, Ross, Gordon
+and Bagnell 2011: learn from the states the controller itself meets, labelled by the expert,
+here the planner), which a policy fitted to planned paths alone never sees. A :class:`Policy` then runs
 closed loop with no search: ``tumble track TASK --policy policy.npz``.
 
 The features are the state without what the task does not care about: the root's horizontal
@@ -137,6 +138,45 @@ def _pairs(task: _core.Task, motion) -> tuple[np.ndarray, np.ndarray]:
     return x, y
 
 
+def _dagger_labels(tk: _core.Task, pol: "Policy", seeds: list[int], secs: float, push: float, rnd: int,
+                   workers: int | None) -> tuple[np.ndarray, Any, float]:
+    """The states the policy reaches closed loop (stage starts) and the replanner's input at
+    each, where the replan finds a path at least a few stages long; and the median time the
+    policy lasted."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from tumble.motion import state_from_dict
+    from tumble.planning import default_workers
+    from tumble.track import track
+
+    horizon = (tk.depth_max + 1) * tk.stage
+    total = tk.stages_for(secs)
+    xs, ys, lasted = [], [], []
+    for s in seeds:
+        r = track(tk, seconds=secs, seed=1_000_003 * (rnd + 1) + s, push=push, policy=pol, open_loop=False)
+        lasted.append(r.closed_loop["seconds"])
+        states = r.motion.meta["stage_states"]
+
+        def label(k: int):
+            st = state_from_dict(states[k])
+            rp = _core.replan(tk, st, k, horizon, seed=7919 * s + k)
+            return rp["inputs"][0] if len(rp["inputs"]) >= min(5, total - k) else None
+
+        with ThreadPoolExecutor(max_workers=workers or default_workers()) as ex:
+            labels = list(ex.map(label, range(len(states))))
+        q = np.array([st["q"] for st in states], dtype=np.float64)
+        qd = np.array([st["qd"] for st in states], dtype=np.float64)
+        keep = [k for k, lab in enumerate(labels) if lab is not None]
+        if not keep:
+            continue
+        xs.append(features(tk, q[keep], qd[keep]))
+        ins = [labels[k] for k in keep]
+        ys.append(np.array([i["primitive"] for i in ins]) if "primitive" in ins[0] else np.array([i["targets"] for i in ins]))
+    if not xs:
+        return np.zeros((0, 0)), np.zeros(0), float(np.median(lasted))
+    return np.vstack(xs), np.concatenate(ys) if ys[0].ndim == 1 else np.vstack(ys), float(np.median(lasted))
+
+
 def _fit(x: np.ndarray, y: np.ndarray, discrete: bool, n_out: int, hidden: int, epochs: int, seed: int,
          test: np.ndarray) -> tuple[dict, float, float]:
     """Adam on minibatches; returns the weights and the train and held-out errors (mean squared
@@ -204,14 +244,16 @@ def learn(
     hidden: int = 64,
     epochs: int = 300,
     workers: int | None = None,
-    augment: int = 0,
-    push: float = 15.0,
+    dagger: int = 0,
+    dagger_runs: int = 10,
+    push: float = 5.0,
 ) -> Policy:
     """Plan `task` for every seed and fit a policy to the (state, committed input) pairs of the
-    complete plans (and, with `augment`, of that many closed-loop runs per seed under pushes of
-    `push` N s). Deterministic for its arguments."""
+    complete plans; then, `dagger` times, run the policy closed loop (on the first
+    `dagger_runs` seeds, under pushes of `push` N s), label every state it reached at a stage
+    start with the input a replan from there commits, add those pairs and fit again (DAgger:
+    Ross, Gordon and Bagnell 2011). Deterministic for its arguments."""
     from tumble.planning import plan_many
-    from tumble.track import track
 
     tk = load_task(task)
     seeds = list(seeds)
@@ -229,32 +271,48 @@ def learn(
         xs.append(x)
         ys.append(y)
         groups += [i] * len(x)
-    for i, s in enumerate(seeds[: len(seeds)] if augment else []):
-        for a in range(augment):
-            r = track(tk, seconds=secs, seed=s * 1000 + a, push=push, open_loop=False)
-            x, y = _pairs(tk, r.motion)
-            # the stages before the world's fall, whose inputs the replanner chose
-            xs.append(x)
-            ys.append(y)
-            groups += [i] * len(x)
     if not xs or sum(len(x) for x in xs) == 0:
         raise InputError(f"task '{tk.name}': no complete plan among {len(seeds)} seeds to learn from")
     x = np.vstack(xs)
     discrete = bool(tk.primitives)
     if discrete:
-        y = np.concatenate(ys).astype(np.int64)
         n_out = len(tk.primitives)
         lo = hi = np.zeros(0)
     else:
         space = json.loads(tk.control_space)["continuous"]
         lo, hi = np.asarray(space["lo"], dtype=np.float64), np.asarray(space["hi"], dtype=np.float64)
-        y = (2.0 * (np.vstack(ys) - lo) / np.where(hi > lo, hi - lo, 1.0)) - 1.0
         n_out = len(lo)
-    g = np.asarray(groups)
-    # one plan in ten is held out (every plan's stages together)
-    test = (g % 10) == 9 if len(set(groups)) >= 10 else np.zeros(len(g), dtype=bool)
-    w, train_err, test_err = _fit(x, y, discrete, n_out, hidden, epochs, seed=seeds[0], test=test)
-    w["lo"], w["hi"] = lo, hi
+    y = (np.concatenate(ys).astype(np.int64) if discrete
+         else (2.0 * (np.vstack(ys) - lo) / np.where(hi > lo, hi - lo, 1.0)) - 1.0)
+    def scaled(rows: list) -> np.ndarray:
+        if discrete:
+            return np.concatenate(rows).astype(np.int64)
+        return (2.0 * (np.vstack(rows) - lo) / np.where(hi > lo, hi - lo, 1.0)) - 1.0
+
+    def fit(x: np.ndarray, y: np.ndarray, groups: list[int]) -> tuple[dict, float, float]:
+        g = np.asarray(groups)
+        # one plan in ten is held out (every plan's stages together)
+        test = (g % 10) == 9 if len(set(groups)) >= 10 else np.zeros(len(g), dtype=bool)
+        w, tr, te = _fit(x, y, discrete, n_out, hidden, epochs, seed=seeds[0], test=test)
+        w["lo"], w["hi"] = lo, hi
+        return w, tr, te
+
+    w, train_err, test_err = fit(x, y, groups)
+    rounds = []
+    for rnd in range(dagger):
+        # DAgger: where the policy itself goes, the replanner says what it should have done
+        pol = Policy(w, {"kind": "discrete" if discrete else "continuous", "input_joints": list(tk.input_joints),
+                         "primitives": list(tk.primitives), "task": tk.name})
+        run_seeds = seeds[: max(1, min(len(seeds), dagger_runs))]
+        dx, dy, reach = _dagger_labels(tk, pol, run_seeds, secs, push, rnd, workers)
+        if len(dx):
+            xs.append(dx)
+            ys.append(dy)
+            groups += [len(seeds) + rnd] * len(dx)
+            x = np.vstack(xs)
+            y = scaled(ys)
+            w, train_err, test_err = fit(x, y, groups)
+        rounds.append({"states": int(len(dx)), "policy_seconds_median": reach})
     meta = {
         "task": tk.name,
         "kind": "discrete" if discrete else "continuous",
@@ -262,7 +320,7 @@ def learn(
         "primitives": list(tk.primitives),
         "features": "free root: y, sin(theta), cos(theta), joint angles, all rates" if tk.figure.pinned is None else "q, qd",
         "fit": {
-            "plans": used, "seeds": len(seeds), "pairs": int(len(x)), "augment": augment, "hidden": hidden,
+            "plans": used, "seeds": len(seeds), "pairs": int(len(x)), "dagger": rounds, "hidden": hidden,
             "epochs": epochs, "train_error": train_err, "test_error": test_err,
             "scale": 1.0 if not discrete else float(n_out),
             "error_is": "misclassified share" if discrete else "mean squared error of the targets scaled to [-1, 1]",

@@ -61,8 +61,10 @@ def register(sub) -> None:
     p.add_argument("--hidden", type=whole(1, 4096, "a layer width"), default=64, help="hidden units per layer (default 64)")
     p.add_argument("--epochs", type=whole(1, 100_000, "an epoch count"), default=300, help="training passes (default 300)")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None, help="plans at once (default: every core)")
-    p.add_argument("--augment", type=whole(0, 1000, "a count"), default=0,
-                   help="per plan, this many pushed closed-loop runs whose replanned (state, input) pairs join the data (default 0)")
+    p.add_argument("--dagger", type=whole(0, 100, "a round count"), default=2,
+                   help="rounds of DAgger: run the policy, label the states it reaches by replanning, fit again (default 2)")
+    p.add_argument("--dagger-runs", type=whole(1, 10_000, "a run count"), default=10,
+                   help="closed-loop runs of the policy per DAgger round (default 10)")
     p.add_argument("-o", "--output", required=True, help="the policy file to write (.npz)")
     p.add_argument("--json", action="store_true", help="print the fit's summary as JSON")
     p.set_defaults(func=cmd_learn)
@@ -113,14 +115,16 @@ def cmd_learn(a: argparse.Namespace) -> int:
     _writable(Path(a.output))
     seeds = a.seeds if a.seeds is not None else list(range(1, 201))
     pol = learn(a.task, seeds=seeds, seconds=a.seconds, hidden=a.hidden, epochs=a.epochs, workers=a.workers,
-                augment=a.augment)
+                dagger=a.dagger, dagger_runs=a.dagger_runs)
     pol.save(a.output)
     s = pol.meta["fit"]
     if a.json:
         print(json.dumps(pol.meta))
     else:
-        print(f"{pol.meta['task']}: {s['pairs']} (state, input) pairs from {s['plans']} plans; "
-              f"fit error {s['train_error']:.4f} (train), {s['test_error']:.4f} (held out), input range {s['scale']:.3f}")
+        print(f"{pol.meta['task']}: {s['pairs']} (state, input) pairs from {s['plans']} plans and {len(s['dagger'])} DAgger rounds; "
+              f"fit error {s['train_error']:.4f} (train), {s['test_error']:.4f} (held out), {s['error_is']}")
+        for k, r in enumerate(s["dagger"]):
+            print(f"  DAgger round {k + 1}: the policy lasted a median {r['policy_seconds_median']:.1f} s; {r['states']} states labelled")
         print(f"wrote {a.output}", file=sys.stderr)
     return EXIT_OK
 

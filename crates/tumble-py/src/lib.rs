@@ -1073,6 +1073,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(track::track, m)?)?;
     m.add_function(wrap_pyfunction!(track::replay_world, m)?)?;
     m.add_function(wrap_pyfunction!(track::world_terrain, m)?)?;
+    m.add_function(wrap_pyfunction!(track::replan, m)?)?;
     m.add_function(wrap_pyfunction!(clause_cost, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(_force_internal_error, m)?)?;

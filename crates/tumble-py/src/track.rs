@@ -188,3 +188,24 @@ pub(crate) fn world_terrain(task: &PyTask, world: &str) -> PyResult<PyTerrain> {
     let w = guard(|| world.task(&task.inner))?.map_err(to_py)?;
     Ok(PyTerrain { inner: w.terrain })
 }
+
+/// One receding-horizon replan from `state` at `depth` (stages after the start), `seconds`
+/// ahead: the task's planner with `trials`. Returns a dict: status, inputs (the path), trials.
+/// Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (task, state, depth, seconds, seed=0, trials=2000))]
+pub(crate) fn replan<'py>(py: Python<'py>, task: &PyTask, state: &PyState, depth: u32, seconds: f64, seed: u64, trials: u64) -> PyResult<Bound<'py, PyDict>> {
+    use tumble_core::engine::NativeEngine;
+    use tumble_core::task::{plan_from, ExprEvaluator, PlanOptions, Resume};
+    let t = &task.inner;
+    let opts = PlanOptions { seconds, seed, trials: Some(trials), time_limit: None, trace: false, max_nodes: Some(PlanOptions::DEFAULT_MAX_NODES), planner: None, planner_settings: None, space: None, space_settings: None };
+    let from = Resume { state: state.inner.clone(), depth, warm: Vec::new() };
+    let r = py
+        .detach(|| guard(|| NativeEngine::new(t).and_then(|e| plan_from(t, ExprEvaluator::new(t), &opts, &mut tumble_core::search::Control::new(), e, Some(from)))))?
+        .map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("status", r.status.as_str())?;
+    d.set_item("inputs", typed(py, &r.inputs)?)?;
+    d.set_item("trials", r.stats.trials)?;
+    Ok(d)
+}
