@@ -583,6 +583,17 @@ def motion_from_replay(task: _core.Task, r: dict, meta: dict, fps: float = DEFAU
     return Motion(meta, t, r["q"][rows], r["qd"][rows], r["targets"][rows], r["contact"][rows])
 
 
+def motion_header(task: _core.Task) -> dict:
+    """The fields every motion file of `task` opens with: format, versions, task and figure."""
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "tumble_version": _core.__version__,
+        "task": task_meta(task),
+        "figure": figure_meta(task.figure),
+    }
+
+
 def task_meta(task: _core.Task) -> dict:
     fig = task.figure
     ter = task.terrain

@@ -12,7 +12,7 @@ import numpy as np
 from tumble import _core
 from tumble.engines import engine_for
 from tumble.errors import InputError
-from tumble.motion import DEFAULT_FPS, Motion, build_motion, figure_meta, task_meta
+from tumble.motion import DEFAULT_FPS, Motion, build_motion, motion_header
 from tumble.resources import PathLike, sigint_deferred
 from tumble.task import load_task
 
@@ -234,11 +234,7 @@ def plan(
     dropped = TIMING_KEYS + ("sim_share",) + (() if trace else ("trial_depths",))
     saved_stats = {k: v for k, v in stats.items() if k not in dropped}
     meta = {
-        "format": "tumble-motion",
-        "version": 1,
-        "tumble_version": _core.__version__,
-        "task": task_meta(tk),
-        "figure": figure_meta(tk.figure),
+        **motion_header(tk),
         "plan": {
             "planner": r["planner"]["name"],
             "planner_settings": r["planner"]["settings"],

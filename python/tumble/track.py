@@ -19,7 +19,7 @@ import numpy as np
 
 from tumble import _core
 from tumble.errors import InputError
-from tumble.motion import DEFAULT_FPS, Motion, figure_meta, motion_from_replay, task_meta
+from tumble.motion import DEFAULT_FPS, Motion, motion_from_replay, motion_header
 from tumble.resources import PathLike
 from tumble.task import load_task
 
@@ -164,11 +164,7 @@ def track(
     def motion_of(run: dict, loop: str) -> Motion:
         status = run["status"]
         meta = {
-            "format": "tumble-motion",
-            "version": 1,
-            "tumble_version": _core.__version__,
-            "task": task_meta(tk),
-            "figure": figure_meta(tk.figure),
+            **motion_header(tk),
             "plan": {"planner": "track", "seed": seed, "seconds": secs, "status": status},
             "inputs": run["inputs"],
             "stats": {"replan_trials": list(r["replan_trials"])} if loop == "closed" else {},
