@@ -250,3 +250,12 @@ def test_learn_cli_and_track_with_a_policy(tmp_path):
     bad.write_bytes(b"not a policy")
     r = run("track", "hop", "--seconds", "1", "--policy", str(bad))
     assert r.returncode == 2 and "not a tumble policy file" in r.stderr
+
+
+def test_the_player_draws_a_tracked_motion_s_pushes():
+    from tumble.render.player import player_data
+
+    r = tumble.track("flip", seconds=4, seed=3, push=5, every=1.0)
+    assert r.pushes
+    assert player_data(r.motion)["pushes"] == r.pushes
+    assert player_data(tumble.plan("flip", seconds=1, seed=1).motion)["pushes"] == []

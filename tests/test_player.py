@@ -315,3 +315,24 @@ def test_a_luxo_course_shows_its_terrain_jumps_and_ghosts(open_page, luxo_page):
     assert kinds == {"explored", "pruned"}
     assert "whole window" in p.page.locator("#meta").text_content()
     assert p.errors() == []
+
+
+def test_a_tracked_motion_shows_its_pushes_as_arrows(open_page, tmp_path):
+    r = tumble.track("forward-flip", seconds=4, seed=1, push=15)
+    assert r.pushes
+    p = open_page(player_mod.write_player(r.motion, tmp_path / "tracked.html"))
+    orange = np.array([240, 140, 0])
+
+    def orange_pixels(t: float) -> int:
+        k = int(round(t * r.motion.fps))
+        p.page.locator("#scrub").evaluate(
+            "(el, v) => { el.value = String(v); el.dispatchEvent(new Event('input', {bubbles: true})); }", k)
+        img = p.screenshot().astype(int)
+        return int((np.abs(img - orange).max(axis=2) < 40).sum())
+
+    push = r.pushes[0]
+    assert orange_pixels(push["t"] + 0.02) > 100
+    before = push["t"] - 0.3
+    if before > 0 and not any(abs(q["t"] - before) < 0.5 for q in r.pushes[1:]):
+        assert orange_pixels(before) == 0
+    assert not p.errors()
