@@ -222,7 +222,8 @@ def test_learn_fits_saves_and_runs_closed_loop(tmp_path):
     pol = learn("hop", seeds=range(1, 11), seconds=4, epochs=60, hidden=32)
     fit = pol.meta["fit"]
     assert fit["plans"] == 10 and fit["pairs"] == 200
-    assert fit["train_error"] < 0.5
+    # 11 bins of the waist's range: far better than the 10/11 a guess misses
+    assert pol.meta["kind"] == "binned" and fit["train_error"] < 0.75
     f = tmp_path / "policy.npz"
     pol.save(f)
     back = Policy.load(f)
@@ -259,3 +260,22 @@ def test_the_player_draws_a_tracked_motion_s_pushes():
     assert r.pushes
     assert player_data(r.motion)["pushes"] == r.pushes
     assert player_data(tumble.plan("flip", seconds=1, seed=1).motion)["pushes"] == []
+
+
+def test_learn_regresses_with_no_bins_and_runs_dagger_rounds():
+    pol = learn("hop", seeds=range(1, 5), seconds=2, epochs=20, hidden=16, bins=0, dagger=1, dagger_runs=2)
+    fit = pol.meta["fit"]
+    assert pol.meta["kind"] == "continuous" and fit["train_error"] < 0.5
+    (rnd,) = fit["dagger"]
+    # the round labelled states the policy reached (by replanning from them) and fitted again
+    assert rnd["states"] > 0 and fit["pairs"] == 40 + rnd["states"]
+    tk = tumble.load_task("hop")
+    a = pol.act(tk, np.array(tk.q0), np.zeros(4))
+    assert -2.5 <= a[0] <= 2.5
+
+
+def test_a_discrete_task_learns_primitives():
+    pol = learn("luxo-gaps", seeds=[1, 2], epochs=20, hidden=16)
+    tk = tumble.load_task("luxo-gaps")
+    assert pol.meta["kind"] == "discrete"
+    assert pol.act(tk, np.array(tk.q0), np.zeros(5)) in range(len(tk.primitives))

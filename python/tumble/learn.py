@@ -3,8 +3,11 @@ training data for producing a true closed-loop controller").
 
 :func:`learn` plans a task for many seeds, gathers (state at a stage's start, the input the plan
 committed there) pairs, and fits a small feed-forward network in numpy: two tanh layers, Adam,
-squared error on the targets scaled to [-1, 1] (continuous inputs) or cross-entropy over the
-primitives (discrete). ``dagger`` rounds then run the fitted policy closed loop, label the states
+and a softmax head per input joint over `bins` equal bins of its range (cross-entropy; the policy
+takes the most likely bin's centre), or one over the primitives of a discrete task. The planner's
+choices are many (any input that survives is as good to the search): a squared-error fit
+averages them into inputs no plan chose, the most likely bin is one plans did choose. ``bins=0``
+gives the squared-error regression instead. ``dagger`` rounds then run the fitted policy closed loop, label the states
 it reaches with the input a replan from each would commit, and fit again (DAgger, Ross, Gordon
 and Bagnell 2011: learn from the states the controller itself meets, labelled by the expert,
 here the planner), which a policy fitted to planned paths alone never sees. A :class:`Policy` then runs
@@ -62,6 +65,18 @@ class Policy:
     def discrete(self) -> bool:
         return self.meta["kind"] == "discrete"
 
+    @property
+    def heads(self) -> tuple[int, int]:
+        """(heads, classes) of a classifying policy: one head over the primitives, or a head of
+        `bins` classes per input joint; (0, 0) for a regression."""
+        kind = self.meta["kind"]
+        if kind == "discrete":
+            return 1, int(self.w["W3"].shape[1])
+        if kind == "binned":
+            b = int(self.meta["bins"])
+            return int(self.w["W3"].shape[1]) // b, b
+        return 0, 0
+
     def raw(self, x: np.ndarray) -> np.ndarray:
         w = self.w
         z = (x - w["mean"]) / w["std"]
@@ -69,13 +84,22 @@ class Policy:
         h = np.tanh(h @ w["W2"] + w["b2"])
         return h @ w["W3"] + w["b3"]
 
+    def classes(self, x: np.ndarray) -> np.ndarray:
+        """The most likely class of each head for rows of features: (rows, heads)."""
+        k, b = self.heads
+        return np.argmax(self.raw(x).reshape(len(x), k, b), axis=2)
+
     def act(self, task: _core.Task, q: np.ndarray, qd: np.ndarray) -> Any:
         """The input for one state: a list of targets, or a primitive's index."""
-        out = self.raw(features(task, q, qd))[0]
-        if self.discrete:
-            return int(np.argmax(out))
+        x = features(task, q, qd)
+        kind = self.meta["kind"]
+        if kind == "discrete":
+            return int(self.classes(x)[0, 0])
         lo, hi = self.w["lo"], self.w["hi"]
-        u = np.clip(out, -1.0, 1.0)
+        if kind == "binned":
+            u = self.classes(x)[0] / (self.meta["bins"] - 1) * 2.0 - 1.0
+        else:
+            u = np.clip(self.raw(x)[0], -1.0, 1.0)
         return (lo + (u + 1.0) * 0.5 * (hi - lo)).tolist()
 
     def controller(self, task: _core.Task):
@@ -177,10 +201,12 @@ def _dagger_labels(tk: _core.Task, pol: "Policy", seeds: list[int], secs: float,
     return np.vstack(xs), np.concatenate(ys) if ys[0].ndim == 1 else np.vstack(ys), float(np.median(lasted))
 
 
-def _fit(x: np.ndarray, y: np.ndarray, discrete: bool, n_out: int, hidden: int, epochs: int, seed: int,
+def _fit(x: np.ndarray, y: np.ndarray, classes: int, n_out: int, hidden: int, epochs: int, seed: int,
          test: np.ndarray) -> tuple[dict, float, float]:
-    """Adam on minibatches; returns the weights and the train and held-out errors (mean squared
-    error of the scaled targets, or the misclassified share)."""
+    """Adam on minibatches; returns the weights and the train and held-out errors. With
+    `classes` > 0, `y` is (rows, heads) class indices and each head of `classes` outputs is a
+    softmax (cross-entropy; the error is the share of heads misclassified); with 0, `y` is the
+    targets scaled to [-1, 1] (squared error)."""
     rng = np.random.default_rng(seed)
     mean = x.mean(axis=0)
     std = x.std(axis=0) + 1e-6
@@ -204,12 +230,13 @@ def _fit(x: np.ndarray, y: np.ndarray, discrete: bool, n_out: int, hidden: int, 
             h1 = np.tanh(z @ w["W1"] + w["b1"])
             h2 = np.tanh(h1 @ w["W2"] + w["b2"])
             out = h2 @ w["W3"] + w["b3"]
-            if discrete:
-                p = np.exp(out - out.max(axis=1, keepdims=True))
-                p /= p.sum(axis=1, keepdims=True)
-                g = p
-                g[np.arange(len(idx)), yt[idx]] -= 1.0
-                g /= len(idx)
+            if classes:
+                o = out.reshape(len(idx), -1, classes)
+                p = np.exp(o - o.max(axis=2, keepdims=True))
+                p /= p.sum(axis=2, keepdims=True)
+                rows, heads = np.meshgrid(np.arange(len(idx)), np.arange(o.shape[1]), indexing="ij")
+                p[rows, heads, yt[idx]] -= 1.0
+                g = p.reshape(len(idx), -1) / len(idx)
             else:
                 g = 2.0 * (out - yt[idx]) / len(idx)
             grads = {"W3": h2.T @ g, "b3": g.sum(0)}
@@ -227,10 +254,10 @@ def _fit(x: np.ndarray, y: np.ndarray, discrete: bool, n_out: int, hidden: int, 
     def error(mask: np.ndarray) -> float:
         if not mask.any():
             return float("nan")
-        pol = Policy(w, {"kind": "discrete" if discrete else "continuous"})
-        out = pol.raw(x[mask])
-        if discrete:
-            return float(np.mean(np.argmax(out, axis=1) != y[mask]))
+        out = Policy(w, {"kind": "continuous"}).raw(x[mask])
+        if classes:
+            guess = np.argmax(out.reshape(int(mask.sum()), -1, classes), axis=2)
+            return float(np.mean(guess != y[mask]))
         return float(np.mean((np.clip(out, -1, 1) - y[mask]) ** 2))
 
     return w, error(train), error(test)
@@ -247,6 +274,7 @@ def learn(
     dagger: int = 0,
     dagger_runs: int = 10,
     push: float = 5.0,
+    bins: int = 11,
 ) -> Policy:
     """Plan `task` for every seed and fit a policy to the (state, committed input) pairs of the
     complete plans; then, `dagger` times, run the policy closed loop (on the first
@@ -276,24 +304,30 @@ def learn(
     x = np.vstack(xs)
     discrete = bool(tk.primitives)
     if discrete:
-        n_out = len(tk.primitives)
+        kind, classes, n_out = "discrete", len(tk.primitives), len(tk.primitives)
         lo = hi = np.zeros(0)
     else:
         space = json.loads(tk.control_space)["continuous"]
         lo, hi = np.asarray(space["lo"], dtype=np.float64), np.asarray(space["hi"], dtype=np.float64)
-        n_out = len(lo)
-    y = (np.concatenate(ys).astype(np.int64) if discrete
-         else (2.0 * (np.vstack(ys) - lo) / np.where(hi > lo, hi - lo, 1.0)) - 1.0)
+        kind, classes = ("binned", bins) if bins else ("continuous", 0)
+        n_out = len(lo) * (bins or 1)
+
     def scaled(rows: list) -> np.ndarray:
+        """The labels: primitive indices, bin indices per joint, or targets scaled to [-1, 1]."""
         if discrete:
-            return np.concatenate(rows).astype(np.int64)
-        return (2.0 * (np.vstack(rows) - lo) / np.where(hi > lo, hi - lo, 1.0)) - 1.0
+            return np.concatenate(rows).astype(np.int64).reshape(-1, 1)
+        u = (2.0 * (np.vstack(rows) - lo) / np.where(hi > lo, hi - lo, 1.0)) - 1.0
+        if bins:
+            return np.clip(np.round((u + 1.0) * 0.5 * (bins - 1)), 0, bins - 1).astype(np.int64)
+        return u
+
+    y = scaled(ys)
 
     def fit(x: np.ndarray, y: np.ndarray, groups: list[int]) -> tuple[dict, float, float]:
         g = np.asarray(groups)
         # one plan in ten is held out (every plan's stages together)
         test = (g % 10) == 9 if len(set(groups)) >= 10 else np.zeros(len(g), dtype=bool)
-        w, tr, te = _fit(x, y, discrete, n_out, hidden, epochs, seed=seeds[0], test=test)
+        w, tr, te = _fit(x, y, classes, n_out, hidden, epochs, seed=seeds[0], test=test)
         w["lo"], w["hi"] = lo, hi
         return w, tr, te
 
@@ -301,7 +335,7 @@ def learn(
     rounds = []
     for rnd in range(dagger):
         # DAgger: where the policy itself goes, the replanner says what it should have done
-        pol = Policy(w, {"kind": "discrete" if discrete else "continuous", "input_joints": list(tk.input_joints),
+        pol = Policy(w, {"kind": kind, "bins": bins, "input_joints": list(tk.input_joints),
                          "primitives": list(tk.primitives), "task": tk.name})
         run_seeds = seeds[: max(1, min(len(seeds), dagger_runs))]
         dx, dy, reach = _dagger_labels(tk, pol, run_seeds, secs, push, rnd, workers)
@@ -315,15 +349,16 @@ def learn(
         rounds.append({"states": int(len(dx)), "policy_seconds_median": reach})
     meta = {
         "task": tk.name,
-        "kind": "discrete" if discrete else "continuous",
+        "kind": kind,
+        "bins": bins if kind == "binned" else None,
         "input_joints": list(tk.input_joints),
         "primitives": list(tk.primitives),
         "features": "free root: y, sin(theta), cos(theta), joint angles, all rates" if tk.figure.pinned is None else "q, qd",
         "fit": {
             "plans": used, "seeds": len(seeds), "pairs": int(len(x)), "dagger": rounds, "hidden": hidden,
             "epochs": epochs, "train_error": train_err, "test_error": test_err,
-            "scale": 1.0 if not discrete else float(n_out),
-            "error_is": "misclassified share" if discrete else "mean squared error of the targets scaled to [-1, 1]",
+            "error_is": "mean squared error of the targets scaled to [-1, 1]" if kind == "continuous"
+                        else "misclassified share" + (f" of the {bins} bins of each joint" if kind == "binned" else ""),
         },
     }
     return Policy(w, meta)

@@ -61,8 +61,10 @@ def register(sub) -> None:
     p.add_argument("--hidden", type=whole(1, 4096, "a layer width"), default=64, help="hidden units per layer (default 64)")
     p.add_argument("--epochs", type=whole(1, 100_000, "an epoch count"), default=300, help="training passes (default 300)")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None, help="plans at once (default: every core)")
-    p.add_argument("--dagger", type=whole(0, 100, "a round count"), default=2,
-                   help="rounds of DAgger: run the policy, label the states it reaches by replanning, fit again (default 2)")
+    p.add_argument("--bins", type=whole(0, 1000, "a bin count"), default=11,
+                   help="bins of each input joint's range the policy chooses among (default 11; 0: a squared-error regression)")
+    p.add_argument("--dagger", type=whole(0, 100, "a round count"), default=0,
+                   help="rounds of DAgger: run the policy, label the states it reaches by replanning, fit again (default 0)")
     p.add_argument("--dagger-runs", type=whole(1, 10_000, "a run count"), default=10,
                    help="closed-loop runs of the policy per DAgger round (default 10)")
     p.add_argument("-o", "--output", required=True, help="the policy file to write (.npz)")
@@ -115,7 +117,7 @@ def cmd_learn(a: argparse.Namespace) -> int:
     _writable(Path(a.output))
     seeds = a.seeds if a.seeds is not None else list(range(1, 201))
     pol = learn(a.task, seeds=seeds, seconds=a.seconds, hidden=a.hidden, epochs=a.epochs, workers=a.workers,
-                dagger=a.dagger, dagger_runs=a.dagger_runs)
+                dagger=a.dagger, dagger_runs=a.dagger_runs, bins=a.bins)
     pol.save(a.output)
     s = pol.meta["fit"]
     if a.json:

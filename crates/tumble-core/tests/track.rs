@@ -262,3 +262,27 @@ fn sweep() {
 }
 
 
+
+#[test]
+#[ignore]
+fn debug_dense() {
+    let t = task("luxo-gaps");
+    let nominal = plan(&t, ExprEvaluator::new(&t), &opts(30.0, 1, 500_000), &mut Control::new()).unwrap();
+    let inputs = nominal.inputs.clone();
+    let plain = run_world(&t, &World::default(), 30.0, &mut |k, _| inputs.get(k).cloned(), None).unwrap();
+    let w = World { terrain_noise: 1e-12, terrain_seed: 5, ..World::default() };
+    let dense = run_world(&t, &w, 30.0, &mut |k, _| inputs.get(k).cloned(), None).unwrap();
+    eprintln!("plain {:?} {} dense {:?} {}", plain.ending, plain.seconds, dense.ending, dense.seconds);
+    let n = t.figure.nq();
+    for row in 0..plain.replay.t.len().min(dense.replay.t.len()) {
+        let a = &plain.replay.q[row * n..(row + 1) * n];
+        let b = &dense.replay.q[row * n..(row + 1) * n];
+        let d = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        if d > 1e-9 {
+            eprintln!("row {row} t {} diff {d:e}\n a {a:?}\n b {b:?}", plain.replay.t[row]);
+            let nc = t.figure.contact_points().len();
+            eprintln!(" contact a {:?} b {:?}", &plain.replay.contact[row * nc..(row + 1) * nc], &dense.replay.contact[row * nc..(row + 1) * nc]);
+            break;
+        }
+    }
+}
