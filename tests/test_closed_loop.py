@@ -279,3 +279,22 @@ def test_a_discrete_task_learns_primitives():
     tk = tumble.load_task("luxo-gaps")
     assert pol.meta["kind"] == "discrete"
     assert pol.act(tk, np.array(tk.q0), np.zeros(5)) in range(len(tk.primitives))
+
+
+def test_a_task_on_a_mujoco_model_tracks_on_its_import():
+    pytest.importorskip("mujoco")
+    with pytest.raises(tumble.TumbleError, match="--engine native"):
+        tumble.track("hopper-hop", seconds=0.4)
+    r = tumble.track("hopper-hop", seconds=0.4, engine="native", nominal_trials=20000, replan_trials=200)
+    assert r.motion.meta["task"]["engine"] == "native"
+    assert r.closed_loop["seconds"] > 0
+
+
+def test_robust_replans_check_the_disturbances_worst_cases():
+    plain = tumble.track("flip", seconds=10, seed=3, push=10, robust=False, open_loop=False)
+    robust = tumble.track("flip", seconds=10, seed=3, push=10, open_loop=False)
+    assert plain.motion.meta["track"]["robust"] is False and robust.motion.meta["track"]["robust"] is True
+    # the same world, other choices: stages the model keeps, a scenario rejects
+    assert plain.pushes == robust.pushes
+    assert plain.motion.inputs != robust.motion.inputs
+    assert plain.motion.meta["stats"]["replan_trials"] != robust.motion.meta["stats"]["replan_trials"]

@@ -90,6 +90,8 @@ def track(
     open_loop: bool = True,
     policy: "PolicyFn | PathLike | None" = None,
     planner_task: "_core.Task | PathLike | None" = None,
+    engine: str | None = None,
+    robust: bool = True,
     fps: float = DEFAULT_FPS,
 ) -> Tracked:
     """Track a task in a disturbed world: replan every stage from the world's state (closed
@@ -116,9 +118,14 @@ def track(
             a :class:`tumble.learn.Policy`, or a callable ``(k, t, q, qd) -> input``).
         planner_task: plan with this task instead of `task` (the same figure, inputs and
             stages): its clauses, score or model may differ, e.g. clauses with safety margins.
+        engine: "native" to track a task on a MuJoCo model on tumble's import of it (closed loop's
+            world and planner are tumble's engine).
+        robust: replan robustly: a stage must also survive the disturbances' worst cases (masses
+            all heavier, all lighter, alternating; a push either way at its start); False
+            replans in the model alone.
         fps: frame rate of the motions.
     """
-    tk = load_task(task)
+    tk = load_task(task, engine=engine)
     secs = tk.duration if seconds is None else _nonneg("seconds", seconds, positive=True)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(f"seed must be a whole number at least 0, got {seed!r}")
@@ -138,7 +145,7 @@ def track(
     replan_s = None if replan_ms is None else _nonneg("replan_ms", replan_ms, positive=True) / 1000.0
     fn, policy_name = _policy_fn(policy, tk)
     model = load_task(planner_task) if planner_task is not None else None
-    r = _core.track(tk, secs, seed, json.dumps(dist), h, replan_trials, replan_s, nominal_trials, open_loop, fn, model)
+    r = _core.track(tk, secs, seed, json.dumps(dist), h, replan_trials, replan_s, nominal_trials, open_loop, fn, model, bool(robust))
     world = json.loads(r["world"])
     choose_ms = np.asarray(r["choose_seconds"], dtype=np.float64) * 1000.0
     closed = _run_summary(r["closed"])
@@ -156,6 +163,7 @@ def track(
         "replan_trials": replan_trials if replan_trials is not None or replan_ms is not None else 2000,
         "replan_ms": replan_ms,
         "planner_task": model.name if model is not None else None,
+        "robust": bool(robust),
     }
     nominal = None
     if r["nominal"] is not None:

@@ -45,6 +45,10 @@ def register(sub) -> None:
     p.add_argument("--planner-task", default=None, metavar="TASK",
                    help="plan with this task instead (the same figure and inputs; other clauses, score or model)")
     p.add_argument("--policy", default=None, metavar="POLICY.npz", help="a learned policy (tumble learn) instead of replanning")
+    p.add_argument("--no-robust", action="store_true",
+                   help="replan in the model alone, not against the disturbances' worst cases too")
+    p.add_argument("--engine", choices=["native"], default=None,
+                   help="track a task on a MuJoCo model on tumble's import of it (closed loop runs on tumble's engine)")
     p.add_argument("-o", "--output", default=None, help="the world's closed-loop motion file to write (.json or .npz)")
     p.add_argument("--open-output", default=None, metavar="FILE", help="the world's open-loop motion file to write")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -85,7 +89,7 @@ def cmd_track(a: argparse.Namespace) -> int:
     r = track(a.task, seconds=a.seconds, seed=a.seed, push=a.push, every=a.every, mass_error=a.mass_error,
               terrain_noise=a.terrain_noise, delay=a.delay, horizon=a.horizon, replan_trials=a.replan_trials,
               replan_ms=a.replan_ms, nominal_trials=a.nominal_trials, policy=a.policy, planner_task=a.planner_task,
-              open_loop=True)
+              engine=a.engine, robust=not a.no_robust, open_loop=True)
     if a.output:
         r.motion.save(a.output)
     if a.open_output and r.open_motion is not None:

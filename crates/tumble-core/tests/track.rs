@@ -261,28 +261,28 @@ fn sweep() {
     eprintln!("closed {c}/10 open {ol}/10");
 }
 
-
-
+/// A robust replan's stage must survive every scenario too: with a clause on the centre of
+/// mass's speed, a stage the model keeps is rejected when a push scenario speeds it up, and a
+/// small mass error lets it through.
 #[test]
-#[ignore]
-fn debug_dense() {
-    let t = task("luxo-gaps");
-    let nominal = plan(&t, ExprEvaluator::new(&t), &opts(30.0, 1, 500_000), &mut Control::new()).unwrap();
-    let inputs = nominal.inputs.clone();
-    let plain = run_world(&t, &World::default(), 30.0, &mut |k, _| inputs.get(k).cloned(), None).unwrap();
-    let w = World { terrain_noise: 1e-12, terrain_seed: 5, ..World::default() };
-    let dense = run_world(&t, &w, 30.0, &mut |k, _| inputs.get(k).cloned(), None).unwrap();
-    eprintln!("plain {:?} {} dense {:?} {}", plain.ending, plain.seconds, dense.ending, dense.seconds);
-    let n = t.figure.nq();
-    for row in 0..plain.replay.t.len().min(dense.replay.t.len()) {
-        let a = &plain.replay.q[row * n..(row + 1) * n];
-        let b = &dense.replay.q[row * n..(row + 1) * n];
-        let d = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-        if d > 1e-9 {
-            eprintln!("row {row} t {} diff {d:e}\n a {a:?}\n b {b:?}", plain.replay.t[row]);
-            let nc = t.figure.contact_points().len();
-            eprintln!(" contact a {:?} b {:?}", &plain.replay.contact[row * nc..(row + 1) * nc], &dense.replay.contact[row * nc..(row + 1) * nc]);
-            break;
-        }
-    }
+fn a_robust_stage_must_survive_the_scenarios() {
+    use tumble_core::search::{Expansion, Input, Problem};
+    use tumble_core::task::TaskProblem;
+    use tumble_core::track::{RobustProblem, Scenarios};
+    let src = format!("{}\nshoved = \"abs(com.vx) > 1\"\n", builtin::task("flip").unwrap());
+    let t = parse_task(&src, "shoved.toml", &Resolver::default()).unwrap();
+    let mut model = TaskProblem::new(&t, ExprEvaluator::new(&t)).unwrap();
+    let Expansion::Survived { state: s0, .. } = model.start() else { panic!("the start") };
+    let hold = Input::Targets(vec![0.0]);
+    assert!(matches!(model.expand(&s0, &hold, 1), Expansion::Survived { .. }));
+    assert!(Scenarios::new(&t, &Disturbances::default()).unwrap().is_empty());
+    let robust = |d: Disturbances| {
+        let sc = Scenarios::new(&t, &d).unwrap();
+        let model = TaskProblem::new(&t, ExprEvaluator::new(&t)).unwrap().starting_at(s0.clone(), 0);
+        let mut p = RobustProblem::new(model, &sc, &s0, 0).unwrap();
+        p.expand(&s0, &hold, 1)
+    };
+    // 30 N s on the 20 kg acrobot: 1.5 m/s
+    assert!(matches!(robust(Disturbances { push: 30.0, ..Disturbances::default() }), Expansion::Pruned { clause: 2, .. }));
+    assert!(matches!(robust(Disturbances { mass_error: 0.01, ..Disturbances::default() }), Expansion::Survived { .. }));
 }

@@ -83,7 +83,7 @@ fn policy_input(t: &Task, r: &Bound<'_, PyAny>) -> PyResult<Input> {
 /// seconds, clause), nominal (status, inputs, stats), choose_seconds, replan_trials,
 /// wall_seconds, interrupted. Releases the GIL while it simulates and plans.
 #[pyfunction]
-#[pyo3(signature = (task, seconds, seed=0, disturbances=None, horizon=None, replan_trials=None, replan_seconds=None, nominal_trials=None, open_loop=true, policy=None, planner_task=None))]
+#[pyo3(signature = (task, seconds, seed=0, disturbances=None, horizon=None, replan_trials=None, replan_seconds=None, nominal_trials=None, open_loop=true, policy=None, planner_task=None, robust=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn track<'py>(
     py: Python<'py>,
@@ -98,13 +98,14 @@ pub(crate) fn track<'py>(
     open_loop: bool,
     policy: Option<Py<PyAny>>,
     planner_task: Option<&PyTask>,
+    robust: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
     let disturbances: Disturbances = match disturbances {
         Some(s) => serde_json::from_str(s).map_err(|e| input_err(format!("disturbances: {e}")))?,
         None => Disturbances::default(),
     };
-    let opts = TrackOptions { planner_task: planner_task.map(|p| p.inner.clone()), seconds, seed, disturbances, horizon, replan_trials, replan_seconds, nominal_trials, open_loop, robust: true };
+    let opts = TrackOptions { planner_task: planner_task.map(|p| p.inner.clone()), seconds, seed, disturbances, horizon, replan_trials, replan_seconds, nominal_trials, open_loop, robust };
     let stop = Arc::new(AtomicBool::new(false));
     let mut policy_error: Option<PyErr> = None;
     let (result, interrupted) = {

@@ -325,7 +325,7 @@ pub fn track(
         return Err(TumbleError::input(format!("seconds must be positive, got {}", opts.seconds)));
     }
     if task.engine != "native" {
-        return Err(TumbleError::input(format!("task '{}': closed loop runs on the native engine, not {}", task.name, task.engine)));
+        return Err(TumbleError::input(format!("task '{}': closed loop runs on the native engine, not {} (a task on a MuJoCo model tracks on its import: --engine native)", task.name, task.engine)));
     }
     if let Some(s) = opts.replan_seconds {
         if !(s.is_finite() && s > 0.0) {
