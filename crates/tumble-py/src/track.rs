@@ -199,7 +199,7 @@ pub(crate) fn replan<'py>(py: Python<'py>, task: &PyTask, state: &PyState, depth
     use tumble_core::engine::NativeEngine;
     use tumble_core::task::{plan_from, ExprEvaluator, PlanOptions, Resume};
     let t = &task.inner;
-    let opts = PlanOptions { seconds, seed, trials: Some(trials), time_limit: None, trace: false, max_nodes: Some(PlanOptions::DEFAULT_MAX_NODES), planner: None, planner_settings: None, space: None, space_settings: None };
+    let opts = PlanOptions::budgeted(seconds, seed, Some(trials), None);
     let from = Resume { state: state.inner.clone(), depth, warm: Vec::new() };
     let r = py
         .detach(|| guard(|| NativeEngine::new(t).and_then(|e| plan_from(t, ExprEvaluator::new(t), &opts, &mut tumble_core::search::Control::new(), e, Some(from)))))?

@@ -389,6 +389,22 @@ pub struct PlanOptions {
 impl PlanOptions {
     /// Nodes alive at once by default: about a gigabyte of tree for a figure of a few links.
     pub const DEFAULT_MAX_NODES: u64 = 2_000_000;
+
+    /// `seconds` of the task's own planner and space, with these budgets and no trace.
+    pub fn budgeted(seconds: f64, seed: u64, trials: Option<u64>, time_limit: Option<f64>) -> Self {
+        PlanOptions {
+            seconds,
+            seed,
+            trials,
+            time_limit,
+            trace: false,
+            max_nodes: Some(Self::DEFAULT_MAX_NODES),
+            planner: None,
+            planner_settings: None,
+            space: None,
+            space_settings: None,
+        }
+    }
 }
 
 /// Plan a task: the task's planner (default the paper's best-first search) drawing with the

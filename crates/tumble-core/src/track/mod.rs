@@ -163,18 +163,7 @@ impl<'t> Replanner<'t> {
     pub fn new(task: &'t Task, o: &TrackOptions, interrupt: Option<Arc<AtomicBool>>) -> Self {
         let horizon = o.horizon.unwrap_or(task.depth_max + 1).max(1);
         let trials = if o.replan_trials.is_none() && o.replan_seconds.is_none() { Some(DEFAULT_REPLAN_TRIALS) } else { o.replan_trials };
-        let opts = PlanOptions {
-            seconds: 0.0,
-            seed: 0,
-            trials,
-            time_limit: o.replan_seconds,
-            trace: false,
-            max_nodes: Some(PlanOptions::DEFAULT_MAX_NODES),
-            planner: None,
-            planner_settings: None,
-            space: None,
-            space_settings: None,
-        };
+        let opts = PlanOptions::budgeted(0.0, 0, trials, o.replan_seconds);
         Replanner { task, opts, horizon, total: task.stages_for(o.seconds), seed: o.seed, tail: Default::default(), trials: Vec::new(), reach: Vec::new(), interrupt, ground: None, scenarios: None }
     }
 
@@ -348,18 +337,7 @@ pub fn track(
     };
     // the nominal plan: open loop's inputs, and where closed loop's replanning starts from
     let nominal = if opts.open_loop {
-        let popts = PlanOptions {
-            seconds: opts.seconds,
-            seed: opts.seed,
-            trials: opts.nominal_trials,
-            time_limit: None,
-            trace: false,
-            max_nodes: Some(PlanOptions::DEFAULT_MAX_NODES),
-            planner: None,
-            planner_settings: None,
-            space: None,
-            space_settings: None,
-        };
+        let popts = PlanOptions::budgeted(opts.seconds, opts.seed, opts.nominal_trials, None);
         let mut control = Control::new();
         if let Some(f) = &interrupt {
             control = control.with_interrupt(f.clone());
