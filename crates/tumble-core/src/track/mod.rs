@@ -173,16 +173,17 @@ impl<'t> Replanner<'t> {
         self.tail = nominal.iter().cloned().collect();
     }
 
-    /// Plan on the model's ground where the world's differs (terrain noise): each replan starts
-    /// from the world's state moved up or down by how far the model's ground lies from the
-    /// world's below the points touching it. A figure feels the ground it stands on, not the
-    /// ground ahead.
+    /// Replan robustly against the disturbances `d` names the sizes of (`robust.rs`).
     pub fn robust_to(&mut self, d: &Disturbances) -> Result<(), TumbleError> {
         let sc = Scenarios::new(self.task, d)?;
         self.scenarios = (!sc.is_empty()).then_some(sc);
         Ok(())
     }
 
+    /// Plan on the model's ground where the world's differs (terrain noise): each replan starts
+    /// from the world's state moved up or down by how far the model's ground lies from the
+    /// world's below the points touching it. A figure feels the ground it stands on, not the
+    /// ground ahead.
     pub fn feel_ground(&mut self, world: crate::contact::Terrain) {
         self.ground = Some(world);
     }
@@ -194,11 +195,11 @@ impl<'t> Replanner<'t> {
         if !matches!(self.task.figure.root, crate::model::Root::Free) {
             return s.clone();
         }
-        let touching: Vec<f64> = s.anchors.iter().filter(|a| a.active).map(|a| self.task.terrain.height(a.at[0]) - world.height(a.at[0])).collect();
-        if touching.is_empty() {
+        let (sum, n) = s.anchors.iter().filter(|a| a.active).fold((0.0, 0usize), |(sum, n), a| (sum + self.task.terrain.height(a.at[0]) - world.height(a.at[0]), n + 1));
+        if n == 0 {
             return s.clone();
         }
-        let dy = touching.iter().sum::<f64>() / touching.len() as f64;
+        let dy = sum / n as f64;
         let mut m = s.clone();
         m.q[1] += dy;
         for a in &mut m.anchors {

@@ -226,14 +226,13 @@ impl<'t> WorldEngine<'t> {
     /// The engine of `world_task` (from [`World::task`]) under `world`'s pushes and delay.
     pub fn new(world_task: &'t Task, world: &World) -> Result<Self, TumbleError> {
         let dt = world_task.params.dt;
-        let mass: f64 = world_task.figure.links.iter().map(|l| l.mass).sum();
         let pushes = world
             .pushes
             .iter()
             .map(|p| {
                 let first = (p.t / dt).round() as u64;
-                let n = ((p.seconds / dt).round() as u64).max(1);
-                (first, first + n, p.impulse / (n as f64 * dt) / mass)
+                let (n, a) = push_steps(world_task, p.impulse, p.seconds);
+                (first, first + n, a)
             })
             .collect();
         let delay_steps = (world.delay / dt).round() as usize;
@@ -252,12 +251,19 @@ impl<'t> WorldEngine<'t> {
     /// every stage, and no other disturbance: a scenario a robust replan checks its stages in.
     pub fn pushing_each_stage(world_task: &'t Task, impulse: f64, seconds: f64) -> Result<Self, TumbleError> {
         let mut e = WorldEngine::new(world_task, &World::default())?;
-        let dt = world_task.params.dt;
-        let mass: f64 = world_task.figure.links.iter().map(|l| l.mass).sum();
-        let n = ((seconds / dt).round() as u64).max(1);
-        e.stage_push = Some((impulse / (n as f64 * dt) / mass, n));
+        let (n, a) = push_steps(world_task, impulse, seconds);
+        e.stage_push = Some((a, n));
         Ok(e)
     }
+}
+
+/// A push of `impulse` N s over `seconds` on `task`'s figure: the whole steps it lasts (at least
+/// one) and the field's acceleration over them, m/s^2, so that the impulse is exact.
+fn push_steps(task: &Task, impulse: f64, seconds: f64) -> (u64, f64) {
+    let dt = task.params.dt;
+    let mass: f64 = task.figure.links.iter().map(|l| l.mass).sum();
+    let n = ((seconds / dt).round() as u64).max(1);
+    (n, impulse / (n as f64 * dt) / mass)
 }
 
 impl Engine for WorldEngine<'_> {
