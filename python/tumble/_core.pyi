@@ -162,6 +162,8 @@ def plan(
     planner_settings: str | None = None,
     space: str | None = None,
     space_settings: str | None = None,
+    engine: object | None = None,
+    max_steps: int | None = None,
 ) -> dict[str, Any]: ...
 def replay(
     task: Task,

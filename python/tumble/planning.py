@@ -121,6 +121,7 @@ def plan(
     seed: int = 0,
     trials: int | None = None,
     time_limit: float | None = None,
+    steps: int | None = None,
     trace: bool = False,
     progress: bool | Callable[[dict], bool | None] = False,
     score: ScoreFn | None = None,
@@ -145,7 +146,9 @@ def plan(
         trials: a trial budget; ``time_limit``: a wall-clock budget, s. Either ends the plan
             early with status ``"budget_exhausted"`` and the best partial motion. With
             neither, the task's own budget holds (``[search] trials``, ``Task.trials``), if it
-            has one.
+            has one. ``steps``: a budget of simulation steps over every stage the planner
+            simulates (the arena's currency: it counts every simulation however a planner
+            spends it); the plan stops before a stage that could take it past the budget.
         trace: record every trial (for the viewer's ghost branches).
         progress: True for a progress bar on stderr, or a callable given a dict (trials,
             best_depth, target_depth, committed, live_nodes, elapsed) about every 0.1 s;
@@ -162,10 +165,13 @@ def plan(
         max_nodes: the most nodes alive in the tree at once (each holds a simulator state);
             reaching it ends the plan ``"budget_exhausted"`` (``stats["limit"]`` says which
             budget ended a plan). None: no limit but memory.
-        planner: the planner by name (default ``"best_first"``, the paper's search).
+        planner: the planner by name (default ``"best_first"``, the paper's search); the
+            arena's baselines are ``"predictive_sampling"``, ``"cem"``, ``"mppi"``,
+            ``"samcon"`` and ``"sst"`` (docs/arena.md).
         **planner_settings: the planner's own settings over the task's, typed values by name:
             for best-first ``v_retry``, ``depth_max``, ``commit`` ("first" or "best") and
-            ``branch_and_bound``; a name the planner does not take is an InputError.
+            ``branch_and_bound``; for the baselines those docs/arena.md lists (``samples``,
+            ``horizon``, ``noise`` ...); a name the planner does not take is an InputError.
         space: the input space by name instead of the task's ``[inputs] space``: ``"uniform"``
             (the paper's draw), ``"local"``, ``"poses"`` or ``"adaptive"`` (docs/tasks.md).
         space_settings: the space's settings (over the task's, when it is the task's space), a
@@ -194,6 +200,8 @@ def plan(
     _whole("seed", seed, 0)
     if trials is not None:
         _whole("trials", trials, 0)
+    if steps is not None:
+        _whole("steps", steps, 1)
     if max_nodes is not None:
         _whole("max_nodes", max_nodes, 1)
     if time_limit is not None and not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
@@ -220,7 +228,7 @@ def plan(
         r = _core.plan(tk, secs, seed, trials, time_limit, trace, cb, score, prune, goal, bound, max_nodes,
                        planner, json.dumps(planner_settings) if planner_settings else None,
                        space, json.dumps(dict(space_settings)) if space_settings is not None else None,
-                       engine_for(tk))
+                       engine_for(tk), steps)
     finally:
         if bar is not None:
             bar.close()
@@ -242,8 +250,9 @@ def plan(
             "seed": seed,
             "seconds": secs,
             # the budget in force: the caller's, or the task's when the caller named none
-            "trials_budget": trials if trials is not None or time_limit is not None else tk.trials,
+            "trials_budget": trials if trials is not None or time_limit is not None or steps is not None else tk.trials,
             "time_limit": time_limit,
+            "steps_budget": steps,
             "max_nodes": max_nodes,
             "status": status,
             "infeasible": r["infeasible"],

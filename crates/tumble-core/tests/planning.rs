@@ -9,7 +9,7 @@ fn task(name: &str) -> Task {
 }
 
 fn opts(seconds: f64, seed: u64) -> PlanOptions {
-    PlanOptions { seconds, seed, trials: Some(500_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None }
+    PlanOptions { seconds, seed, trials: Some(500_000), time_limit: None, max_steps: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None }
 }
 
 /// The pinned acrobot released horizontal: its head swings down through the bottom of the

@@ -19,7 +19,7 @@ fn task(name: &str) -> tumble_core::task::Task {
 fn replayed_stages_score_what_the_search_scored() {
     for name in ["flip", "hop", "luxo-gaps"] {
         let t = task(name);
-        let opts = PlanOptions { seconds: 4.0, seed: 3, trials: Some(200_000), time_limit: None, trace: true, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
+        let opts = PlanOptions { seconds: 4.0, seed: 3, trials: Some(200_000), time_limit: None, max_steps: None, trace: true, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
         let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut Control::new()).unwrap();
         let trace = r.trace.as_ref().unwrap();
         let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();
@@ -66,7 +66,7 @@ fn a_toy_engine_plans_through_the_same_seam() {
 fn a_rollout_of_a_plans_targets_is_its_replay() {
     for name in ["flip", "hop", "luxo-gaps", "gymnast-back-tuck"] {
         let t = task(name);
-        let opts = PlanOptions { seconds: 2.0, seed: 2, trials: Some(20_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
+        let opts = PlanOptions { seconds: 2.0, seed: 2, trials: Some(20_000), time_limit: None, max_steps: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
         let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut Control::new()).unwrap();
         assert!(!r.inputs.is_empty(), "{name}");
         let rep = replay(&t, ExprEvaluator::new(&t), &r.inputs).unwrap();

@@ -12,7 +12,7 @@ fn task(name: &str) -> Task {
 }
 
 fn opts(seconds: f64, seed: u64, trials: u64) -> PlanOptions {
-    PlanOptions { seconds, seed, trials: Some(trials), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None }
+    PlanOptions { seconds, seed, trials: Some(trials), time_limit: None, max_steps: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None }
 }
 
 fn no_disturbance(seconds: f64, seed: u64) -> TrackOptions {

@@ -886,7 +886,7 @@ fn foreign_engine<'t>(py: Python<'_>, task: &'t Task, obj: Py<PyAny>) -> PyResul
 /// about every 0.1 s (False stops). An exception raised by a callable, the progress callback
 /// included, is raised to the caller; only Ctrl-C counts as an interruption.
 #[pyfunction]
-#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES), planner=None, planner_settings=None, space=None, space_settings=None, engine=None))]
+#[pyo3(signature = (task, seconds, seed=0, trials=None, time_limit=None, trace=false, progress=None, score=None, prune=None, goal=None, bound=None, max_nodes=Some(PlanOptions::DEFAULT_MAX_NODES), planner=None, planner_settings=None, space=None, space_settings=None, engine=None, max_steps=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -907,6 +907,7 @@ fn plan<'py>(
     space: Option<String>,
     space_settings: Option<&str>,
     engine: Option<Py<PyAny>>,
+    max_steps: Option<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
     let foreign = engine.map(|e| foreign_engine(py, t, e)).transpose()?;
@@ -923,7 +924,7 @@ fn plan<'py>(
     if let Some(f) = &foreign {
         eval.only(t, &f.available());
     }
-    let opts = PlanOptions { seconds, seed, trials, time_limit, trace, max_nodes, planner, planner_settings, space, space_settings };
+    let opts = PlanOptions { seconds, seed, trials, time_limit, max_steps, trace, max_nodes, planner, planner_settings, space, space_settings };
     let (result, err, interrupted) = py.detach(move || {
         // Ctrl-C (an interruption) and an exception of the callback (an error) are told apart
         let mut interrupted = false;

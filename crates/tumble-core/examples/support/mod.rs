@@ -16,6 +16,6 @@ pub fn task_from_args() -> (Task, f64, u64, Vec<String>) {
 
 /// The task planned for `seconds` from `seed`, within `trials`.
 pub fn plan_task(task: &Task, seconds: f64, seed: u64, trials: u64) -> PlanResult {
-    let opts = PlanOptions { seconds, seed, trials: Some(trials), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
+    let opts = PlanOptions { seconds, seed, trials: Some(trials), time_limit: None, max_steps: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
     plan(task, ExprEvaluator::new(task), &opts, &mut Control::new()).unwrap()
 }

@@ -165,6 +165,11 @@ impl<'t, B: StageBackend> ForeignEngine<'t, B> {
 impl<B: StageBackend> Engine for ForeignEngine<'_, B> {
     type State = State;
 
+    fn features(&self, s: &State, out: &mut Vec<f64>) {
+        out.extend_from_slice(&s.q);
+        out.extend_from_slice(&s.qd);
+    }
+
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
         let n = self.coords.len();
         if q.len() != n || qd.len() != n {

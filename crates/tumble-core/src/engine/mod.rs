@@ -99,6 +99,10 @@ pub trait Engine {
         None
     }
 
+    /// A state as numbers for a planner that measures distances between states (SST): the
+    /// coordinates and velocities for every engine here. Default: nothing.
+    fn features(&self, _s: &Self::State, _out: &mut Vec<f64>) {}
+
     /// The servo torques the last step applied (one per joint, N m), if the engine keeps them.
     fn servo_torques(&self) -> Option<&[f64]> {
         None

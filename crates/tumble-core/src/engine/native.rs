@@ -118,6 +118,11 @@ impl<'t> NativeEngine<'t> {
 impl Engine for NativeEngine<'_> {
     type State = State;
 
+    fn features(&self, s: &State, out: &mut Vec<f64>) {
+        out.extend_from_slice(&s.q);
+        out.extend_from_slice(&s.qd);
+    }
+
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
         self.sim.state(q, qd)
     }

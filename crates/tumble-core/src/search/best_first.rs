@@ -66,6 +66,9 @@ pub struct BestFirst<P: Problem> {
     stats: Stats,
     trace: Option<Trace>,
     started: Instant,
+    /// The most steps one stage has taken: the step budget stops before a stage that could
+    /// exceed it.
+    largest_stage: u64,
     /// The whole-window search ([`Commit::Best`]): the best leaf of the window so far.
     leader: Option<Slot>,
 }
@@ -144,6 +147,7 @@ impl<P: Problem> BestFirst<P> {
             stats,
             trace,
             started,
+            largest_stage: 0,
             leader: None,
         };
         search.begin(goal);
@@ -227,7 +231,13 @@ impl<P: Problem> BestFirst<P> {
         if let Some(limit) = self
             .settings
             .budget
-            .spent(self.stats.trials, self.started, live)
+            .spent(
+                self.stats.trials,
+                self.stats.steps,
+                self.largest_stage,
+                self.started,
+                live,
+            )
         {
             self.stats.limit = Some(limit);
             return self.finish(Status::BudgetExhausted);
@@ -322,6 +332,7 @@ impl<P: Problem> BestFirst<P> {
         let expansion = self.problem.expand(&node.state, input, depth).checked();
         self.stats.expand_seconds += clock.elapsed().as_secs_f64();
         self.stats.count_trial(depth, &expansion);
+        self.largest_stage = self.largest_stage.max(expansion.steps());
         expansion
     }
 

@@ -89,17 +89,25 @@ mod best_first;
 mod best_first_planner;
 #[cfg(test)]
 mod bound_tests;
+#[cfg(test)]
+mod baseline_tests;
+mod cem;
 mod control;
 mod frontier;
 mod local;
+mod mppi;
 mod planner;
 mod poses;
+mod predictive_sampling;
 mod primitives;
 mod problem;
 mod registry;
 mod result;
+mod rollouts;
+mod samcon;
 mod sampler;
 mod settings;
+mod sst;
 #[cfg(test)]
 mod sampler_tests;
 #[cfg(test)]
@@ -114,6 +122,12 @@ mod uniform_box;
 pub use adaptive::{Adaptive, AdaptiveMemo, DEFAULT_MIN_SPREAD};
 pub use best_first::{BestFirst, NodeInfo, Opened};
 pub use best_first_planner::{BestFirstPlanner, BestFirstSettings, Commit};
+pub use cem::{Cem, CemSettings};
+pub use mppi::{Mppi, MppiSettings};
+pub use predictive_sampling::{PredictiveSampling, PredictiveSamplingSettings};
+pub use rollouts::Objective;
+pub use samcon::{Samcon, SamconSettings};
+pub use sst::{Sst, SstSettings};
 pub use control::{Control, ProgressFn};
 pub use local::{Local, DEFAULT_SPREAD};
 pub use planner::{Choice, Planner, PlannerRecord};

@@ -129,6 +129,11 @@ pub trait Problem {
     fn warm_start(&mut self) -> Vec<Input> {
         Vec::new()
     }
+
+    /// Appends `state` as numbers to `out`, for a planner that measures distances between
+    /// states (SST; the figure's coordinates and velocities for a task). Default: nothing, and
+    /// such a planner measures by depth and score alone.
+    fn features(&mut self, _state: &Self::State, _out: &mut Vec<f64>) {}
 }
 
 impl<P: Problem + ?Sized> Problem for &mut P {
@@ -169,5 +174,9 @@ impl<P: Problem + ?Sized> Problem for &mut P {
 
     fn warm_start(&mut self) -> Vec<Input> {
         (**self).warm_start()
+    }
+
+    fn features(&mut self, state: &Self::State, out: &mut Vec<f64>) {
+        (**self).features(state, out)
     }
 }

@@ -9,8 +9,8 @@ use serde_json::Value;
 
 use super::sampler::AnySampler;
 use super::{
-    Adaptive, BestFirstPlanner, Choice, ControlSpace, Local, Planner, Poses, Primitives,
-    SearchError, Settings, UniformBox,
+    Adaptive, BestFirstPlanner, Cem, Choice, ControlSpace, Local, Mppi, Planner, Poses,
+    PredictiveSampling, Primitives, Samcon, SearchError, Settings, Sst, UniformBox,
 };
 
 /// Builds a planner from a [`Setup`].
@@ -98,24 +98,42 @@ pub struct Registry<S> {
     samplers: Arc<Samplers>,
 }
 
-impl<S: 'static> Default for Registry<S> {
+impl<S: Clone + 'static> Default for Registry<S> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<S: 'static> Registry<S> {
-    /// The built-in planner (`best_first`) and samplers (`uniform`, `primitives`, `local`,
-    /// `poses`, `adaptive`).
+impl<S: Clone + 'static> Registry<S> {
+    /// The built-in planners (`best_first`, the paper's; the arena's baselines
+    /// `predictive_sampling`, `cem`, `mppi`, `samcon`, `sst`) and samplers (`uniform`,
+    /// `primitives`, `local`, `poses`, `adaptive`).
     pub fn new() -> Self {
         let mut registry = Self::empty();
         registry.register(BestFirstPlanner::NAME, |setup| {
             Ok(Box::new(BestFirstPlanner::build(setup)?) as Box<dyn Planner<S>>)
         });
+        registry.register(PredictiveSampling::NAME, |setup| {
+            Ok(Box::new(PredictiveSampling::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)
+        });
+        registry.register(Cem::NAME, |setup| {
+            Ok(Box::new(Cem::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)
+        });
+        registry.register(Mppi::NAME, |setup| {
+            Ok(Box::new(Mppi::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)
+        });
+        registry.register(Samcon::NAME, |setup| {
+            Ok(Box::new(Samcon::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)
+        });
+        registry.register(Sst::NAME, |setup| {
+            Ok(Box::new(Sst::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)
+        });
         registry.samplers = Arc::new(builtin_samplers());
         registry
     }
+}
 
+impl<S: 'static> Registry<S> {
     /// No planner, no sampler.
     pub fn empty() -> Self {
         Registry {

@@ -50,6 +50,10 @@ pub enum Infeasibility {
     /// Every node's inputs were tried (a discrete control space): the heap is empty and no
     /// node is set aside.
     Exhausted,
+    /// A planner without a tree (a sampling planner, a beam) found every sample pruned at
+    /// depth `depth` and had no budget to start again with: it may restart only within a
+    /// trial, step or time budget.
+    Stuck { depth: u32 },
 }
 
 /// Counters of one plan. The first group is common to every planner; the tree group is kept by

@@ -20,13 +20,31 @@ pub struct Budget {
     /// does (each node holds a full simulator state). A planner without a tree counts the
     /// states it holds.
     pub max_live_nodes: Option<u64>,
+    /// Maximum simulation steps, summed over every stage the planner simulates: the currency
+    /// that compares planners however they spend it. A planner stops before a stage that could
+    /// take it past the limit (judged by the longest stage it has simulated so far).
+    pub max_steps: Option<u64>,
 }
 
 impl Budget {
-    /// The limit already reached, checked in this order: trials, seconds, live nodes.
-    pub fn spent(&self, trials: u64, started: Instant, live_nodes: u64) -> Option<Limit> {
+    /// The limit already reached, checked in this order: trials, steps, seconds, live nodes.
+    /// `steps` is what the plan has simulated, `next_stage` the most one stage has taken: the
+    /// step budget is spent when another such stage would exceed it.
+    pub fn spent(
+        &self,
+        trials: u64,
+        steps: u64,
+        next_stage: u64,
+        started: Instant,
+        live_nodes: u64,
+    ) -> Option<Limit> {
         if self.max_trials.is_some_and(|max| trials >= max) {
             Some(Limit::Trials)
+        } else if self
+            .max_steps
+            .is_some_and(|max| steps.saturating_add(next_stage.max(1)) > max)
+        {
+            Some(Limit::Steps)
         } else if self
             .max_seconds
             .is_some_and(|max| started.elapsed().as_secs_f64() >= max)
@@ -45,6 +63,7 @@ impl Budget {
 #[serde(rename_all = "snake_case")]
 pub enum Limit {
     Trials,
+    Steps,
     Seconds,
     LiveNodes,
 }

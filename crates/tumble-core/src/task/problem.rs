@@ -346,6 +346,10 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         self.warm.clone()
     }
 
+    fn features(&mut self, state: &G::State, out: &mut Vec<f64>) {
+        self.engine.features(state, out);
+    }
+
     /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
     fn bound(&mut self, state: &G::State, depth: u32, remaining: u32) -> Option<f64> {
         if !self.eval.has_bound() {
@@ -371,6 +375,9 @@ pub struct PlanOptions {
     pub trials: Option<u64>,
     /// wall-clock budget, s
     pub time_limit: Option<f64>,
+    /// budget of simulation steps, over every stage the planner simulates (the arena's
+    /// currency)
+    pub max_steps: Option<u64>,
     /// record every trial for viewers
     pub trace: bool,
     /// most nodes alive at once (None: no limit)
@@ -397,6 +404,7 @@ impl PlanOptions {
             seed,
             trials,
             time_limit,
+            max_steps: None,
             trace: false,
             max_nodes: Some(Self::DEFAULT_MAX_NODES),
             planner: None,
@@ -471,11 +479,12 @@ pub fn plan_problem(task: &Task, opts: &PlanOptions, control: &mut RunControl<'_
     let settings = Settings {
         target_depth: task.stages_for(opts.seconds),
         seed: opts.seed,
-        // the task's default budget holds when the caller names neither trials nor a time limit
+        // the task's default budget holds when the caller names no trials, time limit or steps
         budget: Budget {
-            max_trials: if opts.trials.is_none() && opts.time_limit.is_none() { task.trials } else { opts.trials },
+            max_trials: if opts.trials.is_none() && opts.time_limit.is_none() && opts.max_steps.is_none() { task.trials } else { opts.trials },
             max_seconds: opts.time_limit,
             max_live_nodes: opts.max_nodes,
+            max_steps: opts.max_steps,
         },
         trace: opts.trace,
     };

@@ -160,6 +160,7 @@ fn a_plan_records_the_space_it_drew_from() {
             seed: 5,
             trials: Some(300),
             time_limit: None,
+            max_steps: None,
             trace: false,
             max_nodes: None,
             planner: None,
@@ -176,7 +177,7 @@ fn a_plan_records_the_space_it_drew_from() {
             assert_eq!(s.settings["start"], json!([0.0]));
         }
     }
-    let opts = PlanOptions { seconds: 2.0, seed: 5, trials: Some(10), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: Some("lokal".into()), space_settings: None };
+    let opts = PlanOptions { seconds: 2.0, seed: 5, trials: Some(10), time_limit: None, max_steps: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: Some("lokal".into()), space_settings: None };
     let e = plan(&t, ExprEvaluator::new(&t), &opts, &mut crate::search::Control::new()).unwrap_err();
     assert!(e.message.contains("did you mean \"local\"?"), "{e}");
 }

@@ -149,7 +149,7 @@ fn a_fall_in_the_middle_of_a_jump_prunes_it() {
 #[test]
 fn a_goal_ends_a_luxo_plan_past_the_end_of_its_course() {
     let t = builtin_task("luxo-steps");
-    let opts = PlanOptions { seconds: t.duration, seed: 1, trials: Some(100_000), time_limit: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
+    let opts = PlanOptions { seconds: t.duration, seed: 1, trials: Some(100_000), time_limit: None, max_steps: None, trace: false, max_nodes: None, planner: None, planner_settings: None, space: None, space_settings: None };
     let r = plan(&t, ExprEvaluator::new(&t), &opts, &mut crate::search::Control::new()).unwrap();
     assert_eq!(r.status, crate::search::Status::Complete);
     assert!(r.stats.goal_reached);

@@ -117,4 +117,8 @@ impl Problem for RobustProblem<'_, '_> {
     fn warm_start(&mut self) -> Vec<Input> {
         self.model.warm_start()
     }
+
+    fn features(&mut self, state: &State, out: &mut Vec<f64>) {
+        self.model.features(state, out);
+    }
 }

@@ -269,6 +269,11 @@ fn push_steps(task: &Task, impulse: f64, seconds: f64) -> (u64, f64) {
 impl Engine for WorldEngine<'_> {
     type State = State;
 
+    fn features(&self, s: &State, out: &mut Vec<f64>) {
+        out.extend_from_slice(&s.q);
+        out.extend_from_slice(&s.qd);
+    }
+
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
         self.inner.start(q, qd)
     }

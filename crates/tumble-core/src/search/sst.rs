@@ -1,0 +1,250 @@
+//! Stable sparse RRT (Li, Littlefield and Bekris 2016, "Asymptotically optimal sampling-based
+//! kinodynamic planning"), read from OMPL's `control/planners/sst/SST.cpp`: a tree of simulated
+//! stages grown towards random state targets. Each iteration draws a target (with probability
+//! `goal_bias` the best node instead: OMPL samples the goal region), selects the best node
+//! within `selection_radius` of it (the nearest node when none is that close), simulates one
+//! stage of a uniformly random input from it, and keeps the child only if it is the best node
+//! near its witness: the nearest witness within `pruning_radius`, or a new one. A kept child
+//! that beats its witness's representative makes the old one inactive, and inactive leaves are
+//! removed (their states freed), up the tree while their parents become inactive leaves.
+//!
+//! Readings: "best" is the greater (depth, score) (deeper first, then the problem's score), the
+//! opposite of OMPL's least path cost; a node's point in the state space is its depth over the
+//! target depth followed by the problem's features (a task's coordinates and velocities), each
+//! coordinate scaled by the range the tree has seen, and distances are root-mean-square over
+//! the coordinates, so OMPL's radii (0.2 and 0.1) read as fractions of those ranges. A target is
+//! uniform in that box. A stage is the control duration (OMPL draws a random number of steps).
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value as Json;
+
+use super::predictive_sampling::check_fraction;
+use super::rollouts::{finished_status, record, Ledger, Moves, Value};
+use super::{own_settings, Control, Expansion, Input, NodeKey, PlanResult, Planner, Problem, SearchError, Settings, Status};
+use rand::RngExt;
+
+/// SST's own settings (OMPL's defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SstSettings {
+    pub goal_bias: f64,
+    pub selection_radius: f64,
+    pub pruning_radius: f64,
+}
+
+impl Default for SstSettings {
+    fn default() -> Self {
+        SstSettings { goal_bias: 0.05, selection_radius: 0.2, pruning_radius: 0.1 }
+    }
+}
+
+/// SST behind the planner seam.
+#[derive(Clone, Debug)]
+pub struct Sst {
+    pub settings: Settings,
+    pub own: SstSettings,
+}
+
+impl Sst {
+    pub const NAME: &'static str = "sst";
+
+    pub fn build(settings: Settings, own: &Json) -> Result<Self, SearchError> {
+        let own: SstSettings = own_settings(&format!("planner {:?}", Self::NAME), own)?;
+        for (what, x) in [("goal_bias", own.goal_bias), ("selection_radius", own.selection_radius), ("pruning_radius", own.pruning_radius)] {
+            check_fraction(Self::NAME, what, x)?;
+        }
+        if own.goal_bias > 1.0 {
+            return Err(SearchError::Settings(format!("planner \"sst\": goal_bias must be at most 1, got {}", own.goal_bias)));
+        }
+        Ok(Sst { settings, own })
+    }
+}
+
+struct Node<S> {
+    /// `None` once the node is removed.
+    state: Option<S>,
+    parent: Option<usize>,
+    input: Option<Input>,
+    depth: u32,
+    value: Value,
+    point: Vec<f64>,
+    active: bool,
+    children: u32,
+}
+
+/// The box of the points seen, for scaling distances.
+struct Scale {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Scale {
+    fn grow(&mut self, p: &[f64]) {
+        if self.lo.is_empty() {
+            self.lo = p.to_vec();
+            self.hi = p.to_vec();
+        }
+        for ((lo, hi), &x) in self.lo.iter_mut().zip(self.hi.iter_mut()).zip(p) {
+            *lo = lo.min(x);
+            *hi = hi.max(x);
+        }
+    }
+
+    /// Root-mean-square of the coordinates' differences over their ranges.
+    fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len().min(b.len()).max(1);
+        let mut sum = 0.0;
+        for k in 0..a.len().min(b.len()) {
+            let range = self.hi[k] - self.lo[k];
+            if range > 0.0 {
+                let d = (a[k] - b[k]) / range;
+                sum += d * d;
+            }
+        }
+        (sum / n as f64).sqrt()
+    }
+}
+
+fn point<S>(problem: &mut dyn Problem<State = S>, state: &S, depth: u32, target: u32) -> Vec<f64> {
+    let mut p = vec![f64::from(depth) / f64::from(target.max(1))];
+    problem.features(state, &mut p);
+    p
+}
+
+fn path_to<S>(nodes: &[Node<S>], mut at: usize) -> Vec<Input> {
+    let mut path = Vec::new();
+    while let (Some(parent), Some(input)) = (nodes[at].parent, nodes[at].input.as_ref()) {
+        path.push(input.clone());
+        at = parent;
+    }
+    path.reverse();
+    path
+}
+
+impl<S: Clone> Planner<S> for Sst {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn settings(&self) -> Json {
+        serde_json::to_value(&self.own).unwrap_or_default()
+    }
+
+    fn plan(&mut self, problem: &mut dyn Problem<State = S>, control: &mut Control<'_>) -> Result<PlanResult, SearchError> {
+        self.settings.validate()?;
+        let rec = record(Self::NAME, &self.own, &self.settings);
+        let moves = Moves::new(problem.control_space())?;
+        let mut ledger = Ledger::new(self.settings.clone(), problem.clause_names().len());
+        let (start, score) = match ledger.start(problem) {
+            Ok(s) => s,
+            Err(why) => return Ok(ledger.finish(Status::Infeasible, Some(why), Vec::new(), rec, control)),
+        };
+        let target = ledger.settings.target_depth;
+        let has_goal = problem.has_goal();
+        if target == 0 || (has_goal && problem.is_goal(&start, 0)) {
+            return Ok(ledger.finish(Status::Complete, None, Vec::new(), rec, control));
+        }
+        let p0 = point(problem, &start, 0, target);
+        let mut scale = Scale { lo: Vec::new(), hi: Vec::new() };
+        scale.grow(&p0);
+        let value0 = Value { survived: 0, score };
+        let mut nodes = vec![Node { state: Some(start), parent: None, input: None, depth: 0, value: value0, point: p0.clone(), active: true, children: 0 }];
+        // witnesses: a point and the node that represents it
+        let mut witnesses: Vec<(Vec<f64>, usize)> = vec![(p0, 0)];
+        let mut active: Vec<usize> = vec![0];
+        let mut best = 0usize;
+        let (mut live, mut iteration) = (1u64, 0u32);
+        let key = NodeKey::root(ledger.settings.seed);
+        loop {
+            if let Some(status) = ledger.stop(control) {
+                return Ok(ledger.finish(status, None, path_to(&nodes, best), rec, control));
+            }
+            let mut rng = key.child(iteration).rng();
+            iteration = iteration.wrapping_add(1);
+            // select: the best node near a random target, or the best of all (goal bias)
+            let from = if rng.random::<f64>() < self.own.goal_bias {
+                best
+            } else {
+                let sample: Vec<f64> = scale.lo.iter().zip(&scale.hi).map(|(&lo, &hi)| lo + (hi - lo) * rng.random::<f64>()).collect();
+                let mut near: Option<usize> = None;
+                let mut nearest = (f64::INFINITY, 0usize);
+                for &k in &active {
+                    let d = scale.distance(&sample, &nodes[k].point);
+                    if d < nearest.0 {
+                        nearest = (d, k);
+                    }
+                    if d <= self.own.selection_radius && near.is_none_or(|n| nodes[k].value.better(&nodes[n].value)) {
+                        near = Some(k);
+                    }
+                }
+                near.unwrap_or(nearest.1)
+            };
+            if nodes[from].depth >= target {
+                continue;
+            }
+            let input = moves.uniform(&mut rng);
+            let d = nodes[from].depth + 1;
+            let expansion = {
+                let Some(parent) = nodes[from].state.as_ref() else { continue };
+                let parent = parent.clone();
+                ledger.expand(problem, &parent, &input, d)
+            };
+            let Expansion::Survived { state, score, .. } = expansion else { continue };
+            let at_goal = has_goal && problem.is_goal(&state, d);
+            let v = Value { survived: d as usize, score };
+            let p = point(problem, &state, d, target);
+            scale.grow(&p);
+            // the witness: the nearest within the pruning radius, or a new one
+            let mut witness: Option<(f64, usize)> = None;
+            for (w, (wp, _)) in witnesses.iter().enumerate() {
+                let dist = scale.distance(&p, wp);
+                if dist <= self.own.pruning_radius && witness.is_none_or(|(bd, _)| dist < bd) {
+                    witness = Some((dist, w));
+                }
+            }
+            let rep = witness.map(|(_, w)| witnesses[w].1);
+            let finished = at_goal || d >= target;
+            if !finished && rep.is_some_and(|r| nodes[r].active && !v.better(&nodes[r].value)) {
+                ledger.count("dropped");
+                continue;
+            }
+            let id = nodes.len();
+            nodes.push(Node { state: Some(state), parent: Some(from), input: Some(input), depth: d, value: v, point: p.clone(), active: true, children: 0 });
+            nodes[from].children += 1;
+            active.push(id);
+            live += 1;
+            if v.better(&nodes[best].value) {
+                best = id;
+            }
+            match witness {
+                Some((_, w)) => {
+                    let old = witnesses[w].1;
+                    witnesses[w].1 = id;
+                    if old != id && nodes[old].active {
+                        nodes[old].active = false;
+                        active.retain(|&k| k != old);
+                        // inactive leaves go, and their parents with them while they become
+                        // inactive leaves
+                        let mut at = old;
+                        while nodes[at].children == 0 && !nodes[at].active && at != best {
+                            if nodes[at].state.take().is_some() {
+                                live -= 1;
+                                ledger.count("removed");
+                            }
+                            let Some(parent) = nodes[at].parent else { break };
+                            nodes[parent].children -= 1;
+                            at = parent;
+                        }
+                    }
+                }
+                None => witnesses.push((p, id)),
+            }
+            ledger.hold(live);
+            if finished {
+                ledger.stats.goal_reached = at_goal;
+                ledger.stats.committed = d;
+                return Ok(ledger.finish(finished_status(has_goal, at_goal), None, path_to(&nodes, id), rec, control));
+            }
+        }
+    }
+}
