@@ -24,7 +24,7 @@ EXIT_OK, EXIT_CHECK, EXIT_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_PIPE = 
 
 #: Modules that add subcommands: each has ``register(subparsers)``; a command's function takes
 #: the parsed arguments and returns an exit status.
-COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.commands", "tumble.terrain_gen", "tumble.bench", "tumble.export.commands", "tumble.mjcf.commands", "tumble.track_cli"]
+COMMAND_MODULES: list[str] = ["tumble.render.commands", "tumble.experiments.commands", "tumble.terrain_gen", "tumble.bench", "tumble.export.commands", "tumble.mjcf.commands", "tumble.track_cli", "tumble.arena_cli"]
 
 #: The largest seed (seeds are unsigned 64-bit) and trial budget.
 U64_MAX = 2**64 - 1

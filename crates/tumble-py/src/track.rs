@@ -32,6 +32,7 @@ pub(crate) fn replay_dict<'py>(py: Python<'py>, t: &Task, r: Replay) -> PyResult
     d.set_item("stage_states", states)?;
     d.set_item("violation", r.violation.map(|(row, c)| (row, t.prune[c].name.clone())))?;
     d.set_item("fault", r.fault)?;
+    d.set_item("stage_scores", r.stage_scores)?;
     Ok(d)
 }
 

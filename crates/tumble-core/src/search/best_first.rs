@@ -231,7 +231,7 @@ impl<P: Problem> BestFirst<P> {
         if let Some(limit) = self
             .settings
             .budget
-            .spent(
+            .spent_at(
                 self.stats.trials,
                 self.stats.steps,
                 self.largest_stage,

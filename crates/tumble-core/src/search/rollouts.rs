@@ -83,7 +83,7 @@ impl Ledger {
         if control.interrupted() {
             return Some(Status::Interrupted);
         }
-        if let Some(limit) = self.settings.budget.spent(
+        if let Some(limit) = self.settings.budget.spent_at(
             self.stats.trials,
             self.stats.steps,
             self.largest_stage,

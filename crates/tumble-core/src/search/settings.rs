@@ -27,10 +27,20 @@ pub struct Budget {
 }
 
 impl Budget {
+    /// The limit already reached, for a planner that does not count steps: trials, seconds,
+    /// live nodes (a step budget is not checked).
+    pub fn spent(&self, trials: u64, started: Instant, live_nodes: u64) -> Option<Limit> {
+        let steps = Budget {
+            max_steps: None,
+            ..self.clone()
+        };
+        steps.spent_at(trials, 0, 0, started, live_nodes)
+    }
+
     /// The limit already reached, checked in this order: trials, steps, seconds, live nodes.
     /// `steps` is what the plan has simulated, `next_stage` the most one stage has taken: the
     /// step budget is spent when another such stage would exceed it.
-    pub fn spent(
+    pub fn spent_at(
         &self,
         trials: u64,
         steps: u64,
