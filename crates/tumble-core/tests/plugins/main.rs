@@ -51,7 +51,7 @@ fn the_registry_lists_the_built_in_and_the_registered_plug_ins() {
     let r = registry();
     assert_eq!(
         r.planner_names().collect::<Vec<_>>(),
-        ["best_first", "greedy"]
+        ["best_first", "cem", "greedy", "mppi", "predictive_sampling", "samcon", "sst"]
     );
     assert_eq!(
         r.sampler_names().collect::<Vec<_>>(),
@@ -186,7 +186,7 @@ fn a_misspelt_setting_is_an_error_that_names_it() {
     assert!(err(Choice::new("best_first"), uniform).contains("spread"));
     let unknown = err(Choice::new("grredy"), None);
     assert!(
-        unknown.contains("grredy") && unknown.contains("best_first, greedy"),
+        unknown.contains("grredy") && unknown.contains("best_first, cem, greedy") && unknown.contains("\"greedy\"?"),
         "{unknown}"
     );
     assert!(err(Choice::new("greedy"), Some(Choice::new("gaussian"))).contains("gaussian"));
