@@ -57,14 +57,22 @@ def test_a_baseline_setting_misspelt_is_an_input_error():
         tumble.plan("flip", seconds=1, planner="cme", steps=10_000)
 
 
-def test_a_task_file_may_name_a_baseline(tmp_path):
-    src = (tmp_path / "t.toml")
+def test_a_task_file_may_name_a_baseline_and_its_settings(tmp_path):
     from tumble.resources import builtin_source
 
-    text = builtin_source("tasks", "flip").replace("[search]\n", '[search]\nplanner = "mppi"\n')
-    src.write_text(text)
+    src = tmp_path / "t.toml"
+    flip = builtin_source("tasks", "flip")
+    src.write_text(flip.replace("[search]\n", '[search]\nplanner = "mppi"\n')
+                   + "\n[search.settings]\nsamples = 20\nhorizon = 3\n")
     p = tumble.plan(src, seconds=1, seed=1, steps=100_000)
     assert p.motion.meta["plan"]["planner"] == "mppi"
+    assert p.motion.meta["plan"]["planner_settings"]["samples"] == 20
+    # the caller's settings go over the file's
+    q = tumble.plan(src, seconds=1, seed=1, steps=100_000, samples=12)
+    assert q.motion.meta["plan"]["planner_settings"] == {**p.motion.meta["plan"]["planner_settings"], "samples": 12}
+    src.write_text(flip.replace("[search]\n", '[search]\nplanner = "mppi"\n') + "\n[search.settings]\nsamplez = 20\n")
+    with pytest.raises(tumble.TaskError, match="samplez"):
+        tumble.load_task(src)
 
 
 def test_run_one_records_a_run_and_is_a_pure_function_of_its_seed():

@@ -31,10 +31,11 @@ from tumble.errors import InputError
 #: from the analysis, where :data:`PURPOSE` names it; else null).
 RUN_KEYS = ("task", "planner", "seed", "budget_steps", "status", "seconds", "score", "steps", "wall_seconds")
 
-#: Budgets of the full arena, simulated steps (10^5 to 10^8; 10^9 is a command-line choice).
-FULL_BUDGETS = [10**5, 10**6, 10**7, 10**8]
+#: Budgets of the full arena, simulated steps (10^8 and 10^9 are a command-line choice: hours
+#: on two cores).
+FULL_BUDGETS = [10**5, 10**6, 10**7]
 #: Budgets and seeds of --quick.
-QUICK_BUDGETS = [10**5, 10**6]
+QUICK_BUDGETS = [3 * 10**4, 3 * 10**5]
 QUICK_SEEDS = [1, 2]
 FULL_SEEDS = list(range(1, 11))
 
@@ -65,15 +66,19 @@ ENTRIES: dict[str, Entry] = {e.name: e for e in [
     Entry("best_first:adaptive", "best_first", "the task's settings, the adaptive input space", space="adaptive",
           continuous_only=True),
     Entry("predictive_sampling", "predictive_sampling", "MuJoCo MPC's defaults: 10 rollouts, noise 0.1, 5 stages ahead"),
-    Entry("predictive_sampling:tuned", "predictive_sampling", "tuned on the flip",
-          {"samples": 30, "noise": 0.5, "horizon": 5, "iterations": 2}),
+    Entry("predictive_sampling:tuned", "predictive_sampling", "tuned on the flip: noise 1.0",
+          {"samples": 10, "noise": 1.0, "horizon": 5}),
     Entry("cem", "cem", "MuJoCo MPC's defaults: 10 rollouts, elites max(N/10, 2), std 0.1, std_min 0.01"),
-    Entry("cem:tuned", "cem", "tuned on the flip", {"samples": 30, "std_initial": 0.5, "std_min": 0.1, "horizon": 5,
-                                                   "iterations": 2}),
+    Entry("cem:tuned", "cem", "tuned on the flip: std_min 0.1", {"samples": 10, "std_initial": 0.1, "std_min": 0.1,
+                                                                "horizon": 5}),
     Entry("mppi", "mppi", "64 rollouts, lambda 0.1, noise 0.1"),
-    Entry("mppi:tuned", "mppi", "tuned on the flip", {"samples": 64, "lambda": 0.1, "noise": 0.5, "horizon": 5}),
+    Entry("mppi:tuned", "mppi", "tuned on the flip: 24 rollouts, lambda 1, noise 0.3",
+          {"samples": 24, "lambda": 1.0, "noise": 0.3}),
     Entry("samcon", "samcon", "200 samples a stage, 20 kept, noise 0.1"),
-    Entry("samcon:tuned", "samcon", "tuned on the flip", {"samples": 200, "kept": 20, "noise": 0.6}),
+    Entry("samcon:tuned", "samcon", "tuned on the flip: 100 samples, 10 kept, noise 1.0",
+          {"samples": 100, "kept": 10, "noise": 1.0}),
+    Entry("samcon:space", "samcon", "the tuned beam drawing from the task's input space", {"samples": 100, "kept": 10,
+                                                                                         "draw": "space"}),
     Entry("sst", "sst", "OMPL's defaults: goal bias 0.05, selection radius 0.2, pruning radius 0.1"),
     Entry("sst:tuned", "sst", "tuned on the flip", {"goal_bias": 0.05, "selection_radius": 0.1, "pruning_radius": 0.05}),
 ]}
@@ -124,7 +129,7 @@ def _run_key(r: dict) -> tuple:
 def applies(entry: Entry, task) -> bool:
     """Whether a contestant can run a task: the input spaces need servo targets, poses need
     named poses."""
-    if entry.continuous_only and task.control_space != "continuous":
+    if entry.continuous_only and "continuous" not in json.loads(task.control_space):
         return False
     if entry.space == "poses" and not getattr(task, "poses", None):
         return False
@@ -311,14 +316,17 @@ def best_runs(runs: list[dict]) -> dict:
     return {k: v[1] for k, v in best.items()}
 
 
-def write_report(runs: list[dict], out: os.PathLike | str, *, command: str = "", strips: bool = True) -> dict:
+def write_report(runs: list[dict], out: os.PathLike | str, *, command: str = "", strips: bool = True,
+                 workers: int | None = None) -> dict:
     """arena.md and arena.html beside arena.json: success against budget per task (a curve and
     a table), steps to success (median and range), and a film strip of each planner's best
     motion. Returns the paths written."""
     out = Path(out)
     table = summarise(runs)
     curves = _curves(table, out)
-    films = _films(runs, out) if strips else {}
+    from tumble.planning import default_workers
+
+    films = _films(runs, out, workers or default_workers()) if strips else {}
     md = _markdown(table, runs, curves, films, command)
     (out / "arena.md").write_text(md)
     (out / "arena.html").write_text(_html(md))
@@ -354,31 +362,50 @@ def _curves(table: dict, out: Path) -> dict:
     return paths
 
 
-def _films(runs: list[dict], out: Path) -> dict:
+def _film(out: Path, task: str, planner: str, r: dict) -> str | None:
+    """The film strip of one run, rebuilt from its inputs: six panels over its planned motion.
+    Returns its path relative to `out`, or None when it cannot be drawn."""
     from tumble.motion import build_motion, motion_header
     from tumble.render import film_strip
 
-    films = {}
-    for (task, planner), r in best_runs(runs).items():
-        src = out / "inputs" / task / f"{_slug(planner)}-seed{r['seed']}-{r['budget_steps']}.json"
-        if not src.exists() or r["seconds"] <= 0:
-            continue
-        tk = _load(task, None)
-        meta = {**motion_header(tk), "plan": {"planner": planner, "seed": r["seed"], "status": r["status"]},
-                "inputs": json.loads(src.read_text())}
-        try:
-            motion = build_motion(tk, src.read_text(), meta)
-        except Exception as e:  # a film is a picture: the table stands without it
-            print(f"tumble arena: no film strip of {planner} on {task}: {e}")
-            continue
-        path = out / "films" / f"{task}-{_slug(planner)}.png"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        every = 0.1 if r["seconds"] > 4 else 0.05
-        film_strip(motion, path, every=every, group=8 if r["seconds"] > 4 else 6,
-                   title=f"{task}, {planner} (seed {r['seed']}, {_fmt_steps(r['budget_steps'])} steps): {r['status']}, "
-                         f"{r['seconds']:.1f} s")
-        films[(task, planner)] = f"films/{path.name}"
-    return films
+    src = out / "inputs" / task / f"{_slug(planner)}-seed{r['seed']}-{r['budget_steps']}.json"
+    if not src.exists() or r["seconds"] <= 0:
+        return None
+    tk = _load(task, None)
+    meta = {**motion_header(tk), "plan": {"planner": planner, "seed": r["seed"], "status": r["status"]},
+            "inputs": json.loads(src.read_text())}
+    try:
+        motion = build_motion(tk, src.read_text(), meta)
+    except Exception as e:  # a film is a picture: the table stands without it
+        print(f"tumble arena: no film strip of {planner} on {task}: {e}")
+        return None
+    path = out / "films" / f"{task}-{_slug(planner)}.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    group = 5
+    every = max(0.02, r["seconds"] / (6 * group))
+    film_strip(motion, path, every=every, group=group, columns=6,
+               title=f"{task}, {planner} (seed {r['seed']}, {_fmt_steps(r['budget_steps'])} steps): {r['status']}, "
+                     f"{r['seconds']:.1f} s")
+    return f"films/{path.name}"
+
+
+def _film_job(args: tuple) -> tuple:
+    out, task, planner, r = args
+    return (task, planner), _film(out, task, planner, r)
+
+
+def _films(runs: list[dict], out: Path, workers: int = 1) -> dict:
+    """A film strip of each planner's best motion on each task, drawn on `workers` processes."""
+    jobs = [(out, task, planner, r) for (task, planner), r in best_runs(runs).items()]
+    if workers > 1 and len(jobs) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            done = list(pool.map(_film_job, jobs, chunksize=4))
+    else:
+        done = [_film_job(j) for j in jobs]
+    return {k: v for k, v in done if v is not None}
 
 
 def _markdown(table: dict, runs: list[dict], curves: dict, films: dict, command: str) -> str:
@@ -426,22 +453,23 @@ def _markdown(table: dict, runs: list[dict], curves: dict, films: dict, command:
 
 
 def _verdicts(table: dict) -> list[str]:
-    """Plain sentences: where a baseline completes more seeds than every best-first variant at a
-    budget."""
-    out = []
+    """Plain sentences, one per baseline: the tasks and budgets at which it completes more seeds
+    than every best-first variant."""
+    wins: dict[str, list[str]] = {}
     for task, planners in table.items():
         bf = {n: c for n, c in planners.items() if n.startswith("best_first")}
         for name, cells in planners.items():
             if name.startswith("best_first"):
                 continue
-            wins = []
+            at = []
             for b, c in sorted(cells.items()):
                 best_bf = max((bc[b]["complete"] for bc in bf.values() if b in bc), default=None)
                 if best_bf is not None and c["complete"] > best_bf:
-                    wins.append(f"{_fmt_steps(b)} steps ({c['complete']}/{c['runs']} against {best_bf})")
-            if wins:
-                out.append(f"`{name}` beats every best-first variant on {task} at " + ", ".join(wins) + ".")
-    return out
+                    at.append(f"{_fmt_steps(b)} ({c['complete']}/{c['runs']} against {best_bf})")
+            if at:
+                wins.setdefault(name, []).append(f"{task} at " + ", ".join(at))
+    return [f"`{name}` completes more seeds than every best-first variant on " + "; ".join(where) + "."
+            for name, where in wins.items()]
 
 
 def _html(md: str) -> str:

@@ -52,7 +52,7 @@ def cmd_arena(a: argparse.Namespace) -> int:
 
     runs = run_arena(tasks, planners, seeds=seeds, budgets=budgets, out=a.output, workers=a.workers,
                      engine=a.engine, progress=progress)
-    paths = write_report(runs, a.output, command=command, strips=not a.no_films)
+    paths = write_report(runs, a.output, command=command, strips=not a.no_films, workers=a.workers)
     complete = sum(r["status"] == "complete" for r in runs)
     print(f"{len(runs)} runs ({complete} complete) in {time.perf_counter() - t0:.0f} s; "
           f"wrote {paths['json']}, {paths['markdown']} and {paths['html']}")
@@ -76,12 +76,12 @@ def register(sub) -> None:
     p.add_argument("--seeds", type=whole(1, 10_000, "a number of seeds"), default=None,
                    help="seeds 1..N (default 10; 2 with --quick)")
     p.add_argument("--budgets", type=_budgets, default=None, metavar="STEPS,...",
-                   help="budgets in simulated steps, e.g. 1e5,1e6,1e7 (default 1e5 to 1e8; 1e5,1e6 with --quick)")
+                   help="budgets in simulated steps, e.g. 1e5,1e6,1e7 (default 1e5,1e6,1e7; 3e4,3e5 with --quick)")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
                    help="runs at once, each on its own thread (default: every core)")
     p.add_argument("--engine", choices=["native", "mujoco"], default=None,
                    help="tasks on imported MuJoCo models plan on tumble's engine unless this says mujoco")
-    p.add_argument("--quick", action="store_true", help="2 seeds and budgets 1e5 and 1e6: a first look, and CI's")
+    p.add_argument("--quick", action="store_true", help="2 seeds and budgets 3e4 and 3e5: a first look in a few minutes, and CI's")
     p.add_argument("--no-films", action="store_true", help="no film strips in the report")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("-o", "--output", default="arena", help="folder to write into (default arena/)")

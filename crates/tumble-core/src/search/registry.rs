@@ -123,7 +123,7 @@ impl<S: Clone + 'static> Registry<S> {
             Ok(Box::new(Mppi::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)
         });
         registry.register(Samcon::NAME, |setup| {
-            Ok(Box::new(Samcon::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)
+            Ok(Box::new(Samcon::build(setup.settings, &setup.own, setup.sampler)?) as Box<dyn Planner<S>>)
         });
         registry.register(Sst::NAME, |setup| {
             Ok(Box::new(Sst::build(setup.settings, &setup.own)?) as Box<dyn Planner<S>>)

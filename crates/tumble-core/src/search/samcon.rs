@@ -15,7 +15,23 @@ use serde_json::Value as Json;
 
 use super::predictive_sampling::check_fraction;
 use super::rollouts::{finished_status, record, Ledger, Moves, Value};
-use super::{own_settings, Control, Expansion, Infeasibility, Input, NodeKey, PlanResult, Planner, Problem, SearchError, Settings, Status};
+use super::registry::SamplerSpec;
+use super::{
+    own_settings, Choice, Control, Expansion, Infeasibility, Input, NodeKey, NodeMemo, NodeView, PlanResult, Planner, Problem,
+    SearchError, Settings, Status, TrialOutcome,
+};
+
+/// How SAMCON draws a child's input.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SamconDraw {
+    /// A perturbation of the parent's last input (SAMCON's).
+    #[default]
+    Perturb,
+    /// The task's input space (its sampler: `poses`, `adaptive` ...), each beam sample a node
+    /// of that sampler with its own stream: a beam over the space the paper's search draws from.
+    Space,
+}
 
 /// SAMCON's own settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -27,11 +43,12 @@ pub struct SamconSettings {
     pub kept: usize,
     /// Standard deviation of a perturbation, a fraction of half each input's range.
     pub noise: f64,
+    pub draw: SamconDraw,
 }
 
 impl Default for SamconSettings {
     fn default() -> Self {
-        SamconSettings { samples: 200, kept: 20, noise: 0.1 }
+        SamconSettings { samples: 200, kept: 20, noise: 0.1, draw: SamconDraw::Perturb }
     }
 }
 
@@ -40,12 +57,14 @@ impl Default for SamconSettings {
 pub struct Samcon {
     pub settings: Settings,
     pub own: SamconSettings,
+    /// The sampler of `draw = "space"`.
+    pub sampler: SamplerSpec,
 }
 
 impl Samcon {
     pub const NAME: &'static str = "samcon";
 
-    pub fn build(settings: Settings, own: &Json) -> Result<Self, SearchError> {
+    pub fn build(settings: Settings, own: &Json, sampler: SamplerSpec) -> Result<Self, SearchError> {
         let own: SamconSettings = own_settings(&format!("planner {:?}", Self::NAME), own)?;
         if own.kept == 0 || own.samples < own.kept {
             return Err(SearchError::Settings(format!(
@@ -54,15 +73,18 @@ impl Samcon {
             )));
         }
         check_fraction(Self::NAME, "noise", own.noise)?;
-        Ok(Samcon { settings, own })
+        Ok(Samcon { settings, own, sampler })
     }
 }
 
-/// A sample of the beam: its state, its path from the start and its score.
+/// A sample of the beam: its state, its path from the start and its score, and as a node of
+/// the space's sampler its key and memo.
 struct Sample<S> {
     state: S,
     path: Vec<Input>,
     score: f64,
+    key: NodeKey,
+    memo: NodeMemo,
 }
 
 impl<S: Clone> Planner<S> for Samcon {
@@ -76,8 +98,16 @@ impl<S: Clone> Planner<S> for Samcon {
 
     fn plan(&mut self, problem: &mut dyn Problem<State = S>, control: &mut Control<'_>) -> Result<PlanResult, SearchError> {
         self.settings.validate()?;
-        let rec = record(Self::NAME, &self.own, &self.settings);
+        let mut rec = record(Self::NAME, &self.own, &self.settings);
         let moves = Moves::new(problem.control_space())?;
+        let space = match self.own.draw {
+            SamconDraw::Perturb => None,
+            SamconDraw::Space => {
+                let chosen = self.sampler.build(problem.control_space())?;
+                rec.sampler = Some(Choice::with_settings(chosen.name.clone(), chosen.sampler.settings()));
+                Some(chosen)
+            }
+        };
         let mut ledger = Ledger::new(self.settings.clone(), problem.clause_names().len());
         let (start, score) = match ledger.start(problem) {
             Ok(s) => s,
@@ -93,23 +123,37 @@ impl<S: Clone> Planner<S> for Samcon {
         let mut deepest: (Value, Vec<Input>) = (Value::WORST, Vec::new());
         for restart in 0u32.. {
             let key = root.child(restart);
-            let mut beam = vec![Sample { state: start.clone(), path: Vec::new(), score }];
+            let mut beam = vec![Sample { state: start.clone(), path: Vec::new(), score, key: key.child(0), memo: NodeMemo::default() }];
             let mut depth = 0u32;
             let stuck_at = loop {
                 let d = depth + 1;
                 let mut children: Vec<Sample<S>> = Vec::with_capacity(beam.len() * per);
-                for (i, parent) in beam.iter().enumerate() {
+                for parent in beam.iter_mut() {
                     let base = parent.path.last().cloned().unwrap_or_else(|| moves.middle());
                     for j in 0..per {
                         if let Some(status) = ledger.stop(control) {
                             return Ok(ledger.finish(status, None, deepest.1, rec, control));
                         }
-                        let mut rng = key.child(d).child((i * per + j) as u32).rng();
-                        let input = match moves {
-                            Moves::Discrete { .. } => moves.uniform(&mut rng),
-                            Moves::Continuous { .. } => moves.perturb(&base, self.own.noise, &mut rng),
+                        let child_key = parent.key.child(j as u32);
+                        let mut rng = child_key.rng();
+                        let view = NodeView { key: parent.key, depth, expansions: j as u32, value: parent.score, input: parent.path.last() };
+                        let drawn = match (&space, &moves) {
+                            (Some(s), _) => s.sampler.draw(&mut parent.memo, &view, &mut rng),
+                            (None, Moves::Discrete { .. }) => Some(moves.uniform(&mut rng)),
+                            (None, Moves::Continuous { .. }) => Some(moves.perturb(&base, self.own.noise, &mut rng)),
                         };
+                        // a sampler with nothing left to draw (primitives all tried) ends this
+                        // sample's children
+                        let Some(input) = drawn else { break };
                         let expansion = ledger.expand(problem, &parent.state, &input, d);
+                        if let Some(s) = &space {
+                            let outcome = match &expansion {
+                                Expansion::Survived { score, .. } => TrialOutcome::Survived { child: 0, score: *score },
+                                Expansion::Pruned { clause, .. } => TrialOutcome::Pruned { clause: *clause },
+                                Expansion::Failed { .. } => TrialOutcome::Failed,
+                            };
+                            s.sampler.observe(&mut parent.memo, &view, &input, &outcome);
+                        }
                         if let Expansion::Survived { state, score, .. } = expansion {
                             let mut path = parent.path.clone();
                             path.push(input);
@@ -123,8 +167,8 @@ impl<S: Clone> Planner<S> for Samcon {
                                 ledger.stats.committed = d;
                                 return Ok(ledger.finish(finished_status(has_goal, at_goal), None, path, rec, control));
                             }
-                            children.push(Sample { state, path, score });
-                            ledger.hold((beam.len() + children.len()) as u64);
+                            children.push(Sample { state, path, score, key: child_key, memo: NodeMemo::default() });
+                            ledger.hold((kept + children.len()) as u64);
                         }
                     }
                 }

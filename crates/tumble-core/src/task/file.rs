@@ -240,6 +240,8 @@ struct SearchFile {
     bound: Option<Spanned<String>>,
     commit: Option<Spanned<String>>,
     planner: Option<Spanned<String>>,
+    /// the planner's own settings (`[search.settings]`: a baseline's samples, horizon ...)
+    settings: Option<Spanned<toml::Table>>,
     trials: Option<Spanned<u64>>,
 }
 
@@ -744,6 +746,10 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         bound,
         commit,
         planner,
+        planner_settings: match &f.search.settings {
+            None => serde_json::Value::Object(Default::default()),
+            Some(t) => serde_json::to_value(t.get_ref()).map_err(|e| ctx.err(t.span(), format!("search.settings: {e}")))?,
+        },
         engine,
         lets,
         vars,
@@ -758,5 +764,13 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         .sampler(Some(&choice))
         .and_then(|s| s.build(&task.space))
         .map_err(|e| ctx.err(space_at, format!("inputs: {e}")))?;
+    // the planner's own settings, checked as a plan will build the planner
+    if let Some(t) = &f.search.settings {
+        let own = crate::task::problem::planner_settings_of(&task, None, None).map_err(|m| ctx.err(t.span(), format!("search.settings: {m}")))?;
+        let planner = crate::search::Choice::with_settings(task.planner.clone(), own);
+        registry
+            .planner(&planner, Some(&choice), &crate::search::Settings::default())
+            .map_err(|e| ctx.err(t.span(), format!("search.settings: {e}")))?;
+    }
     Ok(task)
 }

@@ -114,6 +114,9 @@ pub struct Task {
     pub commit: Commit,
     /// The planner by its registry name (`[search] planner`; default "best_first").
     pub planner: String,
+    /// The planner's own settings (`[search.settings]`, a JSON object; empty by default): they
+    /// apply when the task's planner plans it.
+    pub planner_settings: serde_json::Value,
     /// What simulates it: "native" or "mujoco" (`engine`; an imported figure's default is
     /// "mujoco").
     pub engine: String,

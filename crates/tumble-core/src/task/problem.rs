@@ -489,7 +489,19 @@ pub fn plan_problem(task: &Task, opts: &PlanOptions, control: &mut RunControl<'_
         trace: opts.trace,
     };
     let name = opts.planner.clone().unwrap_or_else(|| task.planner.clone());
-    // the task's [search] table gives best-first's settings; the caller's override them
+    let own = planner_settings_of(task, Some(&name), opts.planner_settings.as_ref()).map_err(TumbleError::input)?;
+    let planner = Choice::with_settings(name, own);
+    let sampler = task.sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref()).map_err(TumbleError::input)?;
+    let registry = Registry::new();
+    let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(problem, control));
+    result.map_err(|e| TumbleError::input(e.to_string()))
+}
+
+/// The own settings of planner `name` (None: the task's) for a plan of `task`: best-first's from
+/// the task's `[search]` table, the task's `[search.settings]` when it is the task's planner,
+/// then `given` (the caller's) over them.
+pub fn planner_settings_of(task: &Task, name: Option<&str>, given: Option<&serde_json::Value>) -> Result<serde_json::Value, String> {
+    let name = name.unwrap_or(&task.planner);
     let mut own = serde_json::Map::new();
     if name == BestFirstPlanner::NAME {
         let task_own = BestFirstSettings { v_retry: task.v_retry, depth_max: task.depth_max, commit: task.commit, branch_and_bound: true };
@@ -497,16 +509,17 @@ pub fn plan_problem(task: &Task, opts: &PlanOptions, control: &mut RunControl<'_
             own = m;
         }
     }
-    match &opts.planner_settings {
+    if name == task.planner {
+        if let serde_json::Value::Object(m) = &task.planner_settings {
+            own.extend(m.clone());
+        }
+    }
+    match given {
         None | Some(serde_json::Value::Null) => {}
         Some(serde_json::Value::Object(m)) => own.extend(m.clone()),
-        Some(other) => return Err(TumbleError::input(format!("planner settings must be a table of names and values, got {other}"))),
+        Some(other) => return Err(format!("planner settings must be a table of names and values, got {other}")),
     }
-    let planner = Choice::with_settings(name, serde_json::Value::Object(own));
-    let sampler = task.sampler_choice(opts.space.as_deref(), opts.space_settings.as_ref()).map_err(TumbleError::input)?;
-    let registry = Registry::new();
-    let result = registry.planner(&planner, Some(&sampler), &settings).and_then(|mut p| p.plan(problem, control));
-    result.map_err(|e| TumbleError::input(e.to_string()))
+    Ok(serde_json::Value::Object(own))
 }
 
 /// Every step of a plan's inputs re-simulated from the start: rows 0..=steps.
