@@ -84,6 +84,23 @@ def test_run_one_records_a_run_and_is_a_pure_function_of_its_seed():
     assert without_wall(run_one("flip", e, 2, 50_000)) == without_wall(a)
 
 
+def test_plan_takes_a_planner_its_settings_and_a_step_budget(tmp_path):
+    out = tmp_path / "m.json"
+    r = run("plan", "flip", "--seconds", "2", "--planner", "mppi", "--planner-settings", '{"samples": 16}',
+            "--steps", "400000", "-o", str(out), "--quiet")
+    assert r.returncode in (0, 3), r.stderr
+    m = tumble.Motion.load(out)
+    assert m.meta["plan"]["planner"] == "mppi" and m.meta["plan"]["planner_settings"]["samples"] == 16
+    assert m.meta["stats"]["steps"] <= 400_000 and m.meta["plan"]["steps_budget"] == 400_000
+    for args, what in [(["--planner", "cme"], 'no planner named "cme"'),
+                       (["--planner", "cem", "--planner-settings", '{"samplez": 3}'], "samplez"),
+                       (["--planner-settings", "[1]"], "--planner-settings"),
+                       (["--steps", "0"], "--steps")]:
+        r = run("plan", "flip", "--seconds", "1", *args, "-o", str(out), "--quiet")
+        assert r.returncode == 2, (args, r.stderr)
+        assert len(r.stderr.strip().splitlines()) == 1 and what in r.stderr, r.stderr
+
+
 def test_arena_writes_its_files_and_resumes(tmp_path):
     out = tmp_path / "arena"
     r = run("arena", "--tasks", "flip", "hop", "--planners", "best_first", "samcon", "--seeds", "1",
@@ -144,3 +161,40 @@ def test_every_contestant_has_a_registered_planner():
                         **({"space": e.space} if e.space else {}))
         assert p.stats["steps"] <= 5_000
     assert "gymnast-back-tuck" in builtin_tasks()
+
+
+# -- the quick form, as CI runs it ----------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("arena-quick")
+    r = run("arena", "--quick", "-o", str(out), "--quiet", timeout=1200)
+    return r, out
+
+
+def test_quick_runs_every_planner_on_every_built_in_task(quick):
+    r, out = quick
+    assert r.returncode == 0, r.stderr
+    runs = json.loads((out / "arena.json").read_text())["runs"]
+    assert {x["task"] for x in runs} == set(builtin_tasks())
+    assert {x["planner"] for x in runs} == set(ENTRIES)
+    assert {x["seed"] for x in runs} == {1, 2} and {x["budget_steps"] for x in runs} == {30_000, 300_000}
+    for x in runs:
+        assert x["steps"] <= x["budget_steps"], x
+    # the input spaces run on servo targets only: not on Luxo's primitives
+    assert not [x for x in runs if x["task"].startswith("luxo") and x["planner"] == "best_first:poses"]
+    # every baseline runs on Luxo's primitives
+    assert {x["planner"] for x in runs if x["task"] == "luxo"} >= set(BASELINES)
+
+
+def test_quick_report_has_a_curve_a_table_and_film_strips(quick):
+    r, out = quick
+    md = (out / "arena.md").read_text()
+    for task in builtin_tasks():
+        assert f"## {task}" in md and (out / f"curve-{task}.png").exists()
+    runs = json.loads((out / "arena.json").read_text())["runs"]
+    drawn = {(x["task"], x["planner"]) for x in runs if x["seconds"] > 0}
+    films = list((out / "films").glob("*.png"))
+    assert len(films) == len(drawn)
+    html = (out / "arena.html").read_text()
+    assert html.count("<img") == len(builtin_tasks()) + len(films)

@@ -80,7 +80,8 @@ ENTRIES: dict[str, Entry] = {e.name: e for e in [
     Entry("samcon:space", "samcon", "the tuned beam drawing from the task's input space", {"samples": 100, "kept": 10,
                                                                                          "draw": "space"}),
     Entry("sst", "sst", "OMPL's defaults: goal bias 0.05, selection radius 0.2, pruning radius 0.1"),
-    Entry("sst:tuned", "sst", "tuned on the flip", {"goal_bias": 0.05, "selection_radius": 0.1, "pruning_radius": 0.05}),
+    Entry("sst:tuned", "sst", "tuned on the flip: selection radius 0.4, pruning radius 0.02",
+          {"goal_bias": 0.05, "selection_radius": 0.4, "pruning_radius": 0.02}),
 ]}
 
 

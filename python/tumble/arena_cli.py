@@ -21,11 +21,27 @@ def _budgets(x: str) -> list[int]:
     return out
 
 
+def _loadable(tasks: list[str], engine: str | None) -> list[str]:
+    """The built-in tasks this install can load: those on Gymnasium's models need
+    `tumble[mujoco]`; each one left out is said on stderr."""
+    from tumble.arena import _load
+    from tumble.errors import TumbleError
+
+    out = []
+    for t in tasks:
+        try:
+            _load(t, engine)
+            out.append(t)
+        except TumbleError as e:
+            print(f"tumble arena: leaving out {t}: {e}", file=sys.stderr)
+    return out
+
+
 def cmd_arena(a: argparse.Namespace) -> int:
     from tumble.arena import (ENTRIES, FULL_BUDGETS, FULL_SEEDS, QUICK_BUDGETS, QUICK_SEEDS, builtin_tasks,
                               run_arena, write_report)
 
-    tasks = a.tasks or builtin_tasks()
+    tasks = a.tasks or _loadable(builtin_tasks(), a.engine)
     planners = a.planners or list(ENTRIES)
     seeds = list(range(1, a.seeds + 1)) if a.seeds else (QUICK_SEEDS if a.quick else FULL_SEEDS)
     budgets = a.budgets or (QUICK_BUDGETS if a.quick else FULL_BUDGETS)

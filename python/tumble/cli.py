@@ -127,8 +127,19 @@ def cmd_plan(a: argparse.Namespace) -> int:
             space_settings = json.loads(a.space_settings)
         except json.JSONDecodeError as e:
             raise InputError(f"--space-settings must be a JSON object: {e}") from None
-    options = dict(seconds=a.seconds, trials=a.trials, time_limit=a.time_limit, trace=a.trace, max_nodes=a.max_nodes,
-                   space=a.space, space_settings=space_settings)
+    planner_settings = {}
+    if a.planner_settings is not None:
+        from tumble.errors import InputError
+
+        try:
+            planner_settings = json.loads(a.planner_settings)
+        except json.JSONDecodeError as e:
+            raise InputError(f"--planner-settings must be a JSON object: {e}") from None
+        if not isinstance(planner_settings, dict):
+            raise InputError(f"--planner-settings must be a JSON object of settings by name, got {a.planner_settings}")
+    options = dict(seconds=a.seconds, trials=a.trials, time_limit=a.time_limit, steps=a.steps, trace=a.trace,
+                   max_nodes=a.max_nodes, space=a.space, space_settings=space_settings, planner=a.planner,
+                   **planner_settings)
     if a.seeds is not None:
         return _plan_seeds(task, a, options)
     out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
@@ -271,6 +282,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", type=trials, default=None,
                    help="trial budget (default: the task's [search] trials, if it names one and no --time-limit is given)")
     p.add_argument("--time-limit", type=positive, default=None, help="wall-clock budget, s")
+    p.add_argument("--steps", type=whole(1, U64_MAX, "a step budget"), default=None,
+                   help="budget of simulated steps, over every stage the planner simulates")
+    p.add_argument("--planner", metavar="NAME", default=None,
+                   help="the planner instead of the task's: best_first (the paper's), predictive_sampling, cem, mppi, "
+                        "samcon or sst (docs/arena.md)")
+    p.add_argument("--planner-settings", metavar="JSON", default=None,
+                   help='the planner\'s own settings as a JSON object, e.g. \'{"samples": 30}\'')
     p.add_argument("--max-nodes", type=whole_at_least_1, default=MAX_NODES,
                    help=f"most nodes alive in the search tree at once, a memory bound (default {MAX_NODES:,})")
     p.add_argument("--terrain", metavar="COURSE", default=None,
