@@ -17,9 +17,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
@@ -139,7 +137,29 @@ def applies(entry: Entry, task) -> bool:
 
 def run_one(task: str, entry: Entry, seed: int, budget: int, *, engine: str | None = None,
             inputs_dir: Path | None = None) -> dict:
-    """One run: `entry` on `task` with `seed` and a budget of `budget` simulated steps."""
+    """One run: `entry` on `task` with `seed` and a budget of `budget` simulated steps; its
+    plan's inputs go to `inputs_dir/<task>/<planner>-seed<N>-<budget>.json` when given (the
+    report's film strips are drawn from them)."""
+    out, inputs = _run(task, entry, seed, budget, engine)
+    if inputs_dir is not None:
+        _save_inputs(inputs_dir, out, inputs)
+    return out
+
+
+def _save_inputs(inputs_dir: Path, run: dict, inputs: list) -> None:
+    path = inputs_dir / run["task"] / f"{_slug(run['planner'])}-seed{run['seed']}-{run['budget_steps']}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(inputs))
+    os.replace(tmp, path)
+
+
+def _job(job: tuple) -> tuple[dict, list]:
+    t, e, s, b, engine = job
+    return _run(t, e, s, b, engine)
+
+
+def _run(task: str, entry: Entry, seed: int, budget: int, engine: str | None) -> tuple[dict, list]:
     from tumble.engines import engine_for
     from tumble.planning import MAX_NODES
 
@@ -170,11 +190,7 @@ def run_one(task: str, entry: Entry, seed: int, budget: int, *, engine: str | No
         "wall_seconds": wall,
         "purpose": purpose,
     }
-    if inputs_dir is not None:
-        path = inputs_dir / task / f"{_slug(entry.name)}-seed{seed}-{budget}.json"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(inputs))
-    return out
+    return out, inputs
 
 
 def _slug(name: str) -> str:
@@ -204,11 +220,12 @@ def load_runs(out: Path) -> list[dict]:
 
 def run_arena(tasks: Iterable[str], planners: Iterable[str], *, seeds: Iterable[int], budgets: Iterable[int],
               out: os.PathLike | str, workers: int | None = None, engine: str | None = None,
-              progress: Callable[[dict, int, int], None] | None = None) -> list[dict]:
+              ray: str | None = None, progress: Callable[[dict, int, int], None] | None = None) -> list[dict]:
     """Every planner on every task with every seed and budget; the runs already in
-    `out/arena.json` are kept and not run again. Writes arena.json after every run. Returns
-    every run, the old ones included, in the arena's order."""
-    from tumble.planning import default_workers
+    `out/arena.json` are kept and not run again. Writes arena.json after every run. The runs go
+    on `workers` threads (default: every core), or with `ray` as Ray tasks on that cluster
+    (:mod:`tumble.sweep`). Returns every run, the old ones included, in the arena's order."""
+    from tumble.sweep import completed
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -231,30 +248,14 @@ def run_arena(tasks: Iterable[str], planners: Iterable[str], *, seeds: Iterable[
     order = [(t, ENTRIES[p], s, b) for t in tasks for p in planners for b in budgets for s in seeds
              if applies(ENTRIES[p], loaded[t])]
     todo = [job for job in order if _key(job[0], job[1].name, job[2], job[3]) not in done]
-    lock = threading.Lock()
     inputs_dir = out / "inputs"
-    workers = workers or default_workers()
-
-    def one(job) -> dict:
-        t, e, s, b = job
-        return run_one(t, e, s, b, engine=engine, inputs_dir=inputs_dir)
-
-    finished = 0
-    with ThreadPoolExecutor(max_workers=max(1, min(workers, len(todo) or 1))) as pool:
-        futures = [pool.submit(one, job) for job in todo]
-        try:
-            for fut in as_completed(futures):
-                r = fut.result()
-                with lock:
-                    runs.append(r)
-                    finished += 1
-                    _write_json(out / "arena.json", {"runs": _ordered(runs, order)})
-                if progress is not None:
-                    progress(r, finished, len(todo))
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
+    jobs = [(t, e, s, b, engine) for t, e, s, b in todo]
+    for finished, (_, (r, inputs)) in enumerate(completed(_job, jobs, workers=workers, ray=ray), start=1):
+        _save_inputs(inputs_dir, r, inputs)
+        runs.append(r)
+        _write_json(out / "arena.json", {"runs": _ordered(runs, order)})
+        if progress is not None:
+            progress(r, finished, len(todo))
     runs = _ordered(runs, order)
     _write_json(out / "arena.json", {"runs": runs})
     return runs

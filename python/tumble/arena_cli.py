@@ -67,7 +67,7 @@ def cmd_arena(a: argparse.Namespace) -> int:
               f"{r['status']}, {r['seconds']:.1f} s planned, {r['wall_seconds']:.1f} s", file=sys.stderr)
 
     runs = run_arena(tasks, planners, seeds=seeds, budgets=budgets, out=a.output, workers=a.workers,
-                     engine=a.engine, progress=progress)
+                     engine=a.engine, ray=a.ray, progress=progress)
     paths = write_report(runs, a.output, command=command, strips=not a.no_films, workers=a.workers)
     complete = sum(r["status"] == "complete" for r in runs)
     print(f"{len(runs)} runs ({complete} complete) in {time.perf_counter() - t0:.0f} s; "
@@ -95,6 +95,8 @@ def register(sub) -> None:
                    help="budgets in simulated steps, e.g. 1e5,1e6,1e7 (default 1e5,1e6,1e7; 3e4,3e5 with --quick)")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
                    help="runs at once, each on its own thread (default: every core)")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run the plans as Ray tasks on the Ray cluster at ADDRESS (host:port, or auto); the same files")
     p.add_argument("--engine", choices=["native", "mujoco"], default=None,
                    help="tasks on imported MuJoCo models plan on tumble's engine unless this says mujoco")
     p.add_argument("--quick", action="store_true", help="2 seeds and budgets 3e4 and 3e5: a first look in a few minutes, and CI's")

@@ -142,6 +142,10 @@ def cmd_plan(a: argparse.Namespace) -> int:
                    **planner_settings)
     if a.seeds is not None:
         return _plan_seeds(task, a, options)
+    if a.ray is not None:
+        from tumble.errors import InputError
+
+        raise InputError("--ray runs a sweep's plans on a cluster: give --seeds too")
     out = Path(a.output) if a.output else Path(f"{task.name}-seed{a.seed}.json")
     _writable(out)  # before the planning, not after
     p = tumble.plan(task, seed=a.seed, progress=not a.quiet and sys.stderr.isatty() or a.progress, **options)
@@ -173,7 +177,7 @@ def _plan_seeds(task, a: argparse.Namespace, options: dict) -> int:
     outs = [folder / f"{task.name}-seed{s}.json" for s in a.seeds]
     for out in outs:
         _writable(out)
-    plans = tumble.plan_many(a.seeds, task=task, workers=a.workers, **options)
+    plans = tumble.plan_many(a.seeds, task=task, workers=a.workers, ray=a.ray, **options)
     with sigint_deferred() as interrupted:
         for p, out in zip(plans, outs):
             p.motion.save(out)
@@ -279,6 +283,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plan every seed of LIST (1-20, 1,3,5) instead, -o a folder for <task>-seed<N>.json")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
                    help="plans at once with --seeds, each on its own thread (default: every core)")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="with --seeds, plan as Ray tasks on the Ray cluster at ADDRESS (host:port, or auto); the same files")
     p.add_argument("--trials", type=trials, default=None,
                    help="trial budget (default: the task's [search] trials, if it names one and no --time-limit is given)")
     p.add_argument("--time-limit", type=positive, default=None, help="wall-clock budget, s")

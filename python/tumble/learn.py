@@ -275,12 +275,14 @@ def learn(
     dagger_runs: int = 10,
     push: float = 5.0,
     bins: int = 11,
+    ray: str | None = None,
 ) -> Policy:
     """Plan `task` for every seed and fit a policy to the (state, committed input) pairs of the
     complete plans; then, `dagger` times, run the policy closed loop (on the first
     `dagger_runs` seeds, under pushes of `push` N s), label every state it reached at a stage
     start with the input a replan from there commits, add those pairs and fit again (DAgger:
-    Ross, Gordon and Bagnell 2011). Deterministic for its arguments."""
+    Ross, Gordon and Bagnell 2011). Deterministic for its arguments. The plans go on `workers`
+    threads, or with `ray` as Ray tasks on that cluster (the DAgger rounds run here)."""
     from tumble.planning import plan_many
 
     tk = load_task(task)
@@ -288,7 +290,7 @@ def learn(
     if not seeds:
         raise InputError("learn needs at least one seed")
     secs = tk.duration if seconds is None else float(seconds)
-    plans = plan_many(seeds, task=tk, seconds=secs, workers=workers)
+    plans = plan_many(seeds, task=tk, seconds=secs, workers=workers, ray=ray)
     xs, ys, groups = [], [], []
     used = 0
     for i, p in enumerate(plans):

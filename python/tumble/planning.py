@@ -275,12 +275,9 @@ def plan(
 
 def default_workers() -> int:
     """The cores this process may run on: the default of every ``workers`` argument."""
-    import os
+    from tumble.sweep import default_workers as cores
 
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
+    return cores()
 
 
 def _job(item: object, task: object) -> dict:
@@ -301,14 +298,21 @@ def _job(item: object, task: object) -> dict:
     return {"task": item}
 
 
+def _plan_spec(spec: dict) -> Plan:
+    return plan(**spec)
+
+
 def plan_many(
     jobs: Sequence[object],
     *,
     task: _core.Task | PathLike | None = None,
     workers: int | None = None,
+    ray: str | None = None,
     **options: object,
 ) -> list[Plan]:
-    """Independent plans on `workers` threads (default: every core), in the order of `jobs`.
+    """Independent plans on `workers` threads (default: every core), in the order of `jobs`;
+    with `ray` (a Ray cluster's address, or "auto"), as Ray tasks on that cluster instead
+    (:mod:`tumble.sweep`).
 
     Each job is a seed (of `task`), a task (a Task, a name or a path; with ``seed`` from
     `options`, default 0), a ``(task, seed)`` pair, or a dict of :func:`plan`'s arguments. The
@@ -331,6 +335,10 @@ def plan_many(
     if "progress" in options:
         raise InputError("plan_many reports no progress: plan one at a time for a progress bar or callback")
     specs = [{**options, **_job(item, task)} for item in jobs]
+    if ray is not None:
+        from tumble.sweep import pmap
+
+        return pmap(_plan_spec, specs, ray=ray)
     stop = threading.Event()
 
     def one(spec: dict) -> Plan:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copyreg
 import importlib.util
 import os
 from pathlib import Path
@@ -76,6 +77,16 @@ def rebuild(task: _core.Task, *, source: str | None = None, terrain: tuple[str, 
         terrain = (task.terrain.name, task.terrain.source)
     return task_from_sources(task.source if source is None else source, task.file,
                              (task.figure.name, task.figure.source), terrain, engine or task.engine)
+
+
+def _reduce_task(task: _core.Task):
+    """A task pickles as its sources (the figure's and terrain's travel with it), so that a
+    sweep's jobs can carry it to other processes and machines (Ray)."""
+    terrain = (task.terrain.name, task.terrain.source) if task.terrain.source else None
+    return task_from_sources, (task.source, task.file, (task.figure.name, task.figure.source), terrain, task.engine)
+
+
+copyreg.pickle(_core.Task, _reduce_task)
 
 
 def tasks() -> list[tuple[str, str]]:

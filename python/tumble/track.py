@@ -229,14 +229,15 @@ def sweep(
     policy: PathLike | None = None,
     workers: int | None = None,
     out: PathLike | None = None,
+    ray: str | None = None,
 ) -> dict:
     """Closed loop, open loop and (with `policy`) a learned policy against push size: every
     push size and seed tracked; returns (and with `out`, writes) the runs, a Markdown table of
-    successes and the median time survived, and a plot (``sweep.png``)."""
-    from concurrent.futures import ThreadPoolExecutor
+    successes and the median time survived, and a plot (``sweep.png``). The runs go on
+    `workers` threads, or with `ray` as Ray tasks on that cluster (:mod:`tumble.sweep`)."""
     from pathlib import Path
 
-    from tumble.planning import default_workers
+    from tumble.sweep import pmap
 
     tk = load_task(task)
     pol = None
@@ -256,8 +257,7 @@ def sweep(
                                   policy=pol, open_loop=False).closed_loop
         return row
 
-    with ThreadPoolExecutor(max_workers=workers or default_workers()) as ex:
-        runs = list(ex.map(one, jobs))
+    runs = pmap(one, jobs, workers=workers, ray=ray)
     kinds = ["closed_loop", "open_loop"] + (["policy"] if pol is not None else [])
     summary = []
     for push in pushes:

@@ -65,6 +65,8 @@ def register(sub) -> None:
     p.add_argument("--hidden", type=whole(1, 4096, "a layer width"), default=64, help="hidden units per layer (default 64)")
     p.add_argument("--epochs", type=whole(1, 100_000, "an epoch count"), default=300, help="training passes (default 300)")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None, help="plans at once (default: every core)")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run the plans as Ray tasks on the Ray cluster at ADDRESS (host:port, or auto)")
     p.add_argument("--bins", type=whole(0, 1000, "a bin count"), default=11,
                    help="bins of each input joint's range the policy chooses among (default 11; 0: a squared-error regression)")
     p.add_argument("--dagger", type=whole(0, 100, "a round count"), default=0,
@@ -120,7 +122,7 @@ def cmd_learn(a: argparse.Namespace) -> int:
 
     _writable(Path(a.output))
     seeds = a.seeds if a.seeds is not None else list(range(1, 201))
-    pol = learn(a.task, seeds=seeds, seconds=a.seconds, hidden=a.hidden, epochs=a.epochs, workers=a.workers,
+    pol = learn(a.task, seeds=seeds, seconds=a.seconds, hidden=a.hidden, epochs=a.epochs, workers=a.workers, ray=a.ray,
                 dagger=a.dagger, dagger_runs=a.dagger_runs, bins=a.bins)
     pol.save(a.output)
     s = pol.meta["fit"]
@@ -150,6 +152,8 @@ def register_sweep(sub) -> None:
     p.add_argument("--mass-error", type=float, default=0.0, metavar="FRACTION")
     p.add_argument("--policy", default=None, metavar="POLICY.npz", help="a learned policy to sweep too")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None, help="runs at once (default: every core)")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run the plans as Ray tasks on the Ray cluster at ADDRESS (host:port, or auto)")
     p.add_argument("--quick", action="store_true", help="pushes 0,15,30, seeds 1-2, 10 s: a first look")
     p.add_argument("-o", "--output", required=True, help="folder to write into")
     p.set_defaults(func=cmd_sweep)
@@ -171,7 +175,7 @@ def cmd_sweep(a: argparse.Namespace) -> int:
         pushes, seeds, seconds = [0.0, 15.0, 30.0], [1, 2], 10.0
     out = Path(a.output)
     res = sweep(a.task, pushes=pushes, seeds=seeds, seconds=seconds, every=a.every, mass_error=a.mass_error,
-                policy=a.policy, workers=a.workers, out=out)
+                policy=a.policy, workers=a.workers, out=out, ray=a.ray)
     print(res["table"])
     print(f"wrote {out / 'sweep.md'}, {out / 'sweep.json'} and {out / 'sweep.png'}", file=sys.stderr)
     return EXIT_OK

@@ -18,7 +18,7 @@ def cmd_reproduce(a: argparse.Namespace) -> int:
     seeds = list(range(1, a.seeds + 1)) if a.seeds else (QUICK_SEEDS if a.quick else FULL_SEEDS)
     from tumble.planning import default_workers
 
-    ctx = Context(seeds=seeds, quick=a.quick, out=Path(a.output), workers=a.workers or default_workers())
+    ctx = Context(seeds=seeds, quick=a.quick, out=Path(a.output), workers=a.workers or default_workers(), ray=a.ray)
     command = "tumble reproduce" + (" --quick" if a.quick else "") + f" -o {a.output}" + (f" --seeds {a.seeds}" if a.seeds else "")
     command += "".join(f" --only {n}" for n in a.only or [])
     t0 = time.perf_counter()
@@ -46,4 +46,6 @@ def register(sub) -> None:
     p.add_argument("--only", action="append", metavar="EXPERIMENT", help="run only this experiment (repeatable)")
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
                    help="plans at once, each on its own thread (default: every core); the report is the same")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run the plans as Ray tasks on the Ray cluster at ADDRESS (host:port, or auto); the same report")
     p.set_defaults(func=cmd_reproduce)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import importlib
 import sys
 import time
@@ -95,6 +97,8 @@ class Context:
     #: plans at once (threads; a plan runs without Python's lock), 1: one after another. The
     #: runs are the same either way; only the wall times are measured under load.
     workers: int = 1
+    #: a Ray cluster's address (or "auto"): plans run as Ray tasks there instead (tumble.sweep)
+    ray: str | None = None
     _runs: dict = field(default_factory=dict, repr=False)
 
     def length(self, full: float, quick: float) -> float:
@@ -112,7 +116,7 @@ class Context:
         if key not in self._runs:
             done = {r.seed: r for k, rs in self._runs.items() if k[:4] == key[:4] for r in rs}
             todo = [seed for seed in seeds if seed not in done]
-            new = self.map(lambda seed: self._plan(task, float(seconds), seed, space, trials), todo)
+            new = self.map(functools.partial(plan_run, task, float(seconds), space=space, trials=trials), todo)
             for r in new:
                 self.log(f"  {task}{f' ({space})' if space else ''} {r.seconds:g} s seed {r.seed}: {r.status}, "
                          f"{r.stats['trials']:,} trials, {r.stats['wall_seconds']:.2f} s; "
@@ -123,14 +127,11 @@ class Context:
         return self._runs[key]
 
     def map(self, f: Callable, items: list) -> list:
-        """`f` over `items` on `workers` threads, the results in the order of `items` (`f` must
-        not log: its caller logs the results in order)."""
-        if self.workers <= 1 or len(items) <= 1:
-            return [f(x) for x in items]
-        from concurrent.futures import ThreadPoolExecutor
+        """`f` over `items` on `workers` threads, or as Ray tasks with `ray`; the results in the
+        order of `items` (`f` must not log: its caller logs the results in order)."""
+        from tumble.sweep import pmap
 
-        with ThreadPoolExecutor(max_workers=min(self.workers, len(items))) as pool:
-            return list(pool.map(f, items))
+        return pmap(f, items, workers=self.workers, ray=self.ray)
 
     def more_seeds(self, factor: int) -> list[int]:
         """The run's seeds and as many again `factor - 1` times over, continuing after the
@@ -153,15 +154,17 @@ class Context:
         self.out.mkdir(parents=True, exist_ok=True)
         return self.out / f"{name}.png"
 
-    def _plan(self, task: str, seconds: float, seed: int, space: str | None = None, trials: int = TRIAL_BUDGET) -> Run:
-        import tumble
-        from tumble.analysis import analyze
 
-        kw = {"space": space} if space else {}
-        p = tumble.plan(task, seconds=seconds, seed=seed, trials=trials, **kw)
-        a = analyze(p.motion)
-        r = tumble.replay(p.motion)
-        return Run(task, seed, seconds, p.status, p.stats, p.motion, a, r, space)
+def plan_run(task: str, seconds: float, seed: int, space: str | None = None, trials: int = TRIAL_BUDGET) -> Run:
+    """One run of an experiment: `task` planned, analysed and replayed."""
+    import tumble
+    from tumble.analysis import analyze
+
+    kw = {"space": space} if space else {}
+    p = tumble.plan(task, seconds=seconds, seed=seed, trials=trials, **kw)
+    a = analyze(p.motion)
+    r = tumble.replay(p.motion)
+    return Run(task, seed, seconds, p.status, p.stats, p.motion, a, r, space)
 
 
 @dataclass
