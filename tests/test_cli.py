@@ -136,6 +136,14 @@ def test_clause_cost_refuses_inputs_that_are_not_a_plan_of_the_task():
     assert c["steps"] == 2000 and c["repeat"] == 2
 
 
+def test_bench_cores_runs_the_same_plans_on_one_worker_and_on_every_core():
+    r = run("bench", "--quick", "--only", "cores", "--workers", "2", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)["cores"]
+    assert out["workers"] == 2 and out["same_plans"] is True
+    assert out["one_worker_wall"] > 0 and out["speedup"] == pytest.approx(out["one_worker_wall"] / out["workers_wall"])
+
+
 def test_bench_text_names_each_benchmark():
     r = run("bench", "--quick", "--only", "luxo")
     assert r.returncode == 0, r.stderr

@@ -293,6 +293,37 @@ def clauses_text(out: dict) -> str:
     return "\n".join(lines)
 
 
+def cores(plans: int = 8, seconds: float = 20.0, workers: int | None = None, repeat: int = 3) -> dict:
+    """Independent plans on every core against one: `plans` flip plans (seeds 1..`plans`) through
+    ``plan_many`` on one worker and on `workers` (default: every core), `repeat` times each,
+    alternating; the median wall times, their ratio, and whether the plans were the same."""
+    from tumble.planning import default_workers, plan_many
+
+    workers = workers or default_workers()
+    if plans < 1 or repeat < 1 or workers < 1:
+        raise tumble.InputError("plans, repeat and workers must be positive")
+    tk = tumble.load_task("flip")
+    seeds = list(range(1, plans + 1))
+    walls: dict[int, list[float]] = {1: [], workers: []}
+    same = True
+    for _ in range(repeat):
+        got = {}
+        for w in (1, workers):
+            t0 = time.perf_counter()
+            got[w] = plan_many(seeds, task=tk, seconds=seconds, workers=w)
+            walls[w].append(time.perf_counter() - t0)
+        same = same and [p.inputs for p in got[1]] == [p.inputs for p in got[workers]]
+    one_core, all_cores = statistics.median(walls[1]), statistics.median(walls[workers])
+    return {"plans": plans, "seconds": seconds, "workers": workers, "repeat": repeat, "one_worker_wall": one_core,
+            "workers_wall": all_cores, "speedup": one_core / all_cores, "same_plans": same}
+
+
+def cores_text(out: dict) -> str:
+    return (f"{out['plans']} flip plans of {out['seconds']:g} s through plan_many: {out['one_worker_wall']:.2f} s on one "
+            f"worker, {out['workers_wall']:.2f} s on {out['workers']} (medians of {out['repeat']}): "
+            f"{out['speedup']:.2f}x; the same plans: {out['same_plans']}")
+
+
 #: name -> (run(quick) -> dict, text(dict) -> str)
 BENCHES = {
     "rollout": (lambda quick: rollout(200_000 if quick else 2_000_000, 50_000 if quick else None, 3 if quick else 5),
@@ -300,6 +331,8 @@ BENCHES = {
     "plan": (lambda quick: plan("flip", 5.0 if quick else 30.0, 2 if quick else 5), plan_text),
     "luxo": (lambda quick: luxo(1 if quick else 3), luxo_text),
     "clauses": (lambda quick: clauses(5 if quick else 50), clauses_text),
+    "cores": (lambda quick, workers=None: cores(4 if quick else 8, 5.0 if quick else 20.0, workers, 1 if quick else 3),
+              cores_text),
 }
 
 
@@ -308,7 +341,7 @@ def cmd_bench(a) -> int:
     results = {}
     for name in names:
         run, text = BENCHES[name]
-        results[name] = run(a.quick)
+        results[name] = run(a.quick, a.workers) if name == "cores" else run(a.quick)
         if not a.json:
             print(text(results[name]), flush=True)
     if a.json:
@@ -320,10 +353,14 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="how fast tumble simulates and plans: medians and ratios (MuJoCo if installed)",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--only", action="append", choices=list(BENCHES),
-                   help="one benchmark (repeatable): rollout, plan, luxo or clauses; default all")
+                   help="one benchmark (repeatable): rollout, plan, luxo, clauses or cores; default all")
+    from tumble.cli import whole
+
+    p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
+                   help="the cores benchmark's workers (default: every core); the others time one thread")
     p.add_argument("--quick", action="store_true", help="smaller runs (seconds), for a look")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=cmd_bench)
 
 
-__all__ = ["rollout", "plan", "luxo", "clauses", "BENCHES", "MJCF"]
+__all__ = ["rollout", "plan", "luxo", "clauses", "cores", "BENCHES", "MJCF"]
