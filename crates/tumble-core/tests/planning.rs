@@ -150,3 +150,35 @@ fn planned_inputs_survive_a_json_round_trip_bit_for_bit() {
     assert_eq!(back, r.inputs);
     assert_eq!(replay(&t, ExprEvaluator::new(&t), &back).unwrap().violation, None);
 }
+
+/// The parallel search: several best nodes at once. The plan depends on the batch, not on the
+/// threads that simulate it, and keeps the budgets exactly.
+#[test]
+fn a_batch_plans_the_same_on_any_number_of_threads() {
+    for name in ["flip", "luxo-gap"] {
+        let t = task(name);
+        let run = |batch: u32, threads: u32, trials: Option<u64>| {
+            let o = PlanOptions {
+                trials,
+                planner_settings: Some(serde_json::json!({"batch": batch, "threads": threads})),
+                ..opts(if name == "flip" { 8.0 } else { t.duration }, 3)
+            };
+            plan(&t, ExprEvaluator::new(&t), &o, &mut Control::new()).unwrap()
+        };
+        let one = run(8, 1, Some(40_000));
+        let two = run(8, 2, Some(40_000));
+        let three = run(8, 3, Some(40_000));
+        assert_eq!(one.inputs, two.inputs, "{name}");
+        assert_eq!(one.inputs, three.inputs, "{name}");
+        assert_eq!(one.stats.trials, two.stats.trials);
+        assert_eq!(one.stats.steps, two.stats.steps);
+        assert_eq!(one.status, two.status);
+        // a batch of one is the paper's sequential search
+        let seq = plan(&t, ExprEvaluator::new(&t), &PlanOptions { trials: Some(40_000), ..opts(if name == "flip" { 8.0 } else { t.duration }, 3) }, &mut Control::new()).unwrap();
+        let b1 = run(1, 2, Some(40_000));
+        assert_eq!(seq.inputs, b1.inputs);
+        // the trial budget is kept exactly
+        let short = run(8, 2, Some(1003));
+        assert_eq!(short.stats.trials, 1003, "{name}");
+    }
+}

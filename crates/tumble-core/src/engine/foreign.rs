@@ -20,7 +20,7 @@ use crate::model::MjcfJoint;
 use crate::task::{Needs, Task};
 
 /// What simulates a foreign engine's stages.
-pub trait StageBackend {
+pub trait StageBackend: Send {
     /// The simulator's whole state at (qpos, qvel), and the observation of it.
     fn start(&mut self, qpos: &[f64], qvel: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String>;
 

@@ -43,10 +43,11 @@ impl Moment {
     }
 }
 
-/// What simulates a task: start, step, observe.
-pub trait Engine {
+/// What simulates a task: start, step, observe. An engine may move to another thread (the
+/// parallel search expands stages of one plan on several).
+pub trait Engine: Send {
     /// The whole state a node holds and a stage starts from.
-    type State: Clone;
+    type State: Clone + Send + Sync;
 
     /// The state at step 0 from coordinates and velocities.
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<Self::State, crate::error::TumbleError>;
@@ -102,6 +103,15 @@ pub trait Engine {
     /// A state as numbers for a planner that measures distances between states (SST): the
     /// coordinates and velocities for every engine here. Default: nothing.
     fn features(&self, _s: &Self::State, _out: &mut Vec<f64>) {}
+
+    /// An independent engine for the same task, for expanding stages on another thread (the
+    /// parallel search); `None` when it cannot be copied (then stages run one at a time).
+    fn fork(&self) -> Option<Self>
+    where
+        Self: Sized,
+    {
+        None
+    }
 
     /// The servo torques the last step applied (one per joint, N m), if the engine keeps them.
     fn servo_torques(&self) -> Option<&[f64]> {

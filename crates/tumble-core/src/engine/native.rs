@@ -123,6 +123,10 @@ impl Engine for NativeEngine<'_> {
         out.extend_from_slice(&s.qd);
     }
 
+    fn fork(&self) -> Option<Self> {
+        NativeEngine::new(self.task).ok()
+    }
+
     fn start(&mut self, q: &[f64], qd: &[f64]) -> Result<State, TumbleError> {
         self.sim.state(q, qd)
     }

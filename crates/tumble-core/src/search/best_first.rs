@@ -252,8 +252,12 @@ impl<P: Problem> BestFirst<P> {
         }
     }
 
-    /// One pass of Figure 5; the status if the plan ended.
+    /// One pass of Figure 5 (or, with `batch` above 1, one batch of the parallel search); the
+    /// status if the plan ended.
     fn trial(&mut self) -> Option<Status> {
+        if self.own.batch > 1 {
+            return self.batch_trial();
+        }
         // 1. best_node = choose_node(tree): the highest score, ties to the newer node
         // 2. rand_input = generate_input(): the sampler's draw from best_node's own stream
         let Some((best, input)) = self.choose_and_draw() else {
@@ -281,6 +285,111 @@ impl<P: Problem> BestFirst<P> {
             return self.run_dry();
         }
         None
+    }
+
+    /// The parallel search's pass: steps 1 and 2 for up to `batch` nodes, each the best left
+    /// once the ones before it are chosen (a node is chosen at most once a batch), each input
+    /// from its node's own stream; step 3 for all of them at once (on `threads` copies of the
+    /// problem); then steps 4 to 7 for each in the order chosen, as if they had been simulated
+    /// one after another. A stage whose node a commitment earlier in the batch discarded is
+    /// counted as a trial and dropped. The plan is a function of the seed and the batch, never
+    /// of the threads. The batch shrinks to the trial and step budgets left, so neither is
+    /// exceeded.
+    fn batch_trial(&mut self) -> Option<Status> {
+        let mut room = self.own.batch as u64;
+        if let Some(max) = self.settings.budget.max_trials {
+            room = room.min(max.saturating_sub(self.stats.trials));
+        }
+        if let Some(max) = self.settings.budget.max_steps {
+            let stage = self.largest_stage.max(1);
+            room = room.min(max.saturating_sub(self.stats.steps) / stage);
+        }
+        let mut jobs: Vec<(Slot, u64, Input)> = Vec::with_capacity(room as usize);
+        while (jobs.len() as u64) < room.max(1) {
+            match self.choose_and_draw() {
+                Some((slot, input)) => jobs.push((slot, self.tree.node(slot).id, input)),
+                None => break,
+            }
+        }
+        if jobs.is_empty() {
+            return self.run_dry();
+        }
+        let clock = Instant::now();
+        let expansions = self.simulate_batch(&jobs);
+        self.stats.expand_seconds += clock.elapsed().as_secs_f64();
+        let mut ended = None;
+        for ((slot, id, input), expansion) in jobs.into_iter().zip(expansions) {
+            let depth = self.tree.contains(slot).then(|| self.tree.node(slot)).filter(|n| n.id == id).map(|n| n.depth + 1);
+            let counted = depth.unwrap_or(0);
+            self.stats.count_trial(counted, &expansion);
+            self.largest_stage = self.largest_stage.max(expansion.steps());
+            if depth.is_none() || ended.is_some() {
+                continue;
+            }
+            let child = self.insert(slot, input, expansion);
+            self.charge_retry(slot, child);
+            if let Some(child) = child {
+                if self.past_window(child) {
+                    self.commit_towards(child);
+                }
+                if let Some(status) = self.reached_end(child) {
+                    ended = Some(status);
+                }
+            }
+        }
+        if ended.is_some() {
+            return ended;
+        }
+        if self.nothing_to_choose() {
+            return self.run_dry();
+        }
+        None
+    }
+
+    /// Step 3 for a batch: every job's stage, in the jobs' order; on `threads` copies of the
+    /// problem at once when it can be copied, else one after another on the problem itself.
+    fn simulate_batch(&mut self, jobs: &[(Slot, u64, Input)]) -> Vec<Expansion<P::State>> {
+        let threads = (self.own.threads.max(1) as usize).min(jobs.len());
+        let tree = &self.tree;
+        let work: Vec<(&P::State, &Input, u32)> = jobs
+            .iter()
+            .map(|(slot, _, input)| {
+                let node = tree.node(*slot);
+                (&node.state, input, node.depth + 1)
+            })
+            .collect();
+        if threads > 1 {
+            let forks: Option<Vec<_>> = (0..threads).map(|_| self.problem.fork()).collect();
+            if let Some(forks) = forks {
+                let mut out: Vec<Option<Expansion<P::State>>> = (0..work.len()).map(|_| None).collect();
+                std::thread::scope(|scope| {
+                    let handles: Vec<_> = forks
+                        .into_iter()
+                        .enumerate()
+                        .map(|(k, mut problem)| {
+                            let mine: Vec<(usize, &(&P::State, &Input, u32))> =
+                                work.iter().enumerate().skip(k).step_by(threads).collect();
+                            scope.spawn(move || {
+                                mine.into_iter()
+                                    .map(|(i, (state, input, depth))| (i, problem.expand(state, input, *depth).checked()))
+                                    .collect::<Vec<_>>()
+                            })
+                        })
+                        .collect();
+                    for h in handles {
+                        for (i, e) in h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)) {
+                            out[i] = Some(e);
+                        }
+                    }
+                });
+                return out.into_iter().map(|e| e.unwrap_or_else(|| unreachable!("every job ran"))).collect();
+            }
+        }
+        let mut out = Vec::with_capacity(work.len());
+        for (state, input, depth) in work {
+            out.push(self.problem.expand(state, input, depth).checked());
+        }
+        out
     }
 
     /// Steps 1 and 2: the best node branch and bound does not set aside, and its next input. A

@@ -20,6 +20,13 @@ pub struct BestFirstSettings {
     pub commit: Commit,
     /// Branch and bound with the problem's [`Problem::bound`], when it gives one.
     pub branch_and_bound: bool,
+    /// The parallel search: this many of the best nodes chosen at once, their stages simulated
+    /// together, their children entered in the order they were chosen (1: the paper's
+    /// sequential search). The plan depends on the batch, never on `threads`.
+    pub batch: u32,
+    /// Threads that simulate a batch's stages (each on its own copy of the problem, when the
+    /// problem can be copied: [`Problem::fork`]); the plan is the same for any number.
+    pub threads: u32,
 }
 
 impl Default for BestFirstSettings {
@@ -31,12 +38,20 @@ impl Default for BestFirstSettings {
             depth_max: 20,
             commit: Commit::First,
             branch_and_bound: true,
+            batch: 1,
+            threads: 1,
         }
     }
 }
 
 impl BestFirstSettings {
     pub fn validate(&self) -> Result<(), SearchError> {
+        if self.batch == 0 || self.threads == 0 {
+            return Err(SearchError::Settings(format!(
+                "batch and threads must be at least 1, got {} and {}",
+                self.batch, self.threads
+            )));
+        }
         if !self.v_retry.is_finite() {
             return Err(SearchError::Settings(format!(
                 "v_retry must be finite, got {}",
@@ -112,7 +127,7 @@ impl BestFirstPlanner {
     }
 }
 
-impl<S> Planner<S> for BestFirstPlanner {
+impl<S: Send + Sync> Planner<S> for BestFirstPlanner {
     fn name(&self) -> &str {
         Self::NAME
     }

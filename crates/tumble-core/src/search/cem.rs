@@ -144,7 +144,7 @@ impl Shooter for CrossEntropy {
     }
 }
 
-impl<S: Clone> Planner<S> for Cem {
+impl<S: Clone + Send + Sync> Planner<S> for Cem {
     fn name(&self) -> &str {
         Self::NAME
     }

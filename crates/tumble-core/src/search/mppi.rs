@@ -123,7 +123,7 @@ impl Shooter for PathIntegral {
     }
 }
 
-impl<S: Clone> Planner<S> for Mppi {
+impl<S: Clone + Send + Sync> Planner<S> for Mppi {
     fn name(&self) -> &str {
         Self::NAME
     }

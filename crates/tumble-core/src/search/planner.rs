@@ -9,7 +9,7 @@ use super::{Control, PlanResult, Problem, SearchError, Settings};
 /// A planner: searches a problem until complete, infeasible, out of budget or interrupted.
 /// "No plan" is a result: every ending is a [`PlanResult`] with a status; an `Err` means the
 /// settings or the control space cannot start a plan.
-pub trait Planner<S> {
+pub trait Planner<S: Send + Sync> {
     /// The planner's registry name (recorded in the result).
     fn name(&self) -> &str;
 

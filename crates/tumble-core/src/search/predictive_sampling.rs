@@ -123,7 +123,7 @@ impl Shooter for Nominal {
     }
 }
 
-impl<S: Clone> Planner<S> for PredictiveSampling {
+impl<S: Clone + Send + Sync> Planner<S> for PredictiveSampling {
     fn name(&self) -> &str {
         Self::NAME
     }

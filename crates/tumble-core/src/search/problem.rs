@@ -85,7 +85,8 @@ impl<S> Expansion<S> {
 /// What a planner searches: a start state and a one-stage transition. Dyn-compatible: planners
 /// take `&mut dyn Problem<State = S>`.
 pub trait Problem {
-    type State;
+    /// A node's state; it may be read from other threads (the parallel search).
+    type State: Send + Sync;
 
     /// The inputs a stage may take; read once when a plan starts.
     fn control_space(&self) -> &ControlSpace;
@@ -134,6 +135,13 @@ pub trait Problem {
     /// states (SST; the figure's coordinates and velocities for a task). Default: nothing, and
     /// such a planner measures by depth and score alone.
     fn features(&mut self, _state: &Self::State, _out: &mut Vec<f64>) {}
+
+    /// An independent copy that expands every stage exactly as this problem does, for
+    /// expanding stages on another thread (the parallel search, `batch` and `threads`); `None`
+    /// when the problem cannot be copied, and the search then expands one stage at a time.
+    fn fork(&self) -> Option<Box<dyn Problem<State = Self::State> + Send + '_>> {
+        None
+    }
 }
 
 impl<P: Problem + ?Sized> Problem for &mut P {
@@ -178,5 +186,9 @@ impl<P: Problem + ?Sized> Problem for &mut P {
 
     fn features(&mut self, state: &Self::State, out: &mut Vec<f64>) {
         (**self).features(state, out)
+    }
+
+    fn fork(&self) -> Option<Box<dyn Problem<State = Self::State> + Send + '_>> {
+        (**self).fork()
     }
 }

@@ -98,13 +98,13 @@ pub struct Registry<S> {
     samplers: Arc<Samplers>,
 }
 
-impl<S: Clone + 'static> Default for Registry<S> {
+impl<S: Clone + Send + Sync + 'static> Default for Registry<S> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<S: Clone + 'static> Registry<S> {
+impl<S: Clone + Send + Sync + 'static> Registry<S> {
     /// The built-in planners (`best_first`, the paper's; the arena's baselines
     /// `predictive_sampling`, `cem`, `mppi`, `samcon`, `sst`) and samplers (`uniform`,
     /// `primitives`, `local`, `poses`, `adaptive`).
@@ -133,7 +133,7 @@ impl<S: Clone + 'static> Registry<S> {
     }
 }
 
-impl<S: 'static> Registry<S> {
+impl<S: Send + Sync + 'static> Registry<S> {
     /// No planner, no sampler.
     pub fn empty() -> Self {
         Registry {

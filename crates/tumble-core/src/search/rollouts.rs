@@ -54,7 +54,7 @@ impl Ledger {
     }
 
     /// The start state and its score, or the infeasible result when the start is rejected.
-    pub fn start<S>(
+    pub fn start<S: Send + Sync>(
         &mut self,
         problem: &mut dyn Problem<State = S>,
     ) -> Result<(S, f64), Infeasibility> {
@@ -102,7 +102,7 @@ impl Ledger {
 
     /// One stage from `parent` (at depth `depth - 1`) holding `input`: timed, checked and
     /// counted.
-    pub fn expand<S>(
+    pub fn expand<S: Send + Sync>(
         &mut self,
         problem: &mut dyn Problem<State = S>,
         parent: &S,
@@ -436,7 +436,7 @@ pub(crate) enum Rolled<S> {
 
 /// Runs `inputs` from `state` at `depth` until a stage is pruned, the inputs end, the target
 /// depth or a goal is reached, or the plan must stop.
-pub(crate) fn roll_out<S: Clone>(
+pub(crate) fn roll_out<S: Clone + Send + Sync>(
     problem: &mut dyn Problem<State = S>,
     ledger: &mut Ledger,
     control: &mut Control<'_>,
@@ -534,7 +534,7 @@ pub(crate) struct Horizon {
 /// rounds of proposals rolled out over the horizon; the first stage of the best rollout of the
 /// last round is committed (it was simulated and survived), and the horizon moves on. Stuck
 /// (every rollout pruned at its first stage), it starts again from the start.
-pub(crate) fn shoot<S: Clone>(
+pub(crate) fn shoot<S: Clone + Send + Sync>(
     problem: &mut dyn Problem<State = S>,
     control: &mut Control<'_>,
     settings: Settings,

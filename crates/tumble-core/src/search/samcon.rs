@@ -87,7 +87,7 @@ struct Sample<S> {
     memo: NodeMemo,
 }
 
-impl<S: Clone> Planner<S> for Samcon {
+impl<S: Clone + Send + Sync> Planner<S> for Samcon {
     fn name(&self) -> &str {
         Self::NAME
     }

@@ -105,7 +105,7 @@ impl Scale {
     }
 }
 
-fn point<S>(problem: &mut dyn Problem<State = S>, state: &S, depth: u32, target: u32) -> Vec<f64> {
+fn point<S: Send + Sync>(problem: &mut dyn Problem<State = S>, state: &S, depth: u32, target: u32) -> Vec<f64> {
     let mut p = vec![f64::from(depth) / f64::from(target.max(1))];
     problem.features(state, &mut p);
     p
@@ -121,7 +121,7 @@ fn path_to<S>(nodes: &[Node<S>], mut at: usize) -> Vec<Input> {
     path
 }
 
-impl<S: Clone> Planner<S> for Sst {
+impl<S: Clone + Send + Sync> Planner<S> for Sst {
     fn name(&self) -> &str {
         Self::NAME
     }

@@ -629,21 +629,21 @@ fn peak_live_nodes_do_not_grow_with_plan_length() {
 /// Counts its states alive, to check discarded subtrees are freed.
 struct Counted {
     inner: Toy,
-    alive: std::rc::Rc<std::cell::Cell<usize>>,
+    alive: std::sync::Arc<std::sync::atomic::AtomicUsize>,
 }
 
-struct Tracked(ToyState, std::rc::Rc<std::cell::Cell<usize>>);
+struct Tracked(ToyState, std::sync::Arc<std::sync::atomic::AtomicUsize>);
 
 impl Tracked {
-    fn new(state: ToyState, alive: &std::rc::Rc<std::cell::Cell<usize>>) -> Self {
-        alive.set(alive.get() + 1);
+    fn new(state: ToyState, alive: &std::sync::Arc<std::sync::atomic::AtomicUsize>) -> Self {
+        alive.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Tracked(state, alive.clone())
     }
 }
 
 impl Drop for Tracked {
     fn drop(&mut self) {
-        self.1.set(self.1.get() - 1);
+        self.1.fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
     }
 }
 
@@ -685,7 +685,7 @@ impl Problem for Counted {
 
 #[test]
 fn discarded_states_are_dropped() {
-    let alive = std::rc::Rc::new(std::cell::Cell::new(0));
+    let alive = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
     let problem = Counted {
         inner: Toy::new(continuous(1), 0.3, 20.0),
         alive: alive.clone(),
@@ -693,16 +693,16 @@ fn discarded_states_are_dropped() {
     let mut search = open(problem, settings(60, 5, 1));
     let mut peak = 0;
     while search.step().is_none() {
-        assert_eq!(alive.get(), search.live_nodes());
-        peak = peak.max(alive.get());
+        assert_eq!(alive.load(std::sync::atomic::Ordering::Relaxed), search.live_nodes());
+        peak = peak.max(alive.load(std::sync::atomic::Ordering::Relaxed));
     }
-    assert_eq!(alive.get(), search.live_nodes());
+    assert_eq!(alive.load(std::sync::atomic::Ordering::Relaxed), search.live_nodes());
     assert!(search.stats().committed > 40);
     // The peak counts the new node before its commitment frees the others.
     assert!(peak as u64 <= search.stats().peak_live_nodes);
     assert!(search.stats().peak_live_nodes <= peak as u64 + 1);
     drop(search);
-    assert_eq!(alive.get(), 0);
+    assert_eq!(alive.load(std::sync::atomic::Ordering::Relaxed), 0);
 }
 
 #[test]

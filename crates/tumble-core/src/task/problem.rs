@@ -13,7 +13,12 @@ use crate::search::{BestFirstPlanner, BestFirstSettings, Budget, Choice, Control
 /// ids). The four come from one evaluator, so that a bound always bounds the score in use. The
 /// task's own expressions are one evaluator; the Python binding supplies another that calls
 /// Python functions.
-pub trait Evaluator {
+pub trait Evaluator: Send {
+    /// An independent evaluator of the same expressions, for another thread (the parallel
+    /// search); `None` when it cannot be copied (Python callables), and stages run one at a time.
+    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+        None
+    }
     /// Variables the score reads.
     fn score_needs(&self) -> &Needs;
     /// Variables the prune clauses read.
@@ -37,6 +42,45 @@ pub trait Evaluator {
 }
 
 impl<E: Evaluator + ?Sized> Evaluator for &mut E {
+    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+        (**self).fork()
+    }
+    fn score_needs(&self) -> &Needs {
+        (**self).score_needs()
+    }
+    fn prune_needs(&self) -> &Needs {
+        (**self).prune_needs()
+    }
+    fn goal_needs(&self) -> &Needs {
+        (**self).goal_needs()
+    }
+    fn bound_needs(&self) -> &Needs {
+        (**self).bound_needs()
+    }
+    fn score(&mut self, vals: &[f64]) -> f64 {
+        (**self).score(vals)
+    }
+    fn prune(&mut self, vals: &[f64]) -> Option<usize> {
+        (**self).prune(vals)
+    }
+    fn has_goal(&self) -> bool {
+        (**self).has_goal()
+    }
+    fn goal(&mut self, vals: &[f64]) -> bool {
+        (**self).goal(vals)
+    }
+    fn has_bound(&self) -> bool {
+        (**self).has_bound()
+    }
+    fn bound(&mut self, vals: &[f64]) -> Option<f64> {
+        (**self).bound(vals)
+    }
+}
+
+impl<E: Evaluator + ?Sized> Evaluator for Box<E> {
+    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+        (**self).fork()
+    }
     fn score_needs(&self) -> &Needs {
         (**self).score_needs()
     }
@@ -107,6 +151,9 @@ impl ExprEvaluator {
 }
 
 impl Evaluator for ExprEvaluator {
+    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+        Some(Box::new(self.clone()))
+    }
     fn score_needs(&self) -> &Needs {
         &self.score_needs
     }
@@ -350,6 +397,17 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         self.engine.features(state, out);
     }
 
+    /// The same task on a fresh engine and a copy of the evaluator (none for Python callables
+    /// or an engine that cannot be copied).
+    fn fork(&self) -> Option<Box<dyn Problem<State = G::State> + Send + '_>> {
+        let eval = self.eval.fork()?;
+        let engine = self.engine.fork()?;
+        let mut p = TaskProblem::with_engine(self.task, eval, engine);
+        p.from = self.from.clone();
+        p.depth0 = self.depth0;
+        Some(Box::new(p))
+    }
+
     /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
     fn bound(&mut self, state: &G::State, depth: u32, remaining: u32) -> Option<f64> {
         if !self.eval.has_bound() {
@@ -504,7 +562,7 @@ pub fn planner_settings_of(task: &Task, name: Option<&str>, given: Option<&serde
     let name = name.unwrap_or(&task.planner);
     let mut own = serde_json::Map::new();
     if name == BestFirstPlanner::NAME {
-        let task_own = BestFirstSettings { v_retry: task.v_retry, depth_max: task.depth_max, commit: task.commit, branch_and_bound: true };
+        let task_own = BestFirstSettings { v_retry: task.v_retry, depth_max: task.depth_max, commit: task.commit, ..BestFirstSettings::default() };
         if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(task_own) {
             own = m;
         }

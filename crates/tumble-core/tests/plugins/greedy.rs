@@ -48,7 +48,7 @@ pub struct Greedy {
 }
 
 /// The registry entry.
-pub fn register<S: 'static>(registry: &mut Registry<S>) {
+pub fn register<S: Send + Sync + 'static>(registry: &mut Registry<S>) {
     registry.register(NAME, |setup| {
         let own: GreedySettings = own_settings(&format!("planner {NAME:?}"), &setup.own)?;
         setup.settings.validate()?;
@@ -92,7 +92,7 @@ impl Run {
     }
 }
 
-impl<S> Planner<S> for Greedy {
+impl<S: Send + Sync> Planner<S> for Greedy {
     fn name(&self) -> &str {
         NAME
     }
@@ -154,7 +154,7 @@ impl<S> Planner<S> for Greedy {
 
 impl Greedy {
     /// One attempt from the start; the plan's ending, or `None` when the attempt is stuck.
-    fn attempt<S>(
+    fn attempt<S: Send + Sync>(
         &self,
         problem: &mut dyn Problem<State = S>,
         control: &mut Control<'_>,

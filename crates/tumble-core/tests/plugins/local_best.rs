@@ -98,7 +98,7 @@ impl Sampler for LocalBest {
 }
 
 /// The registry entry.
-pub fn register<S: 'static>(registry: &mut Registry<S>) {
+pub fn register<S: Send + Sync + 'static>(registry: &mut Registry<S>) {
     registry.register_sampler(NAME, |space, settings| {
         Ok(Box::new(LocalBest::build(space, settings)?) as Box<dyn AnySampler>)
     });
