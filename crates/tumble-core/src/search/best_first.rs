@@ -346,8 +346,8 @@ impl<P: Problem> BestFirst<P> {
         None
     }
 
-    /// Step 3 for a batch: every job's stage, in the jobs' order; on `threads` copies of the
-    /// problem at once when it can be copied, else one after another on the problem itself.
+    /// Step 3 for a batch: every job's stage, in the jobs' order, by the problem on up to
+    /// `threads` threads ([`Problem::expand_batch`]).
     fn simulate_batch(&mut self, jobs: &[(Slot, u64, Input)]) -> Vec<Expansion<P::State>> {
         let threads = (self.own.threads.max(1) as usize).min(jobs.len());
         let tree = &self.tree;
@@ -358,38 +358,7 @@ impl<P: Problem> BestFirst<P> {
                 (&node.state, input, node.depth + 1)
             })
             .collect();
-        if threads > 1 {
-            let forks: Option<Vec<_>> = (0..threads).map(|_| self.problem.fork()).collect();
-            if let Some(forks) = forks {
-                let mut out: Vec<Option<Expansion<P::State>>> = (0..work.len()).map(|_| None).collect();
-                std::thread::scope(|scope| {
-                    let handles: Vec<_> = forks
-                        .into_iter()
-                        .enumerate()
-                        .map(|(k, mut problem)| {
-                            let mine: Vec<(usize, &(&P::State, &Input, u32))> =
-                                work.iter().enumerate().skip(k).step_by(threads).collect();
-                            scope.spawn(move || {
-                                mine.into_iter()
-                                    .map(|(i, (state, input, depth))| (i, problem.expand(state, input, *depth).checked()))
-                                    .collect::<Vec<_>>()
-                            })
-                        })
-                        .collect();
-                    for h in handles {
-                        for (i, e) in h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)) {
-                            out[i] = Some(e);
-                        }
-                    }
-                });
-                return out.into_iter().map(|e| e.unwrap_or_else(|| unreachable!("every job ran"))).collect();
-            }
-        }
-        let mut out = Vec::with_capacity(work.len());
-        for (state, input, depth) in work {
-            out.push(self.problem.expand(state, input, depth).checked());
-        }
-        out
+        self.problem.expand_batch(&work, threads).into_iter().map(Expansion::checked).collect()
     }
 
     /// Steps 1 and 2: the best node branch and bound does not set aside, and its next input. A

@@ -136,11 +136,12 @@ pub trait Problem {
     /// such a planner measures by depth and score alone.
     fn features(&mut self, _state: &Self::State, _out: &mut Vec<f64>) {}
 
-    /// An independent copy that expands every stage exactly as this problem does, for
-    /// expanding stages on another thread (the parallel search, `batch` and `threads`); `None`
-    /// when the problem cannot be copied, and the search then expands one stage at a time.
-    fn fork(&self) -> Option<Box<dyn Problem<State = Self::State> + Send + '_>> {
-        None
+    /// Several stages at once (the parallel search's batch): each job a parent, an input and
+    /// the child's depth, the expansions in the jobs' order, each exactly what
+    /// [`expand`](Problem::expand) gives. A problem that can copy itself runs them on up to
+    /// `threads` threads; the default runs them one after another.
+    fn expand_batch(&mut self, jobs: &[(&Self::State, &Input, u32)], _threads: usize) -> Vec<Expansion<Self::State>> {
+        jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect()
     }
 }
 
@@ -188,7 +189,7 @@ impl<P: Problem + ?Sized> Problem for &mut P {
         (**self).features(state, out)
     }
 
-    fn fork(&self) -> Option<Box<dyn Problem<State = Self::State> + Send + '_>> {
-        (**self).fork()
+    fn expand_batch(&mut self, jobs: &[(&Self::State, &Input, u32)], threads: usize) -> Vec<Expansion<Self::State>> {
+        (**self).expand_batch(jobs, threads)
     }
 }

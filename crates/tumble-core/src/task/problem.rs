@@ -278,6 +278,11 @@ pub struct TaskProblem<'t, E: Evaluator, G: Engine = NativeEngine<'t>> {
     depth0: u32,
     /// the path to try first from the start (closed loop: the rest of the last plan)
     warm: Vec<Input>,
+    /// copies that expand a batch's stages on other threads (the parallel search), made when
+    /// a batch first asks for them
+    forks: Vec<TaskProblem<'t, Box<dyn Evaluator>, G>>,
+    /// the threads that run them, kept from batch to batch
+    pool: Option<rayon::ThreadPool>,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
@@ -292,7 +297,7 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     pub fn with_engine(task: &'t Task, eval: E, mut engine: G) -> Self {
         let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
         engine.track(&needs, false);
-        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new() }
+        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), pool: None }
     }
 
     /// The same problem searched from `state`, `depth` stages after the task's start (a
@@ -397,15 +402,46 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         self.engine.features(state, out);
     }
 
-    /// The same task on a fresh engine and a copy of the evaluator (none for Python callables
-    /// or an engine that cannot be copied).
-    fn fork(&self) -> Option<Box<dyn Problem<State = G::State> + Send + '_>> {
-        let eval = self.eval.fork()?;
-        let engine = self.engine.fork()?;
-        let mut p = TaskProblem::with_engine(self.task, eval, engine);
-        p.from = self.from.clone();
-        p.depth0 = self.depth0;
-        Some(Box::new(p))
+    /// On `threads` copies of the problem (the same task on fresh engines, copies of the
+    /// evaluator, made once and kept), job k on copy k mod `threads`; one after another when
+    /// the evaluator (Python callables) or the engine cannot be copied.
+    fn expand_batch(&mut self, jobs: &[(&G::State, &Input, u32)], threads: usize) -> Vec<Expansion<G::State>> {
+        let threads = threads.min(jobs.len());
+        if threads > 1 && self.forks.len() < threads {
+            while self.forks.len() < threads {
+                let (Some(eval), Some(engine)) = (self.eval.fork(), self.engine.fork()) else { break };
+                self.forks.push(TaskProblem::with_engine(self.task, eval, engine));
+            }
+        }
+        if threads <= 1 || self.forks.len() < threads {
+            return jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect();
+        }
+        let (from, depth0) = (self.from.clone(), self.depth0);
+        if self.pool.as_ref().is_none_or(|p| p.current_num_threads() != threads) {
+            match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                Ok(p) => self.pool = Some(p),
+                Err(_) => return jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect(),
+            }
+        }
+        let pool = self.pool.as_ref().unwrap_or_else(|| unreachable!("the pool was just built"));
+        let forks = &mut self.forks[..threads];
+        let mut out: Vec<Option<Expansion<G::State>>> = (0..jobs.len()).map(|_| None).collect();
+        let done: Vec<Vec<(usize, Expansion<G::State>)>> = pool.install(|| {
+            use rayon::prelude::*;
+            forks
+                .par_iter_mut()
+                .enumerate()
+                .map(|(k, fork)| {
+                    fork.from.clone_from(&from);
+                    fork.depth0 = depth0;
+                    jobs.iter().enumerate().skip(k).step_by(threads).map(|(i, (s, input, d))| (i, fork.expand(s, input, *d))).collect()
+                })
+                .collect()
+        });
+        for (i, e) in done.into_iter().flatten() {
+            out[i] = Some(e);
+        }
+        out.into_iter().map(|e| e.unwrap_or_else(|| unreachable!("every job ran"))).collect()
     }
 
     /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
