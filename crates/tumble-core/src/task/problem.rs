@@ -16,7 +16,7 @@ use crate::search::{BestFirstPlanner, BestFirstSettings, Budget, Choice, Control
 pub trait Evaluator: Send {
     /// An independent evaluator of the same expressions, for another thread (the parallel
     /// search); `None` when it cannot be copied (Python callables), and stages run one at a time.
-    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+    fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
         None
     }
     /// Variables the score reads.
@@ -42,7 +42,7 @@ pub trait Evaluator: Send {
 }
 
 impl<E: Evaluator + ?Sized> Evaluator for &mut E {
-    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+    fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
         (**self).fork()
     }
     fn score_needs(&self) -> &Needs {
@@ -78,7 +78,7 @@ impl<E: Evaluator + ?Sized> Evaluator for &mut E {
 }
 
 impl<E: Evaluator + ?Sized> Evaluator for Box<E> {
-    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+    fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
         (**self).fork()
     }
     fn score_needs(&self) -> &Needs {
@@ -151,7 +151,7 @@ impl ExprEvaluator {
 }
 
 impl Evaluator for ExprEvaluator {
-    fn fork(&self) -> Option<Box<dyn Evaluator>> {
+    fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
         Some(Box::new(self.clone()))
     }
     fn score_needs(&self) -> &Needs {
@@ -280,7 +280,7 @@ pub struct TaskProblem<'t, E: Evaluator, G: Engine = NativeEngine<'t>> {
     warm: Vec<Input>,
     /// copies that expand a batch's stages on other threads (the parallel search), made when
     /// a batch first asks for them
-    forks: Vec<TaskProblem<'t, Box<dyn Evaluator>, G>>,
+    forks: Vec<TaskProblem<'t, Box<dyn Evaluator + Sync>, G>>,
     /// the threads that run them, kept from batch to batch
     pool: Option<rayon::ThreadPool>,
 }
