@@ -82,3 +82,19 @@ def test_the_experiments_runs_are_the_same_on_one_worker_or_two(tmp_path):
         runs[workers] = ([r.motion.inputs for r in rs], [r.seed for r in rs], [line.split(":")[0] for line in lines])
     assert runs[1] == runs[2]
     assert runs[2][1] == [1, 2, 3] and runs[2][2] == [f"  flip 2 s seed {s}" for s in (1, 2, 3)]
+
+
+def test_the_parallel_search_plans_the_same_on_one_thread_and_two():
+    a = tumble.plan("hop", seconds=4, seed=2, batch=8, threads=1)
+    b = tumble.plan("hop", seconds=4, seed=2, batch=8, threads=2)
+    assert a.status == b.status == "complete"
+    assert a.inputs == b.inputs and a.stats["trials"] == b.stats["trials"]
+    assert a.motion.meta["plan"]["planner_settings"]["batch"] == 8
+    # a batch of one is the paper's sequential search
+    assert tumble.plan("hop", seconds=4, seed=2, batch=1, threads=2).inputs == tumble.plan("hop", seconds=4, seed=2).inputs
+    # Python callables cannot be copied to other threads: the batch runs on this one, the same plan
+    c = tumble.plan("flip", seconds=2, seed=1, batch=4, threads=2, score=lambda v: -10 * abs(v["com.x"] - v["foot.x"]) + v["depth"])
+    d = tumble.plan("flip", seconds=2, seed=1, batch=4, threads=1, score=lambda v: -10 * abs(v["com.x"] - v["foot.x"]) + v["depth"])
+    assert c.inputs == d.inputs
+    with pytest.raises(tumble.InputError, match="batch"):
+        tumble.plan("hop", seconds=1, batch=0)

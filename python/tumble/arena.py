@@ -419,6 +419,9 @@ def _markdown(table: dict, runs: list[dict], curves: dict, films: dict, command:
               "task's duration (or its goal); the budget is simulated steps, every stage any planner simulates "
               "counted. Planners: " + ", ".join(f"`{e.name}` ({e.about})" for e in ENTRIES.values()
                                                  if any(r["planner"] == e.name for r in runs)) + ".", ""]
+    lines += ["## Summary", "", "Each family's best variant at the largest budget: seeds complete, and the median "
+              "steps to success over every budget (the variant in brackets; none: the source's defaults).", ""]
+    lines += summary_lines(table) + [""]
     verdicts = _verdicts(table)
     if verdicts:
         lines += ["## Where a baseline beats the paper's planner", ""] + [f"- {v}" for v in verdicts] + [""]
@@ -452,6 +455,43 @@ def _markdown(table: dict, runs: list[dict], curves: dict, films: dict, command:
         for name, path in strips:
             lines += [f"![{task}, {name}]({path})", ""]
     return "\n".join(lines) + "\n"
+
+
+#: The families of the summary table: the paper's search, and each baseline with its variants.
+FAMILIES = ["best_first", "predictive_sampling", "cem", "mppi", "samcon", "sst"]
+
+
+def summary_lines(table: dict) -> list[str]:
+    """One row per task: for each family (a planner with its variants), its best variant at the
+    largest budget: seeds complete, the median steps to success, and which variant."""
+    lines = ["| task | budget | " + " | ".join(f"`{f}`" for f in FAMILIES) + " |",
+             "|---|---|" + "---|" * len(FAMILIES)]
+    for task, planners in table.items():
+        budget = max(b for cells in planners.values() for b in cells)
+        row = []
+        for fam in FAMILIES:
+            best = None
+            for name, cells in planners.items():
+                if name.split(":")[0] != fam or budget not in cells:
+                    continue
+                c = cells[budget]
+                steps = [s for cc in cells.values() for s in cc["steps"]]
+                rank = (c["complete"], -_median(steps) if steps else -math.inf)
+                if best is None or rank > best[0]:
+                    best = (rank, name, c, steps)
+            if best is None:
+                row.append("")
+                continue
+            _, name, c, steps = best
+            variant = name.partition(":")[2]
+            cell = f"{c['complete']}/{c['runs']}"
+            if c["complete"]:
+                cell += f", {_fmt_steps(_median(steps))}"
+            if variant and c["complete"]:
+                cell += f" ({variant})"
+            row.append(cell)
+        lines.append(f"| {task} | {_fmt_steps(budget)} | " + " | ".join(row) + " |")
+    return lines
 
 
 def _verdicts(table: dict) -> list[str]:
