@@ -384,8 +384,8 @@ def _film(out: Path, task: str, planner: str, r: dict) -> str | None:
     path = out / "films" / f"{task}-{_slug(planner)}.png"
     path.parent.mkdir(parents=True, exist_ok=True)
     group = 5
-    every = max(0.02, r["seconds"] / (6 * group))
-    film_strip(motion, path, every=every, group=group, columns=6,
+    every = max(0.02, r["seconds"] / (6 * group - 1))  # 6 panels of `group` poses, the last at the end
+    film_strip(motion, path, every=every, group=group, columns=3 if r["seconds"] > 6 else 6,
                title=f"{task}, {planner} (seed {r['seed']}, {_fmt_steps(r['budget_steps'])} steps): {r['status']}, "
                      f"{r['seconds']:.1f} s")
     return f"films/{path.name}"
