@@ -275,7 +275,12 @@ def _success(r: dict) -> bool:
 
 
 def summarise(runs: list[dict]) -> dict:
-    """Per task and planner: success counts per budget, and the steps of the successes."""
+    """Per task and planner: success counts per budget, and the steps of the successes. Tasks
+    in the order `tumble tasks` lists them, planners in the arena's."""
+    tasks = {t: k for k, t in enumerate(builtin_tasks())}
+    planners = {p: k for k, p in enumerate(ENTRIES)}
+    runs = sorted(runs, key=lambda r: (tasks.get(r["task"], len(tasks)), r["task"],
+                                       planners.get(r["planner"], len(planners)), r["planner"], r["budget_steps"]))
     table: dict = {}
     for r in runs:
         cell = table.setdefault(r["task"], {}).setdefault(r["planner"], {})
