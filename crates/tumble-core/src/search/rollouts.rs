@@ -167,6 +167,31 @@ impl Ledger {
     }
 }
 
+/// How a plan without a tree opens: its ledger and start state with the start's score, or the
+/// result already (the start rejected: infeasible; the start the end already: complete).
+pub(crate) enum Opening<S> {
+    Go(Ledger, S, f64),
+    Done(PlanResult),
+}
+
+/// Checks the settings, evaluates the start, and ends the plan at once where it must.
+pub(crate) fn open<S: Send + Sync>(
+    problem: &mut dyn Problem<State = S>,
+    settings: Settings,
+    record: &PlannerRecord,
+    control: &mut Control<'_>,
+) -> Result<Opening<S>, SearchError> {
+    settings.validate()?;
+    let mut ledger = Ledger::new(settings, problem.clause_names().len());
+    Ok(match ledger.start(problem) {
+        Err(why) => Opening::Done(ledger.finish(Status::Infeasible, Some(why), Vec::new(), record.clone(), control)),
+        Ok((start, _)) if ledger.settings.target_depth == 0 || (problem.has_goal() && problem.is_goal(&start, 0)) => {
+            Opening::Done(ledger.finish(Status::Complete, None, Vec::new(), record.clone(), control))
+        }
+        Ok((start, score)) => Opening::Go(ledger, start, score),
+    })
+}
+
 /// The record of a planner without a sampler.
 pub(crate) fn record(name: &str, own: &impl Serialize, settings: &Settings) -> PlannerRecord {
     PlannerRecord {
@@ -542,17 +567,12 @@ pub(crate) fn shoot<S: Clone + Send + Sync>(
     shooter: &mut dyn Shooter,
     record: PlannerRecord,
 ) -> Result<PlanResult, SearchError> {
-    settings.validate()?;
     let moves = Moves::new(problem.control_space())?;
-    let mut ledger = Ledger::new(settings, problem.clause_names().len());
-    let (start, _) = match ledger.start(problem) {
-        Ok(s) => s,
-        Err(why) => return Ok(ledger.finish(Status::Infeasible, Some(why), Vec::new(), record, control)),
+    let (mut ledger, start) = match open(problem, settings, &record, control)? {
+        Opening::Go(ledger, start, _) => (ledger, start),
+        Opening::Done(result) => return Ok(result),
     };
     let target = ledger.settings.target_depth;
-    if target == 0 || (problem.has_goal() && problem.is_goal(&start, 0)) {
-        return Ok(ledger.finish(Status::Complete, None, Vec::new(), record, control));
-    }
     let root = super::NodeKey::root(ledger.settings.seed);
     let h = horizon.stages.max(1);
     let mut deepest: (Value, Vec<Input>) = (Value::WORST, Vec::new());

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
 
 use super::predictive_sampling::check_fraction;
-use super::rollouts::{finished_status, record, Ledger, Moves, Value};
+use super::rollouts::{finished_status, open, record, Moves, Opening, Value};
 use super::registry::SamplerSpec;
 use super::{
     own_settings, Choice, Control, Expansion, Infeasibility, Input, NodeKey, NodeMemo, NodeView, PlanResult, Planner, Problem,
@@ -97,7 +97,6 @@ impl<S: Clone + Send + Sync> Planner<S> for Samcon {
     }
 
     fn plan(&mut self, problem: &mut dyn Problem<State = S>, control: &mut Control<'_>) -> Result<PlanResult, SearchError> {
-        self.settings.validate()?;
         let mut rec = record(Self::NAME, &self.own, &self.settings);
         let moves = Moves::new(problem.control_space())?;
         let space = match self.own.draw {
@@ -108,16 +107,12 @@ impl<S: Clone + Send + Sync> Planner<S> for Samcon {
                 Some(chosen)
             }
         };
-        let mut ledger = Ledger::new(self.settings.clone(), problem.clause_names().len());
-        let (start, score) = match ledger.start(problem) {
-            Ok(s) => s,
-            Err(why) => return Ok(ledger.finish(Status::Infeasible, Some(why), Vec::new(), rec, control)),
+        let (mut ledger, start, score) = match open(problem, self.settings.clone(), &rec, control)? {
+            Opening::Go(ledger, start, score) => (ledger, start, score),
+            Opening::Done(result) => return Ok(result),
         };
         let target = ledger.settings.target_depth;
         let has_goal = problem.has_goal();
-        if target == 0 || (has_goal && problem.is_goal(&start, 0)) {
-            return Ok(ledger.finish(Status::Complete, None, Vec::new(), rec, control));
-        }
         let (kept, per) = (self.own.kept, self.own.samples.div_ceil(self.own.kept));
         let root = NodeKey::root(ledger.settings.seed);
         let mut deepest: (Value, Vec<Input>) = (Value::WORST, Vec::new());

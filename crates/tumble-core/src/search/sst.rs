@@ -19,8 +19,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
 
 use super::predictive_sampling::check_fraction;
-use super::rollouts::{finished_status, record, Ledger, Moves, Value};
-use super::{own_settings, Control, Expansion, Input, NodeKey, PlanResult, Planner, Problem, SearchError, Settings, Status};
+use super::rollouts::{finished_status, open, record, Moves, Opening, Value};
+use super::{own_settings, Control, Expansion, Input, NodeKey, PlanResult, Planner, Problem, SearchError, Settings};
 use rand::RngExt;
 
 /// SST's own settings (OMPL's defaults).
@@ -131,19 +131,14 @@ impl<S: Clone + Send + Sync> Planner<S> for Sst {
     }
 
     fn plan(&mut self, problem: &mut dyn Problem<State = S>, control: &mut Control<'_>) -> Result<PlanResult, SearchError> {
-        self.settings.validate()?;
         let rec = record(Self::NAME, &self.own, &self.settings);
         let moves = Moves::new(problem.control_space())?;
-        let mut ledger = Ledger::new(self.settings.clone(), problem.clause_names().len());
-        let (start, score) = match ledger.start(problem) {
-            Ok(s) => s,
-            Err(why) => return Ok(ledger.finish(Status::Infeasible, Some(why), Vec::new(), rec, control)),
+        let (mut ledger, start, score) = match open(problem, self.settings.clone(), &rec, control)? {
+            Opening::Go(ledger, start, score) => (ledger, start, score),
+            Opening::Done(result) => return Ok(result),
         };
         let target = ledger.settings.target_depth;
         let has_goal = problem.has_goal();
-        if target == 0 || (has_goal && problem.is_goal(&start, 0)) {
-            return Ok(ledger.finish(Status::Complete, None, Vec::new(), rec, control));
-        }
         let p0 = point(problem, &start, 0, target);
         let mut scale = Scale { lo: Vec::new(), hi: Vec::new() };
         scale.grow(&p0);

@@ -41,77 +41,49 @@ pub trait Evaluator: Send {
     fn bound(&mut self, vals: &[f64]) -> Option<f64>;
 }
 
-impl<E: Evaluator + ?Sized> Evaluator for &mut E {
-    fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
-        (**self).fork()
-    }
-    fn score_needs(&self) -> &Needs {
-        (**self).score_needs()
-    }
-    fn prune_needs(&self) -> &Needs {
-        (**self).prune_needs()
-    }
-    fn goal_needs(&self) -> &Needs {
-        (**self).goal_needs()
-    }
-    fn bound_needs(&self) -> &Needs {
-        (**self).bound_needs()
-    }
-    fn score(&mut self, vals: &[f64]) -> f64 {
-        (**self).score(vals)
-    }
-    fn prune(&mut self, vals: &[f64]) -> Option<usize> {
-        (**self).prune(vals)
-    }
-    fn has_goal(&self) -> bool {
-        (**self).has_goal()
-    }
-    fn goal(&mut self, vals: &[f64]) -> bool {
-        (**self).goal(vals)
-    }
-    fn has_bound(&self) -> bool {
-        (**self).has_bound()
-    }
-    fn bound(&mut self, vals: &[f64]) -> Option<f64> {
-        (**self).bound(vals)
-    }
+/// An evaluator behind a pointer is the evaluator (`&mut E`: closed loop's robust replans and
+/// the binding lend theirs; `Box<E>`: a parallel batch's copies).
+macro_rules! delegate_evaluator {
+    ($($t:ty),*) => {$(
+        impl<E: Evaluator + ?Sized> Evaluator for $t {
+            fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
+                (**self).fork()
+            }
+            fn score_needs(&self) -> &Needs {
+                (**self).score_needs()
+            }
+            fn prune_needs(&self) -> &Needs {
+                (**self).prune_needs()
+            }
+            fn goal_needs(&self) -> &Needs {
+                (**self).goal_needs()
+            }
+            fn bound_needs(&self) -> &Needs {
+                (**self).bound_needs()
+            }
+            fn score(&mut self, vals: &[f64]) -> f64 {
+                (**self).score(vals)
+            }
+            fn prune(&mut self, vals: &[f64]) -> Option<usize> {
+                (**self).prune(vals)
+            }
+            fn has_goal(&self) -> bool {
+                (**self).has_goal()
+            }
+            fn goal(&mut self, vals: &[f64]) -> bool {
+                (**self).goal(vals)
+            }
+            fn has_bound(&self) -> bool {
+                (**self).has_bound()
+            }
+            fn bound(&mut self, vals: &[f64]) -> Option<f64> {
+                (**self).bound(vals)
+            }
+        }
+    )*};
 }
 
-impl<E: Evaluator + ?Sized> Evaluator for Box<E> {
-    fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
-        (**self).fork()
-    }
-    fn score_needs(&self) -> &Needs {
-        (**self).score_needs()
-    }
-    fn prune_needs(&self) -> &Needs {
-        (**self).prune_needs()
-    }
-    fn goal_needs(&self) -> &Needs {
-        (**self).goal_needs()
-    }
-    fn bound_needs(&self) -> &Needs {
-        (**self).bound_needs()
-    }
-    fn score(&mut self, vals: &[f64]) -> f64 {
-        (**self).score(vals)
-    }
-    fn prune(&mut self, vals: &[f64]) -> Option<usize> {
-        (**self).prune(vals)
-    }
-    fn has_goal(&self) -> bool {
-        (**self).has_goal()
-    }
-    fn goal(&mut self, vals: &[f64]) -> bool {
-        (**self).goal(vals)
-    }
-    fn has_bound(&self) -> bool {
-        (**self).has_bound()
-    }
-    fn bound(&mut self, vals: &[f64]) -> Option<f64> {
-        (**self).bound(vals)
-    }
-}
+delegate_evaluator!(&mut E, Box<E>);
 
 /// The task file's expressions.
 #[derive(Debug, Clone)]
