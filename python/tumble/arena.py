@@ -107,14 +107,11 @@ def builtin_tasks() -> list[str]:
 
 
 def _load(task: str, engine: str | None):
+    """The task as the arena plans it: a task on an imported MuJoCo model on tumble's engine
+    unless `engine` says mujoco (the planners are compared, not the engines)."""
     from tumble.task import load_task
 
-    tk = load_task(task)
-    if tk.engine != "native" and engine != "mujoco":
-        # a task on an imported MuJoCo model plans on tumble's engine unless asked otherwise:
-        # the planners are compared, not the engines
-        tk = load_task(task, engine="native")
-    return tk
+    return load_task(task, engine=None if engine == "mujoco" else "native")
 
 
 def _key(task: str, planner: str, seed: int, budget: int) -> tuple:
@@ -165,9 +162,9 @@ def _run(task: str, entry: Entry, seed: int, budget: int, engine: str | None) ->
 
     tk = _load(task, engine)
     t0 = time.perf_counter()
-    r = _core.plan(tk, tk.duration, seed, None, None, False, None, None, None, None, None, MAX_NODES,
-                   entry.planner, json.dumps(entry.settings) if entry.settings else None,
-                   entry.space, None, engine_for(tk), budget)
+    r = _core.plan(tk, tk.duration, seed, max_nodes=MAX_NODES, planner=entry.planner,
+                   planner_settings=json.dumps(entry.settings) if entry.settings else None, space=entry.space,
+                   engine=engine_for(tk), max_steps=budget)
     wall = time.perf_counter() - t0
     inputs = r["inputs"]
     rep = _core.replay(tk, json.dumps(inputs), engine=engine_for(tk))
@@ -379,10 +376,11 @@ def _film(out: Path, task: str, planner: str, r: dict) -> str | None:
     if not src.exists() or r["seconds"] <= 0:
         return None
     tk = _load(task, None)
+    inputs = src.read_text()
     meta = {**motion_header(tk), "plan": {"planner": planner, "seed": r["seed"], "status": r["status"]},
-            "inputs": json.loads(src.read_text())}
+            "inputs": json.loads(inputs)}
     try:
-        motion = build_motion(tk, src.read_text(), meta)
+        motion = build_motion(tk, inputs, meta)
     except Exception as e:  # a film is a picture: the table stands without it
         print(f"tumble arena: no film strip of {planner} on {task}: {e}")
         return None

@@ -320,9 +320,7 @@ impl<P: Problem> BestFirst<P> {
         let mut ended = None;
         for ((slot, id, input), expansion) in jobs.into_iter().zip(expansions) {
             let depth = self.tree.contains(slot).then(|| self.tree.node(slot)).filter(|n| n.id == id).map(|n| n.depth + 1);
-            let counted = depth.unwrap_or(0);
-            self.stats.count_trial(counted, &expansion);
-            self.largest_stage = self.largest_stage.max(expansion.steps());
+            self.count_trial(depth.unwrap_or(0), &expansion);
             if depth.is_none() || ended.is_some() {
                 continue;
             }
@@ -409,9 +407,15 @@ impl<P: Problem> BestFirst<P> {
         let clock = Instant::now();
         let expansion = self.problem.expand(&node.state, input, depth).checked();
         self.stats.expand_seconds += clock.elapsed().as_secs_f64();
-        self.stats.count_trial(depth, &expansion);
-        self.largest_stage = self.largest_stage.max(expansion.steps());
+        self.count_trial(depth, &expansion);
         expansion
+    }
+
+    /// A simulated stage counted: the statistics, and the longest stage the step budget
+    /// judges by.
+    fn count_trial(&mut self, depth: u32, expansion: &Expansion<P::State>) {
+        self.stats.count_trial(depth, expansion);
+        self.largest_stage = self.largest_stage.max(expansion.steps());
     }
 
     /// Steps 4 and 5: the sampler observes the outcome and the trace records the trial; a
@@ -708,14 +712,7 @@ impl<P: Problem> BestFirst<P> {
     }
 
     pub fn progress(&self) -> Progress {
-        Progress {
-            trials: self.stats.trials,
-            best_depth: self.stats.max_depth,
-            target_depth: self.settings.target_depth,
-            committed: self.stats.committed,
-            live_nodes: self.stats.live_nodes,
-            elapsed_seconds: self.started.elapsed().as_secs_f64(),
-        }
+        Progress::of(&self.stats, self.settings.target_depth, self.started)
     }
 
     /// Inputs committed so far, from the start.

@@ -108,39 +108,47 @@ impl Sequence {
     }
 }
 
-struct CrossEntropy {
-    seq: Sequence,
-    own: CemSettings,
+/// A shooter that moves a [`Sequence`]: CEM's refit to the elites, MPPI's weighted mean, as
+/// `learn`.
+pub(crate) struct SequenceShooter<L> {
+    pub seq: Sequence,
+    pub samples: usize,
+    pub learn: L,
 }
 
-impl Shooter for CrossEntropy {
-    fn reset(&mut self, moves: &Moves, horizon: usize, _rng: &mut NodeRng) {
+impl<L: FnMut(&mut Sequence, &Moves, &[Vec<Input>], &[Value])> Shooter for SequenceShooter<L> {
+    fn reset(&mut self, moves: &Moves, horizon: usize) {
         self.seq.reset(moves, horizon);
     }
 
-    fn propose(&mut self, moves: &Moves, _horizon: usize, rng: &mut NodeRng) -> Vec<Vec<Input>> {
-        self.seq.propose(moves, self.own.samples, rng)
+    fn propose(&mut self, moves: &Moves, rng: &mut NodeRng) -> Vec<Vec<Input>> {
+        self.seq.propose(moves, self.samples, rng)
     }
 
     fn learn(&mut self, moves: &Moves, proposals: &[Vec<Input>], values: &[Value]) {
-        let mut order: Vec<usize> = (0..values.len()).collect();
-        // best first; equal values keep the proposal order
-        order.sort_by(|&a, &b| values[b].cmp(&values[a]));
-        let elites = self.own.elites.unwrap_or(2).min(order.len());
-        if elites == 0 {
-            return;
-        }
-        let w = vec![1.0 / elites as f64; elites];
-        for (k, dist) in self.seq.stages.iter_mut().enumerate() {
-            let inputs: Vec<&Input> = order[..elites].iter().filter_map(|&e| proposals[e].get(k)).collect();
-            if inputs.len() == elites {
-                dist.refit(moves, &inputs, &w, self.own.std_min, self.own.smoothing);
-            }
-        }
+        (self.learn)(&mut self.seq, moves, proposals, values)
     }
 
-    fn shift(&mut self, moves: &Moves, _best: &[Input], _rng: &mut NodeRng) {
+    fn shift(&mut self, moves: &Moves) {
         self.seq.shift(moves);
+    }
+}
+
+/// CEM's update: each stage's distribution refitted to the elites' inputs (the best `elites`
+/// rollouts; equal values keep the proposal order).
+fn refit_to_elites(own: &CemSettings, seq: &mut Sequence, moves: &Moves, proposals: &[Vec<Input>], values: &[Value]) {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[b].cmp(&values[a]));
+    let elites = own.elites.unwrap_or(2).min(order.len());
+    if elites == 0 {
+        return;
+    }
+    let w = vec![1.0 / elites as f64; elites];
+    for (k, dist) in seq.stages.iter_mut().enumerate() {
+        let inputs: Vec<&Input> = order[..elites].iter().filter_map(|&e| proposals[e].get(k)).collect();
+        if inputs.len() == elites {
+            dist.refit(moves, &inputs, &w, own.std_min, own.smoothing);
+        }
     }
 }
 
@@ -157,7 +165,11 @@ impl<S: Clone + Send + Sync> Planner<S> for Cem {
         let o = self.own.clone();
         let horizon = Horizon { stages: o.horizon, iterations: o.iterations, objective: o.objective };
         let rec = record(Self::NAME, &o, &self.settings);
-        let mut shooter = CrossEntropy { seq: Sequence { stages: Vec::new(), std_initial: o.std_initial }, own: o };
+        let mut shooter = SequenceShooter {
+            seq: Sequence { stages: Vec::new(), std_initial: o.std_initial },
+            samples: o.samples,
+            learn: |seq: &mut Sequence, moves: &Moves, p: &[Vec<Input>], v: &[Value]| refit_to_elites(&o, seq, moves, p, v),
+        };
         shoot(problem, control, self.settings.clone(), horizon, &mut shooter, rec)
     }
 }

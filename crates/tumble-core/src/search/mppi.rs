@@ -14,10 +14,10 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
 
-use super::cem::Sequence;
+use super::cem::{Sequence, SequenceShooter};
 use super::predictive_sampling::{check_fraction, check_shooting};
-use super::rollouts::{record, shoot, Horizon, Moves, Objective, Shooter, Value};
-use super::{own_settings, Control, Input, NodeRng, PlanResult, Planner, Problem, SearchError, Settings};
+use super::rollouts::{record, shoot, Horizon, Moves, Objective, Value};
+use super::{own_settings, Control, Input, PlanResult, Planner, Problem, SearchError, Settings};
 
 /// MPPI's own settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -89,37 +89,19 @@ pub(crate) fn path_integral_weights(values: &[Value], lambda: f64) -> Vec<f64> {
     w
 }
 
-struct PathIntegral {
-    seq: Sequence,
-    own: MppiSettings,
-}
-
-impl Shooter for PathIntegral {
-    fn reset(&mut self, moves: &Moves, horizon: usize, _rng: &mut NodeRng) {
-        self.seq.reset(moves, horizon);
+/// MPPI's update: each stage's mean (or probabilities) moved to the path-integral weighted
+/// average of the proposals' inputs; the spread stays fixed.
+fn move_to_weighted_mean(lambda: f64, seq: &mut Sequence, moves: &Moves, proposals: &[Vec<Input>], values: &[Value]) {
+    let w = path_integral_weights(values, lambda);
+    if w.iter().sum::<f64>() <= 0.0 {
+        return;
     }
-
-    fn propose(&mut self, moves: &Moves, _horizon: usize, rng: &mut NodeRng) -> Vec<Vec<Input>> {
-        self.seq.propose(moves, self.own.samples, rng)
-    }
-
-    fn learn(&mut self, moves: &Moves, proposals: &[Vec<Input>], values: &[Value]) {
-        let w = path_integral_weights(values, self.own.lambda);
-        if w.iter().sum::<f64>() <= 0.0 {
-            return;
-        }
-        for (k, dist) in self.seq.stages.iter_mut().enumerate() {
-            let (inputs, weights): (Vec<&Input>, Vec<f64>) =
-                proposals.iter().zip(&w).filter_map(|(p, &w)| p.get(k).map(|u| (u, w))).unzip();
-            let std = dist.std.clone();
-            // the spread stays fixed: only the mean (or the probabilities) moves
-            dist.refit(moves, &inputs, &weights, 0.01, 0.0);
-            dist.std = std;
-        }
-    }
-
-    fn shift(&mut self, moves: &Moves, _best: &[Input], _rng: &mut NodeRng) {
-        self.seq.shift(moves);
+    for (k, dist) in seq.stages.iter_mut().enumerate() {
+        let (inputs, weights): (Vec<&Input>, Vec<f64>) =
+            proposals.iter().zip(&w).filter_map(|(p, &w)| p.get(k).map(|u| (u, w))).unzip();
+        let std = dist.std.clone();
+        dist.refit(moves, &inputs, &weights, 0.01, 0.0);
+        dist.std = std;
     }
 }
 
@@ -136,7 +118,11 @@ impl<S: Clone + Send + Sync> Planner<S> for Mppi {
         let o = self.own.clone();
         let horizon = Horizon { stages: o.horizon, iterations: o.iterations, objective: o.objective };
         let rec = record(Self::NAME, &o, &self.settings);
-        let mut shooter = PathIntegral { seq: Sequence { stages: Vec::new(), std_initial: o.noise }, own: o };
+        let mut shooter = SequenceShooter {
+            seq: Sequence { stages: Vec::new(), std_initial: o.noise },
+            samples: o.samples,
+            learn: |seq: &mut Sequence, moves: &Moves, p: &[Vec<Input>], v: &[Value]| move_to_weighted_mean(o.lambda, seq, moves, p, v),
+        };
         shoot(problem, control, self.settings.clone(), horizon, &mut shooter, rec)
     }
 }

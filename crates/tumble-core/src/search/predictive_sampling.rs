@@ -87,11 +87,11 @@ struct Nominal {
 }
 
 impl Shooter for Nominal {
-    fn reset(&mut self, moves: &Moves, horizon: usize, _rng: &mut NodeRng) {
+    fn reset(&mut self, moves: &Moves, horizon: usize) {
         self.nominal = vec![moves.middle(); horizon];
     }
 
-    fn propose(&mut self, moves: &Moves, _horizon: usize, rng: &mut NodeRng) -> Vec<Vec<Input>> {
+    fn propose(&mut self, moves: &Moves, rng: &mut NodeRng) -> Vec<Vec<Input>> {
         let mut out = vec![self.nominal.clone()];
         for _ in 1..self.samples {
             out.push(self.nominal.iter().map(|u| moves.perturb(u, self.noise, rng)).collect());
@@ -111,15 +111,13 @@ impl Shooter for Nominal {
         }
     }
 
-    fn shift(&mut self, moves: &Moves, best: &[Input], _rng: &mut NodeRng) {
-        // the nominal is the best of the last round: the committed rollout
-        if !best.is_empty() {
-            let h = self.nominal.len();
-            let mut next: Vec<Input> = self.nominal.iter().skip(1).cloned().collect();
-            let last = next.last().cloned().unwrap_or_else(|| moves.middle());
-            next.resize(h, last);
-            self.nominal = next;
-        }
+    /// The nominal (the best of the last round: the committed rollout) one stage on, its last
+    /// stage repeated.
+    fn shift(&mut self, moves: &Moves) {
+        let h = self.nominal.len();
+        self.nominal.remove(0);
+        let last = self.nominal.last().cloned().unwrap_or_else(|| moves.middle());
+        self.nominal.resize(h, last);
     }
 }
 

@@ -233,3 +233,17 @@ pub struct Progress {
     pub live_nodes: u64,
     pub elapsed_seconds: f64,
 }
+
+impl Progress {
+    /// The snapshot of a plan whose counters are `stats`, started at `started`.
+    pub fn of(stats: &Stats, target_depth: u32, started: std::time::Instant) -> Self {
+        Progress {
+            trials: stats.trials,
+            best_depth: stats.max_depth,
+            target_depth,
+            committed: stats.committed,
+            live_nodes: stats.live_nodes,
+            elapsed_seconds: started.elapsed().as_secs_f64(),
+        }
+    }
+}

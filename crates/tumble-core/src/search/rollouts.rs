@@ -38,8 +38,6 @@ pub(crate) struct Ledger {
     started: Instant,
     /// The most steps one stage has taken.
     largest_stage: u64,
-    /// States the planner holds now.
-    pub live: u64,
 }
 
 impl Ledger {
@@ -49,7 +47,6 @@ impl Ledger {
             stats: Stats::new(clauses),
             started: Instant::now(),
             largest_stage: 0,
-            live: 0,
         }
     }
 
@@ -72,7 +69,6 @@ impl Ledger {
 
     /// Records that the planner holds `live` states now.
     pub fn hold(&mut self, live: u64) {
-        self.live = live;
         self.stats.live_nodes = live;
         self.stats.peak_live_nodes = self.stats.peak_live_nodes.max(live);
     }
@@ -88,7 +84,7 @@ impl Ledger {
             self.stats.steps,
             self.largest_stage,
             self.started,
-            self.live,
+            self.stats.live_nodes,
         ) {
             self.stats.limit = Some(limit);
             return Some(Status::BudgetExhausted);
@@ -118,14 +114,7 @@ impl Ledger {
     }
 
     pub fn progress(&self) -> Progress {
-        Progress {
-            trials: self.stats.trials,
-            best_depth: self.stats.max_depth,
-            target_depth: self.settings.target_depth,
-            committed: self.stats.committed,
-            live_nodes: self.live,
-            elapsed_seconds: self.started.elapsed().as_secs_f64(),
-        }
+        Progress::of(&self.stats, self.settings.target_depth, self.started)
     }
 
     /// Adds one to a counter of the planner's own.
@@ -467,7 +456,7 @@ pub(crate) fn roll_out<S: Clone + Send + Sync>(
     control: &mut Control<'_>,
     state: &S,
     depth: u32,
-    inputs: Vec<Input>,
+    inputs: &[Input],
     objective: Objective,
 ) -> Rolled<S> {
     let target = ledger.settings.target_depth;
@@ -480,21 +469,18 @@ pub(crate) fn roll_out<S: Clone + Send + Sync>(
     let mut sum = 0.0;
     let mut finished = false;
     let mut at_goal = false;
-    let mut ran = Vec::with_capacity(inputs.len());
-    for input in inputs {
+    for (k, input) in inputs.iter().enumerate() {
         if let Some(status) = ledger.stop(control) {
             return Rolled::Stop(status);
         }
-        let d = depth + ran.len() as u32 + 1;
+        let d = depth + k as u32 + 1;
         let parent = states.last().unwrap_or(state);
-        let expansion = ledger.expand(problem, parent, &input, d);
-        ran.push(input);
-        let Expansion::Survived { state: s, score, .. } = expansion else {
+        let Expansion::Survived { state: s, score, .. } = ledger.expand(problem, parent, input, d) else {
             break;
         };
         sum += score;
         value = Value {
-            survived: ran.len(),
+            survived: k + 1,
             score: match objective {
                 Objective::End => score,
                 Objective::Sum => sum,
@@ -507,9 +493,8 @@ pub(crate) fn roll_out<S: Clone + Send + Sync>(
             break;
         }
     }
-    ran.truncate(states.len());
     Rolled::Done(Rollout {
-        inputs: ran,
+        inputs: inputs[..states.len()].to_vec(),
         states,
         value,
         finished,
@@ -531,18 +516,17 @@ pub(crate) fn finished_status(has_goal: bool, at_goal: bool) -> Status {
 /// how it proposes a horizon of inputs and learns from the rollouts.
 pub(crate) trait Shooter {
     /// Forget everything: a start or a restart, `horizon` stages ahead.
-    fn reset(&mut self, moves: &Moves, horizon: usize, rng: &mut super::NodeRng);
+    fn reset(&mut self, moves: &Moves, horizon: usize);
 
-    /// The input sequences of one iteration, each `horizon` long.
-    fn propose(&mut self, moves: &Moves, horizon: usize, rng: &mut super::NodeRng)
-        -> Vec<Vec<Input>>;
+    /// The input sequences of one iteration, each the horizon long, drawn from `rng`.
+    fn propose(&mut self, moves: &Moves, rng: &mut super::NodeRng) -> Vec<Vec<Input>>;
 
-    /// The rollouts of the proposals, in their order (each may be shorter than proposed: a
-    /// rollout stops where it was pruned).
+    /// The values of the proposals' rollouts, in their order (a rollout stops where it was
+    /// pruned).
     fn learn(&mut self, moves: &Moves, proposals: &[Vec<Input>], values: &[Value]);
 
-    /// After the first stage of `best` was committed: drop the first stage, add one at the end.
-    fn shift(&mut self, moves: &Moves, best: &[Input], rng: &mut super::NodeRng);
+    /// After a commitment: drop the first stage, add one at the end.
+    fn shift(&mut self, moves: &Moves);
 }
 
 /// The settings every shooting planner takes.
@@ -578,7 +562,7 @@ pub(crate) fn shoot<S: Clone + Send + Sync>(
     let mut deepest: (Value, Vec<Input>) = (Value::WORST, Vec::new());
     for restart in 0u32.. {
         let key = root.child(restart);
-        shooter.reset(&moves, h, &mut key.rng());
+        shooter.reset(&moves, h);
         let mut state = start.clone();
         let mut committed: Vec<Input> = Vec::new();
         let mut commit = 0u32;
@@ -588,11 +572,11 @@ pub(crate) fn shoot<S: Clone + Send + Sync>(
             let mut best: Option<Rollout<S>> = None;
             for it in 0..horizon.iterations.max(1) {
                 let mut rng = key.child(commit.wrapping_add(1)).child(it as u32).rng();
-                let mut proposals = shooter.propose(&moves, h, &mut rng);
+                let proposals = shooter.propose(&moves, &mut rng);
                 let mut values = Vec::with_capacity(proposals.len());
                 let mut last_best: Option<Rollout<S>> = None;
-                for p in &mut proposals {
-                    let inputs: Vec<Input> = p.iter().take(ahead).cloned().collect();
+                for p in &proposals {
+                    let inputs = &p[..ahead.min(p.len())];
                     let rollout = match roll_out(problem, &mut ledger, control, &state, depth, inputs, horizon.objective) {
                         Rolled::Done(r) => r,
                         Rolled::Stop(status) => {
@@ -627,7 +611,7 @@ pub(crate) fn shoot<S: Clone + Send + Sync>(
             committed.push(best.inputs[0].clone());
             ledger.stats.committed = ledger.stats.committed.max(committed.len() as u32);
             commit += 1;
-            shooter.shift(&moves, &best.inputs, &mut key.child(0).child(commit).rng());
+            shooter.shift(&moves);
         };
         if !ledger.may_restart() {
             return Ok(ledger.finish(

@@ -124,7 +124,6 @@ impl<S: Clone + Send + Sync> Planner<S> for Samcon {
                 let d = depth + 1;
                 let mut children: Vec<Sample<S>> = Vec::with_capacity(beam.len() * per);
                 for parent in beam.iter_mut() {
-                    let base = parent.path.last().cloned().unwrap_or_else(|| moves.middle());
                     for j in 0..per {
                         if let Some(status) = ledger.stop(control) {
                             return Ok(ledger.finish(status, None, deepest.1, rec, control));
@@ -135,7 +134,10 @@ impl<S: Clone + Send + Sync> Planner<S> for Samcon {
                         let drawn = match (&space, &moves) {
                             (Some(s), _) => s.sampler.draw(&mut parent.memo, &view, &mut rng),
                             (None, Moves::Discrete { .. }) => Some(moves.uniform(&mut rng)),
-                            (None, Moves::Continuous { .. }) => Some(moves.perturb(&base, self.own.noise, &mut rng)),
+                            (None, Moves::Continuous { .. }) => Some(match parent.path.last() {
+                                Some(last) => moves.perturb(last, self.own.noise, &mut rng),
+                                None => moves.perturb(&moves.middle(), self.own.noise, &mut rng),
+                            }),
                         };
                         // a sampler with nothing left to draw (primitives all tried) ends this
                         // sample's children

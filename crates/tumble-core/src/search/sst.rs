@@ -179,11 +179,8 @@ impl<S: Clone + Send + Sync> Planner<S> for Sst {
             }
             let input = moves.uniform(&mut rng);
             let d = nodes[from].depth + 1;
-            let expansion = {
-                let Some(parent) = nodes[from].state.as_ref() else { continue };
-                let parent = parent.clone();
-                ledger.expand(problem, &parent, &input, d)
-            };
+            let Some(parent) = nodes[from].state.as_ref() else { continue };
+            let expansion = ledger.expand(problem, parent, &input, d);
             let Expansion::Survived { state, score, .. } = expansion else { continue };
             let at_goal = has_goal && problem.is_goal(&state, d);
             let v = Value { survived: d as usize, score };

@@ -374,46 +374,39 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         self.engine.features(state, out);
     }
 
-    /// On `threads` copies of the problem (the same task on fresh engines, copies of the
-    /// evaluator, made once and kept), job k on copy k mod `threads`; one after another when
-    /// the evaluator (Python callables) or the engine cannot be copied.
+    /// On `threads` copies of the problem (the same task and start on fresh engines, copies of
+    /// the evaluator, made once and kept, on a pool of threads kept too), job k on copy
+    /// k mod `threads`; one after another when the evaluator (Python callables) or the engine
+    /// cannot be copied.
     fn expand_batch(&mut self, jobs: &[(&G::State, &Input, u32)], threads: usize) -> Vec<Expansion<G::State>> {
         let threads = threads.min(jobs.len());
-        if threads > 1 && self.forks.len() < threads {
-            while self.forks.len() < threads {
-                let (Some(eval), Some(engine)) = (self.eval.fork(), self.engine.fork()) else { break };
-                self.forks.push(TaskProblem::with_engine(self.task, eval, engine));
-            }
+        while threads > 1 && self.forks.len() < threads {
+            let (Some(eval), Some(engine)) = (self.eval.fork(), self.engine.fork()) else { break };
+            let mut fork = TaskProblem::with_engine(self.task, eval, engine);
+            fork.from.clone_from(&self.from);
+            fork.depth0 = self.depth0;
+            self.forks.push(fork);
         }
-        if threads <= 1 || self.forks.len() < threads {
+        let parallel = threads > 1 && self.forks.len() >= threads;
+        if parallel && self.pool.as_ref().is_none_or(|p| p.current_num_threads() != threads) {
+            self.pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().ok();
+        }
+        let Some(pool) = self.pool.as_ref().filter(|_| parallel) else {
             return jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect();
-        }
-        let (from, depth0) = (self.from.clone(), self.depth0);
-        if self.pool.as_ref().is_none_or(|p| p.current_num_threads() != threads) {
-            match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-                Ok(p) => self.pool = Some(p),
-                Err(_) => return jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect(),
-            }
-        }
-        let pool = self.pool.as_ref().unwrap_or_else(|| unreachable!("the pool was just built"));
+        };
         let forks = &mut self.forks[..threads];
-        let mut out: Vec<Option<Expansion<G::State>>> = (0..jobs.len()).map(|_| None).collect();
-        let done: Vec<Vec<(usize, Expansion<G::State>)>> = pool.install(|| {
+        let mut done: Vec<(usize, Expansion<G::State>)> = pool.install(|| {
             use rayon::prelude::*;
             forks
                 .par_iter_mut()
                 .enumerate()
-                .map(|(k, fork)| {
-                    fork.from.clone_from(&from);
-                    fork.depth0 = depth0;
-                    jobs.iter().enumerate().skip(k).step_by(threads).map(|(i, (s, input, d))| (i, fork.expand(s, input, *d))).collect()
+                .flat_map_iter(|(k, fork)| {
+                    jobs.iter().enumerate().skip(k).step_by(threads).map(|(i, (s, input, d))| (i, fork.expand(s, input, *d))).collect::<Vec<_>>()
                 })
                 .collect()
         });
-        for (i, e) in done.into_iter().flatten() {
-            out[i] = Some(e);
-        }
-        out.into_iter().map(|e| e.unwrap_or_else(|| unreachable!("every job ran"))).collect()
+        done.sort_unstable_by_key(|(i, _)| *i);
+        done.into_iter().map(|(_, e)| e).collect()
     }
 
     /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
