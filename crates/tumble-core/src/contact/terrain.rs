@@ -431,25 +431,32 @@ impl Terrain {
         let p = &self.points;
         let n = p.len();
         let mut best = (f64::INFINITY, [0.0, 1.0]);
+        // the closest point `c` of a piece of the surface, inside it or at one of its ends,
+        // and the piece's outward normal
+        let mut offer = |c: V2, inside: bool, piece_n: V2| {
+            let (ex, ey) = (c[0] - pt[0], c[1] - pt[1]);
+            let d2 = ex * ex + ey * ey;
+            if d2 < best.0 {
+                let d = d2.sqrt();
+                let normal = if inside || d < 1e-12 { piece_n } else { [ex / d, ey / d] };
+                best = (d2, normal);
+            }
+        };
+        // The level extensions beyond the ends are rays, and the closest point of a level ray
+        // is taken directly: straight above or below the point while it is over the ray, else
+        // the ray's end. (As segments 1e9 m long, `a + s (b - a)` lost about 1e-7 m of x.)
+        let (first, last) = (p[0], p[n - 1]);
+        offer(if pt[0] < first[0] { [pt[0], first[1]] } else { first }, pt[0] < first[0], [0.0, 1.0]);
+        offer(if pt[0] > last[0] { [pt[0], last[1]] } else { last }, pt[0] > last[0], [0.0, 1.0]);
         let mut consider = |a: V2, b: V2| {
             let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
             let len2 = dx * dx + dy * dy;
             let s = if len2 > 0.0 { (((pt[0] - a[0]) * dx + (pt[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
-            let c = [a[0] + s * dx, a[1] + s * dy];
-            let (ex, ey) = (c[0] - pt[0], c[1] - pt[1]);
-            let d2 = ex * ex + ey * ey;
-            if d2 < best.0 {
-                let len = len2.sqrt();
-                // outward normal of a left-to-right segment is its direction turned left
-                let seg_n = if len > 0.0 { [-dy / len, dx / len] } else { [0.0, 1.0] };
-                let d = d2.sqrt();
-                let normal = if s > 0.0 && s < 1.0 || d < 1e-12 { seg_n } else { [ex / d, ey / d] };
-                best = (d2, normal);
-            }
+            let len = len2.sqrt();
+            // outward normal of a left-to-right segment is its direction turned left
+            let seg_n = if len > 0.0 { [-dy / len, dx / len] } else { [0.0, 1.0] };
+            offer([a[0] + s * dx, a[1] + s * dy], s > 0.0 && s < 1.0, seg_n);
         };
-        let far = 1e9;
-        consider([p[0][0] - far, p[0][1]], p[0]);
-        consider(p[n - 1], [p[n - 1][0] + far, p[n - 1][1]]);
         let lo = p.partition_point(|v| v[0] < pt[0] - reach).saturating_sub(1);
         let hi = p.partition_point(|v| v[0] <= pt[0] + reach).min(n - 1);
         for i in lo..hi {
@@ -537,6 +544,28 @@ mod tests {
         // beyond the ends the ground is level
         assert_eq!(t.height(5.0), 1.0);
         assert_eq!(t.height(-5.0), 0.0);
+    }
+
+    #[test]
+    fn beyond_the_ends_the_ground_is_exactly_level() {
+        // The extensions are taken as rays: a point over one meets the same depth, to the bit,
+        // as on flat ground at the end's height, however far out (as 1e9-m segments they were
+        // off by up to 1e-7 m).
+        let t = Terrain::from_points("t", vec![[0.25, 0.1], [1.0, 0.3], [2.0, 0.3], [2.5, -0.2]], Ground::default()).unwrap();
+        let (left, right) = (Terrain::flat(0.1), Terrain::flat(-0.2));
+        for &x in &[-1e6, -3.0, -0.3, -0.01, 0.2] {
+            for &y in &[0.09, 0.05, 0.0999999] {
+                let (a, b) = (t.penetration([x, y]).unwrap(), left.penetration([x, y]).unwrap());
+                assert_eq!((a.depth.to_bits(), a.normal), (b.depth.to_bits(), b.normal), "x = {x}, y = {y}");
+            }
+        }
+        for &x in &[2.6, 3.0, 17.0, 1e6] {
+            let (a, b) = (t.penetration([x, -0.21]).unwrap(), right.penetration([x, -0.21]).unwrap());
+            assert_eq!((a.depth.to_bits(), a.normal), (b.depth.to_bits(), b.normal), "x = {x}");
+        }
+        // under the end's corner, over the ray, the ray is nearer than the slope beside it
+        let p = t.penetration([0.24, 0.08]).unwrap();
+        assert_eq!((p.depth.to_bits(), p.normal), ((0.1f64 - 0.08).to_bits(), [0.0, 1.0]));
     }
 
     #[test]
