@@ -129,6 +129,12 @@ fn the_world_is_drawn_from_the_seed() {
     }
     // the pits are still 5 m deep
     assert!(wt.terrain.height(1.66) < -4.9 && wt.terrain.height(2.78) < -4.9);
+    // the ground reaches further, but the course ends where the task's does: the goal
+    // (`back.x > terrain.end`) is the task's
+    let (n0, n1) = (t.terrain.points.len(), wt.terrain.points.len());
+    assert!(wt.terrain.points[n1 - 1][0] > t.terrain.points[n0 - 1][0] + 50.0);
+    assert_eq!((wt.terrain.start(), wt.terrain.end()), (t.terrain.start(), t.terrain.end()));
+    assert_eq!(t.terrain.end(), t.terrain.points[n0 - 1][0]);
 }
 
 /// The delay holds the targets back: with a delay of d, the first d seconds run on the start's
@@ -219,6 +225,21 @@ fn track_prune_replaces_clauses_by_name() {
     let bad = format!("{}\n[track.prune]\nhead_lo = \"head.y < 0.6\"\n", builtin::task("flip").unwrap());
     let e = parse_task(&bad, "f.toml", &Resolver::default()).unwrap_err().to_string();
     assert!(e.contains("track.prune.head_lo") && e.contains("head_low"), "{e}");
+}
+
+/// On ground perturbed far below its own scale, closed loop crosses luxo-gaps and ends at the
+/// task's goal, before the duration: the world's ground reaches 100 m past the course, and the
+/// goal still reads the course's end (it used to read the ground's, and the run went on to the
+/// duration, "incomplete", 10 m past the pits).
+#[test]
+fn closed_loop_crosses_on_ground_barely_perturbed() {
+    let t = task("luxo-gaps");
+    let mut o = TrackOptions::new(30.0, 1);
+    o.disturbances.terrain_noise = 1e-12;
+    o.open_loop = false;
+    let r = track(&t, &o, None, None, &mut || {}).unwrap();
+    assert_eq!(r.closed.ending, tumble_core::track::Ending::Complete, "{:?}", r.closed);
+    assert!(r.closed.goal && r.closed.seconds < 10.0, "{:?} at {} s", r.closed.ending, r.closed.seconds);
 }
 
 #[test]

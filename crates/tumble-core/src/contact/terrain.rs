@@ -79,6 +79,10 @@ pub struct Terrain {
     /// the TOML source it was read from, if any (carried into motion files)
     pub source: String,
     flat: Option<f64>,
+    /// where the course starts and ends (`terrain.start`, `terrain.end`) when that is not its
+    /// first and last vertex: a closed-loop world's ground reaches further than the course it
+    /// perturbs, and its course still ends where the task's does
+    span: Option<(f64, f64)>,
     /// the angle from +x of each segment, points[k] to points[k + 1], rad (libm's atan2)
     slopes: Vec<f64>,
     /// where to look for the segment below x: equal cells over the vertices' x range
@@ -216,6 +220,7 @@ impl Terrain {
             ground: Ground::default(),
             source: String::new(),
             flat: Some(y),
+            span: None,
             slopes: Vec::new(),
             index: SegmentIndex::default(),
         }
@@ -243,8 +248,27 @@ impl Terrain {
             ground,
             source: String::new(),
             flat,
+            span: None,
             slopes,
         }
+    }
+
+    /// The x where the course starts (`terrain.start`): its first vertex's, unless `with_span`
+    /// set it.
+    pub fn start(&self) -> f64 {
+        self.span.map_or(self.points[0][0], |s| s.0)
+    }
+
+    /// The x where the course ends (`terrain.end`): its last vertex's, unless `with_span` set it.
+    pub fn end(&self) -> f64 {
+        self.span.map_or(self.points[self.points.len() - 1][0], |s| s.1)
+    }
+
+    /// The same ground, its course starting and ending at `start` and `end` (another terrain's
+    /// course, when this ground extends it).
+    pub fn with_span(mut self, start: f64, end: f64) -> Terrain {
+        self.span = Some((start, end));
+        self
     }
 
     /// Parse a terrain file. `file` names it in error messages; a fault in a vertex points at

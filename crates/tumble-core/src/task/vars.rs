@@ -635,8 +635,8 @@ impl Vars {
             }
             Source::Depth => ctx.depth as f64,
             Source::Time => state.t,
-            Source::TerrainStart => terrain.points[0][0],
-            Source::TerrainEnd => terrain.points[terrain.points.len() - 1][0],
+            Source::TerrainStart => terrain.start(),
+            Source::TerrainEnd => terrain.end(),
             Source::Remaining => ctx.remaining,
             Source::StageT => ctx.stage.map_or(0.0, |st| state.step.saturating_sub(st.step) as f64 * ctx.dt),
             Source::StageLast => (ctx.last && ctx.stage.is_some()) as u8 as f64,

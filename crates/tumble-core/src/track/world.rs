@@ -178,31 +178,40 @@ impl World {
     /// `terrain` with the perturbation added to its heights: its vertices, and vertices every
     /// NOISE_VERTEX m between them over the stretch around `x0` (a wall stays a wall).
     fn perturbed(&self, terrain: &Terrain, x0: f64) -> Result<Terrain, TumbleError> {
-        let pts = &terrain.points;
-        let lo = (x0 - NOISE_BEHIND).min(pts[0][0]);
-        let hi = (x0 + NOISE_AHEAD).max(pts[pts.len() - 1][0]);
-        let n = ((hi - lo) / NOISE_VERTEX).ceil() as usize;
-        let mut out: Vec<[f64; 2]> = Vec::with_capacity(n + pts.len() + 1);
-        let mut k = 0;
-        // the terrain's vertices in order, with grid points between them
-        for i in 0..=n {
-            let x = lo + i as f64 * NOISE_VERTEX;
-            while k < pts.len() && pts[k][0] <= x + 1e-9 {
-                out.push(pts[k]);
-                k += 1;
-            }
-            if out.last().is_none_or(|p| x > p[0] + 1e-9) {
-                out.push([x, terrain.height(x)]);
-            }
-        }
-        out.extend_from_slice(&pts[k..]);
-        for p in &mut out {
-            p[1] += self.noise(p[0]);
-        }
-        let mut t = Terrain::from_points(&format!("{} (perturbed)", terrain.name), out, terrain.ground)?;
+        let (lo, hi) = (x0 - NOISE_BEHIND, x0 + NOISE_AHEAD);
+        let mut t = heights_added(terrain, lo, hi, |x| self.noise(x), "perturbed")?;
         t.description = format!("{}, its heights perturbed by up to {} m", terrain.name, self.terrain_noise);
         Ok(t)
     }
+}
+
+/// `terrain` with `add(x)` added to its heights: to its vertices, and to vertices every
+/// NOISE_VERTEX m between them over [lo, hi] (or the terrain's vertices' span, if wider); a
+/// wall stays a wall, and the course still starts and ends where `terrain`'s does (its goal
+/// reads them), though the ground reaches further.
+fn heights_added(terrain: &Terrain, lo: f64, hi: f64, add: impl Fn(f64) -> f64, what: &str) -> Result<Terrain, TumbleError> {
+    let pts = &terrain.points;
+    let lo = lo.min(pts[0][0]);
+    let hi = hi.max(pts[pts.len() - 1][0]);
+    let n = ((hi - lo) / NOISE_VERTEX).ceil() as usize;
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(n + pts.len() + 1);
+    let mut k = 0;
+    // the terrain's vertices in order, with grid points between them
+    for i in 0..=n {
+        let x = lo + i as f64 * NOISE_VERTEX;
+        while k < pts.len() && pts[k][0] <= x + 1e-9 {
+            out.push(pts[k]);
+            k += 1;
+        }
+        if out.last().is_none_or(|p| x > p[0] + 1e-9) {
+            out.push([x, terrain.height(x)]);
+        }
+    }
+    out.extend_from_slice(&pts[k..]);
+    for p in &mut out {
+        p[1] += add(p[0]);
+    }
+    Ok(Terrain::from_points(&format!("{} ({what})", terrain.name), out, terrain.ground)?.with_span(terrain.start(), terrain.end()))
 }
 
 /// The world's engine: the native engine on the world's task, with the pushes applied as a
