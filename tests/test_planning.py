@@ -190,3 +190,34 @@ def test_bad_arguments_are_input_errors():
         tumble.plan("flip", seconds=0)
     with pytest.raises(tumble.InputError):
         tumble.plan("flip", seconds=1, trials=-1)
+
+
+def test_a_motion_keeps_only_its_frames_states_and_they_are_the_full_replays():
+    """build_motion asks the core for the frames' states alone (`_core.replay(..., every=)`): the
+    same frames, stage starts and counts as sampling a replay of every step, with a tenth of the
+    rows at 100 fps and 1 ms steps; the odd last frame included."""
+    import json as _json
+
+    from tumble import _core
+    from tumble.motion import build_motion, motion_from_replay
+
+    tk = tumble.load_task("flip")
+    p = tumble.plan(tk, seconds=2.35, seed=3)
+    inputs = _json.dumps(p.inputs)
+    full = _core.replay(tk, inputs)
+    thin = _core.replay(tk, inputs, every=10)
+    assert full["every"] == 1 and thin["every"] == 10 and full["steps"] == thin["steps"] == len(full["t"]) - 1
+    assert len(thin["t"]) == len(range(0, full["steps"] + 1, 10)) + (full["steps"] % 10 != 0)
+    assert thin["stage_starts"] == full["stage_starts"]
+    for key in ("t", "q", "qd", "targets", "torque", "contact"):
+        assert np.array_equal(thin[key][:-1], full[key][::10][: len(thin[key]) - 1]), key
+        # the last row is the end state (its torque repeats the row before it, as documented)
+        if key != "torque":
+            assert np.array_equal(thin[key][-1], full[key][-1]), key
+    meta = {"plan": {}, "inputs": p.inputs}
+    a, b = build_motion(tk, inputs, meta, fps=100.0), motion_from_replay(tk, full, meta, fps=100.0)
+    for key in ("t", "q", "qd", "targets", "contact"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    assert a.meta["stage_starts"] == b.meta["stage_starts"] and a.meta["frames"] == b.meta["frames"]
+    with pytest.raises(tumble.InputError, match="every"):
+        _core.replay(tk, inputs, every=0)

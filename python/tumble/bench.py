@@ -12,7 +12,11 @@ and `benches/bench_plan.py` are the same programs with more options.
   bound: trials, the share saved, and trials per second;
 - ``clauses``: what checking the prune clauses at every step costs: the flip, luxo-gaps and hop
   plans' stages run again through the search's stage runner with and without their clauses;
-  steps per second of each and the ratio.
+  steps per second of each and the ratio;
+- ``cores``: independent plans through ``plan_many`` on one worker against every core;
+- ``growth``: flip plans of 10, 30, 100 and 300 s, each in a fresh process: wall time, trials,
+  peak live nodes and the process's peak resident memory, with the exponent of wall time in the
+  length (a least-squares fit of log wall on log length: 1 is linear).
 
 The rollout scenario (both simulators): the acrobot (two 10 kg, 1 m links, centres of mass at
 0.5 m, I = 0.8333 kg m^2 about them) standing on flat ground at theta = pi/2 + 0.05, its waist
@@ -324,6 +328,71 @@ def cores_text(out: dict) -> str:
             f"{out['speedup']:.2f}x; the same plans: {out['same_plans']}")
 
 
+# One plan in a fresh process, so that its peak resident memory is its own: prints its figures
+# as JSON on stdout.
+_GROWTH_CHILD = """
+import json, sys, time, tumble
+task, seconds, seed = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
+tk = tumble.load_task(task)
+t0 = time.perf_counter()
+p = tumble.plan(tk, seconds=seconds, seed=seed)
+wall = time.perf_counter() - t0
+s = p.stats
+print(json.dumps({"status": p.status, "wall": wall, "trials": s["trials"], "steps": s["steps"],
+                  "peak_live_nodes": s["peak_live_nodes"], "planned": p.motion.duration}))
+"""
+
+
+def _plan_in_child(task: str, seconds: float, seed: int) -> dict:
+    """`_GROWTH_CHILD` in a new interpreter; its figures and its peak resident set (MiB, from
+    the child's own resource usage)."""
+    import os
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryFile() as out:
+        child = subprocess.Popen([sys.executable, "-c", _GROWTH_CHILD, task, repr(seconds), str(seed)], stdout=out)
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = os.waitstatus_to_exitcode(status)
+        if child.returncode != 0:
+            raise RuntimeError(f"the {seconds:g}-s {task} plan (seed {seed}) exited with {child.returncode}")
+        out.seek(0)
+        got = json.loads(out.read().decode())
+    # ru_maxrss is in KiB on Linux, bytes on macOS
+    got["rss_mib"] = usage.ru_maxrss / (1024 * 1024 if sys.platform == "darwin" else 1024)
+    return got
+
+
+def growth(lengths: tuple[float, ...] = (10.0, 30.0, 100.0, 300.0), seeds: int = 3, task: str = "flip") -> dict:
+    """How planning grows with the motion's length: a plan of each length for seeds 1..`seeds`,
+    each in its own process; per length the medians of wall time, trials, peak live nodes and
+    peak resident memory; and the exponent of wall time in the length (least squares on the
+    logarithms of the medians: 1 is linear)."""
+    if seeds < 1 or len(lengths) < 2 or not all(x > 0 for x in lengths):
+        raise tumble.InputError("growth needs at least two positive lengths and one seed")
+    rows = []
+    for length in lengths:
+        runs = [_plan_in_child(task, length, seed) for seed in range(1, seeds + 1)]
+        rows.append({"seconds": length, "runs": runs,
+                     **{k: statistics.median(r[k] for r in runs) for k in ("wall", "trials", "peak_live_nodes", "rss_mib")},
+                     "complete": sum(r["status"] == "complete" for r in runs)})
+    x, y = np.log([r["seconds"] for r in rows]), np.log([r["wall"] for r in rows])
+    exponent = float(np.polyfit(x, y, 1)[0])
+    return {"task": task, "seeds": seeds, "rows": rows, "wall_exponent": exponent,
+            "trials_exponent": float(np.polyfit(x, np.log([r["trials"] for r in rows]), 1)[0])}
+
+
+def growth_text(out: dict) -> str:
+    lines = [f"{out['task']} plans by length, seeds 1-{out['seeds']}, each in a fresh process (medians):",
+             "  length s   complete     wall s       trials   peak live nodes   peak RSS MiB"]
+    for r in out["rows"]:
+        lines.append(f"  {r['seconds']:>8g}   {r['complete']:>4}/{out['seeds']:<3} {r['wall']:>9.3f} {r['trials']:>12,.0f}"
+                     f" {r['peak_live_nodes']:>17,.0f} {r['rss_mib']:>14.1f}")
+    lines.append(f"  wall time ~ length^{out['wall_exponent']:.2f}; trials ~ length^{out['trials_exponent']:.2f}"
+                 " (1 is linear)")
+    return "\n".join(lines)
+
+
 #: name -> (run(quick) -> dict, text(dict) -> str)
 BENCHES = {
     "rollout": (lambda quick: rollout(200_000 if quick else 2_000_000, 50_000 if quick else None, 3 if quick else 5),
@@ -333,6 +402,8 @@ BENCHES = {
     "clauses": (lambda quick: clauses(5 if quick else 50), clauses_text),
     "cores": (lambda quick, workers=None: cores(4 if quick else 8, 5.0 if quick else 20.0, workers, 1 if quick else 3),
               cores_text),
+    "growth": (lambda quick: growth((5.0, 10.0, 20.0) if quick else (10.0, 30.0, 100.0, 300.0), 1 if quick else 3),
+               growth_text),
 }
 
 
@@ -353,7 +424,7 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="how fast tumble simulates and plans: medians and ratios (MuJoCo if installed)",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--only", action="append", choices=list(BENCHES),
-                   help="one benchmark (repeatable): rollout, plan, luxo, clauses or cores; default all")
+                   help="one benchmark (repeatable): rollout, plan, luxo, clauses, cores or growth; default all")
     from tumble.cli import whole
 
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
@@ -363,4 +434,4 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_bench)
 
 
-__all__ = ["rollout", "plan", "luxo", "clauses", "cores", "BENCHES", "MJCF"]
+__all__ = ["rollout", "plan", "luxo", "clauses", "cores", "growth", "BENCHES", "MJCF"]

@@ -560,10 +560,11 @@ def state_from_dict(d: dict) -> _core.State:
 
 
 def build_motion(task: _core.Task, inputs_json: str, meta: dict, fps: float = DEFAULT_FPS) -> Motion:
-    """Replay ``inputs`` from the task's start and sample the states at ``fps``."""
+    """Replay ``inputs`` from the task's start and sample the states at ``fps``: only the
+    frames' states are kept, so that memory grows with the frames, not the steps."""
     from tumble.engines import engine_for
 
-    r = _core.replay(task, inputs_json, engine=engine_for(task))
+    r = _core.replay(task, inputs_json, engine=engine_for(task), every=frames_every(task.dt, fps))
     if r["fault"] is not None:
         raise MotionError(f"the plan's inputs fail on replay at row {r['fault'][0]}: {r['fault'][1]}")
     return motion_from_replay(task, r, meta, fps)
@@ -571,13 +572,21 @@ def build_motion(task: _core.Task, inputs_json: str, meta: dict, fps: float = DE
 
 def motion_from_replay(task: _core.Task, r: dict, meta: dict, fps: float = DEFAULT_FPS) -> Motion:
     """A motion of a replay's rows (``_core.replay``'s dict, or a world's run), sampled at
-    ``fps``."""
+    ``fps``. The replay holds every step's state, or (``r["every"]``, as ``_core.replay(...,
+    every=)`` records) already the frames'."""
     every = frames_every(task.dt, fps)
-    n_steps = len(r["t"]) - 1
-    rows = frame_rows(n_steps, every)
+    n_steps = int(r.get("steps", len(r["t"]) - 1))
+    recorded = int(r.get("every", 1))
+    if recorded == every:
+        rows = np.arange(len(r["t"]))
+    elif recorded == 1:
+        rows = frame_rows(n_steps, every)
+    else:
+        raise MotionError(f"a replay recorded every {recorded} steps cannot give frames every {every}")
     meta = dict(meta)
     meta["frames"] = {"fps": 1.0 / (every * task.dt), "every": every, "steps": n_steps}
-    meta["stage_starts"] = [float(r["t"][i]) for i in r["stage_starts"]]
+    # a stage starts at its state's time (the row of its step, when every step is recorded)
+    meta["stage_starts"] = [float(s.t) for s in r["stage_states"]]
     meta["stage_states"] = [state_to_dict(s) for s in r["stage_states"]]
     t = r["t"][rows]  # the core's t = step * dt, exact
     return Motion(meta, t, r["q"][rows], r["qd"][rows], r["targets"][rows], r["contact"][rows])

@@ -15,7 +15,7 @@ use tumble_core::model::{parse_figure, Figure, Root};
 use tumble_core::search::{Control, Input, Progress};
 use tumble_core::task::{self, parse_task, Evaluator, ExprEvaluator, Needs, PlanOptions, Resolver, Task};
 
-use tumble_core::engine::{ForeignEngine, Obs, StageBackend};
+use tumble_core::engine::{ForeignEngine, NativeEngine, Obs, StageBackend};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -986,8 +986,11 @@ fn plan<'py>(
 
 /// Re-simulate a plan's inputs (JSON) from the task's start, every step; returns arrays and
 /// the first prune violation and fault, if any. The callables are those the plan was made with.
+/// The arrays hold every step's state, or with `every` > 1 the states at steps 0, every,
+/// 2 every, ... and the last (a motion's frames; `stage_starts`, `violation` and `fault` count
+/// steps either way, and `steps` is how many were simulated).
 #[pyfunction]
-#[pyo3(signature = (task, inputs, score=None, prune=None, goal=None, bound=None, file="<inputs>", engine=None))]
+#[pyo3(signature = (task, inputs, score=None, prune=None, goal=None, bound=None, file="<inputs>", engine=None, every=1))]
 #[allow(clippy::too_many_arguments)]
 fn replay<'py>(
     py: Python<'py>,
@@ -999,9 +1002,13 @@ fn replay<'py>(
     bound: Option<Py<PyAny>>,
     file: &str,
     engine: Option<Py<PyAny>>,
+    every: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = &task.inner;
     let inputs = inputs_from_json(t, inputs, file)?;
+    if every == 0 {
+        return Err(input_err("every must be at least 1"));
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let mut eval = PyEvaluator::new(t, Callables { score, prune, goal, bound }, stop)?;
     let foreign = engine.map(|e| foreign_engine(py, t, e)).transpose()?;
@@ -1010,8 +1017,8 @@ fn replay<'py>(
     }
     let r = py.detach(|| {
         guard(|| match foreign {
-            Some(engine) => task::replay_on(t, &mut eval, &inputs, engine),
-            None => task::replay(t, &mut eval, &inputs),
+            Some(engine) => task::replay_sampled(t, &mut eval, &inputs, engine, every),
+            None => NativeEngine::new(t).and_then(|engine| task::replay_sampled(t, &mut eval, &inputs, engine, every)),
         })
     });
     if let Some(e) = eval.error.take() {

@@ -33,6 +33,8 @@ pub(crate) fn replay_dict<'py>(py: Python<'py>, t: &Task, r: Replay) -> PyResult
     d.set_item("violation", r.violation.map(|(row, c)| (row, t.prune[c].name.clone())))?;
     d.set_item("fault", r.fault)?;
     d.set_item("stage_scores", r.stage_scores)?;
+    d.set_item("every", r.every.max(1))?;
+    d.set_item("steps", r.steps)?;
     Ok(d)
 }
 

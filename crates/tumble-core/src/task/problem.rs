@@ -599,42 +599,58 @@ pub struct Replay {
     pub contact: Vec<u8>,
     /// the inputs the stages ran, one per stage
     pub inputs: Vec<Input>,
-    /// the row each input's stage starts at
+    /// the step each input's stage starts at (its row when every step is recorded)
     pub stage_starts: Vec<usize>,
     /// the whole state (anchors and step count included) where each input's stage starts
     pub stage_states: Vec<State>,
     /// each stage's score f(x) + g(depth) at its end, as the search scored it
     pub stage_scores: Vec<f64>,
-    /// the first row where a prune clause held, and the clause
+    /// the first step where a prune clause held (its row when every step is recorded), and
+    /// the clause
     pub violation: Option<(usize, usize)>,
-    /// the row where a step was rejected, and why
+    /// the step that was rejected (its row when every step is recorded), and why
     pub fault: Option<(usize, String)>,
+    /// the rows are the states at steps 0, every, 2 every, ... and the last (0 or 1: every
+    /// step, the rows and the steps the same)
+    pub every: usize,
+    /// the steps simulated
+    pub steps: usize,
 }
 
-/// Records every state of a replay, and the first violation.
+/// Records the states of a replay (every `r.every`-th step's), and the first violation.
 struct Recorder<'r> {
     r: &'r mut Replay,
     nj: usize,
-    /// rows before this stage
+    /// steps before this stage
     base: usize,
+    /// whether the step under way has its row
+    row: bool,
 }
 
 impl StageObserver<State> for Recorder<'_> {
     fn before_step(&mut self, s: &State, targets: &[f64]) {
-        self.r.t.push(s.t);
-        self.r.q.extend_from_slice(&s.q);
-        self.r.qd.extend_from_slice(&s.qd);
-        self.r.targets.extend_from_slice(&targets[..self.nj]);
+        self.row = self.r.steps % self.r.every.max(1) == 0;
+        if self.row {
+            self.r.t.push(s.t);
+            self.r.q.extend_from_slice(&s.q);
+            self.r.qd.extend_from_slice(&s.qd);
+            self.r.targets.extend_from_slice(&targets[..self.nj]);
+        }
     }
 
     fn after_step(&mut self, s: &State, _ok: bool) {
         // the step's first force evaluation saw the recorded state: its anchors say which
         // points were in the ground there
-        self.r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
+        if self.row {
+            self.r.contact.extend(s.anchors.iter().map(|a| a.active as u8));
+        }
+        self.r.steps += 1;
     }
 
     fn servo_torques(&mut self, torque: &[f64]) {
-        self.r.torque.extend_from_slice(&torque[..self.nj]);
+        if self.row {
+            self.r.torque.extend_from_slice(&torque[..self.nj]);
+        }
     }
 
     fn violation(&mut self, clause: usize, steps: u64) {
@@ -652,7 +668,13 @@ pub fn replay<E: Evaluator>(task: &Task, eval: E, inputs: &[Input]) -> Result<Re
 
 /// `replay` on another engine than the native one.
 pub fn replay_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, inputs: &[Input], engine: G) -> Result<Replay, TumbleError> {
-    run_inputs(task, eval, engine, None, false, &mut |k, _| inputs.get(k).cloned())
+    replay_sampled(task, eval, inputs, engine, 1)
+}
+
+/// `replay_on`, recording the states at steps 0, `every`, 2 `every`, ... and the last (a motion's
+/// frames) instead of every step's: the same simulation, a tenth of the memory at `every` 10.
+pub fn replay_sampled<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, inputs: &[Input], engine: G, every: usize) -> Result<Replay, TumbleError> {
+    run_inputs_sampled(task, eval, engine, None, false, every, &mut |k, _| inputs.get(k).cloned())
 }
 
 /// Run stages from `start` (a state and its depth; the task's start when None) on `engine`, each stage's input from
@@ -668,6 +690,19 @@ pub fn run_inputs<E: Evaluator, G: Engine<State = State>>(
     stop_at_violation: bool,
     source: &mut dyn FnMut(usize, &State) -> Option<Input>,
 ) -> Result<Replay, TumbleError> {
+    run_inputs_sampled(task, eval, engine, start, stop_at_violation, 1, source)
+}
+
+/// `run_inputs`, recording every `every`-th step's state (and the last) as `replay_sampled`.
+pub fn run_inputs_sampled<E: Evaluator, G: Engine<State = State>>(
+    task: &Task,
+    eval: E,
+    engine: G,
+    start: Option<(State, u32)>,
+    stop_at_violation: bool,
+    every: usize,
+    source: &mut dyn FnMut(usize, &State) -> Option<Input>,
+) -> Result<Replay, TumbleError> {
     let mut p = problem_on(task, eval, engine)?;
     // the engine keeps the applied torques too, for the record (the states are the same)
     p.engine.track(&p.needs, true);
@@ -676,7 +711,7 @@ pub fn run_inputs<E: Evaluator, G: Engine<State = State>>(
         None => (p.engine.start(&task.q0, &task.qd0)?, 0),
     };
     p.depth0 = first;
-    let mut r = Replay::default();
+    let mut r = Replay { every: every.max(1), ..Replay::default() };
     let hold = p.hold.clone();
     let nj = task.figure.joints.len();
     if let Some(c) = p.check_start(&s) {
@@ -689,10 +724,10 @@ pub fn run_inputs<E: Evaluator, G: Engine<State = State>>(
         let stages = phases(task, &hold, &from, &input).map_err(|m| TumbleError::input(format!("input {i}: {m}")))?;
         from = last_targets(&stages, &from);
         r.inputs.push(input);
-        r.stage_starts.push(r.t.len());
+        r.stage_starts.push(r.steps);
         r.stage_states.push(s.clone());
-        let base = r.t.len();
-        let mut rec = Recorder { r: &mut r, nj, base };
+        let base = r.steps;
+        let mut rec = Recorder { r: &mut r, nj, base, row: false };
         let end = run_stage(&mut p.engine, &mut p.eval, &s, &stages, first + i as u32 + 1, false, &mut p.scratch, &mut rec);
         match end {
             StageEnd::Survived { state, score, .. } => {
