@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import tumble
@@ -142,6 +143,22 @@ def test_bench_cores_runs_the_same_plans_on_one_worker_and_on_every_core():
     out = json.loads(r.stdout)["cores"]
     assert out["workers"] == 2 and out["same_plans"] is True
     assert out["one_worker_wall"] > 0 and out["speedup"] == pytest.approx(out["one_worker_wall"] / out["workers_wall"])
+
+
+def test_bench_growth_plans_each_length_in_its_own_process():
+    r = run("bench", "--quick", "--only", "growth", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)["growth"]
+    assert [row["seconds"] for row in out["rows"]] == [5.0, 10.0, 20.0]
+    for row in out["rows"]:
+        (one,) = row["runs"]
+        # each child planned its own length, and its memory was measured (a Python process
+        # with tumble imported holds more than 10 MiB)
+        assert one["status"] == "complete" and one["planned"] == pytest.approx(row["seconds"])
+        assert one["trials"] > 0 and one["peak_live_nodes"] >= 1 and one["rss_mib"] > 10
+    x = np.log([row["seconds"] for row in out["rows"]])
+    want = np.polyfit(x, np.log([row["wall"] for row in out["rows"]]), 1)[0]
+    assert out["wall_exponent"] == pytest.approx(want)
 
 
 def test_bench_text_names_each_benchmark():
