@@ -245,7 +245,7 @@ fn closed_loop_crosses_on_ground_barely_perturbed() {
 #[test]
 #[ignore]
 /// A measurement, not a test: closed and open loop over seeds 1-10 (TASK, PUSH, ME, TN, SECS,
-/// TRIALS, H, ROBUST, PLANNER from the environment):
+/// TRIALS, H, ROBUST, PLANNER from the environment; SEED0 the first of the ten seeds):
 /// `TASK=flip PUSH=15 cargo test --profile test-opt -p tumble-core --test track sweep -- --ignored --nocapture`
 fn sweep() {
     let name = std::env::var("TASK").unwrap_or("flip".into());
@@ -257,7 +257,8 @@ fn sweep() {
     let trials: u64 = std::env::var("TRIALS").map(|s| s.parse().unwrap()).unwrap_or(2000);
     let horizon: Option<u32> = std::env::var("H").ok().map(|s| s.parse().unwrap());
     let (mut c, mut ol) = (0, 0);
-    for seed in 1..=10 {
+    let first: u64 = std::env::var("SEED0").map(|s| s.parse().unwrap()).unwrap_or(1);
+    for seed in first..first + 10 {
         let mut o = TrackOptions::new(secs, seed);
         o.disturbances.push = push;
         o.disturbances.mass_error = me;
