@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -98,3 +99,25 @@ def test_the_parallel_search_plans_the_same_on_one_thread_and_two():
     assert c.inputs == d.inputs
     with pytest.raises(tumble.InputError, match="batch"):
         tumble.plan("hop", seconds=1, batch=0)
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts the process's threads in /proc")
+def test_the_parallel_search_from_python_runs_on_threads_of_its_own():
+    """`tumble.plan(..., threads=2)` copies the task's evaluator to a pool of two threads (the
+    Python API's evaluator used to refuse to be copied, and every batch ran on the calling
+    thread); with a Python callable it still runs on the caller's thread. Counted as the
+    process's threads while the plan runs (its progress callback, about every 0.1 s)."""
+
+    def threads_during(**kw):
+        seen = []
+
+        def progress(_):
+            seen.append(len(os.listdir("/proc/self/task")))
+
+        tumble.plan("gymnast-back-tuck", seed=1, trials=20000, batch=16, progress=progress, **kw)
+        assert seen, "the plan ended before its first progress report"
+        return max(seen)
+
+    one = threads_during(threads=1)
+    assert threads_during(threads=2) >= one + 2
+    assert threads_during(threads=2, score=lambda v: v["depth"]) < one + 2

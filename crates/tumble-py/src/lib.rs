@@ -774,6 +774,13 @@ impl PyEvaluator {
 }
 
 impl Evaluator for PyEvaluator {
+    /// Without callables, the task's own evaluator, which needs no Python (so the parallel
+    /// search runs its batches on threads); with any, none: callables run on the caller's
+    /// thread, one stage after another.
+    fn fork(&self) -> Option<Box<dyn Evaluator + Sync>> {
+        let none = self.score.is_none() && self.prune.is_none() && self.goal.is_none() && self.bound.is_none();
+        none.then(|| Box::new(self.base.clone()) as Box<dyn Evaluator + Sync>)
+    }
     fn score_needs(&self) -> &Needs {
         if self.score.is_some() { &self.all } else { self.base.score_needs() }
     }
