@@ -575,8 +575,7 @@ def motion_from_replay(task: _core.Task, r: dict, meta: dict, fps: float = DEFAU
     ``fps``. The replay holds every step's state, or (``r["every"]``, as ``_core.replay(...,
     every=)`` records) already the frames'."""
     every = frames_every(task.dt, fps)
-    n_steps = int(r.get("steps", len(r["t"]) - 1))
-    recorded = int(r.get("every", 1))
+    n_steps, recorded = int(r["steps"]), int(r["every"])
     if recorded == every:
         rows = np.arange(len(r["t"]))
     elif recorded == 1:

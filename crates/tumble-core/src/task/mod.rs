@@ -19,7 +19,7 @@ pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
 pub use clause_cost::{bare_rollout, clause_cost, ClauseCost};
 pub use inputs::parse_inputs;
-pub use problem::{fill_phases, plan, plan_from, plan_on, replay, replay_on, replay_sampled, run_inputs, run_inputs_sampled, Evaluator, ExprEvaluator, PlanOptions, Replay, Resume, TaskProblem, plan_problem};
+pub use problem::{fill_phases, plan, plan_from, plan_on, replay, replay_on, replay_sampled, run_inputs, Evaluator, ExprEvaluator, PlanOptions, Replay, Resume, TaskProblem, plan_problem};
 pub use vars::{Context, Needs, StageServos, StageStart, Vars};
 
 use crate::contact::Terrain;

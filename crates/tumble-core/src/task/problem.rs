@@ -674,27 +674,16 @@ pub fn replay_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, i
 /// `replay_on`, recording the states at steps 0, `every`, 2 `every`, ... and the last (a motion's
 /// frames) instead of every step's: the same simulation, a tenth of the memory at `every` 10.
 pub fn replay_sampled<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, inputs: &[Input], engine: G, every: usize) -> Result<Replay, TumbleError> {
-    run_inputs_sampled(task, eval, engine, None, false, every, &mut |k, _| inputs.get(k).cloned())
+    run_inputs(task, eval, engine, None, false, every, &mut |k, _| inputs.get(k).cloned())
 }
 
 /// Run stages from `start` (a state and its depth; the task's start when None) on `engine`, each stage's input from
 /// `source` (given the stage's index and the state it starts from; None ends the run), with
-/// the search's own stage runner, checking the prune clauses at every step, and record every
-/// state. With `stop_at_violation` the run ends with the stage in which a clause first held
-/// (closed loop: the figure has fallen), else it runs on (a replay shows the whole plan).
+/// the search's own stage runner, checking the prune clauses at every step, and record the
+/// state of every `every`-th step and the last (every step's with `every` 1). With
+/// `stop_at_violation` the run ends with the stage in which a clause first held (closed loop:
+/// the figure has fallen), else it runs on (a replay shows the whole plan).
 pub fn run_inputs<E: Evaluator, G: Engine<State = State>>(
-    task: &Task,
-    eval: E,
-    engine: G,
-    start: Option<(State, u32)>,
-    stop_at_violation: bool,
-    source: &mut dyn FnMut(usize, &State) -> Option<Input>,
-) -> Result<Replay, TumbleError> {
-    run_inputs_sampled(task, eval, engine, start, stop_at_violation, 1, source)
-}
-
-/// `run_inputs`, recording every `every`-th step's state (and the last) as `replay_sampled`.
-pub fn run_inputs_sampled<E: Evaluator, G: Engine<State = State>>(
     task: &Task,
     eval: E,
     engine: G,

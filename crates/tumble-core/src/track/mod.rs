@@ -266,7 +266,8 @@ pub fn run_world(task: &Task, world: &World, seconds: f64, choose: &mut Controll
     let mut interrupted = false;
     let mut out_of_inputs = false;
     let engine = WorldEngine::new(&wtask, world)?;
-    let replay = run_inputs(&wtask, ExprEvaluator::new(&wtask), engine, None, true, &mut |k, s| {
+    // every step recorded: the run's end is read from the rows of its violation or fault
+    let replay = run_inputs(&wtask, ExprEvaluator::new(&wtask), engine, None, true, 1, &mut |k, s| {
         if has_goal && goal_check.is_goal(s, k as u32) {
             goal = true;
             return None;
