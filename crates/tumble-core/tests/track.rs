@@ -248,8 +248,9 @@ fn closed_loop_crosses_on_ground_barely_perturbed() {
 /// TRIALS, H, ROBUST, PLANNER from the environment; SEED0 the first of the ten seeds):
 /// `TASK=flip PUSH=15 cargo test --profile test-opt -p tumble-core --test track sweep -- --ignored --nocapture`
 fn sweep() {
+    // a built-in task's name, or a task file
     let name = std::env::var("TASK").unwrap_or("flip".into());
-    let t = task(&name);
+    let t = if name.ends_with(".toml") { parse_task(&std::fs::read_to_string(&name).unwrap(), &name, &Resolver::default()).unwrap() } else { task(&name) };
     let push: f64 = std::env::var("PUSH").map(|s| s.parse().unwrap()).unwrap_or(15.0);
     let me: f64 = std::env::var("ME").map(|s| s.parse().unwrap()).unwrap_or(0.0);
     let tn: f64 = std::env::var("TN").map(|s| s.parse().unwrap()).unwrap_or(0.0);
