@@ -208,6 +208,10 @@ pub(super) struct Publish<'a> {
     pub qd: &'a mut [f64],
     /// how much of `kin` to write
     pub detail: Detail,
+    /// when of the joints' length: each servo's torque at the state the step starts from
+    /// (`servo::servo_torque`'s value, bit for bit) and each joint's angle there
+    pub servo: &'a mut [f64],
+    pub angle: &'a mut [f64],
 }
 
 /// How much of a state's kinematics a step writes for a later observation.
@@ -346,10 +350,12 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     let mut gen_t = [0.0; 2];
     let mut gen_r = [0.0; L];
     let mut damping = [0.0; L];
+    let mut servo_tau = [0.0; L];
     for i in 1..L {
         let c = th + i;
         let (phi, phid) = (q[c], qd[c]);
         let (servo, d_servo) = servo_torque_damping(&cx.servos[i - 1], targets[i - 1], phi, phid);
+        servo_tau[i] = servo;
         let (limit, d_limit) = limit_torque_damping(&cx.fig.joints[i - 1], &cx.fig.limit_spring, phi, phid);
         let (passive, d_passive) = cx.fig.joints[i - 1].passive_torque_damping(phi, phid);
         let mut tau = servo + limit + passive;
@@ -358,6 +364,12 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
         }
         gen_r[i] = tau;
         damping[i] = d_servo + d_limit + d_passive;
+    }
+    if let Some(p) = publish.as_deref_mut() {
+        if p.servo.len() + 1 == L && p.angle.len() + 1 == L {
+            p.servo.copy_from_slice(&servo_tau[1..]);
+            p.angle.copy_from_slice(&q[th + 1..]);
+        }
     }
 
     // M and the weight and velocity terms, link by link: the centre of mass of link i has the

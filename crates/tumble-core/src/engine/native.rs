@@ -76,7 +76,11 @@ impl<'t> NativeEngine<'t> {
     /// `kin` and `ground` for `observe_before`, else it reads the last observation's.
     #[inline(always)]
     fn advance(&mut self, s: &mut State, targets: &[f64], deferred: bool) -> Result<(), Fault> {
-        self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
+        // the guard's servo torques and angles: a deferred step (always the kernel's) writes
+        // them from its own force evaluation, the same values as `servo_torques`
+        if !deferred || !self.sim.fixed_size() {
+            self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
+        }
         if self.track_servos {
             for (r, j) in self.rate.iter_mut().zip(&self.task.figure.joints) {
                 *r = s.qd[j.coord];
@@ -84,7 +88,7 @@ impl<'t> NativeEngine<'t> {
         }
         if deferred {
             let (q, qd) = if self.keep_coordinates { (&mut self.before.q[..], &mut self.before.qd[..]) } else { (&mut [][..], &mut [][..]) };
-            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, q, qd, self.detail)?;
+            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, q, qd, self.detail, &mut self.torque, &mut self.angle)?;
         } else {
             // the observation of `s` (after the last step) measured its link frames and the
             // terrain's height below its points: the step reuses them
