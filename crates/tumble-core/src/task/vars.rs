@@ -286,7 +286,9 @@ enum Read {
 #[derive(Debug, Clone, Default)]
 pub struct Needs {
     ids: Vec<usize>,
-    /// how to compute them
+    /// how to compute them: the points of which only the height is read (the commonest prune
+    /// clause's variable, `head.y < 0.4`: link, position on it, the variable), and the rest
+    heights: Vec<(usize, [f64; 2], usize)>,
     reads: Vec<Read>,
     /// some variable reads the links' positions
     kinematics: bool,
@@ -350,6 +352,7 @@ impl Needs {
         ids.sort_unstable();
         ids.dedup();
         Needs {
+            heights: Vec::new(),
             reads: ids.iter().map(|&i| Read::Other(i)).collect(),
             ids,
             kinematics: self.kinematics || other.kinematics,
@@ -532,8 +535,16 @@ impl Vars {
                 *[x, y, ground, clearance, slope][slot] = i as u32;
             }
         }
+        let mut heights = Vec::new();
+        reads.retain(|r| match *r {
+            Read::Point { link, local, x: NONE, y, ground: NONE, clearance: NONE, slope: NONE, .. } => {
+                heights.push((link, local, y as usize));
+                false
+            }
+            _ => true,
+        });
         let coordinates = v.iter().any(|&i| matches!(src(i), Source::Coord(_) | Source::Rate(_) | Source::Beyond(_)));
-        Needs { ids: v, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
+        Needs { ids: v, heights, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
@@ -563,6 +574,30 @@ impl Vars {
     #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn fill_measured(
+        &self,
+        needs: &Needs,
+        fig: &Figure,
+        ctx: &Context<'_>,
+        kin: &Kinematics,
+        ground: Option<&mut [Below]>,
+        state: &State,
+        targets: &[f64],
+        out: &mut [f64],
+    ) {
+        // `Kinematics::point`'s y: the origin's plus the rotated offset's, bit for bit
+        for &(link, local, y) in &needs.heights {
+            let (c, o) = (kin.cs[link], kin.origin[link]);
+            out[y] = o[1] + (c[1] * local[0] + c[0] * local[1]);
+        }
+        if !needs.reads.is_empty() {
+            self.fill_reads(needs, fig, ctx, kin, ground, state, targets, out);
+        }
+    }
+
+    /// `fill_measured`'s reads other than the heights.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn fill_reads(
         &self,
         needs: &Needs,
         fig: &Figure,
