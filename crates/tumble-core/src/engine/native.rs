@@ -169,8 +169,13 @@ impl Engine for NativeEngine<'_> {
         self.advance(s, targets, true)
     }
 
-    #[inline]
+    #[inline(always)]
     fn observe_before(&mut self, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
+        if Vars::heights_only(needs) {
+            // the clauses read points' heights alone (flip's `head.y < 0.4`): no context
+            Vars::fill_heights(needs, &self.kin, out);
+            return;
+        }
         let ctx = context(&self.sim, &self.stage, &self.servos, moment);
         // the step from `before` wrote its link frames into `kin` and the terrain's heights
         // below its contact points into `ground`

@@ -567,6 +567,22 @@ impl Vars {
         }
     }
 
+    /// Whether `fill_measured` reads only points' heights (and so needs no [`Context`]).
+    #[inline(always)]
+    pub fn heights_only(needs: &Needs) -> bool {
+        needs.reads.is_empty()
+    }
+
+    /// `fill_measured` of the points' heights alone (all of it when [`Vars::heights_only`]).
+    #[inline(always)]
+    pub fn fill_heights(needs: &Needs, kin: &Kinematics, out: &mut [f64]) {
+        // `Kinematics::point`'s y: the origin's plus the rotated offset's, bit for bit
+        for &(link, local, y) in &needs.heights {
+            let (c, o) = (kin.cs[link], kin.origin[link]);
+            out[y] = o[1] + (c[1] * local[0] + c[0] * local[1]);
+        }
+    }
+
     /// `fill` from kinematics already measured at `state` (as far as `needs` reads them).
     /// `ground`, if given (one entry per named point): every terrain height looked up below a
     /// point is written there with the point's x, for the step from `state` to read
@@ -584,11 +600,7 @@ impl Vars {
         targets: &[f64],
         out: &mut [f64],
     ) {
-        // `Kinematics::point`'s y: the origin's plus the rotated offset's, bit for bit
-        for &(link, local, y) in &needs.heights {
-            let (c, o) = (kin.cs[link], kin.origin[link]);
-            out[y] = o[1] + (c[1] * local[0] + c[0] * local[1]);
-        }
+        Vars::fill_heights(needs, kin, out);
         if !needs.reads.is_empty() {
             self.fill_reads(needs, fig, ctx, kin, ground, state, targets, out);
         }
