@@ -257,12 +257,12 @@ fn what_an_observation_measured_changes_no_bit_of_a_step() {
 }
 
 /// A step that measures for a later observation also writes the servo torques and joint angles
-/// it started from, which the stage runner's energy guard sums into the servos' work: they are
-/// `Simulator::servo_torques`' values bit for bit, saturated and speed-limited servos included
-/// (the gymnast's), and writing them changes no bit of the step.
+/// it started from and the servos' work over it, which the stage runner's energy guard sums:
+/// they are `Simulator::servo_torques`' and `servo_work`'s values bit for bit, saturated and
+/// speed-limited servos included (the gymnast's), and writing them changes no bit of the step.
 #[test]
 fn a_measuring_step_writes_the_servo_torques_it_applied() {
-    use tumble_core::dynamics::{Detail, Kinematics};
+    use tumble_core::dynamics::{Detail, Kinematics, ServoWork};
     let gymnast = {
         let mut s = Simulator::new(figure("gymnast"), Terrain::flat(0.0), Params::default()).unwrap();
         s.set_gains(None, None);
@@ -276,18 +276,21 @@ fn a_measuring_step_writes_the_servo_torques_it_applied() {
         let (mut kin, mut ground) = (Kinematics::new(&fig), vec![Below::default(); fig.points.len()]);
         let mut st = if nj == 1 { start(&sim) } else { sim.state(&[0.0, 0.0, 0.0, 1.54, 0.0, 0.0, -std::f64::consts::PI, 0.0], &[0.0; 8]).unwrap() };
         let mut twin = st.clone();
-        let (mut torque, mut angle, mut want_t, mut want_a) = (vec![f64::NAN; nj], vec![f64::NAN; nj], vec![0.0; nj], vec![0.0; nj]);
+        let mut out = ServoWork { torque: vec![f64::NAN; nj], angle: vec![f64::NAN; nj], work: f64::NAN };
+        let (mut want_t, mut want_a) = (vec![0.0; nj], vec![0.0; nj]);
         let (mut q, mut qd) = (vec![0.0; fig.nq()], vec![0.0; fig.nq()]);
         for k in 0..3000 {
             // targets that jump every 0.15 s, so that servos saturate
             let phase = (k / 150) as f64;
             let targets: Vec<f64> = (0..nj).map(|j| st.q[fig.joints[j].coord] + swing * (phase + j as f64).sin()).collect();
             sim.servo_torques(&st, &targets, &mut want_t, &mut want_a);
-            sim.step_observing(&mut st, &targets, &mut kin, &mut ground, &mut q, &mut qd, Detail::Positions, &mut torque, &mut angle).unwrap();
+            sim.step_observing(&mut st, &targets, &mut kin, &mut ground, &mut q, &mut qd, Detail::Positions, &mut out).unwrap();
             sim.step(&mut twin, &targets).unwrap();
+            let want_w = sim.servo_work(&twin, &want_t, &want_a);
+            assert_eq!(out.work.to_bits(), want_w.to_bits(), "step {k}");
             for j in 0..nj {
-                assert_eq!(torque[j].to_bits(), want_t[j].to_bits(), "step {k}, joint {j}");
-                assert_eq!(angle[j].to_bits(), want_a[j].to_bits(), "step {k}, joint {j}");
+                assert_eq!(out.torque[j].to_bits(), want_t[j].to_bits(), "step {k}, joint {j}");
+                assert_eq!(out.angle[j].to_bits(), want_a[j].to_bits(), "step {k}, joint {j}");
                 let lim = fig.joints[j].servo.torque_limit.unwrap_or(f64::INFINITY);
                 saturated += (want_t[j].abs() >= lim - 1e-9) as u32;
                 checked += 1;

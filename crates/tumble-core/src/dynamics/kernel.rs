@@ -208,10 +208,20 @@ pub(super) struct Publish<'a> {
     pub qd: &'a mut [f64],
     /// how much of `kin` to write
     pub detail: Detail,
-    /// when of the joints' length: each servo's torque at the state the step starts from
-    /// (`servo::servo_torque`'s value, bit for bit) and each joint's angle there
-    pub servo: &'a mut [f64],
-    pub angle: &'a mut [f64],
+    /// the servos' torques and the joints' angles at the state the step starts from, and their
+    /// work over the step (written when the torques have the joints' length)
+    pub servo: &'a mut ServoWork,
+}
+
+/// What a step measured of the servos for the energy guard: each servo's torque at the state
+/// the step started from (`servo::servo_torque`'s value, bit for bit), each joint's angle there,
+/// and the servos' work over the step, `sum torque (angle after - angle)` (`Simulator::
+/// servo_work`'s value, bit for bit).
+#[derive(Debug, Clone, Default)]
+pub struct ServoWork {
+    pub torque: Vec<f64>,
+    pub angle: Vec<f64>,
+    pub work: f64,
 }
 
 /// How much of a state's kinematics a step writes for a later observation.
@@ -350,12 +360,16 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     let mut gen_t = [0.0; 2];
     let mut gen_r = [0.0; L];
     let mut damping = [0.0; L];
-    let mut servo_tau = [0.0; L];
+    // where a measuring step writes the servos' torques and angles (see `Publish`)
+    let mut servo_out = publish.as_deref_mut().map(|p| &mut *p.servo).filter(|sw| sw.torque.len() + 1 == L && sw.angle.len() + 1 == L);
     for i in 1..L {
         let c = th + i;
         let (phi, phid) = (q[c], qd[c]);
         let (servo, d_servo) = servo_torque_damping(&cx.servos[i - 1], targets[i - 1], phi, phid);
-        servo_tau[i] = servo;
+        if let Some(sw) = servo_out.as_deref_mut() {
+            sw.torque[i - 1] = servo;
+            sw.angle[i - 1] = phi;
+        }
         let (limit, d_limit) = limit_torque_damping(&cx.fig.joints[i - 1], &cx.fig.limit_spring, phi, phid);
         let (passive, d_passive) = cx.fig.joints[i - 1].passive_torque_damping(phi, phid);
         let mut tau = servo + limit + passive;
@@ -364,12 +378,6 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
         }
         gen_r[i] = tau;
         damping[i] = d_servo + d_limit + d_passive;
-    }
-    if let Some(p) = publish.as_deref_mut() {
-        if p.servo.len() + 1 == L && p.angle.len() + 1 == L {
-            p.servo.copy_from_slice(&servo_tau[1..]);
-            p.angle.copy_from_slice(&q[th + 1..]);
-        }
     }
 
     // M and the weight and velocity terms, link by link: the centre of mass of link i has the
@@ -688,9 +696,16 @@ pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
             p.qd.copy_from_slice(&qd);
         }
     }
-    let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors, publish);
+    let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors, publish.as_deref_mut());
     s.q.copy_from_slice(&q);
     s.qd.copy_from_slice(&qd);
+    if let (Ok(()), Some(p)) = (&res, publish) {
+        let sw = &mut *p.servo;
+        if sw.torque.len() + 1 == L && sw.angle.len() + 1 == L {
+            let th = N - L;
+            sw.work = (0..L - 1).map(|k| sw.torque[k] * (q[th + 1 + k] - sw.angle[k])).sum();
+        }
+    }
     res
 }
 

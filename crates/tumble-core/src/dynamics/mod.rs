@@ -10,5 +10,5 @@ mod simulator;
 mod state;
 
 pub use kinematics::Kinematics;
-pub use simulator::{Detail, Integrator, Measurements, Params, Rollout, Simulator, GRAVITY};
+pub use simulator::{Detail, Integrator, Measurements, Params, Rollout, ServoWork, Simulator, GRAVITY};
 pub use state::{EnergyGuard, Fault, State, ENERGY_SLACK};

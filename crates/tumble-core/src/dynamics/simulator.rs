@@ -2,7 +2,7 @@
 
 use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
 use super::kernel::{self, Ctx, Plan, Publish};
-pub use super::kernel::Detail;
+pub use super::kernel::{Detail, ServoWork};
 use super::kinematics::Kinematics;
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::state::{Fault, State};
@@ -322,16 +322,17 @@ impl Simulator {
     /// written unless `fixed_size()`. The same state results, bit for bit, as from `step`.
     #[inline]
     /// `q` and `qd`, when of the state's length, get the coordinates and rates it starts from;
-    /// `servo` and `angle`, when of the joints' number, each servo's torque and each joint's
-    /// angle there (`servo_torques`' values, bit for bit; written by the kernel only, so
-    /// `fixed_size()` says whether they were).
+    /// `servo`, when its torques and angles have the joints' number, each servo's torque and
+    /// each joint's angle there and the servos' work over the step (`servo_torques`' and
+    /// `servo_work`'s values, bit for bit; written by the kernel only, so `fixed_size()` says
+    /// whether they were).
     #[allow(clippy::too_many_arguments)]
-    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below], q: &mut [f64], qd: &mut [f64], detail: Detail, servo: &mut [f64], angle: &mut [f64]) -> Result<(), Fault> {
+    pub fn step_observing(&mut self, s: &mut State, targets: &[f64], kin: &mut Kinematics, ground: &mut [Below], q: &mut [f64], qd: &mut [f64], detail: Detail, servo: &mut ServoWork) -> Result<(), Fault> {
         if let Some(plan) = &self.model.plan {
             if kin.angle.len() == plan.nl && ground.len() == self.model.figure.points.len() {
                 let cx = self.model.ctx(plan);
                 let params = &self.model.params;
-                let publish = Some(&mut Publish { kin, ground, q, qd, detail, servo, angle });
+                let publish = Some(&mut Publish { kin, ground, q, qd, detail, servo });
                 return sized!(plan, step_state(&cx, params, s, targets, publish), {
                     debug_assert!(false, "a fixed-size figure without a kernel instance: nothing measured");
                     self.step_general(s, targets)

@@ -2,7 +2,7 @@
 //! `contact/`), observed through the task's variables (`task/vars.rs`).
 
 use super::{in_force, Engine, Moment};
-use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, Simulator, State};
+use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, ServoWork, Simulator, State};
 use crate::contact::Below;
 use crate::error::TumbleError;
 use crate::task::{Context, Needs, StageServos, StageStart, Task, Vars};
@@ -26,9 +26,9 @@ pub struct NativeEngine<'t> {
     /// the current stage's start
     stage: StageStart,
     guard: EnergyGuard,
-    /// servo torques and joint angles before a step, for the guard's work (scratch)
-    torque: Vec<f64>,
-    angle: Vec<f64>,
+    /// servo torques and joint angles before a step and their work over it, for the guard
+    /// (scratch)
+    work: ServoWork,
     /// joint rates before a step (scratch, kept only with `servos`)
     rate: Vec<f64>,
     /// keep the applied servo torques and the stage's sums (`j.torque`, `stage.work`, ...)
@@ -56,8 +56,7 @@ impl<'t> NativeEngine<'t> {
             detail: Detail::Motion,
             stage: StageStart::default(),
             guard: EnergyGuard::default(),
-            torque: vec![0.0; nj],
-            angle: vec![0.0; nj],
+            work: ServoWork { torque: vec![0.0; nj], angle: vec![0.0; nj], work: 0.0 },
             rate: vec![0.0; nj],
             track_servos: false,
             track_sums: false,
@@ -76,10 +75,12 @@ impl<'t> NativeEngine<'t> {
     /// `kin` and `ground` for `observe_before`, else it reads the last observation's.
     #[inline(always)]
     fn advance(&mut self, s: &mut State, targets: &[f64], deferred: bool) -> Result<(), Fault> {
-        // the guard's servo torques and angles: a deferred step (always the kernel's) writes
-        // them from its own force evaluation, the same values as `servo_torques`
-        if !deferred || !self.sim.fixed_size() {
-            self.sim.servo_torques(s, targets, &mut self.torque, &mut self.angle);
+        // the guard's servo torques, angles and work: a deferred step (always the kernel's)
+        // writes them from its own force evaluation, the same values as `servo_torques` and
+        // `servo_work`
+        let published = deferred && self.sim.fixed_size();
+        if !published {
+            self.sim.servo_torques(s, targets, &mut self.work.torque, &mut self.work.angle);
         }
         if self.track_servos {
             for (r, j) in self.rate.iter_mut().zip(&self.task.figure.joints) {
@@ -88,13 +89,16 @@ impl<'t> NativeEngine<'t> {
         }
         if deferred {
             let (q, qd) = if self.keep_coordinates { (&mut self.before.q[..], &mut self.before.qd[..]) } else { (&mut [][..], &mut [][..]) };
-            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, q, qd, self.detail, &mut self.torque, &mut self.angle)?;
+            self.sim.step_observing(s, targets, &mut self.kin, &mut self.ground, q, qd, self.detail, &mut self.work)?;
         } else {
             // the observation of `s` (after the last step) measured its link frames and the
             // terrain's height below its points: the step reuses them
             self.sim.step_measured(s, targets, Some(&self.kin), Some(&self.ground))?;
         }
-        self.guard.add_work(self.sim.servo_work(s, &self.torque, &self.angle));
+        if !published {
+            self.work.work = self.sim.servo_work(s, &self.work.torque, &self.work.angle);
+        }
+        self.guard.add_work(self.work.work);
         if self.track_servos {
             self.observe_servos(s, targets);
         }
@@ -109,7 +113,7 @@ impl<'t> NativeEngine<'t> {
     #[inline]
     fn observe_servos(&mut self, s: &State, targets: &[f64]) {
         let sv = &mut self.servos;
-        self.sim.applied_servo_torques(targets, &self.angle, &self.rate, s, &mut sv.torque);
+        self.sim.applied_servo_torques(targets, &self.work.angle, &self.rate, s, &mut sv.torque);
         for (r, j) in sv.rate.iter_mut().zip(&self.task.figure.joints) {
             *r = s.qd[j.coord];
         }
