@@ -687,18 +687,18 @@ pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
     targets: &[f64],
     publish: Option<&mut Publish>,
 ) -> Result<(), Fault> {
-    let mut q: [f64; N] = s.q[..].try_into().expect("q has nq entries");
-    let mut qd: [f64; N] = s.qd[..].try_into().expect("qd has nq entries");
+    // stepped in place (the state's own storage seen as arrays)
+    let State { q, qd, step: k, t, anchors, .. } = s;
+    let q: &mut [f64; N] = (&mut q[..]).try_into().expect("q has nq entries");
+    let qd: &mut [f64; N] = (&mut qd[..]).try_into().expect("qd has nq entries");
     let mut publish = publish;
     if let Some(p) = publish.as_deref_mut() {
         if p.q.len() == N && p.qd.len() == N {
-            p.q.copy_from_slice(&q);
-            p.qd.copy_from_slice(&qd);
+            p.q.copy_from_slice(q);
+            p.qd.copy_from_slice(qd);
         }
     }
-    let res = step::<N, L, C>(cx, params, &mut s.step, &mut s.t, &mut q, &mut qd, targets, &mut s.anchors, publish.as_deref_mut());
-    s.q.copy_from_slice(&q);
-    s.qd.copy_from_slice(&qd);
+    let res = step::<N, L, C>(cx, params, k, t, q, qd, targets, anchors, publish.as_deref_mut());
     if let (Ok(()), Some(p)) = (&res, publish) {
         let sw = &mut *p.servo;
         if sw.torque.len() + 1 == L && sw.angle.len() + 1 == L {
