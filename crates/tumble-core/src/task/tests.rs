@@ -213,3 +213,35 @@ fn a_ramp_must_fit_its_stage_and_belongs_to_continuous_inputs() {
     let e = edited("luxo-gap", "[search]\n", "[search]\nramp = 0.1\n").unwrap_err();
     assert!(e.message.starts_with("search.ramp is for continuous inputs"), "{e}");
 }
+
+/// The evaluator checks one-comparison clauses (`head.y < 0.4`) one by one without the
+/// interpreter's set-up and the others joined into one program: it finds the same first clause
+/// as evaluating each in turn, for every comparison, at the clauses' own constants and NaN.
+#[test]
+fn one_comparison_clauses_prune_as_their_programs_do() {
+    use super::Evaluator;
+    let mut src = builtin::task("flip").unwrap().to_string();
+    src.push_str("head_high = \"head.y >= 1.7\"\nfoot_far = \"foot.x <= -3\"\njoint_far = \"joint.x > 3\"\nboth = \"head.y < 0.5 and joint.y < 0.3\"\nexact = \"foot.y == 0.25\"\n");
+    let t = crate::task::parse_task(&src, "clauses.toml", &Default::default()).unwrap();
+    assert!(t.prune.iter().filter(|c| c.expr.code_len() == 1).count() >= 5);
+    let mut eval = ExprEvaluator::new(&t);
+    let mut h: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut vals = vec![0.0; t.vars.len()];
+    let mut held = 0;
+    for _ in 0..20_000 {
+        for v in vals.iter_mut() {
+            h = h.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (h >> 11) as f64 / (1u64 << 53) as f64;
+            *v = match h % 17 {
+                0 => f64::NAN,
+                // the clauses' own constants, where `<` and `<=` differ
+                1..=3 => [0.4, 0.2, 1.7, -3.0, 3.0, 0.25][(h >> 40) as usize % 6],
+                _ => -4.0 + 8.0 * u,
+            };
+        }
+        let want = t.prune.iter().position(|c| c.expr.eval_bool(&vals));
+        assert_eq!(eval.prune(&vals), want, "{vals:?}");
+        held += want.is_some() as u32;
+    }
+    assert!(held > 1000 && held < 20_000, "{held}");
+}
