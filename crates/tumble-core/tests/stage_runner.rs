@@ -136,7 +136,8 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
 
 /// What a deferred observation reads from the step (`observe_before`) is, variable by variable
 /// and bit for bit, what observing the state before the step reads: every variable that does
-/// not need the servos' torques, at random states of every kind of figure and terrain.
+/// not need the servos' torques, and the points' heights alone (the observation's own path for
+/// clauses like `head.y < 0.4`), at random states of every kind of figure and terrain.
 #[test]
 fn an_observation_after_the_step_reads_what_one_before_it_reads() {
     use rand::{RngExt, SeedableRng};
@@ -144,11 +145,18 @@ fn an_observation_after_the_step_reads_what_one_before_it_reads() {
     use tumble_core::task::expr::VarId;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
     let servo = [".torque", ".power", "stage.power", "stage.work", "stage.effort"];
-    for name in ["flip", "luxo-gaps", "luxo-slopes", "gymnast-back-tuck", "gymnast-kip-up"] {
+    let tasks = ["flip", "luxo-gaps", "luxo-slopes", "gymnast-back-tuck", "gymnast-kip-up"];
+    for (name, heights) in tasks.iter().flat_map(|&n| [(n, false), (n, true)]) {
         let t = task(name);
         let names = t.vars.names();
-        let ids = (0..names.len()).filter(|&i| !servo.iter().any(|s| names[i].ends_with(s))).map(VarId);
-        let needs = t.vars.needs(ids);
+        let points: Vec<String> = t.figure.points.iter().map(|p| format!("{}.y", p.name)).collect();
+        let read = |i: &usize| if heights { points.contains(&names[*i]) } else { !servo.iter().any(|s| names[*i].ends_with(s)) };
+        let ids: Vec<usize> = (0..names.len()).filter(read).collect();
+        assert!(!heights || ids.len() == points.len(), "{name}");
+        let needs = t.vars.needs(ids.iter().copied().map(VarId));
+        // the heights alone must also be what the points' full reads give (`Kinematics::point`)
+        let full = t.vars.needs((0..names.len()).filter(|i| points.contains(&names[*i]) || names[*i].ends_with(".x")).map(VarId));
+        let mut reference = vec![0.0; t.vars.len()];
         let mut engine = NativeEngine::new(&t).unwrap();
         engine.track(&needs, false);
         let nj = t.figure.joints.len();
@@ -165,6 +173,12 @@ fn an_observation_after_the_step_reads_what_one_before_it_reads() {
             let targets: Vec<f64> = (0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect();
             let moment = Moment { depth: 2, in_stage: true, last: false, remaining: 0.0 };
             engine.observe(&s, &needs, moment, &targets, &mut before);
+            if heights {
+                engine.observe(&s, &full, moment, &targets, &mut reference);
+                for &i in &ids {
+                    assert_eq!(before[i].to_bits(), reference[i].to_bits(), "{name}: {} at step {k}", names[i]);
+                }
+            }
             assert!(engine.defers(&needs), "{name}");
             if engine.step_deferred(&mut s, &targets).is_err() {
                 s = engine.start(&t.q0, &t.qd0).unwrap();
