@@ -224,6 +224,14 @@ pub struct ServoWork {
     pub work: f64,
 }
 
+impl ServoWork {
+    /// Whether it has room for a figure of `links` links (one servo a joint).
+    #[inline(always)]
+    fn fits(&self, links: usize) -> bool {
+        self.torque.len() + 1 == links && self.angle.len() + 1 == links
+    }
+}
+
 /// How much of a state's kinematics a step writes for a later observation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Detail {
@@ -361,7 +369,7 @@ pub(super) fn accelerations<const N: usize, const L: usize, const C: bool>(
     let mut gen_r = [0.0; L];
     let mut damping = [0.0; L];
     // where a measuring step writes the servos' torques and angles (see `Publish`)
-    let mut servo_out = publish.as_deref_mut().map(|p| &mut *p.servo).filter(|sw| sw.torque.len() + 1 == L && sw.angle.len() + 1 == L);
+    let mut servo_out = publish.as_deref_mut().map(|p| &mut *p.servo).filter(|sw| sw.fits(L));
     for i in 1..L {
         let c = th + i;
         let (phi, phid) = (q[c], qd[c]);
@@ -701,9 +709,8 @@ pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
     let res = step::<N, L, C>(cx, params, k, t, q, qd, targets, anchors, publish.as_deref_mut());
     if let (Ok(()), Some(p)) = (&res, publish) {
         let sw = &mut *p.servo;
-        if sw.torque.len() + 1 == L && sw.angle.len() + 1 == L {
-            let th = N - L;
-            sw.work = (0..L - 1).map(|k| sw.torque[k] * (q[th + 1 + k] - sw.angle[k])).sum();
+        if sw.fits(L) {
+            sw.work = super::servo::servo_work(&sw.torque, &sw.angle, q[N - L + 1..].iter().copied());
         }
     }
     res

@@ -557,8 +557,7 @@ impl Simulator {
 
     /// The servos' work over a step, J, from `servo_torques` before it and the state after.
     pub fn servo_work(&self, after: &State, torque: &[f64], angle: &[f64]) -> f64 {
-        let fig = &self.model.figure;
-        fig.joints.iter().enumerate().map(|(k, j)| torque[k] * (after.q[j.coord] - angle[k])).sum()
+        super::servo::servo_work(torque, angle, self.model.figure.joints.iter().map(|j| after.q[j.coord]))
     }
 
     /// The mass matrix M(q), row-major nq x nq, kg and kg m^2 (no implicit terms).

@@ -175,7 +175,7 @@ impl Engine for NativeEngine<'_> {
 
     #[inline(always)]
     fn observe_before(&mut self, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
-        if Vars::heights_only(needs) {
+        if needs.heights_only() {
             // the clauses read points' heights alone (flip's `head.y < 0.4`): no context
             Vars::fill_heights(needs, &self.kin, out);
             return;

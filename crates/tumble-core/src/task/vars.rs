@@ -345,6 +345,12 @@ impl Needs {
         self.dtarget
     }
 
+    /// Whether `Vars::fill_measured` reads only points' heights (and so needs no [`Context`]).
+    #[inline(always)]
+    pub fn heights_only(&self) -> bool {
+        self.reads.is_empty()
+    }
+
     /// What either of two needs reads (for `Engine::track`; each variable is then computed on
     /// its own, not a point's together as `Vars::needs` arranges them).
     pub fn union(&self, other: &Needs) -> Needs {
@@ -567,13 +573,7 @@ impl Vars {
         }
     }
 
-    /// Whether `fill_measured` reads only points' heights (and so needs no [`Context`]).
-    #[inline(always)]
-    pub fn heights_only(needs: &Needs) -> bool {
-        needs.reads.is_empty()
-    }
-
-    /// `fill_measured` of the points' heights alone (all of it when [`Vars::heights_only`]).
+    /// `fill_measured` of the points' heights alone (all of it when [`Needs::heights_only`]).
     #[inline(always)]
     pub fn fill_heights(needs: &Needs, kin: &Kinematics, out: &mut [f64]) {
         // `Kinematics::point`'s y: the origin's plus the rotated offset's, bit for bit
@@ -601,7 +601,7 @@ impl Vars {
         out: &mut [f64],
     ) {
         Vars::fill_heights(needs, kin, out);
-        if !needs.reads.is_empty() {
+        if !needs.heights_only() {
             self.fill_reads(needs, fig, ctx, kin, ground, state, targets, out);
         }
     }
