@@ -145,6 +145,20 @@ def test_bench_cores_runs_the_same_plans_on_one_worker_and_on_every_core():
     assert out["one_worker_wall"] > 0 and out["speedup"] == pytest.approx(out["one_worker_wall"] / out["workers_wall"])
 
 
+def test_bench_parallel_plans_each_task_three_ways_and_the_threads_change_no_plan():
+    r = run("bench", "--quick", "--only", "parallel", "--workers", "2", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)["parallel"]
+    assert out["threads"] == 2 and out["batch"] == 16
+    assert [row["task"] for row in out["rows"]] == ["flip", "hop"]
+    for row in out["rows"]:
+        assert row["same_plans"] is True
+        assert row["complete"]["sequential"] == 2 and row["complete"]["batch_threads"] == 2
+        m = row["median_wall"]
+        assert row["threads_speedup"] == pytest.approx(m["batch_one_thread"] / m["batch_threads"])
+        assert row["against_sequential"] == pytest.approx(m["sequential"] / m["batch_threads"])
+
+
 def test_bench_growth_plans_each_length_in_its_own_process():
     r = run("bench", "--quick", "--only", "growth", "--json")
     assert r.returncode == 0, r.stderr

@@ -103,10 +103,11 @@ def test_the_parallel_search_plans_the_same_on_one_thread_and_two():
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts the process's threads in /proc")
 def test_the_parallel_search_from_python_runs_on_threads_of_its_own():
-    """`tumble.plan(..., threads=2)` copies the task's evaluator to a pool of two threads (the
-    Python API's evaluator used to refuse to be copied, and every batch ran on the calling
-    thread); with a Python callable it still runs on the caller's thread. Counted as the
-    process's threads while the plan runs (its progress callback, about every 0.1 s)."""
+    """`tumble.plan(..., threads=2)` copies the task's evaluator for a crew of the calling thread
+    and one helper thread (the Python API's evaluator used to refuse to be copied, and every
+    batch ran on the calling thread alone); with a Python callable it still runs on the caller's
+    thread alone. Counted as the process's threads while the plan runs (its progress callback,
+    about every 0.1 s)."""
 
     def threads_during(**kw):
         seen = []
@@ -119,5 +120,5 @@ def test_the_parallel_search_from_python_runs_on_threads_of_its_own():
         return max(seen)
 
     one = threads_during(threads=1)
-    assert threads_during(threads=2) >= one + 2
-    assert threads_during(threads=2, score=lambda v: v["depth"]) < one + 2
+    assert threads_during(threads=2) >= one + 1
+    assert threads_during(threads=2, score=lambda v: v["depth"]) < one + 1

@@ -14,6 +14,10 @@ and `benches/bench_plan.py` are the same programs with more options.
   plans' stages run again through the search's stage runner with and without their clauses;
   steps per second of each and the ratio;
 - ``cores``: independent plans through ``plan_many`` on one worker against every core;
+- ``parallel``: the parallel search (one plan's batch of nodes expanded on several threads) on
+  every acrobot task: the sequential search, the batch on one thread and on every core, their
+  wall times, the ratios, success against the sequential search, and whether the threads
+  changed the plans;
 - ``growth``: flip plans of 10, 30, 100 and 300 s, each in a fresh process: wall time, trials,
   peak live nodes and the process's peak resident memory, with the exponent of wall time in the
   length (a least-squares fit of log wall on log length: 1 is linear).
@@ -328,6 +332,62 @@ def cores_text(out: dict) -> str:
             f"{out['speedup']:.2f}x; the same plans: {out['same_plans']}")
 
 
+ACROBOT_TASKS = ("flip", "forward-flip", "double-flip", "triple-flip", "cartwheel", "hop")
+
+
+def parallel(tasks: tuple[str, ...] = ACROBOT_TASKS, seconds: float = 30.0, seeds: int = 5, batch: int = 16,
+             threads: int | None = None, repeat: int = 3) -> dict:
+    """The parallel search against the sequential one: each task planned on seeds 1..`seeds` by
+    the paper's sequential search, by the batch of `batch` on one thread and on `threads`
+    (default: every core), the three in turn, `repeat` times; per task the median over seeds of
+    each plan's fastest wall time, the ratios, how many plans completed, and whether the
+    threads changed any plan (they must not)."""
+    from tumble.planning import default_workers
+
+    threads = threads or default_workers()
+    if seeds < 1 or repeat < 1 or batch < 1 or threads < 1:
+        raise tumble.InputError("seeds, repeat, batch and threads must be positive")
+    ways = {"sequential": {}, "batch_one_thread": {"batch": batch, "threads": 1},
+            "batch_threads": {"batch": batch, "threads": threads}}
+    rows = []
+    for name in tasks:
+        tk = tumble.load_task(name)
+        walls = {w: [] for w in ways}
+        complete = {w: 0 for w in ways}
+        same = True
+        for seed in range(1, seeds + 1):
+            best = {w: float("inf") for w in ways}
+            for _ in range(repeat):
+                got = {}
+                for w, kw in ways.items():
+                    t0 = time.perf_counter()
+                    got[w] = tumble.plan(tk, seconds=seconds, seed=seed, **kw)
+                    best[w] = min(best[w], time.perf_counter() - t0)
+                same = same and got["batch_one_thread"].inputs == got["batch_threads"].inputs
+            for w in ways:
+                walls[w].append(best[w])
+                complete[w] += got[w].status == "complete"
+        med = {w: statistics.median(v) for w, v in walls.items()}
+        rows.append({"task": name, "walls": walls, "median_wall": med, "complete": complete, "same_plans": same,
+                     "threads_speedup": med["batch_one_thread"] / med["batch_threads"],
+                     "against_sequential": med["sequential"] / med["batch_threads"]})
+    return {"seconds": seconds, "seeds": seeds, "batch": batch, "threads": threads, "repeat": repeat, "rows": rows}
+
+
+def parallel_text(out: dict) -> str:
+    n, t = out["seeds"], out["threads"]
+    lines = [f"the parallel search, batch {out['batch']}, {out['seconds']:g} s plans on seeds 1-{n} (medians over the seeds"
+             f" of each plan's fastest of {out['repeat']}):",
+             f"  task           sequential: complete, s   batch, 1 thread: complete, s   {t} threads, s"
+             f"   {t} threads against 1   against sequential   same plans"]
+    for r in out["rows"]:
+        c, m = r["complete"], r["median_wall"]
+        lines.append(f"  {r['task']:<14} {c['sequential']:>5}/{n} {m['sequential']:>9.3f}   "
+                     f"{c['batch_one_thread']:>11}/{n} {m['batch_one_thread']:>9.3f}   {m['batch_threads']:>13.3f}"
+                     f"   {r['threads_speedup']:>19.2f}x   {r['against_sequential']:>17.2f}x   {r['same_plans']}")
+    return "\n".join(lines)
+
+
 # One plan in a fresh process, so that its peak resident memory is its own: prints its figures
 # as JSON on stdout.
 _GROWTH_CHILD = """
@@ -402,6 +462,8 @@ BENCHES = {
     "clauses": (lambda quick: clauses(5 if quick else 50), clauses_text),
     "cores": (lambda quick, workers=None: cores(4 if quick else 8, 5.0 if quick else 20.0, workers, 1 if quick else 3),
               cores_text),
+    "parallel": (lambda quick, workers=None: parallel(("flip", "hop") if quick else ACROBOT_TASKS, 5.0 if quick else 30.0,
+                                                      2 if quick else 5, 16, workers, 1 if quick else 3), parallel_text),
     "growth": (lambda quick: growth((5.0, 10.0, 20.0) if quick else (10.0, 30.0, 100.0, 300.0), 1 if quick else 3),
                growth_text),
 }
@@ -412,7 +474,7 @@ def cmd_bench(a) -> int:
     results = {}
     for name in names:
         run, text = BENCHES[name]
-        results[name] = run(a.quick, a.workers) if name == "cores" else run(a.quick)
+        results[name] = run(a.quick, a.workers) if name in ("cores", "parallel") else run(a.quick)
         if not a.json:
             print(text(results[name]), flush=True)
     if a.json:
@@ -424,14 +486,14 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="how fast tumble simulates and plans: medians and ratios (MuJoCo if installed)",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--only", action="append", choices=list(BENCHES),
-                   help="one benchmark (repeatable): rollout, plan, luxo, clauses, cores or growth; default all")
+                   help="one benchmark (repeatable): rollout, plan, luxo, clauses, cores, parallel or growth; default all")
     from tumble.cli import whole
 
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
-                   help="the cores benchmark's workers (default: every core); the others time one thread")
+                   help="the workers of the cores benchmark and the threads of the parallel one (default: every core); the others time one thread")
     p.add_argument("--quick", action="store_true", help="smaller runs (seconds), for a look")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=cmd_bench)
 
 
-__all__ = ["rollout", "plan", "luxo", "clauses", "cores", "growth", "BENCHES", "MJCF"]
+__all__ = ["rollout", "plan", "luxo", "clauses", "cores", "parallel", "growth", "BENCHES", "MJCF"]

@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod builtin;
 pub mod contact;
+pub mod crew;
 pub mod dynamics;
 pub mod engine;
 pub mod error;

@@ -5,7 +5,10 @@ use super::vars::Needs;
 use super::{Control, Task};
 use crate::dynamics::State;
 use crate::engine::{run_stage, Engine, Moment, NativeEngine, Quiet, Scratch, StageEnd, StageObserver};
+use crate::crew::Crew;
 use crate::error::TumbleError;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use crate::search::{BestFirstPlanner, BestFirstSettings, Budget, Choice, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Problem, Registry, Settings};
 
 /// Scores states, checks prune clauses, and says when a goal is reached and how high a
@@ -252,9 +255,9 @@ pub struct TaskProblem<'t, E: Evaluator, G: Engine = NativeEngine<'t>> {
     warm: Vec<Input>,
     /// copies that expand a batch's stages on other threads (the parallel search), made when
     /// a batch first asks for them
-    forks: Vec<TaskProblem<'t, Box<dyn Evaluator + Sync>, G>>,
+    forks: Vec<Mutex<TaskProblem<'t, Box<dyn Evaluator + Sync>, G>>>,
     /// the threads that run them, kept from batch to batch
-    pool: Option<rayon::ThreadPool>,
+    crew: Option<Crew>,
 }
 
 impl<'t, E: Evaluator> TaskProblem<'t, E> {
@@ -269,7 +272,7 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     pub fn with_engine(task: &'t Task, eval: E, mut engine: G) -> Self {
         let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
         engine.track(&needs, false);
-        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), pool: None }
+        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), crew: None }
     }
 
     /// The same problem searched from `state`, `depth` stages after the task's start (a
@@ -375,38 +378,41 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
     }
 
     /// On `threads` copies of the problem (the same task and start on fresh engines, copies of
-    /// the evaluator, made once and kept, on a pool of threads kept too), job k on copy
-    /// k mod `threads`; one after another when the evaluator (Python callables) or the engine
-    /// cannot be copied.
+    /// the evaluator, made once and kept) run by a crew of threads kept from batch to batch,
+    /// the calling thread among them: each copy takes the next job not yet taken until none is
+    /// left, and each result goes in its job's place, so which copy ran a job changes nothing.
+    /// One after another when the evaluator (Python callables) or the engine cannot be copied.
+    /// No more threads than the machine has cores: the crew's waiting helpers would take the
+    /// cores from the working ones.
     fn expand_batch(&mut self, jobs: &[(&G::State, &Input, u32)], threads: usize) -> Vec<Expansion<G::State>> {
-        let threads = threads.min(jobs.len());
+        let threads = threads.min(jobs.len()).min(crate::crew::cores());
         while threads > 1 && self.forks.len() < threads {
             let (Some(eval), Some(engine)) = (self.eval.fork(), self.engine.fork()) else { break };
             let mut fork = TaskProblem::with_engine(self.task, eval, engine);
             fork.from.clone_from(&self.from);
             fork.depth0 = self.depth0;
-            self.forks.push(fork);
+            self.forks.push(Mutex::new(fork));
         }
-        let parallel = threads > 1 && self.forks.len() >= threads;
-        if parallel && self.pool.as_ref().is_none_or(|p| p.current_num_threads() != threads) {
-            self.pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().ok();
-        }
-        let Some(pool) = self.pool.as_ref().filter(|_| parallel) else {
+        if threads <= 1 || self.forks.len() < threads {
             return jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect();
-        };
-        let forks = &mut self.forks[..threads];
-        let mut done: Vec<(usize, Expansion<G::State>)> = pool.install(|| {
-            use rayon::prelude::*;
-            forks
-                .par_iter_mut()
-                .enumerate()
-                .flat_map_iter(|(k, fork)| {
-                    jobs.iter().enumerate().skip(k).step_by(threads).map(|(i, (s, input, d))| (i, fork.expand(s, input, *d))).collect::<Vec<_>>()
-                })
-                .collect()
+        }
+        if self.crew.as_ref().is_none_or(|c| c.size() != threads) {
+            self.crew = Some(Crew::new(threads));
+        }
+        let crew = self.crew.as_mut().expect("made above");
+        let forks = &self.forks[..threads];
+        let next = AtomicUsize::new(0);
+        let done: Vec<Mutex<Option<Expansion<G::State>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+        crew.run(&|k| {
+            let mut fork = forks[k].lock().unwrap_or_else(|e| e.into_inner());
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some((s, input, d)) = jobs.get(i) else { break };
+                let e = fork.expand(s, input, *d);
+                *done[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+            }
         });
-        done.sort_unstable_by_key(|(i, _)| *i);
-        done.into_iter().map(|(_, e)| e).collect()
+        done.into_iter().map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).expect("every job taken")).collect()
     }
 
     /// The evaluator's bound (the task's `[search] bound`) with `remaining` set.
