@@ -136,8 +136,9 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
 
 /// What a deferred observation reads from the step (`observe_before`) is, variable by variable
 /// and bit for bit, what observing the state before the step reads: every variable that does
-/// not need the servos' torques, and the points' heights alone (the observation's own path for
-/// clauses like `head.y < 0.4`), at random states of every kind of figure and terrain.
+/// not need the servos' torques, and the points' heights and velocities alone (the
+/// observation's own path for clauses like `head.y < 0.4` and `foot.vx < -0.1`), at random
+/// states of every kind of figure and terrain.
 #[test]
 fn an_observation_after_the_step_reads_what_one_before_it_reads() {
     use rand::{RngExt, SeedableRng};
@@ -149,13 +150,14 @@ fn an_observation_after_the_step_reads_what_one_before_it_reads() {
     for (name, heights) in tasks.iter().flat_map(|&n| [(n, false), (n, true)]) {
         let t = task(name);
         let names = t.vars.names();
-        let points: Vec<String> = t.figure.points.iter().map(|p| format!("{}.y", p.name)).collect();
+        let points: Vec<String> = t.figure.points.iter().flat_map(|p| ["y", "vx", "vy"].map(|a| format!("{}.{a}", p.name))).collect();
         let read = |i: &usize| if heights { points.contains(&names[*i]) } else { !servo.iter().any(|s| names[*i].ends_with(s)) };
         let ids: Vec<usize> = (0..names.len()).filter(read).collect();
         assert!(!heights || ids.len() == points.len(), "{name}");
         let needs = t.vars.needs(ids.iter().copied().map(VarId));
-        // the heights alone must also be what the points' full reads give (`Kinematics::point`)
-        let full = t.vars.needs((0..names.len()).filter(|i| points.contains(&names[*i]) || names[*i].ends_with(".x")).map(VarId));
+        // the heights and velocities alone must also be what the general path gives, each
+        // variable on its own (a union's reads)
+        let full = needs.union(&Default::default());
         let mut reference = vec![0.0; t.vars.len()];
         let mut engine = NativeEngine::new(&t).unwrap();
         engine.track(&needs, false);

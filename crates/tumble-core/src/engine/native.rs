@@ -175,9 +175,10 @@ impl Engine for NativeEngine<'_> {
 
     #[inline(always)]
     fn observe_before(&mut self, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
-        if needs.heights_only() {
-            // the clauses read points' heights alone (flip's `head.y < 0.4`): no context
-            Vars::fill_heights(needs, &self.kin, out);
+        if needs.points_only() {
+            // the clauses read points' heights and velocities alone (flip's `head.y < 0.4`,
+            // hop's `foot.vx < -0.1`): no context
+            Vars::fill_points(needs, &self.kin, out);
             return;
         }
         let ctx = context(&self.sim, &self.stage, &self.servos, moment);

@@ -289,6 +289,8 @@ pub struct Needs {
     /// how to compute them: the points of which only the height is read (the commonest prune
     /// clause's variable, `head.y < 0.4`: link, position on it, the variable), and the rest
     heights: Vec<(usize, [f64; 2], usize)>,
+    /// the points' velocities read (`foot.vx`): link, position on it, axis (0 x, 1 y), the variable
+    speeds: Vec<(usize, [f64; 2], usize, usize)>,
     reads: Vec<Read>,
     /// some variable reads the links' positions
     kinematics: bool,
@@ -345,9 +347,10 @@ impl Needs {
         self.dtarget
     }
 
-    /// Whether `Vars::fill_measured` reads only points' heights (and so needs no [`Context`]).
+    /// Whether `Vars::fill_measured` reads only points' heights and velocities (and so needs
+    /// no [`Context`]).
     #[inline(always)]
-    pub fn heights_only(&self) -> bool {
+    pub fn points_only(&self) -> bool {
         self.reads.is_empty()
     }
 
@@ -359,6 +362,7 @@ impl Needs {
         ids.dedup();
         Needs {
             heights: Vec::new(),
+            speeds: Vec::new(),
             reads: ids.iter().map(|&i| Read::Other(i)).collect(),
             ids,
             kinematics: self.kinematics || other.kinematics,
@@ -519,8 +523,14 @@ impl Vars {
         let servos = v.iter().any(|&i| src(i).reads_servos());
         let dtarget = v.iter().any(|&i| matches!(src(i), Source::Dtarget(_)));
         let mut reads: Vec<Read> = Vec::new();
+        let mut speeds = Vec::new();
         for &i in &v {
             let (p, slot) = match self.sources[i] {
+                Source::PointVx(p) | Source::PointVy(p) => {
+                    let (link, local) = self.points[p];
+                    speeds.push((link, local, matches!(self.sources[i], Source::PointVy(_)) as usize, i));
+                    continue;
+                }
                 Source::PointX(p) => (p, 0),
                 Source::PointY(p) => (p, 1),
                 Source::PointGround(p) => (p, 2),
@@ -550,7 +560,7 @@ impl Vars {
             _ => true,
         });
         let coordinates = v.iter().any(|&i| matches!(src(i), Source::Coord(_) | Source::Rate(_) | Source::Beyond(_)));
-        Needs { ids: v, heights, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
+        Needs { ids: v, heights, speeds, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
@@ -573,13 +583,17 @@ impl Vars {
         }
     }
 
-    /// `fill_measured` of the points' heights alone (all of it when [`Needs::heights_only`]).
+    /// `fill_measured` of the points' heights and velocities alone (all of it when
+    /// [`Needs::points_only`]).
     #[inline(always)]
-    pub fn fill_heights(needs: &Needs, kin: &Kinematics, out: &mut [f64]) {
+    pub fn fill_points(needs: &Needs, kin: &Kinematics, out: &mut [f64]) {
         // `Kinematics::point`'s y: the origin's plus the rotated offset's, bit for bit
         for &(link, local, y) in &needs.heights {
             let (c, o) = (kin.cs[link], kin.origin[link]);
             out[y] = o[1] + (c[1] * local[0] + c[0] * local[1]);
+        }
+        for &(link, local, axis, id) in &needs.speeds {
+            out[id] = kin.point_vel(link, local)[axis];
         }
     }
 
@@ -600,8 +614,8 @@ impl Vars {
         targets: &[f64],
         out: &mut [f64],
     ) {
-        Vars::fill_heights(needs, kin, out);
-        if !needs.heights_only() {
+        Vars::fill_points(needs, kin, out);
+        if !needs.points_only() {
             self.fill_reads(needs, fig, ctx, kin, ground, state, targets, out);
         }
     }
