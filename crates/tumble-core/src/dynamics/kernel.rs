@@ -40,6 +40,8 @@
 //! form when it is 1 x 1 or 2 x 2 (Cramer's rule: one division), else by the square-root-free
 //! Cholesky factorization S = G D G^T through the reciprocals of D.
 
+use std::ops::ControlFlow;
+
 use super::kinematics::{cross, perp, rot, Kinematics};
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::simulator::{Integrator, Params, Rollout};
@@ -714,6 +716,26 @@ pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
         }
     }
     res
+}
+
+/// `n` steps of `s` under `targets` by `step_state`, each publishing into `publish`, with
+/// `after` called after each (given the step's result, the state, and what the step published
+/// of the state it started from); `after` breaks to stop. The same steps as `n` calls of
+/// `step_state`: only the set-up around them is done once.
+pub(super) fn step_states<const N: usize, const L: usize, const C: bool>(
+    cx: &Ctx,
+    params: &Params,
+    s: &mut State,
+    targets: &[f64],
+    n: usize,
+    publish: &mut Publish,
+    after: &mut impl FnMut(Result<(), Fault>, &mut State, &Kinematics, &ServoWork) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    for _ in 0..n {
+        let res = step_state::<N, L, C>(cx, params, s, targets, Some(&mut *publish));
+        after(res, s, publish.kin, publish.servo)?;
+    }
+    ControlFlow::Continue(())
 }
 
 /// `Simulator::accelerations` on a State (anchors not updated).

@@ -1,5 +1,7 @@
 //! The Simulator: one step is servo torques, contact forces, dynamics, integration.
 
+use std::ops::ControlFlow;
+
 use super::equations::{cholesky_solve, mass_matrix_and_bias, Topology};
 use super::kernel::{self, Ctx, Plan, Publish};
 pub use super::kernel::{Detail, ServoWork};
@@ -345,6 +347,33 @@ impl Simulator {
             qd.copy_from_slice(&s.qd);
         }
         self.step_general(s, targets)
+    }
+
+    /// `n` steps of `step_observing`, with `after` called after each (given the step's result,
+    /// the state, and what the step wrote of the state it started from: `kin` and `servo`);
+    /// `after` breaks to stop. The kernel's context is built once for all of them. `None`, and
+    /// nothing stepped, unless `fixed_size()` and `kin` and `ground` are of this figure.
+    #[allow(clippy::too_many_arguments)]
+    pub fn steps_observing(
+        &self,
+        s: &mut State,
+        targets: &[f64],
+        n: usize,
+        kin: &mut Kinematics,
+        ground: &mut [Below],
+        detail: Detail,
+        servo: &mut ServoWork,
+        mut after: impl FnMut(Result<(), Fault>, &mut State, &Kinematics, &ServoWork) -> ControlFlow<()>,
+    ) -> Option<ControlFlow<()>> {
+        let plan = self.model.plan.as_ref()?;
+        if kin.angle.len() != plan.nl || ground.len() != self.model.figure.points.len() {
+            return None;
+        }
+        let cx = self.model.ctx(plan);
+        let params = &self.model.params;
+        let publish = &mut Publish { kin, ground, q: &mut [], qd: &mut [], detail, servo };
+        let after = &mut after;
+        Some(sized!(plan, step_states(&cx, params, s, targets, n, publish, after), return None))
     }
 
     /// `step` on the general path (any figure size).

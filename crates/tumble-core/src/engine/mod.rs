@@ -134,6 +134,71 @@ pub trait Engine: Send {
     /// Fill `out` as `observe` would have for the state the last `step_deferred` started from,
     /// at `moment` holding `targets` (only called when `defers`). Default: nothing.
     fn observe_before(&mut self, _needs: &Needs, _moment: Moment, _targets: &[f64], _out: &mut [f64]) {}
+
+    /// `n` deferred steps of one phase of a stage (`run_stage`'s loop): each `step_deferred`
+    /// under `targets`, then, unless it was the stage's first (`checked` false), the check of
+    /// the state it started from (`observe_before` for `eval`'s prune needs at `moment` into
+    /// `vals`, holding `held` for the phase's first step and `targets` after it, then `eval`'s
+    /// prune clauses). Ends at the first clause that holds or the first failed step. Default:
+    /// exactly that; an engine may take the same steps and checks with less set-up around each.
+    #[allow(clippy::too_many_arguments)]
+    fn steps_deferred<V: Evaluator + ?Sized>(
+        &mut self,
+        s: &mut Self::State,
+        targets: &[f64],
+        n: usize,
+        checked: bool,
+        held: &[f64],
+        eval: &mut V,
+        moment: Moment,
+        vals: &mut [f64],
+    ) -> PhaseEnd
+    where
+        Self: Sized,
+    {
+        deferred_steps(self, s, targets, n, checked, held, eval, moment, vals)
+    }
+}
+
+/// How the deferred steps of a phase ended ([`Engine::steps_deferred`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum PhaseEnd {
+    /// every step taken, no clause held
+    Done,
+    /// `clause` held at the state `taken` steps into the phase
+    Pruned { clause: usize, taken: usize },
+    /// the `taken`-th step of the phase failed (no clause held before it)
+    Failed { fault: Fault, taken: usize },
+}
+
+/// [`Engine::steps_deferred`]'s default: the steps and checks one at a time.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn deferred_steps<E: Engine, V: Evaluator + ?Sized>(
+    engine: &mut E,
+    s: &mut E::State,
+    targets: &[f64],
+    n: usize,
+    mut checked: bool,
+    held: &[f64],
+    eval: &mut V,
+    moment: Moment,
+    vals: &mut [f64],
+) -> PhaseEnd {
+    for k in 0..n {
+        let res = engine.step_deferred(s, targets);
+        if checked {
+            engine.observe_before(eval.prune_needs(), moment, if k == 0 { held } else { targets }, vals);
+            if let Some(clause) = eval.prune(vals) {
+                return PhaseEnd::Pruned { clause, taken: k };
+            }
+        }
+        if let Err(fault) = res {
+            return PhaseEnd::Failed { fault, taken: k + 1 };
+        }
+        checked = true;
+    }
+    PhaseEnd::Done
 }
 
 /// The targets in force at `s`, when states keep them: those its last step held, or at the start
@@ -221,24 +286,23 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
     // the targets the state after the last step was reached with (the deferred check's)
     let mut held: &[f64] = &[];
     for (targets, n) in phases {
+        if defer {
+            // each state but the stage's first is checked after the step from it, never the
+            // stage's last (below)
+            let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
+            match engine.steps_deferred(&mut s, targets, *n, steps > 0, held, eval, moment, &mut scratch.vals) {
+                PhaseEnd::Done => {}
+                PhaseEnd::Pruned { clause, taken } => return StageEnd::Pruned { clause, steps: steps + taken as u64 },
+                PhaseEnd::Failed { fault, taken } => return StageEnd::Failed { fault, steps: steps + taken as u64 },
+            }
+            steps += *n as u64;
+            if *n > 0 {
+                held = targets;
+            }
+            continue;
+        }
         for _ in 0..*n {
             steps += 1;
-            if defer {
-                let res = engine.step_deferred(&mut s, targets);
-                if steps > 1 {
-                    // the state after step `steps - 1`, which is never the stage's last
-                    let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
-                    engine.observe_before(eval.prune_needs(), moment, held, &mut scratch.vals);
-                    if let Some(clause) = eval.prune(&scratch.vals) {
-                        return StageEnd::Pruned { clause, steps: steps - 1 };
-                    }
-                }
-                if let Err(fault) = res {
-                    return StageEnd::Failed { fault, steps };
-                }
-                held = targets;
-                continue;
-            }
             observer.before_step(&s, targets);
             let res = engine.step(&mut s, targets);
             observer.after_step(&s, res.is_ok());

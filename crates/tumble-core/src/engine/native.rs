@@ -1,11 +1,13 @@
 //! The native engine: tumble's own planar dynamics and penalty contact (`dynamics/`,
 //! `contact/`), observed through the task's variables (`task/vars.rs`).
 
-use super::{in_force, Engine, Moment};
+use std::ops::ControlFlow;
+
+use super::{deferred_steps, in_force, Engine, Moment, PhaseEnd};
 use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, ServoWork, Simulator, State};
 use crate::contact::Below;
 use crate::error::TumbleError;
-use crate::task::{Context, Needs, StageServos, StageStart, Task, Vars};
+use crate::task::{Context, Evaluator, Needs, StageServos, StageStart, Task, Vars};
 
 /// A task's figure on its terrain, simulated by tumble's own engine.
 pub struct NativeEngine<'t> {
@@ -171,6 +173,58 @@ impl Engine for NativeEngine<'_> {
             self.before.qd.resize(s.qd.len(), 0.0);
         }
         self.advance(s, targets, true)
+    }
+
+    /// With the clauses reading points' heights and velocities alone (and no servo sums or
+    /// coordinates kept), the phase's steps run in one call of the kernel, which builds its
+    /// context once and checks the clauses between the steps; else one step at a time. The
+    /// same steps, checks and results either way.
+    fn steps_deferred<V: Evaluator + ?Sized>(
+        &mut self,
+        s: &mut State,
+        targets: &[f64],
+        n: usize,
+        mut checked: bool,
+        held: &[f64],
+        eval: &mut V,
+        moment: Moment,
+        vals: &mut [f64],
+    ) -> PhaseEnd {
+        if self.track_servos || self.keep_coordinates || !eval.prune_needs().points_only() {
+            return deferred_steps(self, s, targets, n, checked, held, eval, moment, vals);
+        }
+        let NativeEngine { sim, kin, ground, detail, guard, work, track_targets, .. } = self;
+        let track_targets = *track_targets;
+        let mut taken = 0;
+        let mut end = PhaseEnd::Done;
+        let ran = sim.steps_observing(s, targets, n, kin, ground, *detail, work, |res, s, kin, work| {
+            if res.is_ok() {
+                guard.add_work(work.work);
+                if track_targets {
+                    s.targets.clear();
+                    s.targets.extend_from_slice(targets);
+                }
+            }
+            if checked {
+                Vars::fill_points(eval.prune_needs(), kin, vals);
+                if let Some(clause) = eval.prune(vals) {
+                    end = PhaseEnd::Pruned { clause, taken };
+                    return ControlFlow::Break(());
+                }
+            }
+            taken += 1;
+            if let Err(fault) = res {
+                end = PhaseEnd::Failed { fault, taken };
+                return ControlFlow::Break(());
+            }
+            checked = true;
+            ControlFlow::Continue(())
+        });
+        if ran.is_none() {
+            // not a kernel's figure: one step at a time
+            return deferred_steps(self, s, targets, n, checked, held, eval, moment, vals);
+        }
+        end
     }
 
     #[inline(always)]
