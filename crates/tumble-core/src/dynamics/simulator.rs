@@ -349,8 +349,9 @@ impl Simulator {
         self.step_general(s, targets)
     }
 
-    /// `n` steps of `step_observing`, with `after` called after each (given the step's result,
-    /// the state, and what the step wrote of the state it started from: `kin` and `servo`);
+    /// `n` steps of `step_observing`, with `after` called after each (given the step's index
+    /// from 0, its result, the state, and what the step wrote of the state it started from:
+    /// `kin` and `servo`);
     /// `after` breaks to stop. The kernel's context is built once for all of them. `None`, and
     /// nothing stepped, unless `fixed_size()` and `kin` and `ground` are of this figure.
     #[allow(clippy::too_many_arguments)]
@@ -363,7 +364,7 @@ impl Simulator {
         ground: &mut [Below],
         detail: Detail,
         servo: &mut ServoWork,
-        mut after: impl FnMut(Result<(), Fault>, &mut State, &Kinematics, &ServoWork) -> ControlFlow<()>,
+        mut after: impl FnMut(usize, Result<(), Fault>, &mut State, &Kinematics, &ServoWork) -> ControlFlow<()>,
     ) -> Option<ControlFlow<()>> {
         let plan = self.model.plan.as_ref()?;
         if kin.angle.len() != plan.nl || ground.len() != self.model.figure.points.len() {

@@ -184,7 +184,7 @@ impl Engine for NativeEngine<'_> {
         s: &mut State,
         targets: &[f64],
         n: usize,
-        mut checked: bool,
+        checked: bool,
         held: &[f64],
         eval: &mut V,
         moment: Moment,
@@ -195,29 +195,27 @@ impl Engine for NativeEngine<'_> {
         }
         let NativeEngine { sim, kin, ground, detail, guard, work, track_targets, .. } = self;
         let track_targets = *track_targets;
-        let mut taken = 0;
+        if track_targets && n > 0 && sim.fixed_size() {
+            // what every step of the phase would write (a state whose step fails is discarded)
+            s.targets.clear();
+            s.targets.extend_from_slice(targets);
+        }
         let mut end = PhaseEnd::Done;
-        let ran = sim.steps_observing(s, targets, n, kin, ground, *detail, work, |res, s, kin, work| {
+        let ran = sim.steps_observing(s, targets, n, kin, ground, *detail, work, |k, res, _, kin, work| {
             if res.is_ok() {
                 guard.add_work(work.work);
-                if track_targets {
-                    s.targets.clear();
-                    s.targets.extend_from_slice(targets);
-                }
             }
-            if checked {
+            if checked || k > 0 {
                 Vars::fill_points(eval.prune_needs(), kin, vals);
                 if let Some(clause) = eval.prune(vals) {
-                    end = PhaseEnd::Pruned { clause, taken };
+                    end = PhaseEnd::Pruned { clause, taken: k };
                     return ControlFlow::Break(());
                 }
             }
-            taken += 1;
             if let Err(fault) = res {
-                end = PhaseEnd::Failed { fault, taken };
+                end = PhaseEnd::Failed { fault, taken: k + 1 };
                 return ControlFlow::Break(());
             }
-            checked = true;
             ControlFlow::Continue(())
         });
         if ran.is_none() {
