@@ -136,28 +136,28 @@ pub trait Engine: Send {
     fn observe_before(&mut self, _needs: &Needs, _moment: Moment, _targets: &[f64], _out: &mut [f64]) {}
 
     /// `n` deferred steps of one phase of a stage (`run_stage`'s loop): each `step_deferred`
-    /// under `targets`, then, unless it was the stage's first (`checked` false), the check of
-    /// the state it started from (`observe_before` for `eval`'s prune needs at `moment` into
-    /// `vals`, holding `held` for the phase's first step and `targets` after it, then `eval`'s
-    /// prune clauses). Ends at the first clause that holds or the first failed step. Default:
-    /// exactly that; an engine may take the same steps and checks with less set-up around each.
-    #[allow(clippy::too_many_arguments)]
-    fn steps_deferred<V: Evaluator + ?Sized>(
-        &mut self,
-        s: &mut Self::State,
-        targets: &[f64],
-        n: usize,
-        checked: bool,
-        held: &[f64],
-        eval: &mut V,
-        moment: Moment,
-        vals: &mut [f64],
-    ) -> PhaseEnd
+    /// under `targets`, then, unless it was the stage's first, the check of the state it
+    /// started from (`observe_before` for `eval`'s prune needs into `vals`, then `eval`'s prune
+    /// clauses; see [`PhaseCheck`]). Ends at the first clause that holds or the first failed
+    /// step. Default: exactly that; an engine may take the same steps and checks with less
+    /// set-up around each.
+    fn steps_deferred<V: Evaluator + ?Sized>(&mut self, s: &mut Self::State, targets: &[f64], n: usize, check: PhaseCheck<'_>, eval: &mut V, vals: &mut [f64]) -> PhaseEnd
     where
         Self: Sized,
     {
-        deferred_steps(self, s, targets, n, checked, held, eval, moment, vals)
+        deferred_steps(self, s, targets, n, check, eval, vals)
     }
+}
+
+/// How [`Engine::steps_deferred`] checks a phase's states.
+#[derive(Clone, Copy, Debug)]
+pub struct PhaseCheck<'a> {
+    /// the phase's first step is not the stage's: the state it starts from is checked too
+    pub checked: bool,
+    /// the targets the phase's first state was reached with (the last phase's)
+    pub held: &'a [f64],
+    /// where the checked states stand (in the stage, never its last)
+    pub moment: Moment,
 }
 
 /// How the deferred steps of a phase ended ([`Engine::steps_deferred`]).
@@ -172,19 +172,9 @@ pub enum PhaseEnd {
 }
 
 /// [`Engine::steps_deferred`]'s default: the steps and checks one at a time.
-#[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn deferred_steps<E: Engine, V: Evaluator + ?Sized>(
-    engine: &mut E,
-    s: &mut E::State,
-    targets: &[f64],
-    n: usize,
-    mut checked: bool,
-    held: &[f64],
-    eval: &mut V,
-    moment: Moment,
-    vals: &mut [f64],
-) -> PhaseEnd {
+pub fn deferred_steps<E: Engine, V: Evaluator + ?Sized>(engine: &mut E, s: &mut E::State, targets: &[f64], n: usize, check: PhaseCheck<'_>, eval: &mut V, vals: &mut [f64]) -> PhaseEnd {
+    let PhaseCheck { mut checked, held, moment } = check;
     for k in 0..n {
         let res = engine.step_deferred(s, targets);
         if checked {
@@ -290,7 +280,8 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
             // each state but the stage's first is checked after the step from it, never the
             // stage's last (below)
             let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
-            match engine.steps_deferred(&mut s, targets, *n, steps > 0, held, eval, moment, &mut scratch.vals) {
+            let check = PhaseCheck { checked: steps > 0, held, moment };
+            match engine.steps_deferred(&mut s, targets, *n, check, eval, &mut scratch.vals) {
                 PhaseEnd::Done => {}
                 PhaseEnd::Pruned { clause, taken } => return StageEnd::Pruned { clause, steps: steps + taken as u64 },
                 PhaseEnd::Failed { fault, taken } => return StageEnd::Failed { fault, steps: steps + taken as u64 },

@@ -3,7 +3,7 @@
 
 use std::ops::ControlFlow;
 
-use super::{deferred_steps, in_force, Engine, Moment, PhaseEnd};
+use super::{deferred_steps, in_force, Engine, Moment, PhaseCheck, PhaseEnd};
 use crate::dynamics::{Detail, EnergyGuard, Fault, Kinematics, ServoWork, Simulator, State};
 use crate::contact::Below;
 use crate::error::TumbleError;
@@ -179,19 +179,9 @@ impl Engine for NativeEngine<'_> {
     /// coordinates kept), the phase's steps run in one call of the kernel, which builds its
     /// context once and checks the clauses between the steps; else one step at a time. The
     /// same steps, checks and results either way.
-    fn steps_deferred<V: Evaluator + ?Sized>(
-        &mut self,
-        s: &mut State,
-        targets: &[f64],
-        n: usize,
-        checked: bool,
-        held: &[f64],
-        eval: &mut V,
-        moment: Moment,
-        vals: &mut [f64],
-    ) -> PhaseEnd {
+    fn steps_deferred<V: Evaluator + ?Sized>(&mut self, s: &mut State, targets: &[f64], n: usize, check: PhaseCheck<'_>, eval: &mut V, vals: &mut [f64]) -> PhaseEnd {
         if self.track_servos || self.keep_coordinates || !eval.prune_needs().points_only() {
-            return deferred_steps(self, s, targets, n, checked, held, eval, moment, vals);
+            return deferred_steps(self, s, targets, n, check, eval, vals);
         }
         let NativeEngine { sim, kin, ground, detail, guard, work, track_targets, .. } = self;
         let track_targets = *track_targets;
@@ -205,7 +195,7 @@ impl Engine for NativeEngine<'_> {
             if res.is_ok() {
                 guard.add_work(work.work);
             }
-            if checked || k > 0 {
+            if check.checked || k > 0 {
                 Vars::fill_points(eval.prune_needs(), kin, vals);
                 if let Some(clause) = eval.prune(vals) {
                     end = PhaseEnd::Pruned { clause, taken: k };
@@ -220,7 +210,7 @@ impl Engine for NativeEngine<'_> {
         });
         if ran.is_none() {
             // not a kernel's figure: one step at a time
-            return deferred_steps(self, s, targets, n, checked, held, eval, moment, vals);
+            return deferred_steps(self, s, targets, n, check, eval, vals);
         }
         end
     }
