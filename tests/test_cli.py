@@ -157,6 +157,7 @@ def test_bench_parallel_plans_each_task_three_ways_and_the_threads_change_no_pla
         m = row["median_wall"]
         assert row["threads_speedup"] == pytest.approx(m["batch_one_thread"] / m["batch_threads"])
         assert row["against_sequential"] == pytest.approx(m["sequential"] / m["batch_threads"])
+        assert row["realtime_factor"] == pytest.approx(out["seconds"] / m["sequential"])
 
 
 def test_bench_growth_plans_each_length_in_its_own_process():

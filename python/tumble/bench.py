@@ -340,8 +340,9 @@ def parallel(tasks: tuple[str, ...] = ACROBOT_TASKS, seconds: float = 30.0, seed
     """The parallel search against the sequential one: each task planned on seeds 1..`seeds` by
     the paper's sequential search, by the batch of `batch` on one thread and on `threads`
     (default: every core), the three in turn, `repeat` times; per task the median over seeds of
-    each plan's fastest wall time, the ratios, how many plans completed, and whether the
-    threads changed any plan (they must not)."""
+    each plan's fastest wall time, the ratios, how many plans completed, whether the threads
+    changed any plan (they must not), and how many times faster than real time the sequential
+    search plans (the motion's seconds over the median wall time)."""
     from tumble.planning import default_workers
 
     threads = threads or default_workers()
@@ -369,6 +370,7 @@ def parallel(tasks: tuple[str, ...] = ACROBOT_TASKS, seconds: float = 30.0, seed
                 complete[w] += got[w].status == "complete"
         med = {w: statistics.median(v) for w, v in walls.items()}
         rows.append({"task": name, "walls": walls, "median_wall": med, "complete": complete, "same_plans": same,
+                     "realtime_factor": seconds / med["sequential"],
                      "threads_speedup": med["batch_one_thread"] / med["batch_threads"],
                      "against_sequential": med["sequential"] / med["batch_threads"]})
     return {"seconds": seconds, "seeds": seeds, "batch": batch, "threads": threads, "repeat": repeat, "rows": rows}
@@ -378,11 +380,11 @@ def parallel_text(out: dict) -> str:
     n, t = out["seeds"], out["threads"]
     lines = [f"the parallel search, batch {out['batch']}, {out['seconds']:g} s plans on seeds 1-{n} (medians over the seeds"
              f" of each plan's fastest of {out['repeat']}):",
-             f"  task           sequential: complete, s   batch, 1 thread: complete, s   {t} threads, s"
+             f"  task           sequential: complete, s (x real time)   batch, 1 thread: complete, s   {t} threads, s"
              f"   {t} threads against 1   against sequential   same plans"]
     for r in out["rows"]:
         c, m = r["complete"], r["median_wall"]
-        lines.append(f"  {r['task']:<14} {c['sequential']:>5}/{n} {m['sequential']:>9.3f}   "
+        lines.append(f"  {r['task']:<14} {c['sequential']:>5}/{n} {m['sequential']:>9.3f} ({r['realtime_factor']:>6.0f}x)       "
                      f"{c['batch_one_thread']:>11}/{n} {m['batch_one_thread']:>9.3f}   {m['batch_threads']:>13.3f}"
                      f"   {r['threads_speedup']:>19.2f}x   {r['against_sequential']:>17.2f}x   {r['same_plans']}")
     return "\n".join(lines)
