@@ -56,8 +56,9 @@ pub struct Crew {
 }
 
 impl Crew {
-    /// A crew of `size` members (at least 1): the caller and `size - 1` threads.
-    pub fn new(size: usize) -> Crew {
+    /// A crew of `size` members (at least 1): the caller and `size - 1` threads; `None` when
+    /// the system will not start them (those started are stopped again).
+    pub fn new(size: usize) -> Option<Crew> {
         let shared = Arc::new(Shared {
             batch: AtomicU64::new(0),
             work: Mutex::new(None),
@@ -68,16 +69,14 @@ impl Crew {
             lock: Mutex::new(()),
             wake: Condvar::new(),
         });
-        let helpers = (1..size.max(1))
-            .map(|k| {
-                let shared = Arc::clone(&shared);
-                std::thread::Builder::new()
-                    .name(format!("tumble-crew-{k}"))
-                    .spawn(move || helper(&shared, k))
-                    .expect("a thread for the parallel search")
-            })
-            .collect();
-        Crew { shared, helpers }
+        let mut crew = Crew { shared, helpers: Vec::new() };
+        for k in 1..size.max(1) {
+            let shared = Arc::clone(&crew.shared);
+            // on failure the crew's drop stops the helpers already started
+            let helper = std::thread::Builder::new().name(format!("tumble-crew-{k}")).spawn(move || helper(&shared, k)).ok()?;
+            crew.helpers.push(helper);
+        }
+        Some(crew)
     }
 
     /// The members: the caller and the helpers.
@@ -191,8 +190,11 @@ fn helper(shared: &Shared, k: usize) {
             // SAFETY: `run` keeps the work alive until `busy` is 0, which this helper's
             // decrement below is part of
             let work = unsafe { &*work };
-            if catch_unwind(AssertUnwindSafe(|| work(k))).is_err() {
+            if let Err(payload) = catch_unwind(AssertUnwindSafe(|| work(k))) {
                 shared.panicked.store(true, Ordering::Release);
+                // not dropped: a payload whose drop panicked would end this thread before it
+                // told `run` it is done
+                std::mem::forget(payload);
             }
         }
         shared.busy.fetch_sub(1, Ordering::AcqRel);
@@ -206,7 +208,7 @@ mod tests {
 
     #[test]
     fn every_member_runs_each_batch_once_and_borrows_are_safe() {
-        let mut crew = Crew::new(3);
+        let mut crew = Crew::new(3).expect("threads");
         assert_eq!(crew.size(), 3);
         for round in 0..2_000u32 {
             let counts: Vec<AtomicU32> = (0..3).map(|_| AtomicU32::new(0)).collect();
@@ -226,7 +228,7 @@ mod tests {
 
     #[test]
     fn a_helper_panic_is_raised_by_run_and_the_crew_goes_on() {
-        let mut crew = Crew::new(2);
+        let mut crew = Crew::new(2).expect("threads");
         let r = catch_unwind(AssertUnwindSafe(|| crew.run(&|k| assert_ne!(k, 1, "member 1 fails"))));
         assert!(r.is_err());
         let n = AtomicU32::new(0);
@@ -237,8 +239,36 @@ mod tests {
     }
 
     #[test]
+    fn a_panic_whose_payload_panics_when_dropped_does_not_stop_the_crew() {
+        struct Bomb;
+        impl Drop for Bomb {
+            fn drop(&mut self) {
+                panic!("the payload's own drop");
+            }
+        }
+        // on a thread of its own, so that a crew that hangs fails the test instead
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut crew = Crew::new(2).expect("threads");
+            let r = catch_unwind(AssertUnwindSafe(|| {
+                crew.run(&|k| {
+                    if k == 1 {
+                        std::panic::panic_any(Bomb);
+                    }
+                })
+            }));
+            let n = AtomicU32::new(0);
+            crew.run(&|_| {
+                n.fetch_add(1, Ordering::Relaxed);
+            });
+            let _ = tx.send((r.is_err(), n.load(Ordering::Relaxed)));
+        });
+        assert_eq!(rx.recv_timeout(Duration::from_secs(60)), Ok((true, 2)));
+    }
+
+    #[test]
     fn a_crew_of_one_is_the_caller() {
-        let mut crew = Crew::new(1);
+        let mut crew = Crew::new(1).expect("threads");
         let here = std::thread::current().id();
         crew.run(&|k| {
             assert_eq!(k, 0);

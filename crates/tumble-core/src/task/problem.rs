@@ -386,21 +386,24 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
     /// cores from the working ones.
     fn expand_batch(&mut self, jobs: &[(&G::State, &Input, u32)], threads: usize) -> Vec<Expansion<G::State>> {
         let threads = threads.min(jobs.len()).min(crate::crew::cores());
-        while threads > 1 && self.forks.len() < threads {
+        // a crew is kept while it is large enough (its members beyond the jobs find none), so
+        // that a short batch (a small tree, a budget's last) does not start threads again
+        let size = threads.max(self.crew.as_ref().map_or(0, Crew::size));
+        while threads > 1 && self.forks.len() < size {
             let (Some(eval), Some(engine)) = (self.eval.fork(), self.engine.fork()) else { break };
             let mut fork = TaskProblem::with_engine(self.task, eval, engine);
             fork.from.clone_from(&self.from);
             fork.depth0 = self.depth0;
             self.forks.push(Mutex::new(fork));
         }
-        if threads <= 1 || self.forks.len() < threads {
+        if threads > 1 && self.forks.len() >= size && self.crew.as_ref().is_none_or(|c| c.size() < threads) {
+            self.crew = Crew::new(size);
+        }
+        if threads <= 1 || self.forks.len() < size || self.crew.is_none() {
             return jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect();
         }
-        if self.crew.as_ref().is_none_or(|c| c.size() != threads) {
-            self.crew = Some(Crew::new(threads));
-        }
         let crew = self.crew.as_mut().expect("made above");
-        let forks = &self.forks[..threads];
+        let forks = &self.forks[..crew.size()];
         let next = AtomicUsize::new(0);
         let done: Vec<Mutex<Option<Expansion<G::State>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
         crew.run(&|k| {
