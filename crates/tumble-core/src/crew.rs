@@ -126,7 +126,7 @@ impl Drop for WaitForHelpers<'_> {
         let mut spins = 0u32;
         while self.0.busy.load(Ordering::Acquire) > 0 {
             spins = spins.wrapping_add(1);
-            if spins % 64 != 0 || since.elapsed() < SPIN {
+            if !spins.is_multiple_of(64) || since.elapsed() < SPIN {
                 std::hint::spin_loop();
             } else {
                 std::thread::yield_now();
@@ -164,7 +164,7 @@ fn helper(shared: &Shared, k: usize) {
                 break;
             }
             spins = spins.wrapping_add(1);
-            if spins % 64 != 0 {
+            if !spins.is_multiple_of(64) {
                 std::hint::spin_loop();
                 continue;
             }
@@ -212,7 +212,7 @@ mod tests {
         assert_eq!(crew.size(), 3);
         for round in 0..2_000u32 {
             let counts: Vec<AtomicU32> = (0..3).map(|_| AtomicU32::new(0)).collect();
-            let local = vec![round; 3];
+            let local = [round; 3];
             crew.run(&|k| {
                 counts[k].fetch_add(local[k] + 1, Ordering::Relaxed);
             });

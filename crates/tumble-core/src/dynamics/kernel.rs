@@ -719,9 +719,9 @@ pub(super) fn step_state<const N: usize, const L: usize, const C: bool>(
 }
 
 /// `n` steps of `s` under `targets` by `step_state`, each publishing into `publish`, with
-/// `after` called after each (given the step's index from 0, its result, the state, and what
-/// the step published of the state it started from); `after` breaks to stop. The same steps as `n` calls of
-/// `step_state`: only the set-up around them is done once.
+/// `after` called after each (given the step's index from 0, its result, and what the step
+/// published of the state it started from); `after` breaks to stop. The same steps as `n`
+/// calls of `step_state`: only the set-up around them is done once.
 pub(super) fn step_states<const N: usize, const L: usize, const C: bool>(
     cx: &Ctx,
     params: &Params,
@@ -729,11 +729,11 @@ pub(super) fn step_states<const N: usize, const L: usize, const C: bool>(
     targets: &[f64],
     n: usize,
     publish: &mut Publish,
-    after: &mut impl FnMut(usize, Result<(), Fault>, &mut State, &Kinematics, &ServoWork) -> ControlFlow<()>,
+    after: &mut impl FnMut(usize, Result<(), Fault>, &Kinematics, &ServoWork) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
     for k in 0..n {
         let res = step_state::<N, L, C>(cx, params, s, targets, Some(&mut *publish));
-        after(k, res, s, publish.kin, publish.servo)?;
+        after(k, res, publish.kin, publish.servo)?;
     }
     ControlFlow::Continue(())
 }

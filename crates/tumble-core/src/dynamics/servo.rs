@@ -21,8 +21,6 @@ fn torque_bound(lim: f64, max_speed: Option<f64>, tau: f64, phid: f64) -> (f64, 
     }
 }
 
-/// Servo torque, N m: `tau = kp (target - phi) - kd phidot`, clamped to the torque bound
-/// (the torque limit, lowered with the speed when the joint has a `max_speed`).
 /// The servos' work over a step, J: `sum torque (angle after - angle)`, from each servo's torque
 /// and joint angle before the step and the joint angles after it (one sum, in joint order, for
 /// the engine's guard and the kernel alike).
@@ -31,6 +29,8 @@ pub fn servo_work(torque: &[f64], angle: &[f64], after: impl Iterator<Item = f64
     torque.iter().zip(angle).zip(after).map(|((t, a), b)| t * (b - a)).sum()
 }
 
+/// Servo torque, N m: `tau = kp (target - phi) - kd phidot`, clamped to the torque bound
+/// (the torque limit, lowered with the speed when the joint has a `max_speed`).
 #[inline(always)]
 pub fn servo_torque(s: &Servo, target: f64, phi: f64, phid: f64) -> f64 {
     servo_torque_damping(s, target, phi, phid).0

@@ -350,10 +350,10 @@ impl Simulator {
     }
 
     /// `n` steps of `step_observing`, with `after` called after each (given the step's index
-    /// from 0, its result, the state, and what the step wrote of the state it started from:
-    /// `kin` and `servo`);
-    /// `after` breaks to stop. The kernel's context is built once for all of them. `None`, and
-    /// nothing stepped, unless `fixed_size()` and `kin` and `ground` are of this figure.
+    /// from 0, its result, and what the step wrote of the state it started from: `kin` and
+    /// `servo`); `after` breaks to stop. The kernel's context is built once for all of them.
+    /// `None`, and nothing stepped, unless `fixed_size()` and `kin` and `ground` are of this
+    /// figure.
     #[allow(clippy::too_many_arguments)]
     pub fn steps_observing(
         &self,
@@ -364,7 +364,7 @@ impl Simulator {
         ground: &mut [Below],
         detail: Detail,
         servo: &mut ServoWork,
-        mut after: impl FnMut(usize, Result<(), Fault>, &mut State, &Kinematics, &ServoWork) -> ControlFlow<()>,
+        mut after: impl FnMut(usize, Result<(), Fault>, &Kinematics, &ServoWork) -> ControlFlow<()>,
     ) -> Option<ControlFlow<()>> {
         let plan = self.model.plan.as_ref()?;
         if kin.angle.len() != plan.nl || ground.len() != self.model.figure.points.len() {

@@ -184,14 +184,13 @@ impl Engine for NativeEngine<'_> {
             return deferred_steps(self, s, targets, n, check, eval, vals);
         }
         let NativeEngine { sim, kin, ground, detail, guard, work, track_targets, .. } = self;
-        let track_targets = *track_targets;
-        if track_targets && n > 0 && sim.fixed_size() {
+        if *track_targets && n > 0 {
             // what every step of the phase would write (a state whose step fails is discarded)
             s.targets.clear();
             s.targets.extend_from_slice(targets);
         }
         let mut end = PhaseEnd::Done;
-        let ran = sim.steps_observing(s, targets, n, kin, ground, *detail, work, |k, res, _, kin, work| {
+        let ran = sim.steps_observing(s, targets, n, kin, ground, *detail, work, |k, res, kin, work| {
             if res.is_ok() {
                 guard.add_work(work.work);
             }

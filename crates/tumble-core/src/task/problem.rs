@@ -4,11 +4,12 @@
 use super::vars::Needs;
 use super::{Control, Task};
 use crate::dynamics::State;
-use crate::engine::{run_stage, Engine, Moment, NativeEngine, Quiet, Scratch, StageEnd, StageObserver};
-use crate::crew::Crew;
-use crate::error::TumbleError;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
+
+use crate::crew::Crew;
+use crate::engine::{run_stage, Engine, Moment, NativeEngine, Quiet, Scratch, StageEnd, StageObserver};
+use crate::error::TumbleError;
 use crate::search::{BestFirstPlanner, BestFirstSettings, Budget, Choice, Control as RunControl, ControlSpace, Expansion, Input, PlanResult, Problem, Registry, Settings};
 
 /// Scores states, checks prune clauses, and says when a goal is reached and how high a
@@ -295,6 +296,32 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
         &self.engine
     }
 
+    /// A crew of at least `threads` (more than 1) and a copy of the problem for each member,
+    /// made when first needed; `None` (one thread, then) when the evaluator or the engine
+    /// cannot be copied or the threads will not start. A crew is kept while it is large enough
+    /// (its members beyond a batch's jobs find none), so that a short batch (a small tree, a
+    /// budget's last) does not start threads again.
+    #[allow(clippy::type_complexity)]
+    fn crew_of(&mut self, threads: usize) -> Option<(&mut Crew, &[Mutex<TaskProblem<'t, Box<dyn Evaluator + Sync>, G>>])> {
+        if threads <= 1 {
+            return None;
+        }
+        let size = threads.max(self.crew.as_ref().map_or(0, Crew::size));
+        while self.forks.len() < size {
+            let (eval, engine) = (self.eval.fork()?, self.engine.fork()?);
+            let mut fork = TaskProblem::with_engine(self.task, eval, engine);
+            fork.from.clone_from(&self.from);
+            fork.depth0 = self.depth0;
+            self.forks.push(Mutex::new(fork));
+        }
+        if self.crew.as_ref().is_none_or(|c| c.size() < size) {
+            self.crew = Crew::new(size);
+        }
+        let crew = self.crew.as_mut()?;
+        let forks = &self.forks[..crew.size()];
+        Some((crew, forks))
+    }
+
     /// The first prune clause that holds at `s`, outside a stage (the start).
     fn check_start(&mut self, s: &G::State) -> Option<usize> {
         let vals = &mut self.scratch.vals;
@@ -386,24 +413,9 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
     /// cores from the working ones.
     fn expand_batch(&mut self, jobs: &[(&G::State, &Input, u32)], threads: usize) -> Vec<Expansion<G::State>> {
         let threads = threads.min(jobs.len()).min(crate::crew::cores());
-        // a crew is kept while it is large enough (its members beyond the jobs find none), so
-        // that a short batch (a small tree, a budget's last) does not start threads again
-        let size = threads.max(self.crew.as_ref().map_or(0, Crew::size));
-        while threads > 1 && self.forks.len() < size {
-            let (Some(eval), Some(engine)) = (self.eval.fork(), self.engine.fork()) else { break };
-            let mut fork = TaskProblem::with_engine(self.task, eval, engine);
-            fork.from.clone_from(&self.from);
-            fork.depth0 = self.depth0;
-            self.forks.push(Mutex::new(fork));
-        }
-        if threads > 1 && self.forks.len() >= size && self.crew.as_ref().is_none_or(|c| c.size() < threads) {
-            self.crew = Crew::new(size);
-        }
-        if threads <= 1 || self.forks.len() < size || self.crew.is_none() {
+        let Some((crew, forks)) = self.crew_of(threads) else {
             return jobs.iter().map(|(s, i, d)| self.expand(s, i, *d)).collect();
-        }
-        let crew = self.crew.as_mut().expect("made above");
-        let forks = &self.forks[..crew.size()];
+        };
         let next = AtomicUsize::new(0);
         let done: Vec<Mutex<Option<Expansion<G::State>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
         crew.run(&|k| {

@@ -287,9 +287,10 @@ enum Read {
 pub struct Needs {
     ids: Vec<usize>,
     /// how to compute them: the points of which only the height is read (the commonest prune
-    /// clause's variable, `head.y < 0.4`: link, position on it, the variable), and the rest
+    /// clause's variable, `head.y < 0.4`: link, position on it, the variable), the points'
+    /// velocities read (`foot.vx`: link, position on it, axis 0 x or 1 y, the variable), and
+    /// the rest
     heights: Vec<(usize, [f64; 2], usize)>,
-    /// the points' velocities read (`foot.vx`): link, position on it, axis (0 x, 1 y), the variable
     speeds: Vec<(usize, [f64; 2], usize, usize)>,
     reads: Vec<Read>,
     /// some variable reads the links' positions
@@ -527,8 +528,9 @@ impl Vars {
         for &i in &v {
             let (p, slot) = match self.sources[i] {
                 Source::PointVx(p) | Source::PointVy(p) => {
+                    let axis = matches!(self.sources[i], Source::PointVy(_)) as usize;
                     let (link, local) = self.points[p];
-                    speeds.push((link, local, matches!(self.sources[i], Source::PointVy(_)) as usize, i));
+                    speeds.push((link, local, axis, i));
                     continue;
                 }
                 Source::PointX(p) => (p, 0),
