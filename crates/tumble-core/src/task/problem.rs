@@ -97,9 +97,12 @@ pub struct ExprEvaluator {
     /// The check at every step, which rarely holds (only then is the clause that held looked
     /// for): the one-instruction clauses (`head.y < 0.4`) one by one, which the evaluator runs
     /// without its interpreter loop, and the others joined into one program
-    /// (`prune[i] or prune[j] or ...`), one loop for them all.
+    /// (`prune[i] or prune[j] or ...`), one loop for them all; or, when every clause is
+    /// comparisons of variables with constants joined by `and` and `or` (most tasks' are), all
+    /// of them as flat comparisons (`expr/comparisons.rs`), without the interpreter.
     single_prune: Vec<super::expr::Expr>,
     any_prune: Option<super::expr::Expr>,
+    comparisons: Option<super::expr::Comparisons>,
     goal: Option<super::expr::Expr>,
     bound: Option<super::expr::Expr>,
     score_needs: Needs,
@@ -120,9 +123,18 @@ impl ExprEvaluator {
             prune: task.prune.iter().map(|c| c.expr.clone()).collect(),
             single_prune: task.prune.iter().filter(|c| c.expr.code_len() == 1).map(|c| c.expr.clone()).collect(),
             any_prune: super::expr::Expr::any(&task.prune.iter().filter(|c| c.expr.code_len() > 1).map(|c| &c.expr).collect::<Vec<_>>()),
+            comparisons: super::expr::Expr::comparisons(&task.prune.iter().map(|c| &c.expr).collect::<Vec<_>>()),
             goal: task.goal.clone(),
             bound: task.bound.clone(),
         }
+    }
+}
+
+impl ExprEvaluator {
+    /// The clauses as flat comparisons, when they are checked that way: (groups, terms).
+    #[cfg(test)]
+    pub(crate) fn flat_clauses(&self) -> Option<(usize, usize)> {
+        self.comparisons.as_ref().map(|c| c.shape())
     }
 }
 
@@ -148,7 +160,11 @@ impl Evaluator for ExprEvaluator {
     }
     #[inline]
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
-        if !self.single_prune.iter().any(|e| e.eval_bool(vals)) && !self.any_prune.as_ref().is_some_and(|e| e.eval_bool(vals)) {
+        let holds = match &self.comparisons {
+            Some(c) => c.any(vals),
+            None => self.single_prune.iter().any(|e| e.eval_bool(vals)) || self.any_prune.as_ref().is_some_and(|e| e.eval_bool(vals)),
+        };
+        if !holds {
             return None;
         }
         self.prune.iter().position(|e| e.eval_bool(vals))

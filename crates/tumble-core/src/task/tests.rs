@@ -245,3 +245,42 @@ fn one_comparison_clauses_prune_as_their_programs_do() {
     }
     assert!(held > 1000 && held < 20_000, "{held}");
 }
+
+/// Clauses of comparisons joined by `and` and `or` are checked as flat comparisons, one group
+/// per conjunction (hop's `foot.y > 0 and foot.vx < -0.1` is one group of two); a clause with
+/// arithmetic or `not` keeps the whole set on the interpreter; and either way a state prunes by
+/// the same clause.
+#[test]
+fn comparison_clauses_are_checked_without_the_interpreter() {
+    let flat = |t: &Task| ExprEvaluator::new(t).flat_clauses();
+    assert_eq!(flat(&builtin_task("flip")), Some((2, 2)));
+    assert_eq!(flat(&builtin_task("hop")), Some((4, 5)));
+    // `a or (b and (c or d))` distributes to three groups
+    let t = edited("hop", "backward_in_air = \"foot.y > 0 and foot.vx < -0.1\"", "backward_in_air = \"foot.y > 0.3 or (foot.y > 0 and (foot.vx < -0.1 or 0.5 < foot.vx))\"").unwrap();
+    assert_eq!(flat(&t), Some((6, 8)));
+    let t = edited("hop", "foot_high = \"foot.y > 0.4\"", "foot_high = \"foot.y - head.y > 0.4\"").unwrap();
+    assert_eq!(flat(&t), None);
+    let t = edited("hop", "foot_high = \"foot.y > 0.4\"", "foot_high = \"not (foot.y <= 0.4)\"").unwrap();
+    assert_eq!(flat(&t), None);
+    // the same clause prunes, flat or interpreted, over a grid of foot states
+    let hop = builtin_task("hop");
+    let arith = edited("hop", "foot_high = \"foot.y > 0.4\"", "foot_high = \"foot.y + 0 * head.y > 0.4\"").unwrap();
+    let (mut a, mut b) = (ExprEvaluator::new(&hop), ExprEvaluator::new(&arith));
+    assert!(b.flat_clauses().is_none());
+    let id = |name: &str| hop.vars.schema.lookup(name).unwrap().0 .0;
+    let (fy, fvx, jy, hy) = (id("foot.y"), id("foot.vx"), id("joint.y"), id("head.y"));
+    let mut vals = vec![0.0; hop.vars.len()];
+    let mut pruned = [0usize; 5];
+    for y in [-0.1, 0.0, 0.1, 0.39, 0.4, 0.41, f64::NAN] {
+        for vx in [-0.2, -0.1, 0.0, f64::NAN] {
+            for (j, h) in [(0.5, 0.9), (0.1, 0.9), (0.5, 0.3)] {
+                (vals[fy], vals[fvx], vals[jy], vals[hy]) = (y, vx, j, h);
+                let p = a.prune(&vals);
+                assert_eq!(p, b.prune(&vals), "foot.y {y} foot.vx {vx} joint.y {j} head.y {h}");
+                pruned[p.map_or(4, |c| c)] += 1;
+            }
+        }
+    }
+    // every clause held somewhere on the grid, and somewhere none did
+    assert!(pruned.iter().all(|&n| n > 0), "{pruned:?}");
+}

@@ -258,6 +258,11 @@ impl Program {
         self.code.len()
     }
 
+    /// The typed tree the program was generated from.
+    pub(crate) fn tree(&self) -> &TNode {
+        &self.tree
+    }
+
     pub(crate) fn constant(&self) -> Option<f64> {
         match *self.code {
             [Instr::Const(c)] => Some(c),

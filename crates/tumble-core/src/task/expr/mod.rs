@@ -30,6 +30,7 @@
 //! ```
 
 mod check;
+mod comparisons;
 mod eval;
 mod lexer;
 mod parser;
@@ -42,6 +43,7 @@ mod tests;
 use std::collections::HashMap;
 use std::fmt;
 
+pub(crate) use comparisons::Comparisons;
 pub use parser::{parse, Ast, AstKind, BinaryOp, UnaryOp};
 
 /// The functions of the language, in the order the documentation lists them.
@@ -463,6 +465,13 @@ impl Expr {
             source: join(&|e| &e.source).into(),
             canonical: join(&|e| &e.canonical).into(),
         })
+    }
+
+    /// `exprs` as flat comparisons ([`Comparisons`]), when each is comparisons of variables with
+    /// constants (and boolean variables) joined by `and` and `or`: the same answer as `any`'s
+    /// without the interpreter. None otherwise.
+    pub(crate) fn comparisons(exprs: &[&Expr]) -> Option<Comparisons> {
+        Comparisons::of(&exprs.iter().map(|e| e.program.tree()).collect::<Vec<_>>())
     }
 
     /// The variables the program may read: sorted, without duplicates, lets expanded, and

@@ -363,6 +363,29 @@ fn exprs(depth: usize) -> (BoxedStrategy<R>, BoxedStrategy<R>) {
     (n, b)
 }
 
+/// A prune clause's usual shape: comparisons of a variable with a literal (either way round)
+/// and boolean variables, joined by `and` and `or` to nesting `depth`.
+fn clause(depth: usize) -> BoxedStrategy<R> {
+    let cmp = select(vec![Op::Lt, Op::Le, Op::Gt, Op::Ge, Op::Eq, Op::Ne]);
+    let var = (0..NUM_VARS.len()).prop_map(R::Var);
+    let lit = prop_oneof![literal().prop_map(R::Num), literal().prop_map(|c| R::Neg(Box::new(R::Num(c))))];
+    let mut b = prop_oneof![
+        3 => (cmp.clone(), var.clone(), lit.clone()).prop_map(|(op, v, c)| R::Bin(op, Box::new(v), Box::new(c))),
+        1 => (cmp, lit, var).prop_map(|(op, c, v)| R::Bin(op, Box::new(c), Box::new(v))),
+        1 => (0..BOOL_VARS.len()).prop_map(R::BoolVar),
+    ]
+    .boxed();
+    for _ in 0..depth {
+        let b0 = b.clone();
+        b = prop_oneof![
+            2 => b0.clone(),
+            3 => (select(vec![Op::And, Op::Or]), b0.clone(), b0).prop_map(|(op, a, c)| R::Bin(op, Box::new(a), Box::new(c))),
+        ]
+        .boxed();
+    }
+    b
+}
+
 fn typed_expr() -> impl Strategy<Value = (R, Ty)> {
     let (n, b) = exprs(4);
     prop_oneof![n.prop_map(|r| (r, Ty::Num)), b.prop_map(|r| (r, Ty::Bool))]
@@ -477,6 +500,29 @@ proptest! {
     }
 
     #[test]
+    fn flat_comparisons_agree_with_the_interpreter(
+        rs in prop::collection::vec(clause(3), 1..5),
+        nums in prop::collection::vec(num_value(), NUM_VARS.len() + BOOL_VARS.len()),
+    ) {
+        let c = Compiler::new(&schema());
+        let es: Vec<Expr> = rs.iter().map(|r| c.compile(&r.minimal(false), Ty::Bool).unwrap()).collect();
+        let refs: Vec<&Expr> = es.iter().collect();
+        // a boolean variable read as any double: its truthiness, on both sides
+        let vars = nums;
+        let expected = es.iter().any(|e| e.eval_bool(&vars));
+        match Expr::comparisons(&refs) {
+            Some(flat) => prop_assert_eq!(flat.any(&vars), expected, "{:?}", es.iter().map(|e| e.source()).collect::<Vec<_>>()),
+            // only a form too large to flatten (an `and` of long `or`s) stays with the interpreter
+            None => prop_assert!(es.iter().map(|e| e.code_len()).sum::<usize>() > 16, "{:?}", es.iter().map(|e| e.source()).collect::<Vec<_>>()),
+        }
+        // variables missing from the end read as NaN on both sides
+        let short = &vars[..2];
+        if let Some(flat) = Expr::comparisons(&refs) {
+            prop_assert_eq!(flat.any(short), es.iter().any(|e| e.eval_bool(short)));
+        }
+    }
+
+    #[test]
     fn any_holds_when_one_of_its_expressions_holds(
         rs in prop::collection::vec(typed_expr(), 1..5),
         nums in prop::collection::vec(num_value(), NUM_VARS.len()),
@@ -490,6 +536,10 @@ proptest! {
             None => prop_assert!(es.is_empty()),
             Some(any) => {
                 prop_assert_eq!(any.eval_bool(&vars), es.iter().any(|e| e.eval_bool(&vars)), "{}", any.source());
+                // where the expressions have the shape of flat comparisons, those agree too
+                if let Some(flat) = Expr::comparisons(&refs) {
+                    prop_assert_eq!(flat.any(&vars), any.eval_bool(&vars), "{}", any.source());
+                }
                 let mut used: Vec<usize> = es.iter().flat_map(|e| e.used_vars().iter().map(|v| v.0)).collect();
                 used.sort_unstable();
                 used.dedup();
