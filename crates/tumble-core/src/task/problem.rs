@@ -98,8 +98,9 @@ pub struct ExprEvaluator {
     /// for): the one-instruction clauses (`head.y < 0.4`) one by one, which the evaluator runs
     /// without its interpreter loop, and the others joined into one program
     /// (`prune[i] or prune[j] or ...`), one loop for them all; or, when every clause is
-    /// comparisons of variables with constants joined by `and` and `or` (most tasks' are), all
-    /// of them as flat comparisons (`expr/comparisons.rs`), without the interpreter.
+    /// comparisons of variables with constants joined by `and` and `or` and some clause joins
+    /// several (hop's `foot.y > 0 and foot.vx < -0.1`), all of them as flat comparisons
+    /// (`expr/comparisons.rs`), without the interpreter.
     single_prune: Vec<super::expr::Expr>,
     any_prune: Option<super::expr::Expr>,
     comparisons: Option<super::expr::Comparisons>,
@@ -123,7 +124,8 @@ impl ExprEvaluator {
             prune: task.prune.iter().map(|c| c.expr.clone()).collect(),
             single_prune: task.prune.iter().filter(|c| c.expr.code_len() == 1).map(|c| c.expr.clone()).collect(),
             any_prune: super::expr::Expr::any(&task.prune.iter().filter(|c| c.expr.code_len() > 1).map(|c| &c.expr).collect::<Vec<_>>()),
-            comparisons: super::expr::Expr::comparisons(&task.prune.iter().map(|c| &c.expr).collect::<Vec<_>>()),
+            // (clauses of one comparison each are as quick one by one)
+            comparisons: super::expr::Expr::comparisons(&task.prune.iter().map(|c| &c.expr).collect::<Vec<_>>()).filter(|c| c.joins_terms()),
             goal: task.goal.clone(),
             bound: task.bound.clone(),
         }
@@ -160,11 +162,11 @@ impl Evaluator for ExprEvaluator {
     }
     #[inline]
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
-        let holds = match &self.comparisons {
-            Some(c) => c.any(vals),
-            None => self.single_prune.iter().any(|e| e.eval_bool(vals)) || self.any_prune.as_ref().is_some_and(|e| e.eval_bool(vals)),
-        };
-        if !holds {
+        if let Some(c) = &self.comparisons {
+            if !c.any(vals) {
+                return None;
+            }
+        } else if !self.single_prune.iter().any(|e| e.eval_bool(vals)) && !self.any_prune.as_ref().is_some_and(|e| e.eval_bool(vals)) {
             return None;
         }
         self.prune.iter().position(|e| e.eval_bool(vals))

@@ -247,13 +247,15 @@ fn one_comparison_clauses_prune_as_their_programs_do() {
 }
 
 /// Clauses of comparisons joined by `and` and `or` are checked as flat comparisons, one group
-/// per conjunction (hop's `foot.y > 0 and foot.vx < -0.1` is one group of two); a clause with
+/// per conjunction (hop's `foot.y > 0 and foot.vx < -0.1` is one group of two; sets of single
+/// comparisons keep the one-comparison shortcut); a clause with
 /// arithmetic or `not` keeps the whole set on the interpreter; and either way a state prunes by
 /// the same clause.
 #[test]
 fn comparison_clauses_are_checked_without_the_interpreter() {
     let flat = |t: &Task| ExprEvaluator::new(t).flat_clauses();
-    assert_eq!(flat(&builtin_task("flip")), Some((2, 2)));
+    // flip's clauses are one comparison each: the one-comparison shortcut checks them
+    assert_eq!(flat(&builtin_task("flip")), None);
     assert_eq!(flat(&builtin_task("hop")), Some((4, 5)));
     // `a or (b and (c or d))` distributes to three groups
     let t = edited("hop", "backward_in_air = \"foot.y > 0 and foot.vx < -0.1\"", "backward_in_air = \"foot.y > 0.3 or (foot.y > 0 and (foot.vx < -0.1 or 0.5 < foot.vx))\"").unwrap();

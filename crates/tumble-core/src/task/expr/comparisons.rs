@@ -63,10 +63,15 @@ const MAX_TERMS: usize = 64;
 /// A set of clauses as groups of terms: the set holds when every term of some group holds.
 #[derive(Clone, Debug)]
 pub(crate) struct Comparisons {
-    /// (variable, test), group after group
-    terms: Box<[(u32, Test)]>,
-    /// where each group ends in `terms`
-    ends: Box<[u32]>,
+    /// group after group; `last` marks each group's last term
+    terms: Box<[Term]>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Term {
+    var: u32,
+    test: Test,
+    last: bool,
 }
 
 /// One conjunction: its terms.
@@ -117,32 +122,40 @@ impl Comparisons {
             return None;
         }
         let mut terms = Vec::with_capacity(size);
-        let mut ends = Vec::with_capacity(all.len());
         for g in all {
-            terms.extend(g);
-            ends.push(terms.len() as u32);
+            let n = g.len();
+            terms.extend(g.into_iter().enumerate().map(|(k, (var, test))| Term { var, test, last: k + 1 == n }));
         }
-        Some(Comparisons { terms: terms.into_boxed_slice(), ends: ends.into_boxed_slice() })
+        Some(Comparisons { terms: terms.into_boxed_slice() })
     }
 
     /// Whether any clause holds, with `vars[i]` the value of variable i (NaN beyond the end,
     /// as the interpreter reads it).
-    #[inline]
+    // not inlined: the check it replaces (the evaluator's) stays as small as it was for the
+    // clause sets that do not take this path
+    #[inline(never)]
     pub(crate) fn any(&self, vars: &[f64]) -> bool {
-        let mut from = 0;
-        for &end in self.ends.iter() {
-            let end = end as usize;
-            if self.terms[from..end].iter().all(|&(i, test)| test.holds(vars.get(i as usize).copied().unwrap_or(f64::NAN))) {
-                return true;
+        let mut holds = true;
+        for t in self.terms.iter() {
+            holds = holds && t.test.holds(vars.get(t.var as usize).copied().unwrap_or(f64::NAN));
+            if t.last {
+                if holds {
+                    return true;
+                }
+                holds = true;
             }
-            from = end;
         }
         false
+    }
+
+    /// Whether some clause is a conjunction of several terms (else each is one comparison).
+    pub(crate) fn joins_terms(&self) -> bool {
+        self.terms.iter().any(|t| !t.last)
     }
 
     /// The number of groups (conjunctions) and of terms.
     #[cfg(test)]
     pub(crate) fn shape(&self) -> (usize, usize) {
-        (self.ends.len(), self.terms.len())
+        (self.terms.iter().filter(|t| t.last).count(), self.terms.len())
     }
 }
