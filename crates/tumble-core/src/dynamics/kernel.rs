@@ -42,8 +42,6 @@
 
 use std::ops::ControlFlow;
 
-pub(super) mod lanes;
-
 use super::kinematics::{cross, perp, rot, Kinematics};
 use super::servo::{limit_torque_damping, servo_torque_damping};
 use super::simulator::{Integrator, Params, Rollout};

@@ -142,38 +142,35 @@ impl Model {
     }
 }
 
-/// Call `kernel::$f::<N, L, C>($args)` (or `$path::<N, L, C>($args)` for `[$path]`) for the figure's size (N coordinates, L links) and
+/// Call `kernel::$f::<N, L, C>($args)` for the figure's size (N coordinates, L links) and
 /// shape (C: a serial chain), or evaluate `$general` when the kernel has no such instance.
 macro_rules! sized {
     ($plan:expr, $f:ident ( $($a:expr),* $(,)? ), $general:expr) => {
-        sized!($plan, [kernel::$f] ( $($a),* ), $general)
-    };
-    ($plan:expr, [$($path:tt)*] ( $($a:expr),* $(,)? ), $general:expr) => {
         match ($plan.nq, $plan.nl, $plan.chain()) {
-            (3, 1, _) => $($path)*::<3, 1, true>($($a),*),
-            (4, 2, _) => $($path)*::<4, 2, true>($($a),*),
-            (5, 3, true) => $($path)*::<5, 3, true>($($a),*),
-            (5, 3, false) => $($path)*::<5, 3, false>($($a),*),
-            (6, 4, true) => $($path)*::<6, 4, true>($($a),*),
-            (6, 4, false) => $($path)*::<6, 4, false>($($a),*),
-            (7, 5, true) => $($path)*::<7, 5, true>($($a),*),
-            (7, 5, false) => $($path)*::<7, 5, false>($($a),*),
-            (8, 6, true) => $($path)*::<8, 6, true>($($a),*),
-            (8, 6, false) => $($path)*::<8, 6, false>($($a),*),
-            (1, 1, _) => $($path)*::<1, 1, true>($($a),*),
-            (2, 2, _) => $($path)*::<2, 2, true>($($a),*),
-            (3, 3, true) => $($path)*::<3, 3, true>($($a),*),
-            (3, 3, false) => $($path)*::<3, 3, false>($($a),*),
-            (4, 4, true) => $($path)*::<4, 4, true>($($a),*),
-            (4, 4, false) => $($path)*::<4, 4, false>($($a),*),
-            (5, 5, true) => $($path)*::<5, 5, true>($($a),*),
-            (5, 5, false) => $($path)*::<5, 5, false>($($a),*),
-            (6, 6, true) => $($path)*::<6, 6, true>($($a),*),
-            (6, 6, false) => $($path)*::<6, 6, false>($($a),*),
-            (7, 7, true) => $($path)*::<7, 7, true>($($a),*),
-            (7, 7, false) => $($path)*::<7, 7, false>($($a),*),
-            (8, 8, true) => $($path)*::<8, 8, true>($($a),*),
-            (8, 8, false) => $($path)*::<8, 8, false>($($a),*),
+            (3, 1, _) => kernel::$f::<3, 1, true>($($a),*),
+            (4, 2, _) => kernel::$f::<4, 2, true>($($a),*),
+            (5, 3, true) => kernel::$f::<5, 3, true>($($a),*),
+            (5, 3, false) => kernel::$f::<5, 3, false>($($a),*),
+            (6, 4, true) => kernel::$f::<6, 4, true>($($a),*),
+            (6, 4, false) => kernel::$f::<6, 4, false>($($a),*),
+            (7, 5, true) => kernel::$f::<7, 5, true>($($a),*),
+            (7, 5, false) => kernel::$f::<7, 5, false>($($a),*),
+            (8, 6, true) => kernel::$f::<8, 6, true>($($a),*),
+            (8, 6, false) => kernel::$f::<8, 6, false>($($a),*),
+            (1, 1, _) => kernel::$f::<1, 1, true>($($a),*),
+            (2, 2, _) => kernel::$f::<2, 2, true>($($a),*),
+            (3, 3, true) => kernel::$f::<3, 3, true>($($a),*),
+            (3, 3, false) => kernel::$f::<3, 3, false>($($a),*),
+            (4, 4, true) => kernel::$f::<4, 4, true>($($a),*),
+            (4, 4, false) => kernel::$f::<4, 4, false>($($a),*),
+            (5, 5, true) => kernel::$f::<5, 5, true>($($a),*),
+            (5, 5, false) => kernel::$f::<5, 5, false>($($a),*),
+            (6, 6, true) => kernel::$f::<6, 6, true>($($a),*),
+            (6, 6, false) => kernel::$f::<6, 6, false>($($a),*),
+            (7, 7, true) => kernel::$f::<7, 7, true>($($a),*),
+            (7, 7, false) => kernel::$f::<7, 7, false>($($a),*),
+            (8, 8, true) => kernel::$f::<8, 8, true>($($a),*),
+            (8, 8, false) => kernel::$f::<8, 8, false>($($a),*),
             _ => $general,
         }
     };
@@ -469,55 +466,6 @@ impl Simulator {
         let flags = self.in_contact(s);
         r.contact.extend(flags.iter().map(|&b| b as u8));
         r
-    }
-
-    /// `rollout` of each state with its own rows of targets (`targets[i]` for `states[i]`):
-    /// the same records and the same last states as one `rollout` after another, bit for bit,
-    /// but several states are stepped together, one per lane of the machine's vector
-    /// instructions (`kernel/lanes.rs`), where the figure takes the fixed-size kernel, the
-    /// ground is level, the integrator is semi-implicit Euler and every state has the same
-    /// number of rows; otherwise one after another.
-    pub fn rollout_batch(&mut self, states: &mut [State], targets: &[&[f64]]) -> Vec<Rollout> {
-        assert_eq!(states.len(), targets.len(), "one row of targets per state");
-        let nt = self.n_targets();
-        let rows = |t: &[f64]| if nt == 0 { t.len() } else { t.len() / nt };
-        let steps = targets.first().map_or(0, |t| rows(t));
-        let lanes = match (&self.model.plan, self.model.terrain.level()) {
-            (Some(_), Some(_)) => self.model.params.integrator == Integrator::Euler && targets.iter().all(|t| rows(t) == steps && t.len() == steps * nt),
-            _ => false,
-        };
-        if !lanes {
-            return states.iter_mut().zip(targets).map(|(s, t)| self.rollout(s, t)).collect();
-        }
-        let (n, nc) = (self.nq(), self.n_contacts());
-        let mut out: Vec<Rollout> = (0..states.len())
-            .map(|_| Rollout {
-                t: Vec::with_capacity(steps + 1),
-                q: Vec::with_capacity((steps + 1) * n),
-                qd: Vec::with_capacity((steps + 1) * n),
-                contact: Vec::with_capacity((steps + 1) * nc),
-                fault: None,
-            })
-            .collect();
-        {
-            let plan = self.model.plan.as_ref().expect("the fixed-size kernel");
-            let y0 = self.model.terrain.level().expect("level ground");
-            let cx = self.model.ctx(plan);
-            let params = &self.model.params;
-            for ((s, t), r) in states.chunks_mut(kernel::lanes::LANES).zip(targets.chunks(kernel::lanes::LANES)).zip(out.chunks_mut(kernel::lanes::LANES)) {
-                sized!(plan, [kernel::lanes::rollout](&cx, params, y0, s, t, nt, steps, r), unreachable!("a plan has a kernel instance"));
-            }
-        }
-        for (s, r) in states.iter().zip(&mut out) {
-            if r.fault.is_none() {
-                r.t.push(s.t);
-                r.q.extend_from_slice(&s.q);
-                r.qd.extend_from_slice(&s.qd);
-                let flags = self.in_contact(s);
-                r.contact.extend(flags.iter().map(|&b| b as u8));
-            }
-        }
-        out
     }
 
     /// The stepping loop of `rollout` on the general path (any figure size).
