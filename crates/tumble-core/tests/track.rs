@@ -284,6 +284,56 @@ fn sweep() {
     eprintln!("closed {c}/10 open {ol}/10");
 }
 
+#[test]
+#[ignore]
+/// A measurement, not a test: how often a push alone is fatal, before any controller that
+/// chooses a stage's input at the stage's boundaries can answer it. For each seed (1-10, or
+/// from SEED0), the nominal plan of TASK (default hop) for SECS (30) s is replayed in a world
+/// pushed once, by PUSH (15) N s either way over 0.05 s, at a moment every STEP_MS (20) ms along
+/// the plan; the push is fatal when a prune clause holds before the first stage boundary after
+/// the push ends (the stage's input was chosen before the push and cannot change). With pushes
+/// every 2 s on average (Poisson, rate 1/2 per s), a run of SECS s survives the pushes' first
+/// moments with probability exp(-SECS / 2 * p), p the fatal share: an upper bound on any
+/// stage-boundary controller's success.
+/// `TASK=hop PUSH=15 cargo test --profile test-opt -p tumble-core --test track push_fatality -- --ignored --nocapture`
+fn push_fatality() {
+    let name = std::env::var("TASK").unwrap_or("hop".into());
+    let t = task(&name);
+    let push: f64 = std::env::var("PUSH").map(|s| s.parse().unwrap()).unwrap_or(15.0);
+    let secs: f64 = std::env::var("SECS").map(|s| s.parse().unwrap()).unwrap_or(30.0);
+    let step_ms: f64 = std::env::var("STEP_MS").map(|s| s.parse().unwrap()).unwrap_or(20.0);
+    let first: u64 = std::env::var("SEED0").map(|s| s.parse().unwrap()).unwrap_or(1);
+    let (mut shares, mut clauses) = (Vec::new(), vec![0usize; t.prune.len()]);
+    for seed in first..first + 10 {
+        let nominal = plan(&t, ExprEvaluator::new(&t), &PlanOptions::budgeted(secs, seed, None, None), &mut Control::new()).unwrap();
+        if nominal.status != Status::Complete {
+            eprintln!("seed {seed}: the nominal plan is not complete ({:?}), skipped", nominal.status);
+            continue;
+        }
+        let (mut fatal, mut all) = (0usize, 0usize);
+        let mut at = 0.0;
+        while at + 0.05 < secs - t.stage {
+            let boundary = ((at + 0.05) / t.stage - 1e-9).ceil() as usize;
+            for sign in [-1.0, 1.0] {
+                let world = World { pushes: vec![Push { t: at, impulse: sign * push, seconds: 0.05 }], ..World::default() };
+                let run = run_world(&t, &world, secs, &mut |k, _| if k < boundary { nominal.inputs.get(k).cloned() } else { None }, None).unwrap();
+                all += 1;
+                if let Ending::Pruned(c) = run.ending {
+                    fatal += 1;
+                    clauses[c] += 1;
+                }
+            }
+            at += step_ms / 1000.0;
+        }
+        let p = fatal as f64 / all as f64;
+        shares.push(p);
+        eprintln!("seed {seed}: {fatal} of {all} pushes fatal before the next stage boundary (p = {p:.3}); survival of {secs} s at most {:.3}", (-secs / 2.0 * p).exp());
+    }
+    let mean = shares.iter().sum::<f64>() / shares.len().max(1) as f64;
+    let names: Vec<String> = t.prune.iter().zip(&clauses).map(|(c, n)| format!("{} {n}", c.name)).collect();
+    eprintln!("{name}, {push} N s: fatal share {mean:.3} over {} seeds; expected survival of {secs} s at most {:.3}; by clause: {}", shares.len(), shares.iter().map(|p| (-secs / 2.0 * p).exp()).sum::<f64>() / shares.len().max(1) as f64, names.join(", "));
+}
+
 /// A robust replan's stage must survive every scenario too: with a clause on the centre of
 /// mass's speed, a stage the model keeps is rejected when a push scenario speeds it up, and a
 /// small mass error lets it through.
