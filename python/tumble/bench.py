@@ -466,7 +466,7 @@ BENCHES = {
               cores_text),
     "parallel": (lambda quick, workers=None: parallel(("flip", "hop") if quick else ACROBOT_TASKS, 5.0 if quick else 30.0,
                                                       2 if quick else 5, 16, workers, 1 if quick else 3), parallel_text),
-    "growth": (lambda quick: growth((5.0, 10.0, 20.0) if quick else (10.0, 30.0, 100.0, 300.0), 1 if quick else 3),
+    "growth": (lambda quick: growth((5.0, 10.0, 20.0) if quick else (10.0, 30.0, 100.0, 300.0), 1 if quick else 10),
                growth_text),
 }
 
