@@ -94,22 +94,50 @@ delegate_evaluator!(&mut E, Box<E>);
 pub struct ExprEvaluator {
     score: super::expr::Expr,
     prune: Vec<super::expr::Expr>,
-    /// The check at every step, which rarely holds (only then is the clause that held looked
-    /// for): the one-instruction clauses (`head.y < 0.4`) one by one, which the evaluator runs
-    /// without its interpreter loop, and the others joined into one program
-    /// (`prune[i] or prune[j] or ...`), one loop for them all; or, when every clause is
-    /// comparisons of variables with constants joined by `and` and `or` and some clause joins
-    /// several (hop's `foot.y > 0 and foot.vx < -0.1`), all of them as flat comparisons
-    /// (`expr/comparisons.rs`), without the interpreter.
-    single_prune: Vec<super::expr::Expr>,
-    any_prune: Option<super::expr::Expr>,
-    comparisons: Option<super::expr::Comparisons>,
+    /// whether any clause holds, checked at every step (only when one does is the clause
+    /// that held looked for in `prune`)
+    check: PruneCheck,
     goal: Option<super::expr::Expr>,
     bound: Option<super::expr::Expr>,
     score_needs: Needs,
     prune_needs: Needs,
     goal_needs: Needs,
     bound_needs: Needs,
+}
+
+/// How [`ExprEvaluator`] checks whether any prune clause holds.
+#[derive(Debug, Clone)]
+enum PruneCheck {
+    /// every clause comparisons of variables with constants joined by `and` and `or`, some
+    /// clause joining several (hop's `foot.y > 0 and foot.vx < -0.1`): all of them as flat
+    /// comparisons (`expr/comparisons.rs`), without the interpreter
+    Flat(super::expr::Comparisons),
+    /// the one-instruction clauses (`head.y < 0.4`) one by one, which the evaluator runs
+    /// without its interpreter loop, and the others joined into one program (`prune[i] or
+    /// prune[j] or ...`), one loop for them all
+    Programs { single: Vec<super::expr::Expr>, any: Option<super::expr::Expr> },
+}
+
+impl PruneCheck {
+    fn new(prune: &[super::Clause]) -> Self {
+        let all: Vec<&super::expr::Expr> = prune.iter().map(|c| &c.expr).collect();
+        // (clauses of one comparison each are as quick one by one)
+        match super::expr::Expr::comparisons(&all).filter(|c| c.joins_terms()) {
+            Some(flat) => PruneCheck::Flat(flat),
+            None => PruneCheck::Programs {
+                single: all.iter().filter(|e| e.code_len() == 1).map(|&e| e.clone()).collect(),
+                any: super::expr::Expr::any(&all.iter().filter(|e| e.code_len() > 1).copied().collect::<Vec<_>>()),
+            },
+        }
+    }
+
+    #[inline(always)]
+    fn any(&self, vals: &[f64]) -> bool {
+        match self {
+            PruneCheck::Programs { single, any } => single.iter().any(|e| e.eval_bool(vals)) || any.as_ref().is_some_and(|e| e.eval_bool(vals)),
+            PruneCheck::Flat(c) => c.any(vals),
+        }
+    }
 }
 
 impl ExprEvaluator {
@@ -122,21 +150,19 @@ impl ExprEvaluator {
             bound_needs: needs_of(&task.bound),
             score: task.score.clone(),
             prune: task.prune.iter().map(|c| c.expr.clone()).collect(),
-            single_prune: task.prune.iter().filter(|c| c.expr.code_len() == 1).map(|c| c.expr.clone()).collect(),
-            any_prune: super::expr::Expr::any(&task.prune.iter().filter(|c| c.expr.code_len() > 1).map(|c| &c.expr).collect::<Vec<_>>()),
-            // (clauses of one comparison each are as quick one by one)
-            comparisons: super::expr::Expr::comparisons(&task.prune.iter().map(|c| &c.expr).collect::<Vec<_>>()).filter(|c| c.joins_terms()),
+            check: PruneCheck::new(&task.prune),
             goal: task.goal.clone(),
             bound: task.bound.clone(),
         }
     }
-}
 
-impl ExprEvaluator {
     /// The clauses as flat comparisons, when they are checked that way: (groups, terms).
     #[cfg(test)]
     pub(crate) fn flat_clauses(&self) -> Option<(usize, usize)> {
-        self.comparisons.as_ref().map(|c| c.shape())
+        match &self.check {
+            PruneCheck::Flat(c) => Some(c.shape()),
+            PruneCheck::Programs { .. } => None,
+        }
     }
 }
 
@@ -162,11 +188,7 @@ impl Evaluator for ExprEvaluator {
     }
     #[inline]
     fn prune(&mut self, vals: &[f64]) -> Option<usize> {
-        if let Some(c) = &self.comparisons {
-            if !c.any(vals) {
-                return None;
-            }
-        } else if !self.single_prune.iter().any(|e| e.eval_bool(vals)) && !self.any_prune.as_ref().is_some_and(|e| e.eval_bool(vals)) {
+        if !self.check.any(vals) {
             return None;
         }
         self.prune.iter().position(|e| e.eval_bool(vals))
