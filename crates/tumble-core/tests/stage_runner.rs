@@ -106,7 +106,7 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
         let needs = eval.score_needs().union(eval.prune_needs());
         let mut engine = NativeEngine::new(&t).unwrap();
         engine.track(&needs, false);
-        let mut scratch = Scratch { vals: vec![0.0; t.vars.len()] };
+        let mut scratch = Scratch::new(t.vars.len());
         let nj = t.figure.joints.len();
         let mut s = engine.start(&t.q0, &t.qd0).unwrap();
         for k in 0..300 {
@@ -114,8 +114,8 @@ fn a_check_after_the_next_step_ends_a_stage_as_the_check_after_each_step() {
             let phases: Vec<(Vec<f64>, usize)> = (0..rng.random_range(1..4))
                 .map(|_| ((0..nj).map(|_| 5.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(0..150)))
                 .collect();
-            let quiet = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Quiet);
-            let loud = run_stage(&mut engine, &mut eval, &s, &phases, k + 1, true, &mut scratch, &mut Loud);
+            let quiet = run_stage(&mut engine, &mut eval, None, &s, &phases, k + 1, true, &mut scratch, &mut Quiet);
+            let loud = run_stage(&mut engine, &mut eval, None, &s, &phases, k + 1, true, &mut scratch, &mut Loud);
             assert_eq!(quiet, loud, "{name}, stage {k}");
             match quiet {
                 StageEnd::Survived { state, .. } => {

@@ -191,6 +191,11 @@ impl<B: StageBackend> Engine for ForeignEngine<'_, B> {
         Ok(s)
     }
 
+    /// The whole stage runs in `prepare`, from the stage's targets alone.
+    fn steps_on_feedback(&self) -> bool {
+        false
+    }
+
     fn prepare(&mut self, start: &State, phases: &[(Vec<f64>, usize)]) -> Result<(), Fault> {
         let steps: usize = phases.iter().map(|(_, n)| n).sum();
         self.ctrl.clear();

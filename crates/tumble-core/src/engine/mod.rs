@@ -20,7 +20,7 @@ pub use foreign::{ForeignEngine, Obs, StageBackend};
 pub use native::NativeEngine;
 
 use crate::dynamics::Fault;
-use crate::task::{Evaluator, Needs};
+use crate::task::{Evaluator, Feedback, Needs};
 
 /// Where a state is, for the variables that depend on it (`depth`, `stage.t`, `stage.last`,
 /// `remaining`, the stage's displacements).
@@ -78,6 +78,21 @@ pub trait Engine: Send {
     /// replay's record. Default: the state's contact anchors that are active.
     fn in_contact(&mut self, s: &crate::dynamics::State) -> Vec<bool> {
         s.anchors.iter().map(|a| a.active).collect()
+    }
+
+    /// One step holding `applied` in a stage whose own targets are `nominal` (a task's
+    /// `[feedback]` moved them): the state keeps `nominal` as the targets in force, so that a
+    /// ramping task's next stage starts from the stage's targets. Default: `step` holding
+    /// `applied`.
+    fn step_holding(&mut self, s: &mut Self::State, applied: &[f64], _nominal: &[f64]) -> Result<(), Fault> {
+        self.step(s, applied)
+    }
+
+    /// Whether the engine steps one step at a time from targets it is given then, which a
+    /// task's `[feedback]` needs (an engine that simulates a whole stage in `prepare` does not).
+    /// Default: yes.
+    fn steps_on_feedback(&self) -> bool {
+        true
     }
 
     /// The stage's energy check at its end state `s`: a fault when the stage gained more
@@ -238,12 +253,23 @@ impl<S> StageObserver<S> for Quiet {
     }
 }
 
-/// Scratch values of `run_stage`: one per task variable.
+/// Scratch values of `run_stage`: one per task variable, and the targets a step holds when
+/// feedback moves them.
+#[derive(Default)]
 pub struct Scratch {
     pub vals: Vec<f64>,
+    pub applied: Vec<f64>,
 }
 
-/// Run one stage from `start`: `phases` are (targets for every joint, steps). With
+impl Scratch {
+    /// Scratch for a task with `vars` variables.
+    pub fn new(vars: usize) -> Scratch {
+        Scratch { vals: vec![0.0; vars], applied: Vec::new() }
+    }
+}
+
+/// Run one stage from `start`: `phases` are (targets for every joint, steps), moved at every
+/// step by `feedback` (a task's `[feedback]`, observed at the state the step starts from). With
 /// `stop_at_prune` (the search) the stage ends at the first step where a prune clause holds;
 /// without it (replay) the stage runs on and the observer hears of the first violation.
 ///
@@ -257,6 +283,7 @@ pub struct Scratch {
 pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
     engine: &mut E,
     eval: &mut V,
+    feedback: Option<&Feedback>,
     start: &E::State,
     phases: &[(Vec<f64>, usize)],
     depth: u32,
@@ -272,7 +299,8 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
     let mut s = start.clone();
     let mut steps = 0u64;
     let mut violated = false;
-    let defer = stop_at_prune && observer.quiet() && engine.defers(eval.prune_needs());
+    // feedback reads each state before the step from it: no deferred checks
+    let defer = feedback.is_none() && stop_at_prune && observer.quiet() && engine.defers(eval.prune_needs());
     // the targets the state after the last step was reached with (the deferred check's)
     let mut held: &[f64] = &[];
     for (targets, n) in phases {
@@ -294,8 +322,19 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
         }
         for _ in 0..*n {
             steps += 1;
-            observer.before_step(&s, targets);
-            let res = engine.step(&mut s, targets);
+            let res = match feedback {
+                None => {
+                    observer.before_step(&s, targets);
+                    engine.step(&mut s, targets)
+                }
+                Some(fb) => {
+                    let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
+                    engine.observe(&s, &fb.needs, moment, targets, &mut scratch.vals);
+                    fb.apply(targets, &scratch.vals, &mut scratch.applied);
+                    observer.before_step(&s, &scratch.applied);
+                    engine.step_holding(&mut s, &scratch.applied, targets)
+                }
+            };
             observer.after_step(&s, res.is_ok());
             if let Err(fault) = res {
                 return StageEnd::Failed { fault, steps };

@@ -146,6 +146,15 @@ impl Engine for NativeEngine<'_> {
         self.advance(s, targets, false)
     }
 
+    fn step_holding(&mut self, s: &mut State, applied: &[f64], nominal: &[f64]) -> Result<(), Fault> {
+        self.advance(s, applied, false)?;
+        if self.track_targets {
+            s.targets.clear();
+            s.targets.extend_from_slice(nominal);
+        }
+        Ok(())
+    }
+
     fn defers(&mut self, needs: &Needs) -> bool {
         // the step measures the links' frames, velocities and centres of mass and the terrain
         // below the contact points; the servos' torques over the step it has not applied yet

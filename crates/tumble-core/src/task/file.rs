@@ -144,6 +144,9 @@ struct TaskFile {
     lets: IndexMap<String, Spanned<String>>,
     #[serde(default)]
     prune: IndexMap<String, Spanned<String>>,
+    /// state feedback added to joints' servo targets at every step (`task/feedback.rs`)
+    #[serde(default)]
+    feedback: IndexMap<String, Spanned<String>>,
     #[serde(default)]
     track: TrackFile,
 }
@@ -654,6 +657,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             t[k] = Clause { name: name.clone(), expr };
         }
     }
+    let feedback = read_feedback(&ctx, &f.feedback, &compiler, &vars, &figure, &control, &joint_of)?;
     let goal = match &f.goal {
         Some(g) => Some(compiler.compile(g.get_ref(), Ty::Bool).map_err(|e| ctx.expr_err(g.span(), "goal", &e))?),
         None => None,
@@ -752,6 +756,7 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
         },
         engine,
         lets,
+        feedback,
         vars,
         input_space,
         poses,
@@ -773,4 +778,34 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
             .map_err(|e| ctx.err(t.span(), format!("search.settings: {e}")))?;
     }
     Ok(task)
+}
+
+/// `[feedback]`: per joint, a number expression added to its servo target at every step,
+/// clipped to the joint's input range (or its limits when it takes no input).
+fn read_feedback(
+    ctx: &Ctx<'_>,
+    table: &IndexMap<String, Spanned<String>>,
+    compiler: &Compiler,
+    vars: &Vars,
+    figure: &crate::model::Figure,
+    control: &Control,
+    joint_of: &dyn Fn(&str, std::ops::Range<usize>) -> Result<usize, TumbleError>,
+) -> Result<Option<super::Feedback>, TumbleError> {
+    let Some((_, first)) = table.first() else { return Ok(None) };
+    if figure.mjcf.is_some() {
+        return Err(ctx.err(first.span(), "[feedback] is for tumble's own figures: an imported MuJoCo model's joints take their targets in MuJoCo's angles"));
+    }
+    let mut terms: Vec<super::FeedbackTerm> = Vec::new();
+    for (name, src_e) in table {
+        let joint = joint_of(name, src_e.span())?;
+        let expr = compiler.compile(src_e.get_ref(), Ty::Num).map_err(|e| ctx.expr_err(src_e.span(), &format!("feedback.{name}"), &e))?;
+        let input = match control {
+            Control::Continuous { joints, lo, hi, .. } => joints.iter().position(|&j| j == joint).map(|k| (lo[k], hi[k])),
+            Control::Discrete { .. } => None,
+        };
+        let (lo, hi) = input.or(figure.joints[joint].limits).unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        terms.push(super::FeedbackTerm { joint, expr, lo, hi });
+    }
+    let needs = vars.needs(terms.iter().flat_map(|t| t.expr.used_vars().iter().copied()));
+    Ok(Some(super::Feedback { terms, needs }))
 }

@@ -5,6 +5,9 @@
 
 mod clause_cost;
 pub mod expr;
+mod feedback;
+#[cfg(test)]
+mod feedback_tests;
 mod file;
 mod inputs;
 mod problem;
@@ -17,6 +20,7 @@ mod vars;
 
 pub(crate) use file::Num;
 pub use file::{limits, parse_task, Resolver};
+pub use feedback::{Feedback, FeedbackTerm};
 pub use clause_cost::{bare_rollout, clause_cost, ClauseCost};
 pub use inputs::parse_inputs;
 pub use problem::{fill_phases, plan, plan_from, plan_on, replay, replay_on, replay_sampled, run_inputs, Evaluator, ExprEvaluator, PlanOptions, Replay, Resume, TaskProblem, plan_problem};
@@ -122,6 +126,8 @@ pub struct Task {
     pub engine: String,
     /// the `let` definitions, in order (name, source)
     pub lets: Vec<(String, String)>,
+    /// state feedback on the servo targets inside a stage (`[feedback]`), if any
+    pub feedback: Option<Feedback>,
     pub vars: Vars,
 }
 

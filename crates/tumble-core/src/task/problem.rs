@@ -311,9 +311,12 @@ impl<'t, E: Evaluator> TaskProblem<'t, E> {
 impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
     /// The problem of a task on `engine`.
     pub fn with_engine(task: &'t Task, eval: E, mut engine: G) -> Self {
-        let needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
+        let mut needs = eval.score_needs().union(eval.prune_needs()).union(eval.goal_needs()).union(eval.bound_needs());
+        if let Some(fb) = &task.feedback {
+            needs = needs.union(&fb.needs);
+        }
         engine.track(&needs, false);
-        TaskProblem { engine, scratch: Scratch { vals: vec![0.0; task.vars.len()] }, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), crew: None }
+        TaskProblem { engine, scratch: Scratch::new(task.vars.len()), hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), crew: None }
     }
 
     /// The same problem searched from `state`, `depth` stages after the task's start (a
@@ -415,7 +418,7 @@ impl<E: Evaluator, G: Engine> Problem for TaskProblem<'_, E, G> {
         if fill_phases(self.task, &self.hold, from, input, &mut self.drawn, &mut self.stages).is_err() {
             return Expansion::Failed { steps: 0 };
         }
-        match run_stage(&mut self.engine, &mut self.eval, parent, &self.stages, self.depth0 + depth, true, &mut self.scratch, &mut Quiet) {
+        match run_stage(&mut self.engine, &mut self.eval, self.task.feedback.as_ref(), parent, &self.stages, self.depth0 + depth, true, &mut self.scratch, &mut Quiet) {
             StageEnd::Survived { state, score, steps } => Expansion::Survived { state, score, steps },
             StageEnd::Pruned { clause, steps } => Expansion::Pruned { clause, steps },
             StageEnd::Failed { steps, .. } => Expansion::Failed { steps },
@@ -546,6 +549,9 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
 fn problem_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, engine: G) -> Result<TaskProblem<'_, E, G>, TumbleError> {
     let p = TaskProblem::with_engine(task, eval, engine);
     p.engine.supports(&p.needs).map_err(|name| TumbleError::input(format!("task '{}': variable '{name}' is not available on the {} engine", task.name, task.engine)))?;
+    if task.feedback.is_some() && !p.engine.steps_on_feedback() {
+        return Err(TumbleError::input(format!("task '{}': [feedback] needs an engine that takes its targets step by step (the native engine), not the {} engine", task.name, task.engine)));
+    }
     Ok(p)
 }
 
@@ -778,7 +784,7 @@ pub fn run_inputs<E: Evaluator, G: Engine<State = State>>(
         r.stage_states.push(s.clone());
         let base = r.steps;
         let mut rec = Recorder { r: &mut r, nj, base, row: false };
-        let end = run_stage(&mut p.engine, &mut p.eval, &s, &stages, first + i as u32 + 1, false, &mut p.scratch, &mut rec);
+        let end = run_stage(&mut p.engine, &mut p.eval, task.feedback.as_ref(), &s, &stages, first + i as u32 + 1, false, &mut p.scratch, &mut rec);
         match end {
             StageEnd::Survived { state, score, .. } => {
                 r.stage_scores.push(score);

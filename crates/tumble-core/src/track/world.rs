@@ -288,15 +288,21 @@ impl Engine for WorldEngine<'_> {
     }
 
     fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
+        self.step_holding(s, targets, targets)
+    }
+
+    /// The step under the world's pushes, with the targets `applied` arriving `--delay` late
+    /// (the stage's own, `nominal`, kept in the state at once).
+    fn step_holding(&mut self, s: &mut State, applied: &[f64], nominal: &[f64]) -> Result<(), Fault> {
         let a: f64 = self.pushes.iter().filter(|&&(from, to, _)| s.step >= from && s.step < to).map(|p| p.2).sum();
         self.pushed |= a != 0.0;
         self.inner.simulator().set_field_x(a);
         if self.delay_steps == 0 {
-            return self.inner.step(s, targets);
+            return self.inner.step_holding(s, applied, nominal);
         }
-        self.late.push_back(targets.to_vec());
-        let arrived = self.late.pop_front().unwrap_or_else(|| targets.to_vec());
-        self.inner.step(s, &arrived)
+        self.late.push_back(applied.to_vec());
+        let arrived = self.late.pop_front().unwrap_or_else(|| applied.to_vec());
+        self.inner.step_holding(s, &arrived, nominal)
     }
 
     fn begin_stage(&mut self, s: &State) {
