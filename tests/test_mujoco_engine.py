@@ -222,3 +222,10 @@ def test_a_replay_on_another_mujoco_version_is_refused_in_one_line(task, tmp_pat
     f.write_text(_json.dumps(data))
     r = subprocess.run([sys.executable, "-m", "tumble", "replay", str(f)], capture_output=True, text=True)
     assert r.returncode == 1 and "planned with MuJoCo 1.0.0" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_feedback_is_refused_on_an_imported_model(tmp_path):
+    f = tmp_path / "fb.toml"
+    f.write_text(TASK + '\n[feedback]\nthigh_joint = "0.1 * torso.vx"\n')
+    with pytest.raises(tumble.TaskError, match=r"\[feedback\] is for tumble's own figures"):
+        tumble.load_task(f)

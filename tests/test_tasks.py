@@ -164,3 +164,37 @@ def test_a_task_file_can_never_run_code(tmp_path):
     text = GOOD.replace('joint_low = "joint.y < 0.2"', 'joint_low = "__import__(\'os\').system(\'false\')"')
     with pytest.raises(tumble.TaskError):
         tumble.load_task(write(tmp_path, text))
+
+
+def test_a_feedback_moves_the_targets_and_its_plan_replays_bit_for_bit(tmp_path):
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    p = write(tmp_path, GOOD + '\n[feedback]\nwaist = "if(foot.y < 0.001, com.x - foot.x, 0)"\n')
+    plan = tumble.plan(tumble.load_task(p), seed=2, seconds=2.0)
+    assert plan.status == "complete"
+    out = tmp_path / "m.json"
+    plan.motion.save(out)
+    r = subprocess.run([sys.executable, "-m", "tumble", "replay", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    # the targets the steps held are the stages' inputs moved by the feedback
+    m = tumble.Motion.load(out)
+    held = np.repeat(m.input_array[:, 0], len(m.t) // len(m.input_array))[: len(m.t) - 1]
+    moved = np.abs(m.targets[: len(held), 0] - held) > 1e-9
+    assert 0.2 < moved.mean() < 1.0
+    # gated off, it plans what the task without it plans
+    off = write(tmp_path, GOOD + '\n[feedback]\nwaist = "if(t < 0, 1, 0)"\n', name="off.toml")
+    a = tumble.plan(tumble.load_task(off), seed=2, seconds=2.0)
+    b = tumble.plan(tumble.load_task(write(tmp_path, GOOD, name="plain.toml")), seed=2, seconds=2.0)
+    assert a.inputs == b.inputs
+
+
+def test_a_feedback_on_an_unknown_joint_is_refused_at_its_line(tmp_path):
+    text = GOOD + '\n[feedback]\nknee = "0.1"\n'
+    p = write(tmp_path, text)
+    with pytest.raises(tumble.TaskError, match="'knee' is not a joint") as e:
+        tumble.load_task(p)
+    line, _ = line_col(text, '"0.1"')
+    assert str(e.value).startswith(f"{p}:{line}:"), str(e.value)
