@@ -192,7 +192,7 @@ impl<B: StageBackend> Engine for ForeignEngine<'_, B> {
     }
 
     /// The whole stage runs in `prepare`, from the stage's targets alone.
-    fn steps_on_feedback(&self) -> bool {
+    fn takes_feedback(&self) -> bool {
         false
     }
 

@@ -88,10 +88,10 @@ pub trait Engine: Send {
         self.step(s, applied)
     }
 
-    /// Whether the engine steps one step at a time from targets it is given then, which a
-    /// task's `[feedback]` needs (an engine that simulates a whole stage in `prepare` does not).
-    /// Default: yes.
-    fn steps_on_feedback(&self) -> bool {
+    /// Whether the engine can run a task's `[feedback]`: it must take each step's targets as
+    /// the step comes (an engine that simulates the whole stage in `prepare`, from the stage's
+    /// own targets, cannot). Default: yes.
+    fn takes_feedback(&self) -> bool {
         true
     }
 

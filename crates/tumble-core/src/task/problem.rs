@@ -549,7 +549,7 @@ pub fn plan<E: Evaluator>(task: &Task, eval: E, opts: &PlanOptions, control: &mu
 fn problem_on<E: Evaluator, G: Engine<State = State>>(task: &Task, eval: E, engine: G) -> Result<TaskProblem<'_, E, G>, TumbleError> {
     let p = TaskProblem::with_engine(task, eval, engine);
     p.engine.supports(&p.needs).map_err(|name| TumbleError::input(format!("task '{}': variable '{name}' is not available on the {} engine", task.name, task.engine)))?;
-    if task.feedback.is_some() && !p.engine.steps_on_feedback() {
+    if task.feedback.is_some() && !p.engine.takes_feedback() {
         return Err(TumbleError::input(format!("task '{}': [feedback] needs an engine that takes its targets step by step (the native engine), not the {} engine", task.name, task.engine)));
     }
     Ok(p)
