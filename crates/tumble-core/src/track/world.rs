@@ -266,6 +266,25 @@ impl<'t> WorldEngine<'t> {
     }
 }
 
+impl WorldEngine<'_> {
+    /// The field of the pushes acting on the step from `s`.
+    fn push_at(&mut self, s: &State) {
+        let a: f64 = self.pushes.iter().filter(|&&(from, to, _)| s.step >= from && s.step < to).map(|p| p.2).sum();
+        self.pushed |= a != 0.0;
+        self.inner.simulator().set_field_x(a);
+    }
+
+    /// With a `--delay`, the targets that arrive at this step in place of `targets` (sent now);
+    /// None without one.
+    fn arrived(&mut self, targets: &[f64]) -> Option<Vec<f64>> {
+        if self.delay_steps == 0 {
+            return None;
+        }
+        self.late.push_back(targets.to_vec());
+        Some(self.late.pop_front().unwrap_or_else(|| targets.to_vec()))
+    }
+}
+
 /// A push of `impulse` N s over `seconds` on `task`'s figure: the whole steps it lasts (at least
 /// one) and the field's acceleration over them, m/s^2, so that the impulse is exact.
 fn push_steps(task: &Task, impulse: f64, seconds: f64) -> (u64, f64) {
@@ -288,21 +307,21 @@ impl Engine for WorldEngine<'_> {
     }
 
     fn step(&mut self, s: &mut State, targets: &[f64]) -> Result<(), Fault> {
-        self.step_holding(s, targets, targets)
+        self.push_at(s);
+        match self.arrived(targets) {
+            None => self.inner.step(s, targets),
+            Some(late) => self.inner.step(s, &late),
+        }
     }
 
     /// The step under the world's pushes, with the targets `applied` arriving `--delay` late
     /// (the stage's own, `nominal`, kept in the state at once).
     fn step_holding(&mut self, s: &mut State, applied: &[f64], nominal: &[f64]) -> Result<(), Fault> {
-        let a: f64 = self.pushes.iter().filter(|&&(from, to, _)| s.step >= from && s.step < to).map(|p| p.2).sum();
-        self.pushed |= a != 0.0;
-        self.inner.simulator().set_field_x(a);
-        if self.delay_steps == 0 {
-            return self.inner.step_holding(s, applied, nominal);
+        self.push_at(s);
+        match self.arrived(applied) {
+            None => self.inner.step_holding(s, applied, nominal),
+            Some(late) => self.inner.step_holding(s, &late, nominal),
         }
-        self.late.push_back(applied.to_vec());
-        let arrived = self.late.pop_front().unwrap_or_else(|| applied.to_vec());
-        self.inner.step_holding(s, &arrived, nominal)
     }
 
     fn begin_stage(&mut self, s: &State) {
