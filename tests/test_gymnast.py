@@ -127,9 +127,9 @@ def test_the_kip_up_starts_lying_still_with_the_hands_off_the_floor():
 
 
 def test_a_kip_up_plan_starts_lying_and_keeps_its_hands_off_the_floor():
-    # the task is not solved (docs/gymnast.md); what any plan of it must do: start lying on its
-    # back, never put a hand down (a prune clause), keep within the joints' limits, and be the
-    # same plan for the same seed and budget
+    # what any plan of it must do, solved or not: start lying on its back, never put a hand
+    # down (a prune clause), keep within the joints' limits, and be the same plan for the same
+    # seed and budget
     a = tumble.plan("gymnast-kip-up", seed=1, trials=20_000)
     b = tumble.plan("gymnast-kip-up", seed=1, trials=20_000)
     assert a.inputs == b.inputs
@@ -138,3 +138,15 @@ def test_a_kip_up_plan_starts_lying_and_keeps_its_hands_off_the_floor():
     assert a.motion.duration > 1.0
     lim = tumble.analyze(a.motion)["limits"]
     assert all(x["max_excess"] <= 0.05 for x in lim["angles"])
+
+def test_the_kip_up_gets_up_and_stands_still():
+    # seed 5 plans it in 3,883 trials (docs/gymnast.md measures the rate over seeds): the plan
+    # is complete, judged a kip-up, within the joints' limits, and ends standing still
+    p = tumble.plan("gymnast-kip-up", seed=5, trials=10_000)
+    assert p.status == "complete"
+    a = tumble.analyze(p.motion)
+    k = a["gymnastics"]["kip_up"]
+    assert k["success"], k
+    assert k["starts_lying"] and k["hand_contact"] is None and k["rise"] < 3.0
+    assert a["gymnastics"]["standing"]["success"]
+    assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
