@@ -140,9 +140,11 @@ def test_a_kip_up_plan_starts_lying_and_keeps_its_hands_off_the_floor():
     assert all(x["max_excess"] <= 0.05 for x in lim["angles"])
 
 def test_the_kip_up_gets_up_and_stands_still():
-    # seed 5 plans it in 3,883 trials (docs/gymnast.md measures the rate over seeds): the plan
-    # is complete, judged a kip-up, within the joints' limits, and ends standing still
-    p = tumble.plan("gymnast-kip-up", seed=5, trials=10_000)
+    # the task's limits and feedback, drawn by `poses` (seed 5 plans it in 3,883 trials; the
+    # task's own space, adaptive, needs 100,000 and more: docs/gymnast.md measures every space
+    # over seeds): the plan is complete, judged a kip-up, within the joints' limits, and ends
+    # standing still
+    p = tumble.plan("gymnast-kip-up", seed=5, trials=10_000, space="poses")
     assert p.status == "complete"
     a = tumble.analyze(p.motion)
     k = a["gymnastics"]["kip_up"]
@@ -150,3 +152,12 @@ def test_the_kip_up_gets_up_and_stands_still():
     assert k["starts_lying"] and k["hand_contact"] is None and k["rise"] < 3.0
     assert a["gymnastics"]["standing"]["success"]
     assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
+
+
+def test_the_report_gives_every_space_a_gymnast_tasks_own_larger_budget():
+    from tumble.experiments.gymnast import GYMNAST_TRIALS, gymnast_trials
+
+    # the kip-up names 1,000,000 trials of its own, the back tuck fewer than the report's
+    assert gymnast_trials("gymnast-kip-up", quick=False) == tumble.load_task("gymnast-kip-up").trials == 1_000_000
+    assert gymnast_trials("gymnast-back-tuck", quick=False) == GYMNAST_TRIALS[0]
+    assert gymnast_trials("gymnast-kip-up", quick=True) == GYMNAST_TRIALS[1]

@@ -41,8 +41,21 @@ ACROBOT_TASKS = {
     "hop": (20.0, 10.0, "hops", lambda a: a["hops"]["count"] if a["hops"] else 0),
 }
 
-#: Trials per gymnast plan: (full, quick).
+#: Trials per gymnast plan: (full, quick). A task that names a larger budget of its own
+#: (`[search] trials`) is planned with that one, by every space alike.
 GYMNAST_TRIALS = (300_000, 60_000)
+
+
+def gymnast_trials(task: str, quick: bool) -> int:
+    """The trial budget each space gets on a gymnast task."""
+    if quick:
+        return GYMNAST_TRIALS[1]
+    return max(GYMNAST_TRIALS[0], int(load_task(task).trials or 0))
+
+
+def success_floor(task: str) -> int:
+    """Issue 13's floor, of 10 seeds: the back tuck in 10, every other gymnast task in 8."""
+    return 10 if task == "gymnast-back-tuck" else 8
 
 
 def smoothness(run: Run) -> float:
@@ -82,14 +95,16 @@ def _fmt(x: float, f: str = "{:.2f}") -> str:
 @experiment("gymnast", "Many servos: the input spaces side by side on the planar gymnast and the acrobot")
 def gymnast(ctx: Context) -> Outcome:
     out = Outcome()
-    trials = GYMNAST_TRIALS[1] if ctx.quick else GYMNAST_TRIALS[0]
     n = len(ctx.seeds)
     rows = []
     best: dict[str, tuple[int, str, float, float]] = {}
     smooth: dict[tuple[str, str], float] = {}
+    succeeded: dict[tuple[str, str], int] = {}
+    budgets: dict[str, int] = {}
     every: list[Run] = []
     for task, key in GYMNAST_TASKS.items():
         seconds = load_task(task).duration
+        trials = budgets[task] = gymnast_trials(task, ctx.quick)
         for space in SPACES:
             runs = ctx.runs(task, seconds, space, trials)
             every += runs
@@ -97,29 +112,39 @@ def gymnast(ctx: Context) -> Outcome:
             wall = _median(r.stats["wall_seconds"] for r in runs)
             sm = _median(smoothness(r) for r in runs)
             smooth[(task, space)] = sm
-            rows.append([task, space, f"{sum(ok)}/{n}", f"{sum(r.complete for r in runs)}/{n}",
+            succeeded[(task, space)] = sum(ok)
+            rows.append([task, space, f"{trials:,}", f"{sum(ok)}/{n}", f"{sum(r.complete for r in runs)}/{n}",
                          f"{_median(r.stats['trials'] for r in runs):,.0f}", _fmt(wall), _fmt(sm, "{:.3f}")])
             if task not in best or (sum(ok), -wall) > (best[task][0], -best[task][2]):
                 best[task] = (sum(ok), space, wall, sm)
     out.tables.append(Table(
         "The gymnast: every input space on every seed",
-        ["task", "space", "judged success", "plan complete", "median trials", "median planning s", "smoothness rad/stage"],
+        ["task", "space", "trials per plan", "judged success", "plan complete", "median trials", "median planning s",
+         "smoothness rad/stage"],
         rows,
-        f"{trials:,} trials per plan; success is the analysis's judgment of the task (docs/analysis.md); "
-        "complete means the search reached the planned length."))
+        "Every space gets the same budget on a task (the report's, or the task's own when larger); success is the "
+        "analysis's judgment of the task (docs/analysis.md); complete means the search reached the planned length."))
 
     for task in GYMNAST_TASKS:
         ok, space, wall, sm = best[task]
-        floor = 10 if task == "gymnast-back-tuck" else 8
+        floor = success_floor(task)
+        need = int(np.ceil(floor * n / 10 - 1e-9))
         out.claims.append(Claim(
             "13", f"{task} is judged successful in at least {floor} of 10 seeds with the best input space",
             f"{ok}/{n} with {space}, median planning {_fmt(wall)} s",
-            ok >= int(np.ceil(floor * n / 10 - 1e-9)), f">= {floor} of 10 seeds"))
+            ok >= need, f">= {floor} of 10 seeds"))
+        # the space chosen for smoothness: the smoothest of those that meet the success floor (a
+        # space that fails the task is no choice), else the most successful
+        able = [sp for sp in SPACES if succeeded[(task, sp)] >= need and np.isfinite(smooth[(task, sp)])]
+        chosen = min(able, key=lambda sp: smooth[(task, sp)]) if able else space
+        sm = smooth[(task, chosen)]
         uni = smooth.get((task, "uniform"), float("nan"))
         out.claims.append(Claim(
             "13", f"{task}: the chosen space's smoothness is at most half of uniform's",
-            f"{space} {_fmt(sm, '{:.3f}')} rad/stage, uniform {_fmt(uni, '{:.3f}')}",
-            bool(np.isfinite(sm) and np.isfinite(uni) and sm <= 0.5 * uni), "<= 0.5 x uniform"))
+            f"{chosen} {_fmt(sm, '{:.3f}')} rad/stage ({succeeded[(task, chosen)]}/{n} judged successful), "
+            f"uniform {_fmt(uni, '{:.3f}')}",
+            bool(np.isfinite(sm) and np.isfinite(uni) and sm <= 0.5 * uni),
+            "<= 0.5 x uniform, by a space that meets the success floor"))
     for task in MISSING_TASKS:
         out.claims.append(Claim("13", f"{task} is judged successful in at least 8 of 10 seeds",
                                 f"0/{n}: not built yet (no such task)", False, ">= 8 of 10 seeds"))
