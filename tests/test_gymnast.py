@@ -139,9 +139,10 @@ def test_a_kip_up_plan_starts_lying_and_keeps_its_hands_off_the_floor():
     lim = tumble.analyze(a.motion)["limits"]
     assert all(x["max_excess"] <= 0.05 for x in lim["angles"])
 
+
 def test_the_kip_up_gets_up_and_stands_still():
     # the task's limits and feedback, drawn by `poses` (seed 5 plans it in 3,883 trials; the
-    # task's own space, local, needs a median of 373,628 over seeds 1-10: docs/gymnast.md
+    # task's own space, local, needs a median of 91,119 over seeds 1-10: docs/gymnast.md
     # measures every space): the plan is complete, judged a kip-up, within the joints' limits,
     # and ends standing still
     p = tumble.plan("gymnast-kip-up", seed=5, trials=10_000, space="poses")

@@ -100,11 +100,10 @@ def gymnast(ctx: Context) -> Outcome:
     best: dict[str, tuple[int, str, float, float]] = {}
     smooth: dict[tuple[str, str], float] = {}
     succeeded: dict[tuple[str, str], int] = {}
-    budgets: dict[str, int] = {}
     every: list[Run] = []
     for task, key in GYMNAST_TASKS.items():
         seconds = load_task(task).duration
-        trials = budgets[task] = gymnast_trials(task, ctx.quick)
+        trials = gymnast_trials(task, ctx.quick)
         for space in SPACES:
             runs = ctx.runs(task, seconds, space, trials)
             every += runs
