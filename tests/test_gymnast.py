@@ -92,6 +92,20 @@ def test_a_back_tuck_plan_is_deterministic_and_keeps_within_the_limits():
     assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in lim["torques"])
 
 
+def test_the_back_tuck_lands_on_its_feet_and_stands_still():
+    # seed 1 plans it in 46,861 trials (7 of seeds 1-10 succeed within the task's 1,000,000:
+    # docs/gymnast.md): one flight of at least 0.9 turns, landing on the feet alone, then
+    # standing still upright for a second, within the joints' limits
+    p = tumble.plan("gymnast-back-tuck", seed=1, trials=60_000)
+    assert p.status == "complete"
+    a = tumble.analyze(p.motion)
+    bt = a["gymnastics"]["back_tuck"]
+    assert bt["success"], bt
+    assert a["gymnastics"]["standing"]["success"]
+    assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
+    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in a["limits"]["torques"])
+
+
 def test_a_prune_clause_reads_how_far_a_joint_is_past_its_limits(tmp_path):
     # the knee's limits are [0, 2.6]: started 0.1 rad over-straightened, j.beyond reads 0.1
     def task(knee: float):
@@ -158,7 +172,8 @@ def test_the_kip_up_gets_up_and_stands_still():
 def test_the_report_gives_every_space_a_gymnast_tasks_own_larger_budget():
     from tumble.experiments.gymnast import GYMNAST_TRIALS, gymnast_trials
 
-    # the kip-up names 1,000,000 trials of its own, the back tuck fewer than the report's
-    assert gymnast_trials("gymnast-kip-up", quick=False) == tumble.load_task("gymnast-kip-up").trials == 1_000_000
-    assert gymnast_trials("gymnast-back-tuck", quick=False) == GYMNAST_TRIALS[0]
+    # both tasks name 1,000,000 trials of their own, more than the report's 300,000
+    for task in ("gymnast-kip-up", "gymnast-back-tuck"):
+        assert gymnast_trials(task, quick=False) == tumble.load_task(task).trials == 1_000_000
+    assert GYMNAST_TRIALS[0] == 300_000
     assert gymnast_trials("gymnast-kip-up", quick=True) == GYMNAST_TRIALS[1]
