@@ -107,6 +107,7 @@ mod rollouts;
 mod samcon;
 mod sampler;
 mod settings;
+mod nearest;
 mod sst;
 #[cfg(test)]
 mod sampler_tests;

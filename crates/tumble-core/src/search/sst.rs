@@ -15,9 +15,12 @@
 //! the coordinates, so OMPL's radii (0.2 and 0.1) read as fractions of those ranges. A target is
 //! uniform in that box. A stage is the control duration (OMPL draws a random number of steps).
 
+use std::cmp::Ordering;
+
 use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
 
+use super::nearest::{Index, Points, Scale};
 use super::predictive_sampling::check_fraction;
 use super::rollouts::{finished_status, open, record, Moves, Opening, Value};
 use super::{own_settings, Control, Expansion, Input, NodeKey, PlanResult, Planner, Problem, SearchError, Settings};
@@ -72,36 +75,27 @@ struct Node<S> {
     children: u32,
 }
 
-/// The box of the points seen, for scaling distances.
-struct Scale {
-    lo: Vec<f64>,
-    hi: Vec<f64>,
-}
-
-impl Scale {
-    fn grow(&mut self, p: &[f64]) {
-        if self.lo.is_empty() {
-            self.lo = p.to_vec();
-            self.hi = p.to_vec();
-        }
-        for ((lo, hi), &x) in self.lo.iter_mut().zip(self.hi.iter_mut()).zip(p) {
-            *lo = lo.min(x);
-            *hi = hi.max(x);
-        }
+impl<S> Points for Vec<Node<S>> {
+    fn point(&self, id: usize) -> &[f64] {
+        &self[id].point
     }
 
-    /// Root-mean-square of the coordinates' differences over their ranges.
-    fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
-        let n = a.len().min(b.len()).max(1);
-        let mut sum = 0.0;
-        for k in 0..a.len().min(b.len()) {
-            let range = self.hi[k] - self.lo[k];
-            if range > 0.0 {
-                let d = (a[k] - b[k]) / range;
-                sum += d * d;
-            }
+    /// The better value, the first of equals (a scan in id order keeps the first).
+    fn wins(&self, a: usize, b: usize) -> bool {
+        match self[a].value.cmp(&self[b].value) {
+            Ordering::Greater => true,
+            Ordering::Equal => a < b,
+            Ordering::Less => false,
         }
-        (sum / n as f64).sqrt()
+    }
+}
+
+/// The witnesses: a point and the node that represents it.
+struct Witnesses(Vec<(Vec<f64>, usize)>);
+
+impl Points for Witnesses {
+    fn point(&self, id: usize) -> &[f64] {
+        &self.0[id].0
     }
 }
 
@@ -140,13 +134,17 @@ impl<S: Clone + Send + Sync> Planner<S> for Sst {
         let target = ledger.settings.target_depth;
         let has_goal = problem.has_goal();
         let p0 = point(problem, &start, 0, target);
-        let mut scale = Scale { lo: Vec::new(), hi: Vec::new() };
+        let mut scale = Scale::default();
         scale.grow(&p0);
         let value0 = Value { survived: 0, score };
         let mut nodes = vec![Node { state: Some(start), parent: None, input: None, depth: 0, value: value0, point: p0.clone(), active: true, children: 0 }];
-        // witnesses: a point and the node that represents it
-        let mut witnesses: Vec<(Vec<f64>, usize)> = vec![(p0, 0)];
-        let mut active: Vec<usize> = vec![0];
+        // the active nodes and the witnesses, each in a nearest-neighbour index (search/nearest.rs:
+        // the answers of scans over them in id order, faster)
+        let mut active = Index::default();
+        active.insert(0, &nodes, &scale);
+        let mut witnesses = Witnesses(vec![(p0, 0)]);
+        let mut near_witnesses = Index::default();
+        near_witnesses.insert(0, &witnesses, &scale);
         let mut best = 0usize;
         let (mut live, mut iteration) = (1u64, 0u32);
         let key = NodeKey::root(ledger.settings.seed);
@@ -156,23 +154,14 @@ impl<S: Clone + Send + Sync> Planner<S> for Sst {
             }
             let mut rng = key.child(iteration).rng();
             iteration = iteration.wrapping_add(1);
-            // select: the best node near a random target, or the best of all (goal bias)
+            // select: the best node near a random target (the first of equals), else the
+            // nearest, or the best of all (goal bias)
             let from = if rng.random::<f64>() < self.own.goal_bias {
                 best
             } else {
                 let sample: Vec<f64> = scale.lo.iter().zip(&scale.hi).map(|(&lo, &hi)| lo + (hi - lo) * rng.random::<f64>()).collect();
-                let mut near: Option<usize> = None;
-                let mut nearest = (f64::INFINITY, 0usize);
-                for &k in &active {
-                    let d = scale.distance(&sample, &nodes[k].point);
-                    if d < nearest.0 {
-                        nearest = (d, k);
-                    }
-                    if d <= self.own.selection_radius && near.is_none_or(|n| nodes[k].value.better(&nodes[n].value)) {
-                        near = Some(k);
-                    }
-                }
-                near.unwrap_or(nearest.1)
+                let near = active.best_within(&sample, self.own.selection_radius, &nodes, &scale);
+                near.unwrap_or_else(|| active.nearest(&sample, &nodes, &scale).map_or(0, |(_, k)| k))
             };
             if nodes[from].depth >= target {
                 continue;
@@ -188,13 +177,12 @@ impl<S: Clone + Send + Sync> Planner<S> for Sst {
             scale.grow(&p);
             // the witness: the nearest within the pruning radius, or a new one
             let mut witness: Option<(f64, usize)> = None;
-            for (w, (wp, _)) in witnesses.iter().enumerate() {
-                let dist = scale.distance(&p, wp);
-                if dist <= self.own.pruning_radius && witness.is_none_or(|(bd, _)| dist < bd) {
+            near_witnesses.within(&p, self.own.pruning_radius, &witnesses, &scale, |w, dist| {
+                if witness.is_none_or(|(bd, bw)| dist < bd || (dist == bd && w < bw)) {
                     witness = Some((dist, w));
                 }
-            }
-            let rep = witness.map(|(_, w)| witnesses[w].1);
+            });
+            let rep = witness.map(|(_, w)| witnesses.0[w].1);
             let finished = at_goal || d >= target;
             if !finished && rep.is_some_and(|r| nodes[r].active && !v.better(&nodes[r].value)) {
                 ledger.count("dropped");
@@ -203,18 +191,18 @@ impl<S: Clone + Send + Sync> Planner<S> for Sst {
             let id = nodes.len();
             nodes.push(Node { state: Some(state), parent: Some(from), input: Some(input), depth: d, value: v, point: p.clone(), active: true, children: 0 });
             nodes[from].children += 1;
-            active.push(id);
+            active.insert(id, &nodes, &scale);
             live += 1;
             if v.better(&nodes[best].value) {
                 best = id;
             }
             match witness {
                 Some((_, w)) => {
-                    let old = witnesses[w].1;
-                    witnesses[w].1 = id;
+                    let old = witnesses.0[w].1;
+                    witnesses.0[w].1 = id;
                     if old != id && nodes[old].active {
                         nodes[old].active = false;
-                        active.retain(|&k| k != old);
+                        active.remove(old, &nodes);
                         // inactive leaves go, and their parents with them while they become
                         // inactive leaves
                         let mut at = old;
@@ -229,7 +217,10 @@ impl<S: Clone + Send + Sync> Planner<S> for Sst {
                         }
                     }
                 }
-                None => witnesses.push((p, id)),
+                None => {
+                    witnesses.0.push((p, id));
+                    near_witnesses.insert(witnesses.0.len() - 1, &witnesses, &scale);
+                }
             }
             ledger.hold(live);
             if finished {
