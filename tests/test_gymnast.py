@@ -1,5 +1,5 @@
 """The planar gymnast (issue 13): its anthropometry, its servos' speed-dependent limits, standing
-still, and its back-tuck task."""
+still, and its back-tuck, kip-up and flips tasks."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import pytest
 import tumble
 from tumble.analysis import analyze_samples
 
+DATA = Path(__file__).parent / "data"
 STAND = np.array([0.0, -0.002, 0.0, 1.54, 0.0, 0.0, -np.pi, 0.0])
 CROUCH = np.array([1.1, 1.6, -1.4, -np.pi, 0.0])
 EXTEND = np.array([2.3, 0.0, 0.0, -np.pi, 0.0])
@@ -177,3 +178,37 @@ def test_the_report_gives_every_space_a_gymnast_tasks_own_larger_budget():
         assert gymnast_trials(task, quick=False) == tumble.load_task(task).trials == 1_000_000
     assert GYMNAST_TRIALS[0] == 300_000
     assert gymnast_trials("gymnast-kip-up", quick=True) == GYMNAST_TRIALS[1]
+
+
+def test_three_back_tucks_in_a_row_replay_unpruned_and_are_judged_so():
+    # seed 2's plan (2,187,440 trials, minutes of planning: too long for a test): its
+    # inputs, replayed through the built-in task, meet no prune clause for 20 s, and the
+    # analysis judges three back somersaults landed on the feet alone, within the joints' limits
+    import json
+
+    from tumble import _core
+    from tumble.engines import engine_for
+    from tumble.motion import build_motion, motion_header
+
+    data = json.loads((DATA / "gymnast-flips-seed2.json").read_text())
+    task = tumble.load_task("gymnast-flips")
+    inputs = json.dumps(data["inputs"])
+    r = _core.replay(task, inputs, engine=engine_for(task))
+    assert r["fault"] is None and r["violation"] is None
+    assert float(r["t"][-1]) == pytest.approx(20.0)
+    m = build_motion(task, inputs, {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 20.0, "status": "complete"}})
+    a = tumble.analyze(m)
+    f = a["gymnastics"]["flips"]
+    assert f["success"], f
+    assert f["landed"] == 3 and f["clean"] and f["planned_duration"] == 20.0
+    assert a["somersaults"]["count"] == 3
+    assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
+    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in a["limits"]["torques"])
+
+
+def test_a_flips_plan_is_deterministic():
+    task = tumble.load_task("gymnast-flips")
+    assert task.duration == 20.0 and task.space == "poses" and task.trials == 3_000_000
+    a = tumble.plan("gymnast-flips", seed=3, trials=3000)
+    b = tumble.plan("gymnast-flips", seed=3, trials=3000)
+    assert a.inputs == b.inputs and a.stats["trials"] == b.stats["trials"] == 3000

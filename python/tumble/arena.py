@@ -98,6 +98,7 @@ PURPOSE: dict[str, tuple[str, Callable[[dict], float]]] = {
     "hop": ("hops", lambda a: a["hops"]["count"] if a["hops"] else 0),
     "gymnast-back-tuck": ("judged a back tuck", _judged("back_tuck")),
     "gymnast-kip-up": ("judged a kip-up", _judged("kip_up")),
+    "gymnast-flips": ("judged back tucks in a row", _judged("flips")),
 }
 
 

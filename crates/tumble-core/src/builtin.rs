@@ -36,6 +36,7 @@ pub const TASKS: &[(&str, &str)] = &[
     ("luxo-gaps", include_str!("../../../tasks/luxo-gaps.toml")),
     ("gymnast-back-tuck", include_str!("../../../tasks/gymnast-back-tuck.toml")),
     ("gymnast-kip-up", include_str!("../../../tasks/gymnast-kip-up.toml")),
+    ("gymnast-flips", include_str!("../../../tasks/gymnast-flips.toml")),
 ];
 
 pub fn task(name: &str) -> Option<&'static str> {

@@ -27,10 +27,11 @@ SPACES = ("uniform", "local", "poses", "adaptive")
 GYMNAST_TASKS = {
     "gymnast-back-tuck": "back_tuck",
     "gymnast-kip-up": "kip_up",
+    "gymnast-flips": "flips",
 }
 
 #: Gymnast tasks issue 13 asks for that are not built yet (reported as missing, not hidden).
-MISSING_TASKS = ("gymnast-back-handspring", "gymnast-flips")
+MISSING_TASKS = ("gymnast-back-handspring",)
 
 #: acrobot task -> (full length s, quick length s, what the task is for, read from the analysis)
 ACROBOT_TASKS = {
