@@ -188,15 +188,15 @@ def test_three_back_tucks_in_a_row_replay_unpruned_and_are_judged_so():
 
     from tumble import _core
     from tumble.engines import engine_for
-    from tumble.motion import build_motion, motion_header
+    from tumble.motion import motion_from_replay, motion_header
 
     data = json.loads((DATA / "gymnast-flips-seed2.json").read_text())
     task = tumble.load_task("gymnast-flips")
-    inputs = json.dumps(data["inputs"])
-    r = _core.replay(task, inputs, engine=engine_for(task))
+    r = _core.replay(task, json.dumps(data["inputs"]), engine=engine_for(task))
     assert r["fault"] is None and r["violation"] is None
     assert float(r["t"][-1]) == pytest.approx(20.0)
-    m = build_motion(task, inputs, {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 20.0, "status": "complete"}})
+    meta = {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 20.0, "status": "complete"}}
+    m = motion_from_replay(task, r, meta)
     a = tumble.analyze(m)
     f = a["gymnastics"]["flips"]
     assert f["success"], f

@@ -26,46 +26,49 @@ impl Scale {
             self.lo = p.to_vec();
             self.hi = p.to_vec();
         }
-        for ((lo, hi), &x) in self.lo.iter_mut().zip(self.hi.iter_mut()).zip(p) {
-            *lo = lo.min(x);
-            *hi = hi.max(x);
-        }
+        widen(&mut self.lo, &mut self.hi, p);
     }
 
     /// Root-mean-square of the coordinates' differences over their ranges.
     pub fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
-        let n = a.len().min(b.len()).max(1);
-        let mut sum = 0.0;
-        for k in 0..a.len().min(b.len()) {
-            let range = self.hi[k] - self.lo[k];
-            if range > 0.0 {
-                let d = (a[k] - b[k]) / range;
-                sum += d * d;
-            }
-        }
-        (sum / n as f64).sqrt()
+        self.rms(a.len().min(b.len()), |k| a[k] - b[k])
     }
 
     /// A lower bound of `distance(q, p)` over every point p in the box [lo, hi]: the same sum,
     /// each coordinate's difference replaced by the query's gap to the box (none inside it).
     fn to_box(&self, q: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
-        let n = q.len().min(lo.len()).max(1);
+        self.rms(q.len().min(lo.len()), |k| {
+            if q[k] < lo[k] {
+                lo[k] - q[k]
+            } else if q[k] > hi[k] {
+                q[k] - hi[k]
+            } else {
+                0.0
+            }
+        })
+    }
+
+    /// The one sum both share, so that they round alike: `diff(k)` over coordinate k's range,
+    /// squared, summed in order over the first `len` coordinates.
+    #[inline(always)]
+    fn rms(&self, len: usize, diff: impl Fn(usize) -> f64) -> f64 {
         let mut sum = 0.0;
-        for k in 0..q.len().min(lo.len()) {
+        for k in 0..len {
             let range = self.hi[k] - self.lo[k];
             if range > 0.0 {
-                let gap = if q[k] < lo[k] {
-                    lo[k] - q[k]
-                } else if q[k] > hi[k] {
-                    q[k] - hi[k]
-                } else {
-                    0.0
-                };
-                let d = gap / range;
+                let d = diff(k) / range;
                 sum += d * d;
             }
         }
-        (sum / n as f64).sqrt()
+        (sum / len.max(1) as f64).sqrt()
+    }
+}
+
+/// Widens the box [lo, hi] to hold p.
+fn widen(lo: &mut [f64], hi: &mut [f64], p: &[f64]) {
+    for ((lo, hi), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(p) {
+        *lo = lo.min(x);
+        *hi = hi.max(x);
     }
 }
 
@@ -124,10 +127,7 @@ impl Index {
         let mut at = 0;
         loop {
             let cell = &mut self.cells[at];
-            for ((lo, hi), &x) in cell.lo.iter_mut().zip(cell.hi.iter_mut()).zip(p) {
-                *lo = lo.min(x);
-                *hi = hi.max(x);
-            }
+            widen(&mut cell.lo, &mut cell.hi, p);
             if points.wins(id, cell.top) {
                 cell.top = id;
             }
@@ -170,10 +170,7 @@ impl Index {
             let mut hi = lo.clone();
             let mut top = ids[0];
             for &i in &ids[1..] {
-                for ((l, h), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(points.point(i)) {
-                    *l = l.min(x);
-                    *h = h.max(x);
-                }
+                widen(&mut lo, &mut hi, points.point(i));
                 if points.wins(i, top) {
                     top = i;
                 }
