@@ -9,10 +9,16 @@
 //! target_i = clip(P_a,i + w (P_b,i - P_a,i), lo_i, hi_i)
 //! ```
 //!
+//! except that, with `hold`, the first expansion of a node other than the start draws the
+//! targets that made it: the pose it is in is kept for another stage (a landing absorbed, a
+//! stand held, a tuck kept) before new blends are dealt. Only the first: a node's later
+//! expansions would make the same child again. Without `hold` (the default) the draws are the
+//! plain blend's, bit for bit.
+//!
 //! The space stays continuous (every point of every segment can be drawn) and the input is
 //! plain targets, so motion files and their replay do not change. Settings: `poses`, a table of
 //! name to targets (one per component, each inside its range: a pose outside is refused, not
-//! clipped).
+//! clipped); `hold`, true or false (the default).
 
 use std::collections::BTreeMap;
 
@@ -31,6 +37,7 @@ pub struct Poses {
     hi: Vec<f64>,
     names: Vec<String>,
     poses: Vec<Vec<f64>>,
+    hold: bool,
 }
 
 #[derive(Deserialize)]
@@ -38,6 +45,8 @@ pub struct Poses {
 struct PosesSettings {
     #[serde(default)]
     poses: BTreeMap<String, Vec<f64>>,
+    #[serde(default)]
+    hold: bool,
 }
 
 impl Poses {
@@ -77,6 +86,7 @@ impl Poses {
             hi,
             names,
             poses,
+            hold: s.hold,
         })
     }
 }
@@ -91,10 +101,13 @@ impl Sampler for Poses {
             .zip(&self.poses)
             .map(|(n, p)| (n.clone(), json!(p)))
             .collect();
-        json!({ "poses": poses })
+        json!({ "poses": poses, "hold": self.hold })
     }
 
-    fn draw(&self, _: &mut (), _: &NodeView<'_>, rng: &mut NodeRng) -> Option<Input> {
+    fn draw(&self, _: &mut (), node: &NodeView<'_>, rng: &mut NodeRng) -> Option<Input> {
+        if let (true, 0, Some(Input::Targets(own))) = (self.hold, node.expansions, node.input) {
+            return Some(Input::Targets(own.clone()));
+        }
         let m = self.poses.len() as u64;
         let a = &self.poses[rng.random_range(0..m) as usize];
         let b = &self.poses[rng.random_range(0..m) as usize];

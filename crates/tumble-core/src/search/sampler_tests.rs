@@ -235,6 +235,34 @@ fn poses_are_refused_outside_the_range_or_fewer_than_two() {
     assert!(err(json!({ "pose": {} })).contains("unknown field"));
 }
 
+/// `hold`: a node's first expansion keeps the targets that made it, its later ones are blends
+/// (the start, which no input made, draws a blend first too); without it, the plain blend, bit
+/// for bit; a hold that is not true or false is refused.
+#[test]
+fn poses_hold_keeps_the_nodes_own_targets_first() {
+    let table = variants()[1].1["poses"].clone();
+    let held = build("poses", json!({ "poses": table.clone(), "hold": true }));
+    let own = Input::Targets(vec![0.77, 0.11]);
+    let xs = draws(&*held, Some(&own), 200, |_| Some(0.0));
+    assert_eq!(xs[0], vec![0.77, 0.11]);
+    assert!(xs[1..].iter().all(|x| x.as_slice() != [0.77, 0.11]));
+    let plain = build("poses", json!({ "poses": table.clone() }));
+    assert_eq!(xs[1..], draws(&*plain, Some(&own), 200, |_| Some(0.0))[1..]);
+    assert_ne!(draws(&*held, None, 1, |_| Some(0.0))[0], vec![0.77, 0.11]);
+    assert_eq!(draws(&*held, None, 20, |_| Some(0.0)), draws(&*plain, None, 20, |_| Some(0.0)));
+
+    let off = build("poses", json!({ "poses": table.clone(), "hold": false }));
+    assert_eq!(draws(&*plain, Some(&own), 50, |_| Some(0.0)), draws(&*off, Some(&own), 50, |_| Some(0.0)));
+    assert_eq!(off.settings()["hold"], json!(false));
+    let e = Registry::<()>::new()
+        .sampler(Some(&Choice::with_settings("poses", json!({ "poses": table, "hold": 0.5 }))))
+        .unwrap()
+        .build(&square())
+        .err()
+        .map(|e| e.to_string());
+    assert!(e.as_deref().is_some_and(|e| e.contains("expected a boolean")), "{e:?}");
+}
+
 /// A toy problem: the score is minus the distance to (0.9, 0.6), and inputs with x < 0.2 are
 /// pruned. The node's mean starts at (0.5, 0.0) and moves to the goal; its spread narrows.
 #[test]

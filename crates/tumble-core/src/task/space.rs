@@ -15,13 +15,14 @@ use crate::model::{Figure, Pair};
 use crate::search::{Adaptive, Choice, Local, Poses, Registry, UniformBox};
 
 /// The keys of `[inputs]` that are not joints: the space and its settings.
-pub(super) const SPACE_KEYS: &[&str] = &["space", "spread", "elite", "batch", "smoothing", "min_spread"];
+pub(super) const SPACE_KEYS: &[&str] = &["space", "spread", "elite", "batch", "smoothing", "min_spread", "hold"];
 
 /// One value of `[inputs]`: a joint's range, the space's name, a number or a per-joint table.
 pub(super) enum InputValue {
     Range(Pair),
     Text(String),
     Number(f64),
+    Bool(bool),
     Table(IndexMap<String, Spanned<Num>>),
 }
 
@@ -41,6 +42,9 @@ impl<'de> Deserialize<'de> for InputValue {
             }
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<InputValue, E> {
                 Ok(InputValue::Number(v as f64))
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<InputValue, E> {
+                Ok(InputValue::Bool(v))
             }
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<InputValue, E> {
                 Ok(InputValue::Text(v.to_string()))
@@ -109,10 +113,15 @@ pub(super) fn read(
     for (key, v) in entries.iter().filter(|(k, _)| SPACE_KEYS.contains(&k.as_str()) && *k != "space") {
         let takes = match key.as_str() {
             "spread" => name == Local::NAME || name == Adaptive::NAME,
+            "hold" => name == Poses::NAME,
             _ => name == Adaptive::NAME,
         };
         if !takes {
-            let who = if key == "spread" { "space \"local\" or \"adaptive\"" } else { "space \"adaptive\"" };
+            let who = match key.as_str() {
+                "spread" => "space \"local\" or \"adaptive\"",
+                "hold" => "space \"poses\"",
+                _ => "space \"adaptive\"",
+            };
             return Err(ctx.err(v.span(), format!("inputs.{key} is a setting of {who}, not of space \"{name}\"")));
         }
         let value = match (key.as_str(), v.get_ref()) {
@@ -137,6 +146,8 @@ pub(super) fn read(
             }
             ("elite" | "batch", InputValue::Number(x)) if x.fract() == 0.0 && *x >= 1.0 && *x <= u32::MAX as f64 => json!(*x as u64),
             ("elite" | "batch", _) => return Err(ctx.err(v.span(), format!("inputs.{key} must be a whole number at least 1"))),
+            ("hold", InputValue::Bool(b)) => json!(b),
+            ("hold", _) => return Err(ctx.err(v.span(), "inputs.hold must be true or false")),
             (_, InputValue::Number(x)) if (0.0..=1.0).contains(x) => json!(x),
             _ => return Err(ctx.err(v.span(), format!("inputs.{key} must be a number from 0 to 1"))),
         };

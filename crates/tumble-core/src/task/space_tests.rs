@@ -101,6 +101,11 @@ fn a_bad_space_or_setting_is_refused_where_it_stands() {
     refused(&gymnast("space = \"local\"\nspread = { hipp = 0.3 }", ""), "hipp", &["'hipp' is not an input joint", "did you mean 'hip'?"]);
     refused(&gymnast("space = \"local\"\nspread = -1", ""), "spread =", &["at least 0"]);
     refused(&gymnast("sprad = 0.3", ""), "sprad", &["did you mean 'spread'?"]);
+    refused(&gymnast("space = \"local\"\nhold = true", ""), "hold =", &["inputs.hold is a setting of", "space \"poses\""]);
+    refused(&gymnast("space = \"poses\"\nhold = 0.5", ""), "hold =", &["inputs.hold must be true or false"]);
+    let held = gymnast("space = \"poses\"\nhold = true", "a = { knee = 0.0 }\nb = { knee = 1.0 }");
+    let c = read(&held).unwrap().sampler_choice(None, None).unwrap();
+    assert_eq!(c.settings["hold"], json!(true));
 }
 
 #[test]
