@@ -94,10 +94,10 @@ def test_a_back_tuck_plan_is_deterministic_and_keeps_within_the_limits():
 
 
 def test_the_back_tuck_lands_on_its_feet_and_stands_still():
-    # seed 1 plans it in 46,861 trials (7 of seeds 1-10 succeed within the task's 1,000,000:
+    # seed 2 plans it in 59,229 trials (7 of seeds 1-10 succeed within the task's 1,000,000:
     # docs/gymnast.md): one flight of at least 0.9 turns, landing on the feet alone, then
     # standing still upright for a second, within the joints' limits
-    p = tumble.plan("gymnast-back-tuck", seed=1, trials=60_000)
+    p = tumble.plan("gymnast-back-tuck", seed=2, trials=70_000)
     assert p.status == "complete"
     a = tumble.analyze(p.motion)
     bt = a["gymnastics"]["back_tuck"]
@@ -105,6 +105,9 @@ def test_the_back_tuck_lands_on_its_feet_and_stands_still():
     assert a["gymnastics"]["standing"]["success"]
     assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
     assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in a["limits"]["torques"])
+    # the task's `hold`: the stand found after the landing is held, not re-dealt every stage
+    x = np.asarray(p.motion.input_array, dtype=float)
+    assert (x[-5:] == x[-1]).all(), x[-5:]
 
 
 def test_a_prune_clause_reads_how_far_a_joint_is_past_its_limits(tmp_path):
