@@ -211,7 +211,7 @@ def test_three_back_tucks_in_a_row_replay_unpruned_and_are_judged_so():
 
 def test_a_flips_plan_is_deterministic():
     task = tumble.load_task("gymnast-flips")
-    assert task.duration == 20.0 and task.space == "poses" and task.trials == 3_000_000
+    assert task.duration == 20.0 and task.space == "poses" and task.trials == 6_000_000
     a = tumble.plan("gymnast-flips", seed=3, trials=3000)
     b = tumble.plan("gymnast-flips", seed=3, trials=3000)
     assert a.inputs == b.inputs and a.stats["trials"] == b.stats["trials"] == 3000

@@ -58,7 +58,7 @@ def test_the_motion_records_the_space_and_its_settings(plans):
         assert sampler["name"] == space
     assert plans["local"].motion.meta["plan"]["sampler"]["settings"] == {"spread": [0.75], "start": [0.0]}
     assert plans["poses"].motion.meta["plan"]["sampler"]["settings"] == {
-        "poses": {"arch": [-2.4], "fold": [2.4], "straight": [0.0]}}
+        "poses": {"arch": [-2.4], "fold": [2.4], "straight": [0.0]}, "hold": False}
     adaptive = plans["adaptive"].motion.meta["plan"]["sampler"]["settings"]
     assert adaptive["elite"] == 3 and adaptive["batch"] == 4 and adaptive["smoothing"] == 0.7
     assert adaptive["spread"] == pytest.approx([0.75]) and adaptive["min_spread"] == pytest.approx([0.1])
