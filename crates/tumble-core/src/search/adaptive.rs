@@ -15,7 +15,7 @@
 //! ```
 //!
 //! Settings and defaults: `spread` (the initial spread, rad, one number or one per component;
-//! default 0.15 (hi_i - lo_i), as `local`), `start` (as `local`), `elite` = 3, `batch` = 4,
+//! default 0.5 (hi_i - lo_i) / sqrt(n), as `local`), `start` (as `local`), `elite` = 3, `batch` = 4,
 //! `smoothing` = 0.7 (in [0, 1]), `min_spread` (rad, one number or one per component; default
 //! 0.02 (hi_i - lo_i)). A node keeps its mean, its spread and its `elite` best children: its
 //! memory stays bounded however often it is expanded.

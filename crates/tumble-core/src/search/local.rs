@@ -9,7 +9,7 @@
 //! ```
 //!
 //! Settings: `spread` (rad; one number for every component, or one per component; default
-//! 0.15 (hi_i - lo_i)), `start` (the start's targets, one per component, clipped to the range;
+//! 0.5 (hi_i - lo_i) / sqrt(n) for n components: [`default_spread`]), `start` (the start's targets, one per component, clipped to the range;
 //! default the middle of each range; a task gives its start angles).
 
 use rand::RngExt;
@@ -19,8 +19,9 @@ use serde_json::json;
 use super::sampler::{NodeRng, NodeView, Sampler};
 use super::{own_settings, ControlSpace, Input, SearchError};
 
-/// The default spread of `local` and `adaptive`, as a fraction of each range.
-pub const DEFAULT_SPREAD: f64 = 0.15;
+/// The default spread of `local` and `adaptive`: this fraction of each range, over the square
+/// root of the number of components ([`default_spread`]).
+pub const DEFAULT_SPREAD: f64 = 0.5;
 
 /// Normal around the node's stage targets, clipped to the box; keeps nothing per node.
 #[derive(Clone, Debug, PartialEq)]
@@ -103,12 +104,14 @@ pub(super) fn start_targets(
     }
 }
 
-/// The default spread: DEFAULT_SPREAD of each range.
-pub(super) fn default_spread(lo: &[f64], hi: &[f64]) -> Vec<f64> {
-    lo.iter()
-        .zip(hi)
-        .map(|(a, b)| DEFAULT_SPREAD * (b - a))
-        .collect()
+/// The default spread: `DEFAULT_SPREAD (hi_i - lo_i) / sqrt(n)` for n components, so that a
+/// step's length over all the components is the same share of the box whatever their number
+/// (the scaling of a random-walk proposal with its dimension). One servo steps by half its range
+/// (the acrobot swings its waist from one end to the other in a stage or two, as its flips
+/// need); five step by 0.22 of each range.
+pub fn default_spread(lo: &[f64], hi: &[f64]) -> Vec<f64> {
+    let per = DEFAULT_SPREAD / (lo.len().max(1) as f64).sqrt();
+    lo.iter().zip(hi).map(|(a, b)| per * (b - a)).collect()
 }
 
 /// Each component clipped to `[lo_i, hi_i]`.

@@ -130,7 +130,7 @@ pub use rollouts::Objective;
 pub use samcon::{Samcon, SamconSettings};
 pub use sst::{Sst, SstSettings};
 pub use control::{Control, ProgressFn};
-pub use local::{Local, DEFAULT_SPREAD};
+pub use local::{default_spread, Local, DEFAULT_SPREAD};
 pub use planner::{Choice, Planner, PlannerRecord};
 pub use primitives::Primitives;
 pub use poses::Poses;

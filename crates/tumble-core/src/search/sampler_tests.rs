@@ -150,9 +150,8 @@ fn every_draw_is_inside_the_range() {
 
 #[test]
 fn local_draws_concentrate_near_the_stage_targets() {
-    let sampler = build("local", json!({ "start": [0.5, 0.0] }));
+    let sampler = build("local", json!({ "start": [0.5, 0.0], "spread": [0.15, 0.3] }));
     let parent = Input::Targets(vec![0.3, 0.4]);
-    // default spread: 0.15 of each range
     assert_eq!(sampler.settings()["spread"], json!([0.15, 0.3]));
     for (input, centre) in [(Some(&parent), [0.3, 0.4]), (None, [0.5, 0.0])] {
         let xs = draws(&*sampler, input, 4000, |_| Some(0.0));
@@ -263,11 +262,29 @@ fn poses_hold_keeps_the_nodes_own_targets_first() {
     assert!(e.as_deref().is_some_and(|e| e.contains("expected a boolean")), "{e:?}");
 }
 
+/// The default spread of `local` and `adaptive` is half of each range over the square root of
+/// the number of inputs: one servo steps by half its range, and the length of a step over all
+/// the components is the same share of the box for any number of them.
+#[test]
+fn the_default_spread_scales_with_the_number_of_inputs() {
+    for name in ["local", "adaptive"] {
+        let s = build(name, json!({}));
+        let want = [0.5 / 2f64.sqrt(), 2.0 * 0.5 / 2f64.sqrt()];
+        let got: Vec<f64> = serde_json::from_value(s.settings()["spread"].clone()).unwrap();
+        assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-12), "{name}: {got:?}");
+    }
+    assert_eq!(super::default_spread(&[-2.5], &[2.5]), vec![2.5]);
+    let five = super::default_spread(&[0.0; 5], &[1.0; 5]);
+    assert!(five.iter().all(|x| (x - 0.5 / 5f64.sqrt()).abs() < 1e-12), "{five:?}");
+    let step = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!((step(&five) - step(&[0.5])).abs() < 1e-12);
+}
+
 /// A toy problem: the score is minus the distance to (0.9, 0.6), and inputs with x < 0.2 are
 /// pruned. The node's mean starts at (0.5, 0.0) and moves to the goal; its spread narrows.
 #[test]
 fn adaptive_mean_moves_toward_the_best_scoring_children() {
-    let sampler = build("adaptive", json!({ "start": [0.5, 0.0] }));
+    let sampler = build("adaptive", json!({ "start": [0.5, 0.0], "spread": [0.15, 0.3] }));
     let goal = [0.9, 0.6];
     let score = |x: &[f64]| (x[0] >= 0.2).then(|| -(x[0] - goal[0]).hypot(x[1] - goal[1]));
     let key = NodeKey::root(1);

@@ -127,8 +127,11 @@ pub(super) fn read(
         let value = match (key.as_str(), v.get_ref()) {
             ("spread" | "min_spread", InputValue::Number(x)) if x.is_finite() && *x >= 0.0 => json!(x),
             ("spread" | "min_spread", InputValue::Table(t)) => {
-                let fraction = if key == "spread" { crate::search::DEFAULT_SPREAD } else { crate::search::DEFAULT_MIN_SPREAD };
-                let mut each: Vec<f64> = joints.lo.iter().zip(joints.hi).map(|(a, b)| fraction * (b - a)).collect();
+                let mut each: Vec<f64> = if key == "spread" {
+                    crate::search::default_spread(joints.lo, joints.hi)
+                } else {
+                    joints.lo.iter().zip(joints.hi).map(|(a, b)| crate::search::DEFAULT_MIN_SPREAD * (b - a)).collect()
+                };
                 for (joint, x) in t {
                     let Some(i) = joints.names.iter().position(|n| n == joint) else {
                         return Err(not_an_input(ctx, x.span(), &format!("inputs.{key}"), joint, &joints.names));
@@ -248,10 +251,10 @@ impl Task {
             }
             Ok(json!(v))
         };
-        let fraction = |f: f64| lo.iter().zip(hi).map(|(a, b)| f * (b - a)).collect::<Vec<f64>>();
-        for (key, f) in [("spread", crate::search::DEFAULT_SPREAD), ("min_spread", crate::search::DEFAULT_MIN_SPREAD)] {
+        let min_spread = lo.iter().zip(hi).map(|(a, b)| crate::search::DEFAULT_MIN_SPREAD * (b - a)).collect::<Vec<f64>>();
+        for (key, default) in [("spread", crate::search::default_spread(lo, hi)), ("min_spread", min_spread)] {
             if let Some(Value::Object(table)) = settings.get(key) {
-                let v = by_joint(key, table, fraction(f))?;
+                let v = by_joint(key, table, default)?;
                 settings.insert(key.to_string(), v);
             }
         }

@@ -55,8 +55,8 @@ fn the_default_space_is_the_papers_uniform_draw() {
 fn spaces_and_their_settings_read_in_inputs_order() {
     let t = read(&gymnast("space = \"local\"\nspread = { hip = 0.5 }", "")).unwrap();
     assert_eq!(t.input_space.name, "local");
-    // knee takes the default 0.15 of its range
-    assert_eq!(t.input_space.settings, json!({ "spread": [0.375, 0.5] }));
+    // knee takes the default: 0.5 of its range of 2.5 rad over sqrt(2), for two inputs
+    assert_eq!(t.input_space.settings, json!({ "spread": [0.5 * 2.5 / 2f64.sqrt(), 0.5] }));
     let c = t.sampler_choice(None, None).unwrap();
     assert_eq!(c.settings["start"], json!([0.1, -0.2]));
     let t = read(&gymnast("space = \"adaptive\"\nspread = 0.3\nelite = 5\nbatch = 2\nsmoothing = 0.5\nmin_spread = 0.05", "")).unwrap();
