@@ -15,10 +15,10 @@
 //! ```
 //!
 //! Settings and defaults: `spread` (the initial spread, rad, one number or one per component;
-//! default 0.5 (hi_i - lo_i) / sqrt(n), as `local`), `start` (as `local`), `elite` = 3, `batch` = 4,
-//! `smoothing` = 0.7 (in [0, 1]), `min_spread` (rad, one number or one per component; default
-//! 0.02 (hi_i - lo_i)). A node keeps its mean, its spread and its `elite` best children: its
-//! memory stays bounded however often it is expanded.
+//! default 0.5 (hi_i - lo_i) / sqrt(n), as `local`), `start` (as `local`), `elite` = 3,
+//! `batch` = 4, `smoothing` = 0.7 (in [0, 1]), `min_spread` (rad, one number or one per
+//! component; default 0.02 (hi_i - lo_i)). A node keeps its mean, its spread and its `elite`
+//! best children: its memory stays bounded however often it is expanded.
 
 use serde::Deserialize;
 use serde_json::json;
@@ -31,6 +31,11 @@ use super::{own_settings, ControlSpace, Input, SearchError, TrialOutcome};
 
 /// The default floor on the spread, as a fraction of each range.
 pub const DEFAULT_MIN_SPREAD: f64 = 0.02;
+
+/// The default floor on the spread: `DEFAULT_MIN_SPREAD (hi_i - lo_i)`.
+pub fn default_min_spread(lo: &[f64], hi: &[f64]) -> Vec<f64> {
+    lo.iter().zip(hi).map(|(a, b)| DEFAULT_MIN_SPREAD * (b - a)).collect()
+}
 
 /// A per-node normal that follows the node's best children.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,11 +91,7 @@ impl Adaptive {
         };
         let min_spread = match &s.min_spread {
             Some(p) => p.resolve(n, &format!("{owner}: min_spread"))?,
-            None => lo
-                .iter()
-                .zip(&hi)
-                .map(|(a, b)| DEFAULT_MIN_SPREAD * (b - a))
-                .collect(),
+            None => default_min_spread(&lo, &hi),
         };
         let elite = s.elite.unwrap_or(3);
         let batch = s.batch.unwrap_or(4);

@@ -9,8 +9,9 @@
 //! ```
 //!
 //! Settings: `spread` (rad; one number for every component, or one per component; default
-//! 0.5 (hi_i - lo_i) / sqrt(n) for n components: [`default_spread`]), `start` (the start's targets, one per component, clipped to the range;
-//! default the middle of each range; a task gives its start angles).
+//! 0.5 (hi_i - lo_i) / sqrt(n) for n components: [`default_spread`]), `start` (the start's
+//! targets, one per component, clipped to the range; default the middle of each range; a task
+//! gives its start angles).
 
 use rand::RngExt;
 use serde::Deserialize;

@@ -127,11 +127,8 @@ pub(super) fn read(
         let value = match (key.as_str(), v.get_ref()) {
             ("spread" | "min_spread", InputValue::Number(x)) if x.is_finite() && *x >= 0.0 => json!(x),
             ("spread" | "min_spread", InputValue::Table(t)) => {
-                let mut each: Vec<f64> = if key == "spread" {
-                    crate::search::default_spread(joints.lo, joints.hi)
-                } else {
-                    joints.lo.iter().zip(joints.hi).map(|(a, b)| crate::search::DEFAULT_MIN_SPREAD * (b - a)).collect()
-                };
+                let default = if key == "spread" { crate::search::default_spread } else { crate::search::default_min_spread };
+                let mut each = default(joints.lo, joints.hi);
                 for (joint, x) in t {
                     let Some(i) = joints.names.iter().position(|n| n == joint) else {
                         return Err(not_an_input(ctx, x.span(), &format!("inputs.{key}"), joint, &joints.names));
@@ -251,9 +248,9 @@ impl Task {
             }
             Ok(json!(v))
         };
-        let min_spread = lo.iter().zip(hi).map(|(a, b)| crate::search::DEFAULT_MIN_SPREAD * (b - a)).collect::<Vec<f64>>();
-        for (key, default) in [("spread", crate::search::default_spread(lo, hi)), ("min_spread", min_spread)] {
+        for key in ["spread", "min_spread"] {
             if let Some(Value::Object(table)) = settings.get(key) {
+                let default = if key == "spread" { crate::search::default_spread(lo, hi) } else { crate::search::default_min_spread(lo, hi) };
                 let v = by_joint(key, table, default)?;
                 settings.insert(key.to_string(), v);
             }
