@@ -61,8 +61,10 @@ def test_the_motion_records_the_space_and_its_settings(plans):
         "poses": {"arch": [-2.4], "fold": [2.4], "straight": [0.0]}, "hold": False}
     adaptive = plans["adaptive"].motion.meta["plan"]["sampler"]["settings"]
     assert adaptive["elite"] == 3 and adaptive["batch"] == 4 and adaptive["smoothing"] == 0.7
-    # the default spread: half the waist's range of 5 rad, over sqrt(1) (one input)
-    assert adaptive["spread"] == pytest.approx([2.5]) and adaptive["min_spread"] == pytest.approx([0.1])
+    assert adaptive["patience"] == 2
+    # the default spread: half the waist's range of 5 rad, over sqrt(1) (one input); its floor
+    # 0.4 of it
+    assert adaptive["spread"] == pytest.approx([2.5]) and adaptive["min_spread"] == pytest.approx([1.0])
 
 
 def test_poses_draws_lie_between_the_poses(plans):

@@ -177,8 +177,8 @@ def plan(
         space_settings: the space's settings (over the task's, when it is the task's space), a
             dict by name: ``spread`` and ``min_spread`` as a number, a list (input order) or a
             dict by joint; ``poses`` as a dict of name to a dict by joint (a joint left out
-            takes its start angle) or a list; ``elite``, ``batch``, ``smoothing``. A name the
-            space does not take is an InputError.
+            takes its start angle) or a list; ``elite``, ``batch``, ``smoothing``,
+            ``patience``. A name the space does not take is an InputError.
         terrain: a course to plan on instead of the task's terrain: a Terrain, a built-in
             terrain name, a terrain ``.toml`` file or a text file of "x y" points.
         fps: frame rate of the motion's sampled states.

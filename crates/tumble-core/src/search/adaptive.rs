@@ -12,13 +12,26 @@
 //!            expansions, once some child has survived:
 //!              mean   <- mean + smoothing (mean(E) - mean)
 //!              spread <- max(std(E), min_spread)        (std over E, per component)
+//!            a batch that adds no surviving child to E is stale; after `patience` stale
+//!            batches in a row: mean <- c, spread <- the initial spread, E emptied
 //! ```
+//!
+//! Why the restart: in the paper's best-first loop a node is expanded again when it is still
+//! the best of the frontier, that is when nothing its children so far led to scores higher. A
+//! node retried over and over is one whose best children lead nowhere, and a distribution that keeps narrowing
+//! around them keeps dealing their near copies (on the acrobot's hop, seeds 3 and 6 ran out of
+//! 10,000,000 trials that way, the whole tree converged onto states that could not hop on).
+//! For the same reason the spread's floor is a share of the initial spread, not a few per cent
+//! of the range: by default the acrobot's one servo never steps by less than a fifth of its
+//! range.
 //!
 //! Settings and defaults: `spread` (the initial spread, rad, one number or one per component;
 //! default 0.5 (hi_i - lo_i) / sqrt(n), as `local`), `start` (as `local`), `elite` = 3,
 //! `batch` = 4, `smoothing` = 0.7 (in [0, 1]), `min_spread` (rad, one number or one per
-//! component; default 0.02 (hi_i - lo_i)). A node keeps its mean, its spread and its `elite`
-//! best children: its memory stays bounded however often it is expanded.
+//! component; default 0.4 of the initial spread: 0.2 (hi_i - lo_i) / sqrt(n) when that is the
+//! default), `patience` = 2 (stale batches before a restart; 0: never). A node keeps its mean,
+//! its spread and its `elite` best children: its memory stays bounded however often it is
+//! expanded.
 
 use serde::Deserialize;
 use serde_json::json;
@@ -29,12 +42,17 @@ use super::local::{
 use super::sampler::{NodeRng, NodeView, Sampler};
 use super::{own_settings, ControlSpace, Input, SearchError, TrialOutcome};
 
-/// The default floor on the spread, as a fraction of each range.
-pub const DEFAULT_MIN_SPREAD: f64 = 0.02;
+/// The default floor on the spread, as a share of the initial spread.
+pub const DEFAULT_MIN_SPREAD: f64 = 0.4;
 
-/// The default floor on the spread: `DEFAULT_MIN_SPREAD (hi_i - lo_i)`.
+/// The default number of stale batches in a row before a node's distribution starts afresh.
+pub const DEFAULT_PATIENCE: u32 = 2;
+
+/// The default floor on the spread when the spread is the default too: `DEFAULT_MIN_SPREAD`
+/// times `default_spread`, that is `0.2 (hi_i - lo_i) / sqrt(n)` (a `min_spread` table's
+/// joints that are left out).
 pub fn default_min_spread(lo: &[f64], hi: &[f64]) -> Vec<f64> {
-    lo.iter().zip(hi).map(|(a, b)| DEFAULT_MIN_SPREAD * (b - a)).collect()
+    default_spread(lo, hi).into_iter().map(|s| DEFAULT_MIN_SPREAD * s).collect()
 }
 
 /// A per-node normal that follows the node's best children.
@@ -48,6 +66,7 @@ pub struct Adaptive {
     elite: usize,
     batch: u32,
     smoothing: f64,
+    patience: u32,
 }
 
 #[derive(Deserialize)]
@@ -59,6 +78,7 @@ struct AdaptiveSettings {
     batch: Option<u32>,
     smoothing: Option<f64>,
     min_spread: Option<PerComponent>,
+    patience: Option<u32>,
 }
 
 /// What a node keeps: its distribution (empty until its first draw), its best children so far
@@ -69,6 +89,8 @@ pub struct AdaptiveMemo {
     pub spread: Vec<f64>,
     elites: Vec<(f64, Vec<f64>)>,
     observed: u32,
+    stale: u32,
+    fresh: bool,
 }
 
 impl Adaptive {
@@ -91,11 +113,12 @@ impl Adaptive {
         };
         let min_spread = match &s.min_spread {
             Some(p) => p.resolve(n, &format!("{owner}: min_spread"))?,
-            None => default_min_spread(&lo, &hi),
+            None => spread.iter().map(|s| DEFAULT_MIN_SPREAD * s).collect(),
         };
         let elite = s.elite.unwrap_or(3);
         let batch = s.batch.unwrap_or(4);
         let smoothing = s.smoothing.unwrap_or(0.7);
+        let patience = s.patience.unwrap_or(DEFAULT_PATIENCE);
         if elite == 0 || batch == 0 {
             return Err(SearchError::Settings(format!(
                 "{owner}: elite and batch must be at least 1, got {elite} and {batch}"
@@ -116,6 +139,7 @@ impl Adaptive {
             elite,
             batch,
             smoothing,
+            patience,
         })
     }
 
@@ -155,6 +179,7 @@ impl Sampler for Adaptive {
             "batch": self.batch,
             "smoothing": self.smoothing,
             "min_spread": self.min_spread,
+            "patience": self.patience,
         })
     }
 
@@ -195,10 +220,25 @@ impl Sampler for Adaptive {
         if at < self.elite {
             memo.elites.insert(at, (rank, x.clone()));
             memo.elites.truncate(self.elite);
+            memo.fresh |= rank.is_finite();
         }
         memo.observed += 1;
+        if memo.observed % self.batch != 0 {
+            return;
+        }
+        // a batch that found no new surviving elite: the node's subtree has failed from where
+        // its distribution points; after `patience` such batches in a row, it starts afresh
+        memo.stale = if memo.fresh { 0 } else { memo.stale + 1 };
+        memo.fresh = false;
+        if self.patience > 0 && memo.stale >= self.patience {
+            memo.mean = stage_targets(node, &self.start).to_vec();
+            memo.spread = self.spread.clone();
+            memo.elites.clear();
+            memo.stale = 0;
+            return;
+        }
         let scored = memo.elites.first().is_some_and(|(r, _)| r.is_finite());
-        if memo.observed % self.batch == 0 && scored {
+        if scored {
             self.update(memo);
         }
     }

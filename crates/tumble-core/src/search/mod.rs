@@ -120,7 +120,7 @@ mod tests;
 mod tree;
 mod uniform_box;
 
-pub use adaptive::{default_min_spread, Adaptive, AdaptiveMemo, DEFAULT_MIN_SPREAD};
+pub use adaptive::{default_min_spread, Adaptive, AdaptiveMemo, DEFAULT_MIN_SPREAD, DEFAULT_PATIENCE};
 pub use best_first::{BestFirst, NodeInfo, Opened};
 pub use best_first_planner::{BestFirstPlanner, BestFirstSettings, Commit};
 pub use cem::{Cem, CemSettings};

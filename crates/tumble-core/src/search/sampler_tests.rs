@@ -350,5 +350,54 @@ fn adaptive_settings_are_checked() {
     assert_eq!(s["elite"], json!(3));
     assert_eq!(s["batch"], json!(4));
     assert_eq!(s["smoothing"], json!(0.7));
-    assert_eq!(s["min_spread"], json!([0.02, 0.04]));
+    assert_eq!(s["patience"], json!(2));
+    // 0.4 of the default spread, 0.5 (hi - lo) / sqrt(2), on the square's ranges 1 and 2
+    let floor: Vec<f64> = serde_json::from_value(s["min_spread"].clone()).unwrap();
+    let want = [0.2 / 2f64.sqrt(), 0.4 / 2f64.sqrt()];
+    assert!(floor.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-12), "{floor:?}");
+    // a spread given: the floor is 0.4 of it
+    let s = build("adaptive", json!({ "spread": [0.15, 0.3] })).settings();
+    let floor: Vec<f64> = serde_json::from_value(s["min_spread"].clone()).unwrap();
+    assert!(floor.iter().zip([0.06, 0.12]).all(|(a, b)| (a - b).abs() < 1e-12), "{floor:?}");
+}
+
+/// A node whose children stop improving on its best ones starts afresh after `patience` stale
+/// batches: its mean back at its stage's targets, its spread the initial one. Without the
+/// restart (patience 0) it stays narrowed around its first elites.
+#[test]
+fn a_stale_adaptive_node_starts_afresh() {
+    let run = |patience: u32| {
+        let sampler = build(
+            "adaptive",
+            json!({ "start": [0.5, 0.0], "spread": [0.15, 0.3], "patience": patience, "batch": 4 }),
+        );
+        let key = NodeKey::root(1);
+        let mut memo = NodeMemo::default();
+        let mut after = Vec::new();
+        for k in 0..16 {
+            let v = view(key, k, None);
+            let drawn = sampler.draw(&mut memo, &v, &mut key.child(k).rng()).unwrap();
+            // the first batch survives with scores near 1; every later child is pruned
+            let outcome = if k < 4 {
+                TrialOutcome::Survived { child: 1, score: 1.0 - targets(&drawn)[0].abs() }
+            } else {
+                TrialOutcome::Pruned { clause: 0 }
+            };
+            sampler.observe(&mut memo, &v, &drawn, &outcome);
+            let m = memo.get::<AdaptiveMemo>().unwrap();
+            after.push((m.mean.clone(), m.spread.clone()));
+        }
+        after
+    };
+    let fresh = run(2);
+    let never = run(0);
+    // after the first batch both have moved toward the elites and narrowed
+    assert_eq!(fresh[3], never[3]);
+    assert!(fresh[3].1.iter().zip([0.15, 0.3]).all(|(s, s0)| *s < s0), "{:?}", fresh[3]);
+    // the next two batches add no surviving elite: with patience 2 the node restarts at the
+    // end of the third batch (draw 12); without it the node stays narrowed around its elites
+    assert_eq!(fresh[7], never[7]);
+    assert_eq!(fresh[11], (vec![0.5, 0.0], vec![0.15, 0.3]));
+    assert_eq!(never[11].1, never[3].1);
+    assert_ne!(never[11].0, vec![0.5, 0.0]);
 }

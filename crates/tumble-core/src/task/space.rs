@@ -15,7 +15,7 @@ use crate::model::{Figure, Pair};
 use crate::search::{Adaptive, Choice, Local, Poses, Registry, UniformBox};
 
 /// The keys of `[inputs]` that are not joints: the space and its settings.
-pub(super) const SPACE_KEYS: &[&str] = &["space", "spread", "elite", "batch", "smoothing", "min_spread", "hold"];
+pub(super) const SPACE_KEYS: &[&str] = &["space", "spread", "elite", "batch", "smoothing", "min_spread", "patience", "hold"];
 
 /// One value of `[inputs]`: a joint's range, the space's name, a number or a per-joint table.
 pub(super) enum InputValue {
@@ -146,6 +146,8 @@ pub(super) fn read(
             }
             ("elite" | "batch", InputValue::Number(x)) if x.fract() == 0.0 && *x >= 1.0 && *x <= u32::MAX as f64 => json!(*x as u64),
             ("elite" | "batch", _) => return Err(ctx.err(v.span(), format!("inputs.{key} must be a whole number at least 1"))),
+            ("patience", InputValue::Number(x)) if x.fract() == 0.0 && *x >= 0.0 && *x <= u32::MAX as f64 => json!(*x as u64),
+            ("patience", _) => return Err(ctx.err(v.span(), "inputs.patience must be a whole number at least 0 (0: never restart)")),
             ("hold", InputValue::Bool(b)) => json!(b),
             ("hold", _) => return Err(ctx.err(v.span(), "inputs.hold must be true or false")),
             (_, InputValue::Number(x)) if (0.0..=1.0).contains(x) => json!(x),

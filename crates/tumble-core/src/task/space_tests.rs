@@ -59,10 +59,10 @@ fn spaces_and_their_settings_read_in_inputs_order() {
     assert_eq!(t.input_space.settings, json!({ "spread": [0.5 * 2.5 / 2f64.sqrt(), 0.5] }));
     let c = t.sampler_choice(None, None).unwrap();
     assert_eq!(c.settings["start"], json!([0.1, -0.2]));
-    let t = read(&gymnast("space = \"adaptive\"\nspread = 0.3\nelite = 5\nbatch = 2\nsmoothing = 0.5\nmin_spread = 0.05", "")).unwrap();
+    let t = read(&gymnast("space = \"adaptive\"\nspread = 0.3\nelite = 5\nbatch = 2\nsmoothing = 0.5\nmin_spread = 0.05\npatience = 3", "")).unwrap();
     assert_eq!(
         t.input_space.settings,
-        json!({ "spread": 0.3, "elite": 5, "batch": 2, "smoothing": 0.5, "min_spread": 0.05 })
+        json!({ "spread": 0.3, "elite": 5, "batch": 2, "smoothing": 0.5, "min_spread": 0.05, "patience": 3 })
     );
 }
 
@@ -98,6 +98,8 @@ fn a_bad_space_or_setting_is_refused_where_it_stands() {
     refused(&gymnast("space = \"local\"\nelite = 3", ""), "elite =", &["space \"adaptive\""]);
     refused(&gymnast("space = \"adaptive\"\nelite = 0", ""), "elite =", &["whole number at least 1"]);
     refused(&gymnast("space = \"adaptive\"\nsmoothing = 2", ""), "smoothing =", &["from 0 to 1"]);
+    refused(&gymnast("space = \"adaptive\"\npatience = 1.5", ""), "patience =", &["whole number at least 0"]);
+    refused(&gymnast("space = \"local\"\npatience = 2", ""), "patience =", &["setting of space \"adaptive\""]);
     refused(&gymnast("space = \"local\"\nspread = { hipp = 0.3 }", ""), "hipp", &["'hipp' is not an input joint", "did you mean 'hip'?"]);
     refused(&gymnast("space = \"local\"\nspread = -1", ""), "spread =", &["at least 0"]);
     refused(&gymnast("sprad = 0.3", ""), "sprad", &["did you mean 'spread'?"]);
@@ -143,7 +145,8 @@ fn a_plan_may_draw_from_another_space_with_settings_by_joint() {
         .unwrap();
     assert_eq!(c.settings, json!({ "poses": { "a": [0.1, -1.0], "b": [2.0, 0.0] } }));
     let c = t.sampler_choice(Some("adaptive"), Some(&json!({ "min_spread": { "knee": 0.1 } }))).unwrap();
-    assert_eq!(c.settings, json!({ "min_spread": [0.1, 0.02 * 2.9], "start": [0.1, -0.2] }));
+    // the hip left out takes 0.4 of its default spread, 0.5 of its range of 2.9 rad over sqrt(2)
+    assert_eq!(c.settings, json!({ "min_spread": [0.1, 0.4 * (0.5 * 2.9 / 2f64.sqrt())], "start": [0.1, -0.2] }));
     let e = t.sampler_choice(Some("local"), Some(&json!({ "spread": { "neck": 0.1 } }))).unwrap_err();
     assert!(e.contains("'neck' is not an input joint"), "{e}");
     // the task's own settings go with its own space only
