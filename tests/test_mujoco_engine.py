@@ -224,8 +224,65 @@ def test_a_replay_on_another_mujoco_version_is_refused_in_one_line(task, tmp_pat
     assert r.returncode == 1 and "planned with MuJoCo 1.0.0" in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
-def test_a_feedback_is_refused_on_an_imported_model(tmp_path):
-    f = tmp_path / "fb.toml"
-    f.write_text(TASK + '\n[feedback]\nthigh_joint = "0.1 * torso.vx"\n')
-    with pytest.raises(tumble.TaskError, match=r"\[feedback\] is for tumble's own figures"):
-        tumble.load_task(f)
+CHEETAH = """
+name = "cheetah-stand"
+figure = "mjcf:gymnasium:envs/mujoco/assets/half_cheetah.xml"
+terrain = "flat"
+duration = 0.5
+score = "torso.z + depth"
+[servo]
+kp = 200.0
+kd = 10.0
+[start]
+qpos = { rootz = -0.13 }
+[search]
+stage = 0.1
+[inputs]
+bthigh = [-0.52, 1.05]
+bshin = [-0.785, 0.785]
+fthigh = [-1.0, 0.7]
+"""
+
+
+def test_a_feedback_on_an_imported_model_is_in_mujocos_angles(tmp_path):
+    """Natively, a `[feedback]` offset on an imported model's joint is in MuJoCo's angle, as its
+    `[inputs]` are: HalfCheetah's hinges turn the other way from the figure's coordinates
+    (sign -1), so a feedback of -0.05 must lower MuJoCo's bthigh by 0.05. MuJoCo's own engine
+    takes a whole stage's controls at once and refuses a feedback."""
+    plain = tmp_path / "plain.toml"
+    plain.write_text(CHEETAH)
+    fed = tmp_path / "fed.toml"
+    fed.write_text(CHEETAH + '[feedback]\nbthigh = "-0.05"\nfthigh = "if(t > 0.25, 0.05, 0)"\n')
+    a = tumble.load_task(plain, engine="native")
+    b = tumble.load_task(fed, engine="native")
+    p = tumble.plan(a, seed=1)
+    assert p.status == "complete"
+    import tomllib
+
+    jm = tomllib.loads(a.figure.source)["mjcf"]["joints"]
+    assert jm["bthigh"]["sign"] == -1.0
+
+    def held(task):
+        """Each step's start time and the targets it held (the figure's joints, in order)."""
+        r = tumble._core.replay(task, json.dumps(p.inputs))
+        steps = len(r["t"]) - 1
+        return np.asarray(r["t"][:steps]), np.asarray(r["targets"][:steps], float)
+
+    t, nominal = held(a)
+    _, moved = held(b)
+    k = {n: a.figure.joint_names.index(n) for n in ("bthigh", "bshin", "fthigh")}
+
+    def angle(rows, n):
+        return jm[n]["qpos0"] + jm[n]["sign"] * (rows[:, k[n]] - jm[n]["offset"])
+
+    d = angle(moved, "bthigh") - angle(nominal, "bthigh")
+    free = angle(nominal, "bthigh") - 0.05 >= -0.52     # where the moved target is not clipped
+    assert free.sum() > 100 and np.allclose(d[free], -0.05, atol=1e-12)
+    assert np.all(angle(moved, "bthigh") >= -0.52 - 1e-12)
+    assert np.array_equal(angle(moved, "bshin"), angle(nominal, "bshin"))
+    late = (t > 0.25 + 1e-9) & (angle(nominal, "fthigh") + 0.05 <= 0.7)
+    df = angle(moved, "fthigh") - angle(nominal, "fthigh")
+    assert late.sum() > 100 and np.allclose(df[late], 0.05, atol=1e-12)
+    assert np.all(df[t < 0.25 - 1e-9] == 0.0)
+    with pytest.raises(tumble.TumbleError, match=r"\[feedback\] needs an engine that takes its targets step by step"):
+        tumble.plan(tumble.load_task(fed), seed=1)

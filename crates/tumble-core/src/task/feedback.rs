@@ -17,16 +17,22 @@
 //! stage's target as it is, so a feedback gated off (`if(cond, ..., 0)`) changes nothing. The
 //! states keep the stage's own targets as the targets in force: a ramping task's next stage
 //! ramps from them, not from where the feedback moved them.
+//!
+//! On an imported MuJoCo model (natively: MuJoCo's own `rollout` takes a whole stage's controls
+//! at once) the offset is in MuJoCo's angle, as the model's `[inputs]` are.
 
 use super::expr::Expr;
 use super::vars::Needs;
 
-/// One joint's feedback: its target moves by `expr`, clipped to `[lo, hi]`.
+/// One joint's feedback: its target moves by `scale` times `expr`, clipped to `[lo, hi]`.
 #[derive(Debug, Clone)]
 pub struct FeedbackTerm {
     /// the joint (an index into the figure's joints)
     pub joint: usize,
     pub expr: Expr,
+    /// 1, or an imported MuJoCo joint's sign: the expression is in MuJoCo's angle, the target
+    /// in the figure's coordinate (`qpos = qpos0 + sign (q - offset)`)
+    pub scale: f64,
     pub lo: f64,
     pub hi: f64,
 }
@@ -48,7 +54,7 @@ impl Feedback {
         for t in &self.terms {
             let d = t.expr.eval_num(vals);
             if d != 0.0 && d.is_finite() {
-                out[t.joint] = (nominal[t.joint] + d).clamp(t.lo, t.hi);
+                out[t.joint] = (nominal[t.joint] + t.scale * d).clamp(t.lo, t.hi);
             }
         }
     }

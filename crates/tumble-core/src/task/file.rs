@@ -781,7 +781,8 @@ pub fn parse_task(src: &str, file: &str, resolver: &Resolver) -> Result<Task, Tu
 }
 
 /// `[feedback]`: per joint, a number expression added to its servo target at every step,
-/// clipped to the joint's input range (or its limits when it takes no input).
+/// clipped to the joint's input range (or its limits when it takes no input); for an imported
+/// MuJoCo model, in MuJoCo's angle.
 fn read_feedback(
     ctx: &Ctx<'_>,
     table: &IndexMap<String, Spanned<String>>,
@@ -791,20 +792,26 @@ fn read_feedback(
     control: &Control,
     joint_of: &dyn Fn(&str, std::ops::Range<usize>) -> Result<usize, TumbleError>,
 ) -> Result<Option<super::Feedback>, TumbleError> {
-    let Some((_, first)) = table.first() else { return Ok(None) };
-    if figure.mjcf.is_some() {
-        return Err(ctx.err(first.span(), "[feedback] is for tumble's own figures: an imported MuJoCo model's joints take their targets in MuJoCo's angles"));
+    if table.is_empty() {
+        return Ok(None);
     }
     let mut terms: Vec<super::FeedbackTerm> = Vec::new();
     for (name, src_e) in table {
         let joint = joint_of(name, src_e.span())?;
+        // an imported MuJoCo model's joint: the offset is in MuJoCo's angle, which turns the
+        // other way from the figure's coordinate when its sign is -1
+        let scale = figure
+            .mjcf
+            .as_ref()
+            .and_then(|m| m.joints.iter().find(|mj| mj.coord == joint + figure.base_dofs()))
+            .map_or(1.0, |mj| mj.sign);
         let expr = compiler.compile(src_e.get_ref(), Ty::Num).map_err(|e| ctx.expr_err(src_e.span(), &format!("feedback.{name}"), &e))?;
         let input = match control {
             Control::Continuous { joints, lo, hi, .. } => joints.iter().position(|&j| j == joint).map(|k| (lo[k], hi[k])),
             Control::Discrete { .. } => None,
         };
         let (lo, hi) = input.or(figure.joints[joint].limits).unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-        terms.push(super::FeedbackTerm { joint, expr, lo, hi });
+        terms.push(super::FeedbackTerm { joint, expr, scale, lo, hi });
     }
     let needs = vars.needs(terms.iter().flat_map(|t| t.expr.used_vars().iter().copied()));
     Ok(Some(super::Feedback { terms, needs }))
