@@ -94,7 +94,7 @@ def test_a_back_tuck_plan_is_deterministic_and_keeps_within_the_limits():
 
 
 def test_the_back_tuck_lands_on_its_feet_and_stands_still():
-    # seed 2 plans it in 59,229 trials (7 of seeds 1-10 succeed within the task's 1,000,000:
+    # seed 2 plans it in 59,229 trials (10 of seeds 1-10 succeed within the task's 3,000,000:
     # docs/gymnast.md): one flight of at least 0.9 turns, landing on the feet alone, then
     # standing still upright for a second, within the joints' limits
     p = tumble.plan("gymnast-back-tuck", seed=2, trials=70_000)
@@ -176,9 +176,9 @@ def test_the_kip_up_gets_up_and_stands_still():
 def test_the_report_gives_every_space_a_gymnast_tasks_own_larger_budget():
     from tumble.experiments.gymnast import GYMNAST_TRIALS, gymnast_trials
 
-    # both tasks name 1,000,000 trials of their own, more than the report's 300,000
-    for task in ("gymnast-kip-up", "gymnast-back-tuck"):
-        assert gymnast_trials(task, quick=False) == tumble.load_task(task).trials == 1_000_000
+    # both tasks name budgets of their own, more than the report's 300,000
+    for task, trials in (("gymnast-kip-up", 1_000_000), ("gymnast-back-tuck", 3_000_000)):
+        assert gymnast_trials(task, quick=False) == tumble.load_task(task).trials == trials
     assert GYMNAST_TRIALS[0] == 300_000
     assert gymnast_trials("gymnast-kip-up", quick=True) == GYMNAST_TRIALS[1]
 

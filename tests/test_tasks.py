@@ -152,7 +152,7 @@ def test_a_task_can_carry_the_budget_of_a_plan_that_names_none(tmp_path):
     # a caller's time limit alone replaces it too
     timed = tumble.plan(tk, seconds=3000.0, seed=1, time_limit=0.2)
     assert timed.stats["limit"] == "seconds" and timed.stats["trials"] > 700
-    assert tumble.load_task("gymnast-back-tuck").trials == 1_000_000
+    assert tumble.load_task("gymnast-back-tuck").trials == 3_000_000
 
 
 def test_an_unknown_task_name_lists_the_builtins():
