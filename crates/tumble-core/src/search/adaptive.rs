@@ -18,9 +18,10 @@
 //!
 //! Why the restart: in the paper's best-first loop a node is expanded again when it is still
 //! the best of the frontier, that is when nothing its children so far led to scores higher. A
-//! node retried over and over is one whose best children lead nowhere, and a distribution that keeps narrowing
-//! around them keeps dealing their near copies (on the acrobot's hop, seeds 3 and 6 ran out of
-//! 10,000,000 trials that way, the whole tree converged onto states that could not hop on).
+//! node retried over and over is one whose best children lead nowhere, and a distribution that
+//! keeps narrowing around them keeps dealing their near copies (on the acrobot's hop, seeds 3
+//! and 6 ran out of 10,000,000 trials that way, the whole tree converged onto states that could
+//! not hop on).
 //! For the same reason the spread's floor is a share of the initial spread, not a few per cent
 //! of the range: by default the acrobot's one servo never steps by less than a fifth of its
 //! range.
@@ -146,9 +147,14 @@ impl Adaptive {
     /// A node's distribution on its first touch: centred on its stage's targets.
     fn init(&self, memo: &mut AdaptiveMemo, node: &NodeView<'_>) {
         if memo.mean.is_empty() {
-            memo.mean = stage_targets(node, &self.start).to_vec();
-            memo.spread = self.spread.clone();
+            self.start_afresh(memo, node);
         }
+    }
+
+    /// The node's first distribution: centred on its stage's targets, the initial spread.
+    fn start_afresh(&self, memo: &mut AdaptiveMemo, node: &NodeView<'_>) {
+        memo.mean = stage_targets(node, &self.start).to_vec();
+        memo.spread = self.spread.clone();
     }
 
     /// Moves the distribution toward the elites' mean and spread.
@@ -231,8 +237,7 @@ impl Sampler for Adaptive {
         memo.stale = if memo.fresh { 0 } else { memo.stale + 1 };
         memo.fresh = false;
         if self.patience > 0 && memo.stale >= self.patience {
-            memo.mean = stage_targets(node, &self.start).to_vec();
-            memo.spread = self.spread.clone();
+            self.start_afresh(memo, node);
             memo.elites.clear();
             memo.stale = 0;
             return;
