@@ -173,6 +173,45 @@ def test_the_kip_up_gets_up_and_stands_still():
     assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
 
 
+def test_a_back_handspring_replays_unpruned_and_is_judged_so():
+    # seed 9's plan (359,696 trials, about 85 s of planning: too long for a test; 1 of seeds
+    # 1-10 succeeds within the task's 1,000,000, docs/gymnast.md): its inputs, replayed through
+    # the built-in task, meet no prune clause for the task's 4.4 s, and the analysis judges feet,
+    # hands, feet with one backward turn, ending standing still, within the joints' limits
+    import json
+
+    from tumble import _core
+    from tumble.engines import engine_for
+    from tumble.motion import motion_from_replay, motion_header
+
+    data = json.loads((DATA / "gymnast-back-handspring-seed9.json").read_text())
+    task = tumble.load_task("gymnast-back-handspring")
+    assert task.space == "poses" and task.duration == 4.4
+    r = _core.replay(task, json.dumps(data["inputs"]), engine=engine_for(task))
+    assert r["fault"] is None and r["violation"] is None
+    assert float(r["t"][-1]) == pytest.approx(4.4)
+    meta = {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 4.4, "status": "complete"}}
+    m = motion_from_replay(task, r, meta)
+    a = tumble.analyze(m)
+    hs = a["gymnastics"]["back_handspring"]
+    assert hs["success"], hs
+    assert hs["sequence"] == ["feet", "hands", "feet"]
+    assert 0.9 <= hs["back_turns"] <= 1.2
+    assert not a["gymnastics"]["back_tuck"]["success"]  # the hands touched: not a somersault
+    assert a["gymnastics"]["standing"]["success"]
+    assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
+    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in a["limits"]["torques"])
+
+
+def test_a_back_handspring_plan_is_deterministic_and_keeps_within_the_limits():
+    a = tumble.plan("gymnast-back-handspring", seed=4, trials=3000)
+    b = tumble.plan("gymnast-back-handspring", seed=4, trials=3000)
+    assert a.inputs == b.inputs and a.stats["trials"] == b.stats["trials"] == 3000
+    lim = tumble.analyze(a.motion)["limits"]
+    assert all(x["max_excess"] <= 0.05 for x in lim["angles"])
+    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in lim["torques"])
+
+
 def test_the_report_gives_every_space_a_gymnast_tasks_own_larger_budget():
     from tumble.experiments.gymnast import GYMNAST_TRIALS, gymnast_trials
 

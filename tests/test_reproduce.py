@@ -65,7 +65,7 @@ def test_quick_draws_figures_9_and_11(quick):
 def test_quick_keeps_every_run_and_the_first_seeds_motions(quick):
     _, out = quick
     runs = json.loads((out / "results.json").read_text())["runs"]
-    assert {r["task"] for r in runs} == set(TASKS) | {"gymnast-back-tuck", "gymnast-kip-up", "gymnast-flips"}
+    assert {r["task"] for r in runs} == set(TASKS) | {"gymnast-back-tuck", "gymnast-back-handspring", "gymnast-kip-up", "gymnast-flips"}
     # the gymnast section plans every gymnast and acrobot task with every input space
     spaces = {r["space"] for r in runs if r["task"] == "gymnast-back-tuck"}
     assert spaces == {"uniform", "local", "poses", "adaptive"}

@@ -97,6 +97,7 @@ PURPOSE: dict[str, tuple[str, Callable[[dict], float]]] = {
     "cartwheel": ("cartwheel turns", lambda a: abs(a["cartwheel"]["full_turns"]) if a["cartwheel"] else 0),
     "hop": ("hops", lambda a: a["hops"]["count"] if a["hops"] else 0),
     "gymnast-back-tuck": ("judged a back tuck", _judged("back_tuck")),
+    "gymnast-back-handspring": ("judged a back handspring", _judged("back_handspring")),
     "gymnast-kip-up": ("judged a kip-up", _judged("kip_up")),
     "gymnast-flips": ("judged back tucks in a row", _judged("flips")),
 }

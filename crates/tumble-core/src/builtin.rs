@@ -35,6 +35,7 @@ pub const TASKS: &[(&str, &str)] = &[
     ("luxo-gap", include_str!("../../../tasks/luxo-gap.toml")),
     ("luxo-gaps", include_str!("../../../tasks/luxo-gaps.toml")),
     ("gymnast-back-tuck", include_str!("../../../tasks/gymnast-back-tuck.toml")),
+    ("gymnast-back-handspring", include_str!("../../../tasks/gymnast-back-handspring.toml")),
     ("gymnast-kip-up", include_str!("../../../tasks/gymnast-kip-up.toml")),
     ("gymnast-flips", include_str!("../../../tasks/gymnast-flips.toml")),
 ];

@@ -26,12 +26,10 @@ SPACES = ("uniform", "local", "poses", "adaptive")
 #: gymnast task -> the analysis judgment that decides success (each planned for its duration)
 GYMNAST_TASKS = {
     "gymnast-back-tuck": "back_tuck",
+    "gymnast-back-handspring": "back_handspring",
     "gymnast-kip-up": "kip_up",
     "gymnast-flips": "flips",
 }
-
-#: Gymnast tasks issue 13 asks for that are not built yet (reported as missing, not hidden).
-MISSING_TASKS = ("gymnast-back-handspring",)
 
 #: acrobot task -> (full length s, quick length s, what the task is for, read from the analysis)
 ACROBOT_TASKS = {
@@ -145,9 +143,6 @@ def gymnast(ctx: Context) -> Outcome:
             f"uniform {_fmt(uni, '{:.3f}')}",
             bool(np.isfinite(sm) and np.isfinite(uni) and sm <= 0.5 * uni),
             "<= 0.5 x uniform, by a space that meets the success floor"))
-    for task in MISSING_TASKS:
-        out.claims.append(Claim("13", f"{task} is judged successful in at least 8 of 10 seeds",
-                                f"0/{n}: not built yet (no such task)", False, ">= 8 of 10 seeds"))
     excess, over, bad = worst_limits(every)
     out.claims.append(Claim(
         "13", "No joint limit is exceeded by more than 0.05 rad and no servo torque exceeds its limit, in any "
