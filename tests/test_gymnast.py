@@ -174,9 +174,9 @@ def test_the_kip_up_gets_up_and_stands_still():
 
 
 def test_a_back_handspring_replays_unpruned_and_is_judged_so():
-    # seed 9's plan (359,696 trials, about 85 s of planning: too long for a test; 1 of seeds
-    # 1-10 succeeds within the task's 1,000,000, docs/gymnast.md): its inputs, replayed through
-    # the built-in task, meet no prune clause for the task's 4.4 s, and the analysis judges feet,
+    # seed 8's plan (47,417 trials, 16 s of planning: long for a test; 9 of seeds 1-10
+    # succeed within the task's 1,000,000, docs/gymnast.md): its inputs, replayed through the
+    # built-in task, meet no prune clause for the task's 5 s, and the analysis judges feet,
     # hands, feet with one backward turn, ending standing still, within the joints' limits
     import json
 
@@ -184,13 +184,13 @@ def test_a_back_handspring_replays_unpruned_and_is_judged_so():
     from tumble.engines import engine_for
     from tumble.motion import motion_from_replay, motion_header
 
-    data = json.loads((DATA / "gymnast-back-handspring-seed9.json").read_text())
+    data = json.loads((DATA / "gymnast-back-handspring-seed8.json").read_text())
     task = tumble.load_task("gymnast-back-handspring")
-    assert task.space == "poses" and task.duration == 4.4
+    assert task.space == "poses" and task.duration == 5.0
     r = _core.replay(task, json.dumps(data["inputs"]), engine=engine_for(task))
     assert r["fault"] is None and r["violation"] is None
-    assert float(r["t"][-1]) == pytest.approx(4.4)
-    meta = {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 4.4, "status": "complete"}}
+    assert float(r["t"][-1]) == pytest.approx(5.0)
+    meta = {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 5.0, "status": "complete"}}
     m = motion_from_replay(task, r, meta)
     a = tumble.analyze(m)
     hs = a["gymnastics"]["back_handspring"]
