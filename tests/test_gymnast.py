@@ -173,34 +173,41 @@ def test_the_kip_up_gets_up_and_stands_still():
     assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
 
 
-def test_a_back_handspring_replays_unpruned_and_is_judged_so():
-    # seed 8's plan (47,417 trials, 16 s of planning: long for a test; 9 of seeds 1-10
-    # succeed within the task's 1,000,000, docs/gymnast.md): its inputs, replayed through the
-    # built-in task, meet no prune clause for the task's 5 s, and the analysis judges feet,
-    # hands, feet with one backward turn, ending standing still, within the joints' limits
+def _replay_stored(name: str, stored: str) -> dict:
+    """Replay a stored plan's inputs (tests/data) through the built-in task: check that no
+    prune clause holds for the task's whole length, and return the motion's analysis."""
     import json
 
     from tumble import _core
     from tumble.engines import engine_for
     from tumble.motion import motion_from_replay, motion_header
 
-    data = json.loads((DATA / "gymnast-back-handspring-seed8.json").read_text())
-    task = tumble.load_task("gymnast-back-handspring")
-    assert task.space == "poses" and task.duration == 5.0
+    data = json.loads((DATA / stored).read_text())
+    task = tumble.load_task(name)
     r = _core.replay(task, json.dumps(data["inputs"]), engine=engine_for(task))
     assert r["fault"] is None and r["violation"] is None
-    assert float(r["t"][-1]) == pytest.approx(5.0)
-    meta = {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 5.0, "status": "complete"}}
-    m = motion_from_replay(task, r, meta)
-    a = tumble.analyze(m)
+    assert float(r["t"][-1]) == pytest.approx(task.duration)
+    meta = {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": task.duration, "status": "complete"}}
+    a = tumble.analyze(motion_from_replay(task, r, meta))
+    assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
+    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in a["limits"]["torques"])
+    return a
+
+
+def test_a_back_handspring_replays_unpruned_and_is_judged_so():
+    # seed 8's plan (47,417 trials, 16 s of planning: long for a test; 9 of seeds 1-10
+    # succeed within the task's 1,000,000, docs/gymnast.md): its inputs, replayed through the
+    # built-in task, meet no prune clause for the task's 5 s, and the analysis judges feet,
+    # hands, feet with one backward turn, ending standing still, within the joints' limits
+    task = tumble.load_task("gymnast-back-handspring")
+    assert task.space == "poses" and task.duration == 5.0
+    a = _replay_stored("gymnast-back-handspring", "gymnast-back-handspring-seed8.json")
     hs = a["gymnastics"]["back_handspring"]
     assert hs["success"], hs
     assert hs["sequence"] == ["feet", "hands", "feet"]
     assert 0.9 <= hs["back_turns"] <= 1.2
     assert not a["gymnastics"]["back_tuck"]["success"]  # the hands touched: not a somersault
     assert a["gymnastics"]["standing"]["success"]
-    assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
-    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in a["limits"]["torques"])
 
 
 def test_a_back_handspring_plan_is_deterministic_and_keeps_within_the_limits():
@@ -226,26 +233,12 @@ def test_three_back_tucks_in_a_row_replay_unpruned_and_are_judged_so():
     # seed 2's plan (2,187,440 trials, minutes of planning: too long for a test): its
     # inputs, replayed through the built-in task, meet no prune clause for 20 s, and the
     # analysis judges three back somersaults landed on the feet alone, within the joints' limits
-    import json
-
-    from tumble import _core
-    from tumble.engines import engine_for
-    from tumble.motion import motion_from_replay, motion_header
-
-    data = json.loads((DATA / "gymnast-flips-seed2.json").read_text())
-    task = tumble.load_task("gymnast-flips")
-    r = _core.replay(task, json.dumps(data["inputs"]), engine=engine_for(task))
-    assert r["fault"] is None and r["violation"] is None
-    assert float(r["t"][-1]) == pytest.approx(20.0)
-    meta = {**motion_header(task), "inputs": data["inputs"], "plan": {"seconds": 20.0, "status": "complete"}}
-    m = motion_from_replay(task, r, meta)
-    a = tumble.analyze(m)
+    assert tumble.load_task("gymnast-flips").duration == 20.0
+    a = _replay_stored("gymnast-flips", "gymnast-flips-seed2.json")
     f = a["gymnastics"]["flips"]
     assert f["success"], f
     assert f["landed"] == 3 and f["clean"] and f["planned_duration"] == 20.0
     assert a["somersaults"]["count"] == 3
-    assert all(x["max_excess"] <= 0.05 for x in a["limits"]["angles"])
-    assert all(t["max_torque"] <= t["limit"] + 1e-9 for t in a["limits"]["torques"])
 
 
 def test_a_flips_plan_is_deterministic():
