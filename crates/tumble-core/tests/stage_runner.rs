@@ -195,3 +195,53 @@ fn an_observation_after_the_step_reads_what_one_before_it_reads() {
         assert!(compared > 2000, "{name}: {compared}");
     }
 }
+
+/// With feedback, a stage measures each state once, after the step to it, for the prune
+/// clauses and the next step's feedback together (`Scratch::for_stages`); measuring it once
+/// for each (`Scratch::new`) ends every stage the same way, to the bit, on random stages of
+/// the gymnast's tasks that hold their joints by feedback.
+#[test]
+fn one_measurement_for_the_clauses_and_the_feedback_ends_a_stage_as_two() {
+    use rand::{RngExt, SeedableRng};
+    use tumble_core::engine::{run_stage, Engine, NativeEngine, Quiet, Scratch, StageEnd};
+    use tumble_core::task::Evaluator;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(29);
+    let mut ends = [0usize; 3];
+    for name in ["gymnast-back-tuck", "gymnast-back-handspring", "gymnast-kip-up", "gymnast-flips"] {
+        let t = task(name);
+        let fb = t.feedback.as_ref().unwrap_or_else(|| panic!("{name} holds its joints by feedback"));
+        let mut eval = ExprEvaluator::new(&t);
+        let needs = eval.score_needs().union(eval.prune_needs()).union(&fb.needs);
+        let mut engine = NativeEngine::new(&t).unwrap();
+        engine.track(&needs, false);
+        let mut twice = Scratch::new(t.vars.len());
+        let mut once = Scratch::for_stages(t.vars.len(), Some(fb), eval.prune_needs());
+        let nj = t.figure.joints.len();
+        let mut s = engine.start(&t.q0, &t.qd0).unwrap();
+        for k in 0..150 {
+            let phases: Vec<(Vec<f64>, usize)> = (0..rng.random_range(1..4))
+                .map(|_| ((0..nj).map(|_| 3.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(0..120)))
+                .collect();
+            for stop in [true, false] {
+                let a = run_stage(&mut engine, &mut eval, Some(fb), &s, &phases, k + 1, stop, &mut twice, &mut Quiet);
+                let b = run_stage(&mut engine, &mut eval, Some(fb), &s, &phases, k + 1, stop, &mut once, &mut Quiet);
+                assert_eq!(a, b, "{name}, stage {k}, stopping at a prune: {stop}");
+                if !stop {
+                    continue;
+                }
+                match a {
+                    StageEnd::Survived { state, .. } => {
+                        ends[0] += 1;
+                        s = state;
+                    }
+                    StageEnd::Pruned { .. } => ends[1] += 1,
+                    StageEnd::Failed { .. } => ends[2] += 1,
+                }
+            }
+            if k % 15 == 14 {
+                s = engine.start(&t.q0, &t.qd0).unwrap();
+            }
+        }
+    }
+    assert!(ends[0] > 50 && ends[1] > 50, "{ends:?}");
+}

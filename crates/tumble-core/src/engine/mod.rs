@@ -103,6 +103,17 @@ pub trait Engine: Send {
     /// `targets`.
     fn observe(&mut self, s: &Self::State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]);
 
+    /// Measure `s` for `needs` (the native engine: its link frames, velocities and centres of
+    /// mass, as far as they are read), for `observe_measured` to read, once, whatever it is
+    /// asked for after. Engines that keep nothing do nothing.
+    fn measure(&mut self, _s: &Self::State, _needs: &Needs) {}
+
+    /// `observe` of the state the last `measure` was of, `s` still, for needs within the
+    /// measured ones: an engine that keeps what it measured fills the variables from it.
+    fn observe_measured(&mut self, s: &Self::State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
+        self.observe(s, needs, moment, targets, out)
+    }
+
     /// Keep, from now on, what the variables in `needs` read beyond the state (the servos'
     /// torques and sums over a stage, the targets a state was reached with), and the applied
     /// servo torques when `torques`. Kept or not, the states are the same. Default: nothing.
@@ -259,12 +270,22 @@ impl<S> StageObserver<S> for Quiet {
 pub struct Scratch {
     pub vals: Vec<f64>,
     pub applied: Vec<f64>,
+    /// with feedback, what is measured after each step: the prune clauses' needs and the
+    /// feedback's, so that the next step's feedback reads the same measurement
+    after: Option<Needs>,
 }
 
 impl Scratch {
     /// Scratch for a task with `vars` variables.
     pub fn new(vars: usize) -> Scratch {
-        Scratch { vals: vec![0.0; vars], applied: Vec::new() }
+        Scratch { vals: vec![0.0; vars], applied: Vec::new(), after: None }
+    }
+
+    /// Scratch for stages with `feedback` and prune clauses that read `prune`: each state is
+    /// measured once, after the step to it, for the clauses and the next step's feedback
+    /// together (`Scratch::new` measures it once for each).
+    pub fn for_stages(vars: usize, feedback: Option<&Feedback>, prune: &Needs) -> Scratch {
+        Scratch { after: feedback.map(|fb| fb.needs.union(prune)), ..Scratch::new(vars) }
     }
 }
 
@@ -303,6 +324,10 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
     let defer = feedback.is_none() && stop_at_prune && observer.quiet() && engine.defers(eval.prune_needs());
     // the targets the state after the last step was reached with (the deferred check's)
     let mut held: &[f64] = &[];
+    // with feedback and `Scratch::for_stages`, each state is measured once, after the step to
+    // it, for the clauses and the next step's feedback together (`measured`)
+    let after = scratch.after.as_ref().filter(|_| feedback.is_some());
+    let mut measured = false;
     for (targets, n) in phases {
         if defer {
             // each state but the stage's first is checked after the step from it, never the
@@ -329,12 +354,17 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
                 }
                 Some(fb) => {
                     let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
-                    engine.observe(&s, &fb.needs, moment, targets, &mut scratch.vals);
+                    if measured {
+                        engine.observe_measured(&s, &fb.needs, moment, targets, &mut scratch.vals);
+                    } else {
+                        engine.observe(&s, &fb.needs, moment, targets, &mut scratch.vals);
+                    }
                     fb.apply(targets, &scratch.vals, &mut scratch.applied);
                     observer.before_step(&s, &scratch.applied);
                     engine.step_holding(&mut s, &scratch.applied, targets)
                 }
             };
+            measured = false;
             observer.after_step(&s, res.is_ok());
             if let Err(fault) = res {
                 return StageEnd::Failed { fault, steps };
@@ -344,7 +374,14 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
             }
             if stop_at_prune || !violated {
                 let moment = Moment { depth, in_stage: true, last: steps == total, remaining: 0.0 };
-                engine.observe(&s, eval.prune_needs(), moment, targets, &mut scratch.vals);
+                match after {
+                    Some(both) => {
+                        engine.measure(&s, both);
+                        engine.observe_measured(&s, eval.prune_needs(), moment, targets, &mut scratch.vals);
+                        measured = true;
+                    }
+                    None => engine.observe(&s, eval.prune_needs(), moment, targets, &mut scratch.vals),
+                }
                 if let Some(clause) = eval.prune(&scratch.vals) {
                     if stop_at_prune {
                         return StageEnd::Pruned { clause, steps };

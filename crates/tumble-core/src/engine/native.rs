@@ -276,6 +276,16 @@ impl Engine for NativeEngine<'_> {
         Vars::measure(needs, fig, &mut self.kin, s);
         self.task.vars.fill_measured(needs, fig, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
     }
+
+    fn measure(&mut self, s: &State, needs: &Needs) {
+        Vars::measure(needs, &self.task.figure, &mut self.kin, s);
+    }
+
+    fn observe_measured(&mut self, s: &State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
+        // `kin` holds what `measure` measured of `s`
+        let ctx = context(&self.sim, &self.stage, &self.servos, moment);
+        self.task.vars.fill_measured(needs, &self.task.figure, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
+    }
 }
 
 /// Where an observed state stands, for the variables that are not the state's own.

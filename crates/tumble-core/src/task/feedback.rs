@@ -21,7 +21,7 @@
 //! On an imported MuJoCo model (natively: MuJoCo's own `rollout` takes a whole stage's controls
 //! at once) the offset is in MuJoCo's angle, as the model's `[inputs]` are.
 
-use super::expr::Expr;
+use super::expr::{Expr, ExprSet};
 use super::vars::Needs;
 
 /// One joint's feedback: its target moves by `scale` times `expr`, clipped to `[lo, hi]`.
@@ -42,20 +42,32 @@ pub struct FeedbackTerm {
 pub struct Feedback {
     pub terms: Vec<FeedbackTerm>,
     pub needs: Needs,
+    /// the terms' expressions as one pass, which computes the lets they share once a step
+    all: ExprSet,
 }
 
 impl Feedback {
+    pub fn new(terms: Vec<FeedbackTerm>, needs: Needs) -> Feedback {
+        let all = ExprSet::new(&terms.iter().map(|t| &t.expr).collect::<Vec<_>>());
+        Feedback { terms, needs, all }
+    }
+
     /// The targets to hold for one step: `nominal` (the stage's, one per joint) moved by each
     /// term's value at `vals` (the state's variables, filled for `needs`), into `out`.
     #[inline]
     pub fn apply(&self, nominal: &[f64], vals: &[f64], out: &mut Vec<f64>) {
         out.clear();
         out.extend_from_slice(nominal);
-        for t in &self.terms {
-            let d = t.expr.eval_num(vals);
+        // the terms' values go past the targets, then move them
+        let n = nominal.len();
+        out.resize(n + self.terms.len(), 0.0);
+        let (targets, offsets) = out.split_at_mut(n);
+        self.all.eval(vals, offsets);
+        for (t, &d) in self.terms.iter().zip(offsets.iter()) {
             if d != 0.0 && d.is_finite() {
-                out[t.joint] = (nominal[t.joint] + t.scale * d).clamp(t.lo, t.hi);
+                targets[t.joint] = (nominal[t.joint] + t.scale * d).clamp(t.lo, t.hi);
             }
         }
+        out.truncate(n);
     }
 }

@@ -814,5 +814,5 @@ fn read_feedback(
         terms.push(super::FeedbackTerm { joint, expr, scale, lo, hi });
     }
     let needs = vars.needs(terms.iter().flat_map(|t| t.expr.used_vars().iter().copied()));
-    Ok(Some(super::Feedback { terms, needs }))
+    Ok(Some(super::Feedback::new(terms, needs)))
 }

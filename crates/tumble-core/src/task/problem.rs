@@ -316,7 +316,8 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
             needs = needs.union(&fb.needs);
         }
         engine.track(&needs, false);
-        TaskProblem { engine, scratch: Scratch::new(task.vars.len()), hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), crew: None }
+        let scratch = Scratch::for_stages(task.vars.len(), task.feedback.as_ref(), eval.prune_needs());
+        TaskProblem { engine, scratch, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), crew: None }
     }
 
     /// The same problem searched from `state`, `depth` stages after the task's start (a

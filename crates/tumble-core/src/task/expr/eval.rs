@@ -2,6 +2,13 @@
 //! register. Operands that are variables or constants are fused into the instruction that uses
 //! them (`foot.y < 0.2` is one instruction). Evaluation allocates nothing: the value stack is a
 //! fixed-size array on the native stack, sized from the depth computed at compile time.
+//!
+//! A subexpression that occurs more than once in a program (a task's lets are expanded where
+//! they are used: `landed` in five clauses, `turn` inside it and beside it) is computed once per
+//! run, when it is first reached, and read back after that: lazily, so that a short-circuit that
+//! skips it still skips it, and with the same instructions on the same values, so the result is
+//! the same to the bit. Several programs can be generated as one with one output each
+//! ([`Outputs`]: a task's feedback terms), sharing those values.
 
 use super::check::TNode;
 
@@ -179,18 +186,118 @@ pub(crate) enum Instr {
     /// c = acc; pop; if c is false jump
     JumpIfFalse(u32),
     Jump(u32),
+    /// if the repeated subexpression `slot` was computed in this run, push its value and jump
+    /// past its code (to its `Store`'s successor); else go on into its code
+    Memo(u32, u32),
+    /// the subexpression `slot` is `acc`: keep it for the rest of the run
+    Store(u32),
+    /// out[k] = acc; pop (the end of one output of an [`Outputs`])
+    Emit(u32),
 }
+
+/// Most repeated subexpressions one program keeps (a bit each in a `u64`); further ones are
+/// computed where they occur.
+pub(crate) const MAX_MEMO: usize = 64;
+
+/// A repeated subexpression is kept only when its code is at least this long: a shorter one is
+/// as quick to compute again as to read back.
+const MEMO_MIN_LEN: usize = 3;
 
 /// Deepest value stack a program may need; deeper programs are refused at compile time.
 pub(crate) const MAX_STACK: usize = 256;
 
+/// Generated code and what running it needs.
 #[derive(Clone, Debug)]
-pub(crate) struct Program {
+struct Code {
     code: Box<[Instr]>,
-    /// the checked tree it was generated from (for `any`)
-    tree: std::sync::Arc<TNode>,
     /// Largest number of values live at once (the array size needed).
     stack: usize,
+    /// Repeated subexpressions kept (memo slots).
+    memo: usize,
+}
+
+impl Code {
+    fn generate(roots: &[&TNode], emit: bool) -> Result<Code, String> {
+        let mut g = Gen {
+            code: Vec::new(),
+            depth: 0,
+            max: 0,
+            memo: Memo::of(roots),
+        };
+        for (k, root) in roots.iter().enumerate() {
+            g.gen(root);
+            if emit {
+                g.emit(Instr::Emit(k as u32));
+                g.depth -= 1;
+            }
+        }
+        debug_assert_eq!(g.depth, usize::from(!emit));
+        if g.max > MAX_STACK {
+            return Err(format!(
+                "expression is too complex (it needs {} stack slots, the limit is {MAX_STACK})",
+                g.max
+            ));
+        }
+        Ok(Code {
+            code: g.code.into_boxed_slice(),
+            stack: g.max,
+            memo: g.memo.slots,
+        })
+    }
+
+    #[inline]
+    fn run<T: Tracer>(&self, vars: &[f64], out: &mut [f64], t: &mut T) -> f64 {
+        match (self.stack, self.memo) {
+            (0..=4, 0) => exec::<4, 0, T>(&self.code, vars, out, t),
+            (5..=8, 0) => exec::<8, 0, T>(&self.code, vars, out, t),
+            (9..=16, 0) => exec::<16, 0, T>(&self.code, vars, out, t),
+            (17..=64, 0) => exec::<64, 0, T>(&self.code, vars, out, t),
+            (_, 0) => exec::<MAX_STACK, 0, T>(&self.code, vars, out, t),
+            (0..=8, 1..=8) => exec::<8, 8, T>(&self.code, vars, out, t),
+            (9..=16, 1..=8) => exec::<16, 8, T>(&self.code, vars, out, t),
+            (0..=16, _) => exec::<16, MAX_MEMO, T>(&self.code, vars, out, t),
+            (17..=64, _) => exec::<64, MAX_MEMO, T>(&self.code, vars, out, t),
+            _ => exec::<MAX_STACK, MAX_MEMO, T>(&self.code, vars, out, t),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct Program {
+    code: Code,
+    /// the checked tree it was generated from (for `any`)
+    tree: std::sync::Arc<TNode>,
+}
+
+/// Several programs generated as one: each leaves its value in its own output, and a
+/// subexpression they share is computed once a run.
+#[derive(Clone, Debug)]
+pub(crate) struct Outputs {
+    code: Code,
+    n: usize,
+}
+
+impl Outputs {
+    pub(crate) fn of(programs: &[&Program]) -> Outputs {
+        let roots: Vec<&TNode> = programs.iter().map(|p| &*p.tree).collect();
+        Outputs {
+            // each output starts at depth 0, as in its own program: the deepest's stack is enough
+            code: Code::generate(&roots, true).expect("programs that fit the stack fit it together"),
+            n: programs.len(),
+        }
+    }
+
+    /// How many values a run writes.
+    pub(crate) fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Runs every program, `out[k]` the k-th's value (`out` at least [`Outputs::len`] long).
+    #[inline]
+    pub(crate) fn run(&self, vars: &[f64], out: &mut [f64]) {
+        assert!(out.len() >= self.n, "{} outputs into {}", self.n, out.len());
+        self.code.run(vars, out, &mut NoTrace);
+    }
 }
 
 /// Observes evaluation (for tests); the no-op implementation compiles away.
@@ -221,23 +328,9 @@ fn truthy(v: f64) -> f64 {
 impl Program {
     /// Generates code for a checked, folded tree.
     pub(crate) fn generate(node: &TNode) -> Result<Program, String> {
-        let mut g = Gen {
-            code: Vec::new(),
-            depth: 0,
-            max: 0,
-        };
-        g.gen(node);
-        debug_assert_eq!(g.depth, 1);
-        if g.max > MAX_STACK {
-            return Err(format!(
-                "expression is too complex (it needs {} stack slots, the limit is {MAX_STACK})",
-                g.max
-            ));
-        }
         Ok(Program {
-            code: g.code.into_boxed_slice(),
+            code: Code::generate(&[node], false)?,
             tree: std::sync::Arc::new(node.clone()),
-            stack: g.max,
         })
     }
 
@@ -255,7 +348,12 @@ impl Program {
     }
 
     pub(crate) fn len(&self) -> usize {
-        self.code.len()
+        self.code.code.len()
+    }
+
+    /// Repeated subexpressions the program computes once a run.
+    pub(crate) fn memo_slots(&self) -> usize {
+        self.code.memo
     }
 
     /// The typed tree the program was generated from.
@@ -264,7 +362,7 @@ impl Program {
     }
 
     pub(crate) fn constant(&self) -> Option<f64> {
-        match *self.code {
+        match *self.code.code {
             [Instr::Const(c)] => Some(c),
             _ => None,
         }
@@ -272,19 +370,19 @@ impl Program {
 
     #[cfg(test)]
     pub(crate) fn code(&self) -> &[Instr] {
-        &self.code
+        &self.code.code
     }
 
     #[cfg(test)]
     pub(crate) fn stack(&self) -> usize {
-        self.stack
+        self.code.stack
     }
 
     #[inline]
     pub(crate) fn run(&self, vars: &[f64]) -> f64 {
         // the commonest clause, `p.y < 0.2`, without the interpreter's set-up (the same
         // arithmetic as its VarConst instruction)
-        if let [Instr::VarConst(op, i, c)] = *self.code {
+        if let [Instr::VarConst(op, i, c)] = *self.code.code {
             return op.apply(load(vars, i, &mut NoTrace), c);
         }
         self.run_traced(vars, &mut NoTrace)
@@ -292,23 +390,20 @@ impl Program {
 
     #[inline]
     pub(crate) fn run_traced<T: Tracer>(&self, vars: &[f64], t: &mut T) -> f64 {
-        match self.stack {
-            0..=4 => exec::<4, T>(&self.code, vars, t),
-            5..=8 => exec::<8, T>(&self.code, vars, t),
-            9..=16 => exec::<16, T>(&self.code, vars, t),
-            17..=64 => exec::<64, T>(&self.code, vars, t),
-            _ => exec::<MAX_STACK, T>(&self.code, vars, t),
-        }
+        self.code.run(vars, &mut [], t)
     }
 }
 
-/// The interpreter. `N >= stack` is guaranteed by `Program::generate`; jumps only go forward
-/// to instruction boundaries, so the loop ends.
-fn exec<const N: usize, T: Tracer>(code: &[Instr], vars: &[f64], t: &mut T) -> f64 {
+/// The interpreter. `N >= stack` and `M >= memo` are guaranteed by `Code::generate`; jumps only
+/// go forward to instruction boundaries, so the loop ends.
+fn exec<const N: usize, const M: usize, T: Tracer>(code: &[Instr], vars: &[f64], out: &mut [f64], t: &mut T) -> f64 {
     let mut st = [0.0f64; N];
     let mut sp = 0usize;
     let mut acc = 0.0f64;
     let mut pc = 0usize;
+    let mut memo = [0.0f64; M];
+    // bit k: memo[k] holds subexpression k's value for this run
+    let mut known = 0u64;
     while let Some(&ins) = code.get(pc) {
         t.step(pc);
         pc += 1;
@@ -395,24 +490,156 @@ fn exec<const N: usize, T: Tracer>(code: &[Instr], vars: &[f64], t: &mut T) -> f
                 }
             }
             Instr::Jump(to) => pc = to as usize,
+            Instr::Memo(k, to) => {
+                if known & (1u64 << k) != 0 {
+                    st[sp] = acc;
+                    sp += 1;
+                    acc = memo[k as usize];
+                    pc = to as usize;
+                }
+            }
+            Instr::Store(k) => {
+                memo[k as usize] = acc;
+                known |= 1u64 << k;
+            }
+            Instr::Emit(k) => {
+                out[k as usize] = acc;
+                sp -= 1;
+                acc = st[sp];
+            }
         }
     }
     acc
 }
 
 /// The operands of a chain of `and` (or of `or`), left to right, through any nesting of the
-/// same operation.
-fn chain<'n>(n: &'n TNode, is_and: bool, out: &mut Vec<&'n TNode>) {
+/// same operation but a kept subexpression's (an operand of its own, computed once).
+fn chain<'n>(n: &'n TNode, is_and: bool, memo: &Memo, out: &mut Vec<&'n TNode>) {
     match n {
         TNode::And(a, b) if is_and => {
-            chain(a, is_and, out);
-            chain(b, is_and, out);
+            operand(a, is_and, memo, out);
+            operand(b, is_and, memo, out);
         }
         TNode::Or(a, b) if !is_and => {
-            chain(a, is_and, out);
-            chain(b, is_and, out);
+            operand(a, is_and, memo, out);
+            operand(b, is_and, memo, out);
         }
         _ => out.push(n),
+    }
+}
+
+fn operand<'n>(n: &'n TNode, is_and: bool, memo: &Memo, out: &mut Vec<&'n TNode>) {
+    match memo.slot(n) {
+        Some(_) => out.push(n),
+        None => chain(n, is_and, memo, out),
+    }
+}
+
+/// Which subtrees of a program are kept once computed: those whose shape (operations, variables
+/// and constants to the bit) occurs more than once, not counting inside a repeat of a larger
+/// one, and whose code is [`MEMO_MIN_LEN`] instructions or more. Nodes are known by their
+/// address: the trees are borrowed for the whole generation.
+#[derive(Default)]
+struct Memo {
+    /// node address -> slot
+    at: std::collections::HashMap<usize, u32>,
+    slots: usize,
+}
+
+impl Memo {
+    fn of(roots: &[&TNode]) -> Memo {
+        use std::collections::HashMap;
+        // every node's shape as a number: equal numbers, equal subtrees
+        let mut shapes: HashMap<(u8, u64, u32, u32, u32), u32> = HashMap::new();
+        let mut id_of: HashMap<usize, u32> = HashMap::new();
+        fn intern(n: &TNode, shapes: &mut HashMap<(u8, u64, u32, u32, u32), u32>, id_of: &mut HashMap<usize, u32>) -> u32 {
+            let mut kid = |c: &TNode| intern(c, shapes, id_of);
+            let key = match n {
+                TNode::Num(c) => (0, c.to_bits(), 0, 0, 0),
+                TNode::Bool(b) => (1, *b as u64, 0, 0, 0),
+                TNode::Var(i) => (2, *i as u64, 0, 0, 0),
+                TNode::BoolVar(i) => (3, *i as u64, 0, 0, 0),
+                TNode::Un(op, a) => (4, *op as u64, kid(a), 0, 0),
+                TNode::Bin(op, a, b) => {
+                    let (a, b) = (kid(a), kid(b));
+                    (5, *op as u64, a, b, 0)
+                }
+                TNode::Clamp(a, b, c) => {
+                    let (a, b, c) = (kid(a), kid(b), kid(c));
+                    (6, 0, a, b, c)
+                }
+                TNode::And(a, b) => {
+                    let (a, b) = (kid(a), kid(b));
+                    (7, 0, a, b, 0)
+                }
+                TNode::Or(a, b) => {
+                    let (a, b) = (kid(a), kid(b));
+                    (8, 0, a, b, 0)
+                }
+                TNode::If(a, b, c) => {
+                    let (a, b, c) = (kid(a), kid(b), kid(c));
+                    (9, 0, a, b, c)
+                }
+            };
+            let next = shapes.len() as u32;
+            let id = *shapes.entry(key).or_insert(next);
+            id_of.insert(n as *const TNode as usize, id);
+            id
+        }
+        for r in roots {
+            intern(r, &mut shapes, &mut id_of);
+        }
+        // occurrences, in the order code is generated; a repeat's inside is not walked again
+        let mut count: HashMap<u32, (usize, &TNode)> = HashMap::new();
+        let mut order: Vec<u32> = Vec::new();
+        fn walk<'n>(n: &'n TNode, id_of: &HashMap<usize, u32>, count: &mut HashMap<u32, (usize, &'n TNode)>, order: &mut Vec<u32>) {
+            let id = id_of[&(n as *const TNode as usize)];
+            let e = count.entry(id).or_insert_with(|| {
+                order.push(id);
+                (0, n)
+            });
+            e.0 += 1;
+            if e.0 > 1 {
+                return;
+            }
+            match n {
+                TNode::Num(_) | TNode::Bool(_) | TNode::Var(_) | TNode::BoolVar(_) => {}
+                TNode::Un(_, a) => walk(a, id_of, count, order),
+                TNode::Bin(_, a, b) | TNode::And(a, b) | TNode::Or(a, b) => {
+                    walk(a, id_of, count, order);
+                    walk(b, id_of, count, order);
+                }
+                TNode::Clamp(a, b, c) | TNode::If(a, b, c) => {
+                    walk(a, id_of, count, order);
+                    walk(b, id_of, count, order);
+                    walk(c, id_of, count, order);
+                }
+            }
+        }
+        for r in roots {
+            walk(r, &id_of, &mut count, &mut order);
+        }
+        let mut slot_of: HashMap<u32, u32> = HashMap::new();
+        for id in order {
+            let (n, node) = count[&id];
+            if n < 2 || slot_of.len() >= MAX_MEMO {
+                continue;
+            }
+            let mut g = Gen { code: Vec::new(), depth: 0, max: 0, memo: Memo::default() };
+            g.gen(node);
+            if g.code.len() >= MEMO_MIN_LEN {
+                slot_of.insert(id, slot_of.len() as u32);
+            }
+        }
+        let at = id_of.into_iter().filter_map(|(addr, id)| slot_of.get(&id).map(|&k| (addr, k))).collect();
+        Memo { at, slots: slot_of.len() }
+    }
+
+    fn slot(&self, n: &TNode) -> Option<u32> {
+        if self.slots == 0 {
+            return None;
+        }
+        self.at.get(&(n as *const TNode as usize)).copied()
     }
 }
 
@@ -421,6 +648,7 @@ struct Gen {
     /// Values live now / at most.
     depth: usize,
     max: usize,
+    memo: Memo,
 }
 
 impl Gen {
@@ -446,12 +674,29 @@ impl Gen {
             | Instr::OrIf(_, _, _, t)
             | Instr::AndIf(_, _, _, t)
             | Instr::JumpIfFalse(t)
-            | Instr::Jump(t) => *t = to,
+            | Instr::Jump(t)
+            | Instr::Memo(_, t) => *t = to,
             other => unreachable!("patching {other:?}"),
         }
     }
 
     fn gen(&mut self, n: &TNode) {
+        match self.memo.slot(n) {
+            Some(k) => {
+                // computed at most once a run: on a repeat the value is pushed and its code
+                // skipped (one value more, as its code would leave)
+                let at = self.code.len();
+                self.emit(Instr::Memo(k, 0));
+                self.max = self.max.max(self.depth + 1);
+                self.gen_node(n);
+                self.emit(Instr::Store(k));
+                self.patch(at);
+            }
+            None => self.gen_node(n),
+        }
+    }
+
+    fn gen_node(&mut self, n: &TNode) {
         match n {
             TNode::Num(c) => self.push(Instr::Const(*c)),
             TNode::Bool(b) => self.push(Instr::Const(b2f(*b))),
@@ -502,7 +747,7 @@ impl Gen {
                 // decides, else the last.)
                 let is_and = matches!(n, TNode::And(..));
                 let mut operands = Vec::new();
-                chain(n, is_and, &mut operands);
+                chain(n, is_and, &self.memo, &mut operands);
                 let (last, rest) = operands.split_last().expect("a chain has two operands");
                 let mut jumps = Vec::with_capacity(rest.len());
                 for &op in rest {
@@ -587,13 +832,16 @@ mod tests {
     fn hand_written_program() {
         // (x + 1) * y with x = vars[0], y = vars[1]
         let p = Program {
-            code: vec![
-                Instr::VarConst(BinOp::Add, 0, 1.0),
-                Instr::BinVar(BinOp::Mul, 1),
-            ]
-            .into(),
+            code: Code {
+                code: vec![
+                    Instr::VarConst(BinOp::Add, 0, 1.0),
+                    Instr::BinVar(BinOp::Mul, 1),
+                ]
+                .into(),
+                stack: 1,
+                memo: 0,
+            },
             tree: std::sync::Arc::new(TNode::Num(0.0)),
-            stack: 1,
         };
         assert_eq!(p.run(&[2.0, 3.0]), 9.0);
         // Missing variables read as NaN rather than panicking.

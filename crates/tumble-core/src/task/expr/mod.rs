@@ -499,9 +499,46 @@ impl Expr {
         self.program.len()
     }
 
+    /// How many repeated subexpressions (expanded lets, mostly) a run computes once and reads
+    /// back.
+    pub fn repeats_kept(&self) -> usize {
+        self.program.memo_slots()
+    }
+
     #[cfg(test)]
     pub(crate) fn program(&self) -> &eval::Program {
         &self.program
+    }
+}
+
+/// Several expressions evaluated together, each into its own output, in one pass that computes
+/// a subexpression they share once (a task's feedback terms, which read the same lets at every
+/// step). Each output is what its expression's [`Expr::eval_num`] gives, to the bit.
+#[derive(Clone, Debug)]
+pub struct ExprSet {
+    outputs: eval::Outputs,
+}
+
+impl ExprSet {
+    pub fn new(exprs: &[&Expr]) -> ExprSet {
+        let programs: Vec<&eval::Program> = exprs.iter().map(|e| &e.program).collect();
+        ExprSet { outputs: eval::Outputs::of(&programs) }
+    }
+
+    /// How many values [`ExprSet::eval`] writes.
+    pub fn len(&self) -> usize {
+        self.outputs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.outputs.len() == 0
+    }
+
+    /// `out[k]` the k-th expression's value at `vars`. Panics when `out` is shorter than
+    /// [`ExprSet::len`].
+    #[inline]
+    pub fn eval(&self, vars: &[f64], out: &mut [f64]) {
+        self.outputs.run(vars, out)
     }
 }
 

@@ -500,6 +500,41 @@ proptest! {
     }
 
     #[test]
+    fn lets_read_many_times_agree_with_the_reference(
+        r1 in exprs(3).0,
+        r2 in exprs(3).0,
+        r3 in exprs(3).1,
+        nums in prop::collection::vec(num_value(), NUM_VARS.len()),
+        bools in prop::collection::vec(any::<bool>(), BOOL_VARS.len()),
+    ) {
+        let mut c = Compiler::new(&schema());
+        let lets = [("u", r1.minimal(false)), ("w", format!("({}) + u", r2.minimal(false))), ("k", r3.minimal(false))];
+        for (name, src) in &lets {
+            if c.define_let(name, src).is_err() {
+                return Ok(());
+            }
+        }
+        // every let read more than once, some only on one side of a branch or a short circuit
+        let srcs = ["if((k and u > 0) or w < u, u * w, u - w) + u", "if(k, w, 0) - w * u", "u"];
+        let es: Vec<Expr> = srcs.iter().map(|s| c.compile(s, Ty::Num).unwrap()).collect();
+        let (u, k) = (reference(&r1, &nums, &bools).n(), reference(&r3, &nums, &bools).b());
+        let w = reference(&r2, &nums, &bools).n() + u;
+        let want = [(if (k && u > 0.0) || w < u { u * w } else { u - w }) + u, (if k { w } else { 0.0 }) - w * u, u];
+        let vars = values(&nums, &bools);
+        for ((e, src), want) in es.iter().zip(srcs).zip(want) {
+            let got = e.eval_num(&vars);
+            prop_assert!(same(got, want), "{} with {:?}: got {:?}, want {:?}", src, lets, got, want);
+        }
+        // and all three in one pass, to the bit
+        let set = ExprSet::new(&es.iter().collect::<Vec<_>>());
+        let mut out = [0.0; 3];
+        set.eval(&vars, &mut out);
+        for (got, want) in out.iter().zip(want) {
+            prop_assert!(same(*got, want), "together, with {:?}: got {:?}, want {:?}", lets, got, want);
+        }
+    }
+
+    #[test]
     fn flat_comparisons_agree_with_the_interpreter(
         rs in prop::collection::vec(clause(3), 1..5),
         nums in prop::collection::vec(num_value(), NUM_VARS.len() + BOOL_VARS.len()),

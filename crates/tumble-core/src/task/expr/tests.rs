@@ -991,6 +991,63 @@ fn fused_instructions() {
 }
 
 #[test]
+fn repeated_subexpressions_are_computed_once_where_they_are_first_needed() {
+    let mut c = compiler();
+    c.define_let("d", "com.x - 2 * foot.x").unwrap();
+    c.define_let("far", "abs(d) > 1").unwrap();
+    // `d` three times, `far` twice: both are kept and read back
+    let e = c.compile("if(far, d * d, d) + if(far, 1, 0)", Ty::Num).unwrap();
+    assert_eq!(e.repeats_kept(), 2, "{:?}", e.program().code());
+    // each place a repeat occurs computes it only if no earlier place did (the code is lazy)
+    let mut slots: Vec<u32> = e.program().code().iter().filter_map(|i| match i {
+        Instr::Store(k) => Some(*k),
+        _ => None,
+    }).collect();
+    slots.sort_unstable();
+    slots.dedup();
+    assert_eq!(slots, [0, 1], "{:?}", e.program().code());
+    for (x, f) in [(3.0, 0.5), (0.5, 0.5), (-4.0, 1.0), (f64::NAN, 0.0)] {
+        let d: f64 = x - 2.0 * f;
+        let far = d.abs() > 1.0;
+        let want = if far { d * d } else { d } + if far { 1.0 } else { 0.0 };
+        let got = e.eval_num(&vals(&[("com.x", x), ("foot.x", f)]));
+        assert!(same_value(got, want), "com.x {x}, foot.x {f}: {got} vs {want}");
+    }
+    // a repeat first met in a branch not taken, or after a short circuit, is computed where it
+    // is next needed
+    let e = c.compile("(b and d > 0) or if(c, 0, d) < 0 or d > 5", Ty::Bool).unwrap();
+    assert!(e.repeats_kept() >= 1, "{:?}", e.program().code());
+    for b in [0.0, 1.0] {
+        for cc in [0.0, 1.0] {
+            for x in [-3.0, 0.5, 9.0] {
+                let d: f64 = x - 2.0 * 0.25;
+                let want = (b != 0.0 && d > 0.0) || (if cc != 0.0 { 0.0 } else { d }) < 0.0 || d > 5.0;
+                let v = vals(&[("b", b), ("c", cc), ("com.x", x), ("foot.x", 0.25)]);
+                assert_eq!(e.eval_bool(&v), want, "b {b}, c {cc}, com.x {x}");
+            }
+        }
+    }
+    // a variable, or a one-instruction subexpression, is as quick to compute again
+    assert_eq!(c.compile("com.x * com.x + (foot.x - com.x) * (foot.x - com.x)", Ty::Num).unwrap().repeats_kept(), 0);
+    // several expressions as one: each output is its own program's value, and what they share
+    // is kept across them
+    let srcs = ["d * 2", "if(far, d, 0)", "d + com.x", "foot.x"];
+    let es: Vec<Expr> = srcs.iter().map(|s| c.compile(s, Ty::Num).unwrap()).collect();
+    let set = ExprSet::new(&es.iter().collect::<Vec<_>>());
+    assert_eq!(set.len(), 4);
+    for (x, f) in [(3.0, 0.5), (0.5, 0.5), (-4.0, 1.0)] {
+        let v = vals(&[("com.x", x), ("foot.x", f)]);
+        let mut out = [f64::NAN; 5];
+        set.eval(&v, &mut out);
+        for (k, e) in es.iter().enumerate() {
+            assert!(same_value(out[k], e.eval_num(&v)), "{}: {} vs {}", srcs[k], out[k], e.eval_num(&v));
+        }
+        assert!(out[4].is_nan(), "nothing past the outputs is written");
+    }
+    assert!(ExprSet::new(&[]).is_empty());
+}
+
+#[test]
 fn deep_expressions_use_a_larger_stack() {
     // x + (x + (x + ... )) keeps one value per level on the stack.
     let n = 120;
