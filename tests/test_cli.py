@@ -125,6 +125,26 @@ def test_bench_measures_the_prune_clauses_on_the_same_steps():
         assert x["ratio"] == pytest.approx(x["with_clauses"] / x["without_clauses"])
 
 
+def test_bench_gymnast_plans_each_task_within_its_trials_and_runs_its_path_again():
+    r = run("bench", "--quick", "--only", "gymnast", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)["gymnast"]
+    assert out["trials"] == 5_000 and out["seeds"] == 1
+    assert [t["task"] for t in out["tasks"]] == ["gymnast-back-tuck", "gymnast-back-handspring", "gymnast-kip-up"]
+    for t in out["tasks"]:
+        (run1,) = t["runs"]
+        # none of them is solved in 5,000 trials: each search runs to its budget
+        assert run1["status"] == "budget_exhausted" and run1["trials"] == 5_000, t["task"]
+        assert run1["steps_per_s"] == pytest.approx(run1["steps"] / run1["plan_wall"])
+        assert 0 <= t["median"]["overhead"] < 1
+        c = t["stage_runner"]
+        # the path's stages again: every one survives, 0.2 s each (the tasks' stages, at 1 ms)
+        assert t["stages"] >= 1 and c["steps"] == 200 * t["stages"], t["task"]
+        assert c["ratio"] == pytest.approx(c["with_clauses"] / c["without_clauses"])
+    text = run("bench", "--quick", "--only", "gymnast")
+    assert text.returncode == 0 and "gymnast-kip-up" in text.stdout and "with clauses" in text.stdout
+
+
 def test_clause_cost_refuses_inputs_that_are_not_a_plan_of_the_task():
     from tumble import _core
 

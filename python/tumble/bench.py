@@ -13,6 +13,9 @@ and `benches/bench_plan.py` are the same programs with more options.
 - ``clauses``: what checking the prune clauses at every step costs: the flip, luxo-gaps and hop
   plans' stages run again through the search's stage runner with and without their clauses;
   steps per second of each and the ratio;
+- ``gymnast``: the planar gymnast's tasks (five servos, key poses, feedback): trials and
+  simulated steps per second planning each within a trial budget, and the plan's stages run
+  again through the search's stage runner with and without the prune clauses;
 - ``cores``: independent plans through ``plan_many`` on one worker against every core;
 - ``parallel``: the parallel search (one plan's batch of nodes expanded on several threads) on
   every acrobot task: the sequential search, the batch on one thread and on every core, their
@@ -301,6 +304,53 @@ def clauses_text(out: dict) -> str:
     return "\n".join(lines)
 
 
+#: the gymnast's tasks the gymnast benchmark plans
+GYMNAST_BENCH = ("gymnast-back-tuck", "gymnast-back-handspring", "gymnast-kip-up")
+
+
+def gymnast(trials: int = 100_000, seeds: int = 3, repeat: int = 5) -> dict:
+    """The gymnast benchmark: each of `GYMNAST_BENCH` planned on seeds 1..`seeds` within `trials`
+    trials (the task's length; most plans end at the budget, which is the point: the rate of a
+    search at work), medians of trials and simulated steps per second; then seed 1's plan (its
+    best path) run again through the search's stage runner, `repeat` passes with the task's
+    prune clauses and as many without (fastest of each): what checking the clauses at every
+    step costs. (The path's stages are not the search's: mostly stances and one flight, where
+    the search's are mostly stages cut short by a clause, so their rates are not planning's.)"""
+    if trials < 1 or seeds < 1 or repeat < 1:
+        raise tumble.InputError("trials, seeds and repeat must be positive")
+    rows = []
+    for name in GYMNAST_BENCH:
+        tk = tumble.load_task(name)
+        runs = []
+        first = None
+        for seed in range(1, seeds + 1):
+            t0 = time.perf_counter()
+            p = tumble.plan(tk, seed=seed, trials=trials)
+            s = p.stats
+            runs.append({"seed": seed, "status": p.status, "trials": s["trials"], "steps": s["steps"],
+                         "plan_wall": s["wall_seconds"], "call_wall": time.perf_counter() - t0,
+                         "trials_per_s": s["trials"] / s["wall_seconds"], "steps_per_s": s["steps"] / s["wall_seconds"],
+                         "overhead": 1.0 - s["sim_share"]})
+            first = first or p
+        c = _core.clause_cost(tk, json.dumps(first.inputs), repeat)
+        med = {k: statistics.median(r[k] for r in runs)
+               for k in ("trials", "trials_per_s", "steps_per_s", "plan_wall", "overhead")}
+        rows.append({"task": name, "runs": runs, "median": med, "stages": len(first.inputs), "stage_runner": c})
+    return {"trials": trials, "seeds": seeds, "repeat": repeat, "tasks": rows}
+
+
+def gymnast_text(out: dict) -> str:
+    lines = [f"the gymnast, {out['seeds']} seeds of at most {out['trials']:,} trials each (medians); a plan's stages "
+             f"run again ({out['repeat']} passes, fastest):"]
+    for r in out["tasks"]:
+        med, c = r["median"], r["stage_runner"]
+        lines.append(f"  {r['task']:<24} planning {med['trials_per_s']:>7,.0f} trials/s, {med['steps_per_s'] / 1e6:5.2f} M "
+                     f"steps/s, {100 * med['overhead']:4.1f}% outside stages; its path again "
+                     f"{c['with_clauses'] / 1e6:5.2f} M steps/s with clauses, {c['without_clauses'] / 1e6:5.2f} M without "
+                     f"({100 * c['ratio']:.0f}%)")
+    return "\n".join(lines)
+
+
 def cores(plans: int = 8, seconds: float = 20.0, workers: int | None = None, repeat: int = 3) -> dict:
     """Independent plans on every core against one: `plans` flip plans (seeds 1..`plans`) through
     ``plan_many`` on one worker and on `workers` (default: every core), `repeat` times each,
@@ -462,6 +512,7 @@ BENCHES = {
     "plan": (lambda quick: plan("flip", 5.0 if quick else 30.0, 2 if quick else 5), plan_text),
     "luxo": (lambda quick: luxo(1 if quick else 3), luxo_text),
     "clauses": (lambda quick: clauses(5 if quick else 50), clauses_text),
+    "gymnast": (lambda quick: gymnast(5_000 if quick else 100_000, 1 if quick else 3, 2 if quick else 5), gymnast_text),
     "cores": (lambda quick, workers=None: cores(4 if quick else 8, 5.0 if quick else 20.0, workers, 1 if quick else 3),
               cores_text),
     "parallel": (lambda quick, workers=None: parallel(("flip", "hop") if quick else ACROBOT_TASKS, 5.0 if quick else 30.0,
@@ -488,7 +539,8 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="how fast tumble simulates and plans: medians and ratios (MuJoCo if installed)",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--only", action="append", choices=list(BENCHES),
-                   help="one benchmark (repeatable): rollout, plan, luxo, clauses, cores, parallel or growth; default all")
+                   help="one benchmark (repeatable): rollout, plan, luxo, clauses, gymnast, cores, parallel or growth; "
+                            "default all")
     from tumble.cli import whole
 
     p.add_argument("--workers", type=whole(1, 4096, "a worker count"), default=None,
