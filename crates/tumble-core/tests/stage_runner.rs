@@ -207,20 +207,28 @@ fn one_measurement_for_the_clauses_and_the_feedback_ends_a_stage_as_two() {
     use tumble_core::task::Evaluator;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(29);
     let mut ends = [0usize; 3];
-    for name in ["gymnast-back-tuck", "gymnast-back-handspring", "gymnast-kip-up", "gymnast-flips"] {
-        let t = task(name);
+    // and a feedback that reads the targets at every step (`j.target`, `j.dtarget`), which the
+    // one observation after a step cannot have read for the next step's targets
+    let kip = builtin::task("gymnast-kip-up").unwrap();
+    let (head, rest) = kip.split_at(kip.find("\n[feedback]").unwrap() + 1);
+    let tail = &rest[rest.find("\n[prune]").unwrap() + 1..];
+    let reads = format!("{head}[feedback]\nhip = \"0.3 * (hip.target - hip)\"\nknee = \"0.5 * knee.dtarget + 0.1 * com.vx\"\n\n{tail}");
+    for name in ["gymnast-back-tuck", "gymnast-back-handspring", "gymnast-kip-up", "gymnast-flips", "reads-targets"] {
+        let t = if name == "reads-targets" { parse_task(&reads, name, &Resolver::default()).unwrap() } else { task(name) };
         let fb = t.feedback.as_ref().unwrap_or_else(|| panic!("{name} holds its joints by feedback"));
         let mut eval = ExprEvaluator::new(&t);
         let needs = eval.score_needs().union(eval.prune_needs()).union(&fb.needs);
         let mut engine = NativeEngine::new(&t).unwrap();
         engine.track(&needs, false);
         let mut twice = Scratch::new(t.vars.len());
-        let mut once = Scratch::for_stages(t.vars.len(), Some(fb), eval.prune_needs());
+        let mut once = Scratch::for_stages(&t.vars, Some(fb), eval.prune_needs());
         let nj = t.figure.joints.len();
         let mut s = engine.start(&t.q0, &t.qd0).unwrap();
         for k in 0..150 {
-            let phases: Vec<(Vec<f64>, usize)> = (0..rng.random_range(1..4))
-                .map(|_| ((0..nj).map(|_| 3.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(0..120)))
+            // a few held phases, or a ramp's many short ones
+            let ramp = rng.random::<bool>();
+            let phases: Vec<(Vec<f64>, usize)> = (0..if ramp { rng.random_range(20..60) } else { rng.random_range(1..4) })
+                .map(|_| ((0..nj).map(|_| 3.0 * (rng.random::<f64>() - 0.5)).collect(), rng.random_range(if ramp { 1..4 } else { 0..120 })))
                 .collect();
             for stop in [true, false] {
                 let a = run_stage(&mut engine, &mut eval, Some(fb), &s, &phases, k + 1, stop, &mut twice, &mut Quiet);

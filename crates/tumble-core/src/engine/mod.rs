@@ -20,7 +20,8 @@ pub use foreign::{ForeignEngine, Obs, StageBackend};
 pub use native::NativeEngine;
 
 use crate::dynamics::Fault;
-use crate::task::{Evaluator, Feedback, Needs};
+use crate::task::expr::VarId;
+use crate::task::{Evaluator, Feedback, Needs, Vars};
 
 /// Where a state is, for the variables that depend on it (`depth`, `stage.t`, `stage.last`,
 /// `remaining`, the stage's displacements).
@@ -270,9 +271,17 @@ impl<S> StageObserver<S> for Quiet {
 pub struct Scratch {
     pub vals: Vec<f64>,
     pub applied: Vec<f64>,
-    /// with feedback, what is measured after each step: the prune clauses' needs and the
-    /// feedback's, so that the next step's feedback reads the same measurement
-    after: Option<Needs>,
+    /// with feedback, what is observed after each step for the clauses and the next step's
+    /// feedback together
+    after: Option<After>,
+}
+
+/// What `Scratch::for_stages` observes after each step.
+struct After {
+    /// the prune clauses' variables and the feedback's, filled together
+    both: Needs,
+    /// the feedback's variables that read the targets (filled again with the next step's)
+    refill: Needs,
 }
 
 impl Scratch {
@@ -281,11 +290,17 @@ impl Scratch {
         Scratch { vals: vec![0.0; vars], applied: Vec::new(), after: None }
     }
 
-    /// Scratch for stages with `feedback` and prune clauses that read `prune`: each state is
-    /// measured once, after the step to it, for the clauses and the next step's feedback
-    /// together (`Scratch::new` measures it once for each).
-    pub fn for_stages(vars: usize, feedback: Option<&Feedback>, prune: &Needs) -> Scratch {
-        Scratch { after: feedback.map(|fb| fb.needs.union(prune)), ..Scratch::new(vars) }
+    /// Scratch for stages of a task with variables `vars`, `feedback` and prune clauses that
+    /// read `prune`: each state is measured and observed once, after the step to it, for the
+    /// clauses and the next step's feedback together, and only the feedback's variables that
+    /// read the targets are filled again for the next step (`Scratch::new` observes each state
+    /// once for each). The same values either way.
+    pub fn for_stages(vars: &Vars, feedback: Option<&Feedback>, prune: &Needs) -> Scratch {
+        let after = feedback.map(|fb| After {
+            both: vars.needs(fb.needs.ids().iter().chain(prune.ids()).map(|&i| VarId(i))),
+            refill: vars.needs_of_targets(&fb.needs),
+        });
+        Scratch { after, ..Scratch::new(vars.len()) }
     }
 }
 
@@ -354,8 +369,12 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
                 }
                 Some(fb) => {
                     let moment = Moment { depth, in_stage: true, last: false, remaining: 0.0 };
-                    if measured {
-                        engine.observe_measured(&s, &fb.needs, moment, targets, &mut scratch.vals);
+                    if let (true, Some(a)) = (measured, after) {
+                        // the last observation filled the feedback's variables of this state;
+                        // those that read the targets are filled again with this step's
+                        if !a.refill.is_empty() {
+                            engine.observe_measured(&s, &a.refill, moment, targets, &mut scratch.vals);
+                        }
                     } else {
                         engine.observe(&s, &fb.needs, moment, targets, &mut scratch.vals);
                     }
@@ -375,9 +394,9 @@ pub fn run_stage<E: Engine, V: Evaluator + ?Sized, O: StageObserver<E::State>>(
             if stop_at_prune || !violated {
                 let moment = Moment { depth, in_stage: true, last: steps == total, remaining: 0.0 };
                 match after {
-                    Some(both) => {
-                        engine.measure(&s, both);
-                        engine.observe_measured(&s, eval.prune_needs(), moment, targets, &mut scratch.vals);
+                    Some(a) => {
+                        engine.measure(&s, &a.both);
+                        engine.observe_measured(&s, &a.both, moment, targets, &mut scratch.vals);
                         measured = true;
                     }
                     None => engine.observe(&s, eval.prune_needs(), moment, targets, &mut scratch.vals),

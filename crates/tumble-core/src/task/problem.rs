@@ -316,7 +316,7 @@ impl<'t, E: Evaluator, G: Engine> TaskProblem<'t, E, G> {
             needs = needs.union(&fb.needs);
         }
         engine.track(&needs, false);
-        let scratch = Scratch::for_stages(task.vars.len(), task.feedback.as_ref(), eval.prune_needs());
+        let scratch = Scratch::for_stages(&task.vars, task.feedback.as_ref(), eval.prune_needs());
         TaskProblem { engine, scratch, hold: task.hold_targets(), task, eval, needs, stages: Vec::new(), drawn: Vec::new(), from: None, depth0: 0, warm: Vec::new(), forks: Vec::new(), crew: None }
     }
 

@@ -565,6 +565,17 @@ impl Vars {
         Needs { ids: v, heights, speeds, reads, kinematics, velocities, motion, servos, dtarget, coordinates }
     }
 
+    /// Of the variables in `needs`, those whose value depends on the targets an observation is
+    /// given or on whether the stage's last step has come (`j.target`, `j.dtarget`,
+    /// `stage.last`): the rest of an observation of a state is the same whatever these are.
+    pub fn needs_of_targets(&self, needs: &Needs) -> Needs {
+        let src = |i: usize| match self.sources[i] {
+            Source::Alias(k) => self.aliases[k].0,
+            s => s,
+        };
+        self.needs(needs.ids.iter().copied().filter(|&i| matches!(src(i), Source::Target(_) | Source::Dtarget(_) | Source::StageLast)).map(VarId))
+    }
+
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
     #[allow(clippy::too_many_arguments)]
     pub fn fill(&self, needs: &Needs, fig: &Figure, ctx: &Context<'_>, kin: &mut Kinematics, state: &State, targets: &[f64], out: &mut [f64]) {
