@@ -50,7 +50,7 @@ use crate::contact::{contact_force, contact_force_level, Anchor, Below, Terrain}
 use crate::model::{Figure, Root, Servo, V2};
 
 /// The largest figure the kernel handles, in generalized coordinates.
-pub(super) const MAX_Q: usize = 8;
+pub(super) const MAX_Q: usize = 9;
 
 /// The shape of a figure as the kernel needs it, precomputed once.
 #[derive(Debug, Clone)]

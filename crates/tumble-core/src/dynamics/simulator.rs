@@ -157,6 +157,8 @@ macro_rules! sized {
             (7, 5, false) => kernel::$f::<7, 5, false>($($a),*),
             (8, 6, true) => kernel::$f::<8, 6, true>($($a),*),
             (8, 6, false) => kernel::$f::<8, 6, false>($($a),*),
+            // a free root and six hinges in two branches: Gymnasium's Walker2d and HalfCheetah
+            (9, 7, false) => kernel::$f::<9, 7, false>($($a),*),
             (1, 1, _) => kernel::$f::<1, 1, true>($($a),*),
             (2, 2, _) => kernel::$f::<2, 2, true>($($a),*),
             (3, 3, true) => kernel::$f::<3, 3, true>($($a),*),
