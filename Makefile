@@ -12,6 +12,11 @@ VPIP := $(VPY) -m pip
 SOURCES := pyproject.toml Cargo.toml Cargo.lock $(shell find crates python figures tasks terrains -type f \
 	-not -path '*/target/*' -not -path '*/fuzz/*' -not -name '*.pyc' 2>/dev/null)
 STAMP := $(VENV)/.tumble-installed
+# The Cargo profile the core is built with for the venv: empty for the package's own (release,
+# fat LTO: the fastest core, for demos and benchmarks). CI sets test-opt (the same code and the
+# same IEEE results, without fat LTO and with parallel codegen), which builds in less than half
+# the time; its package check still builds and runs the release wheel.
+CORE_PROFILE ?=
 
 .PHONY: demo test install venv test-rust test-python bench fuzz package-check clean
 
@@ -23,7 +28,7 @@ venv: $(VPY)
 
 # Build the Rust core in release mode and install the package with its test extras.
 $(STAMP): $(VPY) $(SOURCES)
-	$(VPIP) install --quiet '.[test]'
+	MATURIN_PEP517_ARGS="$(if $(CORE_PROFILE),--profile $(CORE_PROFILE))" $(VPIP) install --quiet '.[test]'
 	touch $@
 
 install: $(STAMP)

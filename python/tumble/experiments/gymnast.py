@@ -42,7 +42,7 @@ ACROBOT_TASKS = {
 
 #: Trials per gymnast plan: (full, quick). A task that names a larger budget of its own
 #: (`[search] trials`) is planned with that one, by every space alike.
-GYMNAST_TRIALS = (300_000, 60_000)
+GYMNAST_TRIALS = (300_000, 15_000)
 
 
 def gymnast_trials(task: str, quick: bool) -> int:

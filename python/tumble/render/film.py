@@ -172,9 +172,10 @@ def _draw_pose(ax, scene: Scene, frame: int, color: str, lw_px: float, z: float,
         # its many capsule-end contact points are drawn as the shapes, not as stubs to each
         ends = set(sk.contact_nodes)
         segs = [s for s in sk.segments if not (ends & set(s))]
-    for a, b in segs:
-        ax.plot([nodes[a, 0], nodes[b, 0]], [nodes[a, 1], nodes[b, 1]], color=color, lw=_px(lw_px),
-                solid_capstyle="round", zorder=z)
+    if segs:  # one collection of the pose's segments: the look of a line each, at a fraction of the cost
+        LineCollection = require("matplotlib.collections", purpose="drawing").LineCollection
+        ax.add_collection(LineCollection([nodes[[a, b], :2] for a, b in segs], colors=color, linewidths=_px(lw_px),
+                                         capstyle="round", zorder=z), autolim=False)
     if scene.foot is not None and segments is None:
         heel, toe = scene.foot[frame]
         ax.plot([heel[0], toe[0]], [heel[1], toe[1]], color=color, lw=_px(lw_px), solid_capstyle="round", zorder=z)
@@ -184,11 +185,17 @@ def _draw_pose(ax, scene: Scene, frame: int, color: str, lw_px: float, z: float,
         ax.add_patch(Circle((cx, cy), r, facecolor=PALETTE["sky"], edgecolor=color, lw=_px(lw_px * 0.75), zorder=z + 0.005))
     if joints:
         used = sorted({n for seg in segs for n in seg})
-        ax.scatter(nodes[used, 0], nodes[used, 1], s=_px(lw_px * 1.6) ** 2, color=color, zorder=z + 0.01, lw=0)
+        _dots(ax, nodes[used], _px(lw_px * 1.6), color, z + 0.01)
     if contact and scene.contact.shape[1]:
         on = [sk.contact_nodes[i] for i in np.flatnonzero(scene.contact[frame])]
         if on:
-            ax.scatter(nodes[on, 0], nodes[on, 1], s=_px(6.5) ** 2, color=PALETTE["contact"], zorder=50, lw=0)
+            _dots(ax, nodes[on], _px(6.5), PALETTE["contact"], 50)
+
+
+def _dots(ax, points, size: float, color: str, z: float) -> None:
+    """Round dots `size` points across at `points` (markers of one line: a scatter's look, drawn
+    several times faster)."""
+    ax.plot(points[:, 0], points[:, 1], ls="none", marker="o", ms=size, mfc=color, mec="none", zorder=z)
 
 
 #: A film strip's default size: the figure about this many pixels tall, at 60 to 250 pixels
