@@ -271,16 +271,16 @@ impl Engine for NativeEngine<'_> {
 
     #[inline]
     fn observe(&mut self, s: &State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
-        let ctx = context(&self.sim, &self.stage, &self.servos, moment);
-        let fig = &self.task.figure;
-        Vars::measure(needs, fig, &mut self.kin, s);
-        self.task.vars.fill_measured(needs, fig, &ctx, &self.kin, Some(&mut self.ground), s, targets, out);
+        self.measure(s, needs);
+        self.observe_measured(s, needs, moment, targets, out);
     }
 
+    #[inline]
     fn measure(&mut self, s: &State, needs: &Needs) {
         Vars::measure(needs, &self.task.figure, &mut self.kin, s);
     }
 
+    #[inline]
     fn observe_measured(&mut self, s: &State, needs: &Needs, moment: Moment, targets: &[f64], out: &mut [f64]) {
         // `kin` holds what `measure` measured of `s`
         let ctx = context(&self.sim, &self.stage, &self.servos, moment);

@@ -510,11 +510,7 @@ impl Vars {
         let mut v: Vec<usize> = ids.into_iter().map(|i| i.0).collect();
         v.sort_unstable();
         v.dedup();
-        // what a variable reads: an alias reads its source
-        let src = |i: usize| match self.sources[i] {
-            Source::Alias(k) => self.aliases[k].0,
-            s => s,
-        };
+        let src = |i: usize| self.source(i);
         let kinematics = v.iter().any(|&i| src(i).needs_kinematics());
         let motion = v.iter().any(|&i| {
             let s = src(i);
@@ -569,11 +565,15 @@ impl Vars {
     /// given or on whether the stage's last step has come (`j.target`, `j.dtarget`,
     /// `stage.last`): the rest of an observation of a state is the same whatever these are.
     pub fn needs_of_targets(&self, needs: &Needs) -> Needs {
-        let src = |i: usize| match self.sources[i] {
+        self.needs(needs.ids.iter().copied().filter(|&i| matches!(self.source(i), Source::Target(_) | Source::Dtarget(_) | Source::StageLast)).map(VarId))
+    }
+
+    /// What variable `i` reads: an alias reads its source.
+    fn source(&self, i: usize) -> Source {
+        match self.sources[i] {
             Source::Alias(k) => self.aliases[k].0,
             s => s,
-        };
-        self.needs(needs.ids.iter().copied().filter(|&i| matches!(src(i), Source::Target(_) | Source::Dtarget(_) | Source::StageLast)).map(VarId))
+        }
     }
 
     /// Write the needed variables of `state` into `out` (indexed by VarId); `kin` is scratch.
